@@ -1,0 +1,56 @@
+cmake_minimum_required(VERSION 3.22)
+project(pixtrace VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(PIXTRACE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(PIXTRACE_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PIXTRACE_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+if(PIXTRACE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(embree 3 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(OpenEXR 3 REQUIRED)
+find_package(Imath REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+
+# The library: one target, one folder per pipeline stage.
+add_library(pixtrace STATIC)
+target_include_directories(pixtrace PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(pixtrace PRIVATE -Wall -Wextra)
+target_compile_definitions(pixtrace PUBLIC PIXTRACE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(pixtrace PUBLIC
+  embree TBB::tbb OpenEXR::OpenEXR Imath::Imath nlohmann_json::nlohmann_json fmt::fmt
+  TinyGLTF::TinyGLTF PkgConfig::STB)
+add_subdirectory(src/pixtrace/core)
+add_subdirectory(src/pixtrace/scene)
+add_subdirectory(src/pixtrace/render)
+add_subdirectory(src/pixtrace/gbuffer)
+add_subdirectory(src/pixtrace/filter)
+add_subdirectory(src/pixtrace/eval)
+
+add_subdirectory(apps/pixtrace)
+
+if(PIXTRACE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(PIXTRACE_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

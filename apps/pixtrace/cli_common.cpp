@@ -1,0 +1,50 @@
+#include "cli_common.h"
+
+#include <tbb/global_control.h>
+
+#include "pixtrace/core/error.h"
+
+namespace pixtrace::cli {
+
+void addCommonOptions(CLI::App* command, CommonOptions& options) {
+  command->add_flag("-q,--quiet", options.quiet, "Print nothing but errors and the final summary");
+  command->add_option("--threads", options.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+}
+
+ThreadScope::ThreadScope(const CommonOptions& options) {
+  if (options.threads > 0)
+    control = new tbb::global_control(tbb::global_control::max_allowed_parallelism, options.threads);
+}
+
+ThreadScope::~ThreadScope() { delete static_cast<tbb::global_control*>(control); }
+
+FrameRange parseFrameRange(const std::string& text, FrameRange fallback, int limit) {
+  FrameRange r = fallback;
+  if (!text.empty()) {
+    size_t colon = text.find(':');
+    try {
+      size_t used = 0;
+      if (colon == std::string::npos) {
+        r.begin = std::stoi(text, &used);
+        if (used != text.size()) throw std::invalid_argument(text);
+        r.end = r.begin + 1;
+      } else {
+        std::string a = text.substr(0, colon), b = text.substr(colon + 1);
+        r.begin = std::stoi(a, &used);
+        if (used != a.size()) throw std::invalid_argument(text);
+        r.end = std::stoi(b, &used);
+        if (used != b.size()) throw std::invalid_argument(text);
+      }
+    } catch (const std::exception&) {
+      throw Error("--frames '" + text + "': expected A:B (half-open, frames A to B-1)");
+    }
+  }
+  if (r.begin < 0 || r.end <= r.begin)
+    throw Error("--frames '" + text + "': empty or negative range [" + std::to_string(r.begin) + ", " +
+                std::to_string(r.end) + ")");
+  if (limit >= 0 && r.end > limit)
+    throw Error("--frames '" + text + "': out of range, only frames 0:" + std::to_string(limit) + " exist");
+  return r;
+}
+
+}  // namespace pixtrace::cli

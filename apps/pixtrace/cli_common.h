@@ -1,0 +1,39 @@
+// Pieces every pixtrace command shares: common options, frame ranges, and registration.
+#pragma once
+
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace pixtrace::cli {
+
+/// Options every command accepts.
+struct CommonOptions {
+  bool quiet = false;
+  int threads = 0;  ///< 0 = all cores.
+};
+/// Adds --quiet and --threads to a command.
+void addCommonOptions(CLI::App* command, CommonOptions& options);
+/// Applies the thread limit for the lifetime of the returned object.
+struct ThreadScope {
+  explicit ThreadScope(const CommonOptions& options);
+  ~ThreadScope();
+  void* control = nullptr;
+};
+
+/// A half-open frame range [begin, end).
+struct FrameRange {
+  int begin = 0, end = 0;
+  int count() const { return end - begin; }
+};
+/// Parses "A:B" (half-open), "A" (one frame) or "" (use fallback). Throws Error when the
+/// text is malformed, empty, or outside [0, limit) when limit >= 0.
+FrameRange parseFrameRange(const std::string& text, FrameRange fallback, int limit = -1);
+
+// Command groups, one registration function per file.
+void registerSceneCommands(CLI::App& app);   ///< render, reference, scenes (cmd_render.cpp)
+void registerFilterCommands(CLI::App& app);  ///< filter (cmd_filter.cpp)
+void registerEvalCommands(CLI::App& app);    ///< eval, taa, flicker-stimulus, bench (cmd_eval.cpp)
+void registerDemoCommand(CLI::App& app);     ///< demo (cmd_demo.cpp)
+
+}  // namespace pixtrace::cli

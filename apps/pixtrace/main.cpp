@@ -1,0 +1,30 @@
+// pixtrace: render 1-spp G-buffer sequences and anti-alias them with the pixel-tracing filter.
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+
+#include "cli_common.h"
+#include "pixtrace/core/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"pixtrace: spatio-temporal anti-aliasing of animation by pixel tracing (Shinya)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "pixtrace 0.1.0");
+  pixtrace::cli::registerSceneCommands(app);
+  pixtrace::cli::registerFilterCommands(app);
+  pixtrace::cli::registerEvalCommands(app);
+  pixtrace::cli::registerDemoCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const pixtrace::Error& e) {
+    std::fprintf(stderr, "pixtrace: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "pixtrace: internal error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

@@ -1,0 +1,63 @@
+#include "pixtrace/core/files.h"
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
+
+#include "pixtrace/core/error.h"
+
+namespace fs = std::filesystem;
+
+namespace pixtrace {
+
+void writeAtomically(const std::string& path, const std::function<void(const std::string&)>& write) {
+  static std::atomic<unsigned> counter{0};
+  fs::path target(path);
+  // A leading dot and a ".tmp" suffix keep a partial file from looking like a finished frame.
+  std::string tmp = (target.parent_path() / ("." + target.filename().string() + ".tmp-" +
+                                             std::to_string(getpid()) + "-" + std::to_string(counter++)))
+                        .string();
+  try {
+    write(tmp);
+    std::error_code ec;
+    fs::rename(tmp, target, ec);
+    if (ec) throw Error(path, "cannot move finished file into place (" + ec.message() + ")");
+  } catch (const Error&) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw;
+  } catch (const std::exception& e) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw Error(path, std::string("cannot write (") + e.what() + ")");
+  }
+}
+
+void ensureWritableDirectory(const std::string& dir) {
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) throw Error(dir, "exists and is not a directory");
+  fs::create_directories(dir, ec);
+  if (ec) throw Error(dir, "cannot create output directory (" + ec.message() + ")");
+  if (access(dir.c_str(), W_OK | X_OK) != 0) throw Error(dir, "output directory is not writable");
+}
+
+void ensureDistinctDirectories(const std::string& in, const std::string& out) {
+  std::error_code ec;
+  fs::path a = fs::weakly_canonical(fs::absolute(in), ec);
+  fs::path b = fs::weakly_canonical(fs::absolute(out), ec);
+  auto [endA, endB] = std::mismatch(a.begin(), a.end(), b.begin(), b.end());
+  if (endA == a.end()) throw Error(out, "output directory must not be the input directory " + in + " or inside it");
+}
+
+std::string readTextFile(const std::string& path) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw Error(path, "cannot open file");
+  std::ostringstream text;
+  text << file.rdbuf();
+  if (file.bad()) throw Error(path, "cannot read file");
+  return text.str();
+}
+
+}  // namespace pixtrace

@@ -1,0 +1,22 @@
+// File-system helpers: atomic writes and output-directory checks.
+#pragma once
+
+#include <functional>
+#include <string>
+
+namespace pixtrace {
+
+/// Calls write(tmpPath) and renames tmpPath to path on success; on failure removes the
+/// temporary file and rethrows, so a partial file never appears under its final name.
+void writeAtomically(const std::string& path, const std::function<void(const std::string& tmpPath)>& write);
+
+/// Creates dir (and parents) if needed and checks it is writable; throws Error naming it.
+void ensureWritableDirectory(const std::string& dir);
+
+/// Throws Error if `out` is the same directory as, or inside, `in` (outputs never overwrite inputs).
+void ensureDistinctDirectories(const std::string& in, const std::string& out);
+
+/// Reads a whole text file; throws Error naming the file if it cannot be read.
+std::string readTextFile(const std::string& path);
+
+}  // namespace pixtrace

@@ -1,0 +1,42 @@
+// Float RGBA images and their files: linear OpenEXR and sRGB PNG.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "pixtrace/core/math.h"
+
+namespace pixtrace {
+
+/// A linear-light RGBA float image, row-major, origin at the top-left.
+struct Image {
+  int width = 0, height = 0;
+  std::vector<float> rgba;  ///< 4 floats per pixel.
+
+  Image() = default;
+  Image(int w, int h) : width(w), height(h), rgba(static_cast<size_t>(w) * h * 4, 0.f) {}
+  Vec3 rgb(int x, int y) const {
+    const float* p = &rgba[4 * (static_cast<size_t>(y) * width + x)];
+    return {p[0], p[1], p[2]};
+  }
+  void set(int x, int y, Vec3 c, float a = 1.f) {
+    float* p = &rgba[4 * (static_cast<size_t>(y) * width + x)];
+    p[0] = c.x; p[1] = c.y; p[2] = c.z; p[3] = a;
+  }
+  size_t pixelCount() const { return static_cast<size_t>(width) * height; }
+};
+
+/// Linear to sRGB transfer function on one channel, clamped to [0,1].
+float linearToSrgb(float v);
+/// sRGB to linear on one channel.
+float srgbToLinear(float v);
+
+/// Writes a float RGBA EXR (temporary name, then rename). Extra string attributes are stored in the header.
+void writeExr(const std::string& path, const Image& image,
+              const std::vector<std::pair<std::string, std::string>>& attributes = {});
+/// Writes an 8-bit sRGB PNG (temporary name, then rename).
+void writePng(const std::string& path, const Image& image);
+/// Reads an EXR (RGB[A]) or PNG/JPEG (sRGB, converted to linear). Throws Error naming the file.
+Image readImage(const std::string& path);
+
+}  // namespace pixtrace

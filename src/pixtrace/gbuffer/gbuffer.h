@@ -1,0 +1,92 @@
+// The G-buffer: one jittered sample per pixel, with the full ray tree of that sample.
+// In memory it is structure-of-arrays so the filter streams it; on disk it is one
+// OpenEXR file per frame plus a JSON manifest (docs/FORMAT.md).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pixtrace/scene/scene.h"
+
+namespace pixtrace {
+
+/// Marks "no object" (a miss) in objectId, and "none" in parent and matrixId.
+constexpr uint32_t kNone = 0xFFFFFFFFu;
+
+/// How a ray-tree node was reached.
+enum class NodeKind : uint32_t { Primary = 0, Reflection = 1, Refraction = 2 };
+
+/// Ray-tree slot layout: slot 0 is the primary hit; slot s has its reflection child at
+/// 2s+1 and refraction child at 2s+2 (a binary heap), so a depth limit d uses 2^d - 1 slots.
+inline uint32_t reflectionSlot(uint32_t slot) { return 2 * slot + 1; }
+inline uint32_t refractionSlot(uint32_t slot) { return 2 * slot + 2; }
+inline uint32_t parentSlot(uint32_t slot) { return slot == 0 ? kNone : (slot - 1) / 2; }
+inline uint32_t slotCount(int maxDepth) { return (1u << maxDepth) - 1u; }
+
+/// One ray-tree node slot for every pixel of a frame (Section 3.4, Figure 7).
+struct NodeLayer {
+  std::vector<float> r, g, b, a;     ///< The node's own (local) shaded radiance; a = 1 on a hit.
+  std::vector<float> z;              ///< Primary: view depth. Secondary: ray length from the parent hit.
+  std::vector<uint32_t> objectId;    ///< Scene object index, or kNone for a miss/absent node.
+  std::vector<uint32_t> faceId;      ///< Triangle index within the object's mesh.
+  std::vector<float> u, v;           ///< Barycentric surface parameter on the face (Eq. 8's s).
+  std::vector<float> px, py, pz;     ///< Object-space hit point (derivable from face,u,v; kept for speed).
+  std::vector<uint32_t> shadowBits;  ///< Bit i set when light i is visible (unshadowed) at the hit.
+  std::vector<uint32_t> kind;        ///< NodeKind.
+  std::vector<uint32_t> parent;      ///< Parent slot, or kNone for the primary node.
+  std::vector<float> weight;         ///< The node's weight in the pixel colour (product of reflectances).
+  std::vector<uint32_t> matrixId;    ///< Beam/system matrix reference (FrameMatrices), or kNone.
+
+  /// Sizes every channel for n pixels and marks every node absent.
+  void resize(size_t n);
+  /// True when slot data exist for pixel i.
+  bool present(size_t i) const { return objectId[i] != kNone; }
+};
+
+/// A beam (mirror) matrix or a paraxial system matrix referenced by NodeLayer::matrixId.
+struct OpticalMatrix {
+  enum class Kind : uint32_t { Mirror = 0, System = 1 };
+  Kind kind = Kind::Mirror;
+  Mat4 matrix;              ///< Mirror: world-space reflection M (Eq. 9). System: packed 4x4 T.
+  uint32_t objectId = kNone;  ///< The reflecting/refracting object.
+};
+
+/// One frame of the G-buffer sequence.
+struct GBufferFrame {
+  int width = 0, height = 0;
+  std::vector<float> r, g, b, a;     ///< Final pixel colour (sum of weighted nodes), linear.
+  std::vector<float> sampleX, sampleY;  ///< Sample offset within its pixel, in [0,1).
+  std::vector<NodeLayer> nodes;      ///< Ray-tree slots (see reflectionSlot/refractionSlot).
+  std::vector<OpticalMatrix> matrices;  ///< Beam/system matrices of this frame.
+
+  size_t pixelCount() const { return static_cast<size_t>(width) * static_cast<size_t>(height); }
+  /// Allocates a width x height frame with `slots` node slots, all absent.
+  void allocate(int w, int h, uint32_t slots);
+};
+
+/// How the per-frame sub-pixel jitter was chosen.
+enum class JitterMode { None, Random, Halton };
+/// Parses "none" | "random" | "halton"; throws Error otherwise.
+JitterMode parseJitterMode(const std::string& name);
+/// The canonical name of a jitter mode.
+const char* jitterModeName(JitterMode mode);
+
+/// What a G-buffer sequence directory records besides the per-frame EXR files.
+struct Manifest {
+  int width = 0, height = 0;
+  float fps = 24;
+  uint32_t slots = 1;
+  JitterMode jitter = JitterMode::Halton;
+  uint64_t seed = 0;
+  std::vector<int> frames;            ///< Frame numbers present, ascending.
+  std::vector<FrameState> states;     ///< Exact animation state of each listed frame.
+  Scene scene;                        ///< Meshes, materials, objects and lights (for L_t and Eq. 8).
+
+  /// File name of frame f inside the directory ("frame_000012.exr").
+  static std::string frameFileName(int frame);
+  /// Index into frames/states of frame f, or -1.
+  int indexOf(int frame) const;
+};
+
+}  // namespace pixtrace

@@ -1,0 +1,17 @@
+# Unit and integration tests: every tests/test_*.cpp is its own executable, so ctest runs them in parallel.
+include(GoogleTest)
+file(GLOB PIXTRACE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_library(pixtrace_test_support STATIC support/test_support.cpp)
+target_link_libraries(pixtrace_test_support PUBLIC pixtrace GTest::gtest)
+target_include_directories(pixtrace_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(pixtrace_test_support PUBLIC
+  PIXTRACE_CLI="$<TARGET_FILE:pixtrace_cli>"
+  PIXTRACE_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+  PIXTRACE_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output")
+foreach(src ${PIXTRACE_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE pixtrace_test_support GTest::gtest_main)
+  add_dependencies(${name} pixtrace_cli)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endforeach()
