@@ -1,0 +1,226 @@
+#include "pixtrace/filter/filter.h"
+
+#include <chrono>
+#include <cmath>
+
+#include <tbb/parallel_for.h>
+
+#include "pixtrace/core/error.h"
+#include "pixtrace/filter/flows.h"
+#include "pixtrace/filter/frame_window.h"
+#include "pixtrace/filter/relight.h"
+#include "pixtrace/filter/trace.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
+
+namespace pixtrace {
+
+FilterKernel parseFilterKernel(const std::string& name) {
+  if (name == "box") return FilterKernel::Box;
+  if (name == "tent") return FilterKernel::Tent;
+  if (name == "gaussian") return FilterKernel::Gaussian;
+  throw Error("unknown kernel '" + name + "' (expected box, tent or gaussian)");
+}
+
+ReshadeMode parseReshadeMode(const std::string& name) {
+  if (name == "never") return ReshadeMode::Never;
+  if (name == "auto") return ReshadeMode::Auto;
+  if (name == "always") return ReshadeMode::Always;
+  throw Error("unknown reshade mode '" + name + "' (expected auto, always or never)");
+}
+
+ShadowMode parseShadowMode(const std::string& name) {
+  if (name == "map" || name == "shadow-map") return ShadowMode::ShadowMap;
+  if (name == "rays") return ShadowMode::Rays;
+  throw Error("unknown shadow mode '" + name + "' (expected map or rays)");
+}
+
+namespace {
+
+// Rows per band of the deterministic parallel splat: each band is written by one task,
+// and samples reach it in source order, so results do not depend on the thread count.
+constexpr int kBandRows = 8;
+// Source pixels per tracing/binning chunk.
+constexpr size_t kChunkPixels = 16384;
+
+// Sample indices of one source frame grouped by the output bands their kernels reach.
+struct BandBins {
+  std::vector<uint32_t> offsets;  ///< bands + 1 entries into `samples`.
+  std::vector<uint32_t> samples;
+};
+
+BandBins binByBand(const TracedSamples& traced, size_t count, FilterKernel kernel, int height) {
+  int bands = (height + kBandRows - 1) / kBandRows;
+  size_t chunks = (count + kChunkPixels - 1) / kChunkPixels;
+  std::vector<uint32_t> histogram(chunks * bands, 0);
+  auto bandsOf = [&](size_t i) {
+    auto [first, last] = kernelRows(kernel, traced.y[i]);
+    return std::pair{std::clamp(first / kBandRows, 0, bands - 1), std::clamp(last / kBandRows, 0, bands - 1)};
+  };
+  tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+    for (size_t i = c * kChunkPixels; i < std::min(count, (c + 1) * kChunkPixels); ++i) {
+      if (traced.weight[i] <= 0) continue;
+      auto [b0, b1] = bandsOf(i);
+      for (int b = b0; b <= b1; ++b) ++histogram[c * bands + b];
+    }
+  });
+  BandBins bins;
+  bins.offsets.assign(bands + 1, 0);
+  std::vector<uint32_t> cursor(chunks * bands);
+  uint32_t running = 0;
+  for (int b = 0; b < bands; ++b) {
+    bins.offsets[b] = running;
+    for (size_t c = 0; c < chunks; ++c) {
+      cursor[c * bands + b] = running;
+      running += histogram[c * bands + b];
+    }
+  }
+  bins.offsets[bands] = running;
+  bins.samples.resize(running);
+  tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+    for (size_t i = c * kChunkPixels; i < std::min(count, (c + 1) * kChunkPixels); ++i) {
+      if (traced.weight[i] <= 0) continue;
+      auto [b0, b1] = bandsOf(i);
+      for (int b = b0; b <= b1; ++b) bins.samples[cursor[c * bands + b]++] = static_cast<uint32_t>(i);
+    }
+  });
+  return bins;
+}
+
+}  // namespace
+
+struct PixelTracingFilter::Impl {
+  std::string directory;
+  Manifest manifest;
+  FilterSettings pending, settings;
+  bool committed = false;
+  std::unique_ptr<FrameWindow> window;
+  TraceGeometry geometry;
+  FlowBuffer flows;
+  TracedSamples traced;
+
+  void prepareGeometryAt(const FrameState& t0, std::vector<std::vector<Vec3>>& positionsT0);
+  std::unique_ptr<Relighter> makeRelighter(const FrameState& t0, const std::vector<std::vector<Vec3>>& positionsT0,
+                                           std::unique_ptr<ShadowMapSet>& maps);
+  void gatherFrame(const LoadedFrame& source, const LoadedFrame& target, const Relighter* relighter, FilterStats& stats);
+};
+
+PixelTracingFilter::PixelTracingFilter(const std::string& directory) : impl_(std::make_unique<Impl>()) {
+  impl_->directory = directory;
+  impl_->manifest = readManifest(directory);
+  impl_->geometry.scene = &impl_->manifest.scene;
+  for (const Mesh& mesh : impl_->manifest.scene.meshes)
+    impl_->geometry.restFaceNormals.push_back(faceNormals(mesh, mesh.positions));
+}
+
+PixelTracingFilter::~PixelTracingFilter() = default;
+
+void PixelTracingFilter::setSettings(const FilterSettings& settings) {
+  impl_->pending = settings;
+  impl_->committed = false;
+}
+
+void PixelTracingFilter::commit() {
+  const FilterSettings& s = impl_->pending;
+  if (s.window < 1) throw Error("--window must be at least 1 frame (got " + std::to_string(s.window) + ")");
+  if (s.maxFlows < 1 || s.maxFlows > kMaxFlows)
+    throw Error("maxFlows must be between 1 and " + std::to_string(kMaxFlows));
+  if (s.shadowMapSize < 16 || s.shadowMapSize > 16384) throw Error("--shadow-map-size must be in [16, 16384]");
+  if (!(s.flowDepthTolerance > 0)) throw Error("flowDepthTolerance must be positive");
+  impl_->settings = s;
+  if (!impl_->window) impl_->window = std::make_unique<FrameWindow>(impl_->directory, impl_->manifest);
+  impl_->committed = true;
+}
+
+const Manifest& PixelTracingFilter::manifest() const { return impl_->manifest; }
+int PixelTracingFilter::peakFramesResident() const { return impl_->window ? impl_->window->peakResident() : 0; }
+
+void PixelTracingFilter::Impl::prepareGeometryAt(const FrameState& t0, std::vector<std::vector<Vec3>>& positionsT0) {
+  const Scene& scene = manifest.scene;
+  geometry.positionsT0.assign(scene.objects.size(), {});
+  geometry.faceNormalsT0.assign(scene.objects.size(), {});
+  positionsT0.resize(scene.objects.size());
+  for (uint32_t o = 0; o < scene.objects.size(); ++o) {
+    positionsT0[o] = scene.objectPositions(o, t0.time);
+    if (!scene.objects[o].deformer.active()) continue;
+    geometry.positionsT0[o] = positionsT0[o];
+    geometry.faceNormalsT0[o] = faceNormals(scene.meshes[scene.objects[o].mesh], positionsT0[o]);
+  }
+}
+
+std::unique_ptr<Relighter> PixelTracingFilter::Impl::makeRelighter(const FrameState& t0,
+                                                                   const std::vector<std::vector<Vec3>>& positionsT0,
+                                                                   std::unique_ptr<ShadowMapSet>& maps) {
+  if (settings.reshade == ReshadeMode::Never) return nullptr;
+  if (settings.shadows == ShadowMode::Rays)
+    throw Error("--shadows rays is not available yet in this build; use --shadows map");
+  maps = std::make_unique<ShadowMapSet>(manifest.scene, t0, positionsT0, settings.shadowMapSize);
+  const ShadowMapSet* set = maps.get();
+  return std::make_unique<Relighter>(manifest.scene, t0, positionsT0, settings.reshade,
+                                     [set](Vec3 p, Vec3 n) { return set->visibleLights(p, n); });
+}
+
+void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, const LoadedFrame& target,
+                                           const Relighter* relighter, FilterStats& stats) {
+  const size_t n = source.gbuffer.pixelCount();
+  traced.resize(n);
+  NodeTracer tracer(geometry, source, target, relighter, /*useFinalColour=*/true);
+  size_t chunks = (n + kChunkPixels - 1) / kChunkPixels;
+  std::vector<std::array<uint64_t, 4>> counts(chunks);
+  tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+    uint64_t reshaded = 0;
+    auto landed = tracer.trace(c * kChunkPixels, std::min(n, (c + 1) * kChunkPixels), traced, reshaded);
+    counts[c] = {landed[0], landed[1], landed[2], reshaded};
+  });
+  for (const auto& c : counts) {
+    stats.samplesTraced += c[0] + c[1] + c[2];
+    stats.samplesSplatted += c[0];
+    stats.samplesOffscreen += c[1];
+    stats.samplesHidden += c[2];
+    stats.samplesReshaded += c[3];
+  }
+  BandBins bins = binByBand(traced, n, settings.kernel, target.gbuffer.height);
+  int bands = static_cast<int>(bins.offsets.size()) - 1;
+  tbb::parallel_for(0, bands, [&](int b) {
+    int rowBegin = b * kBandRows, rowEnd = rowBegin + kBandRows;
+    for (uint32_t e = bins.offsets[b]; e < bins.offsets[b + 1]; ++e) {
+      uint32_t i = bins.samples[e];
+      flows.splat(kernelFootprint(settings.kernel, traced.x[i], traced.y[i]), traced.weight[i], traced.object[i],
+                  traced.depth[i], {traced.r[i], traced.g[i], traced.b[i]}, rowBegin, rowEnd);
+    }
+  });
+}
+
+FilteredFrame PixelTracingFilter::execute(int t0) {
+  if (!impl_->committed) throw Error("PixelTracingFilter::execute called before commit()");
+  Impl& d = *impl_;
+  auto start = std::chrono::steady_clock::now();
+  if (d.manifest.indexOf(t0) < 0)
+    throw Error(d.directory, "output frame " + std::to_string(t0) + " is not in the sequence");
+  WindowRange range = d.window->rangeFor(t0, d.settings.window);
+  std::vector<const LoadedFrame*> frames = d.window->acquire(range);
+  const LoadedFrame* target = nullptr;
+  for (const LoadedFrame* f : frames)
+    if (f->frame == t0) target = f;
+
+  std::vector<std::vector<Vec3>> positionsT0;
+  d.prepareGeometryAt(*target->state, positionsT0);
+  std::unique_ptr<ShadowMapSet> shadowMaps;
+  std::unique_ptr<Relighter> relighter = d.makeRelighter(*target->state, positionsT0, shadowMaps);
+
+  FilteredFrame result;
+  result.stats.outputFrame = t0;
+  result.stats.firstFrame = range.first;
+  result.stats.lastFrame = range.last;
+  d.flows.reset(target->gbuffer.width, target->gbuffer.height, d.settings.maxFlows, d.settings.flowDepthTolerance);
+  for (const LoadedFrame* source : frames) d.gatherFrame(*source, *target, relighter.get(), result.stats);
+
+  Image fallback(target->gbuffer.width, target->gbuffer.height);
+  for (size_t i = 0; i < fallback.pixelCount(); ++i)
+    fallback.set(static_cast<int>(i % fallback.width), static_cast<int>(i / fallback.width),
+                 {target->gbuffer.r[i], target->gbuffer.g[i], target->gbuffer.b[i]});
+  d.flows.resolve(static_cast<float>(frames.size()), fallback, result.color, result.coverage);
+  result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace pixtrace

@@ -1,0 +1,139 @@
+#include "pixtrace/filter/flows.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include <tbb/parallel_for.h>
+
+namespace pixtrace {
+
+namespace {
+constexpr float kGaussianSigma = 0.5f;   // pixels
+constexpr float kGaussianRadius = 1.5f;  // 3 sigma
+
+float gaussian1D(float d) {
+  return std::exp(-d * d / (2 * kGaussianSigma * kGaussianSigma)) / (std::sqrt(2 * kPi) * kGaussianSigma);
+}
+}  // namespace
+
+KernelFootprint kernelFootprint(FilterKernel kernel, float x, float y) {
+  KernelFootprint f;
+  switch (kernel) {
+    case FilterKernel::Box:
+      f.x0 = static_cast<int>(std::floor(x));
+      f.y0 = static_cast<int>(std::floor(y));
+      f.size = 1;
+      f.wx[0] = f.wy[0] = 1.f;
+      break;
+    case FilterKernel::Tent: {
+      // Pixel centres within one pixel of the sample; weights 1 - |d| sum to 1 per axis.
+      f.x0 = static_cast<int>(std::floor(x - 0.5f));
+      f.y0 = static_cast<int>(std::floor(y - 0.5f));
+      f.size = 2;
+      float fx = x - 0.5f - f.x0, fy = y - 0.5f - f.y0;
+      f.wx[0] = 1 - fx; f.wx[1] = fx;
+      f.wy[0] = 1 - fy; f.wy[1] = fy;
+      break;
+    }
+    case FilterKernel::Gaussian: {
+      f.x0 = static_cast<int>(std::ceil(x - 0.5f - kGaussianRadius));
+      f.y0 = static_cast<int>(std::ceil(y - 0.5f - kGaussianRadius));
+      f.size = 4;
+      for (int k = 0; k < 4; ++k) {
+        f.wx[k] = gaussian1D(f.x0 + k + 0.5f - x);
+        f.wy[k] = gaussian1D(f.y0 + k + 0.5f - y);
+      }
+      break;
+    }
+  }
+  return f;
+}
+
+std::pair<int, int> kernelRows(FilterKernel kernel, float y) {
+  KernelFootprint f = kernelFootprint(kernel, 0.5f, y);
+  return {f.y0, f.y0 + f.size - 1};
+}
+
+void FlowBuffer::reset(int width, int height, int maxFlows, float depthTolerance) {
+  width_ = width;
+  height_ = height;
+  maxFlows_ = std::clamp(maxFlows, 1, kMaxFlows);
+  depthTolerance_ = depthTolerance;
+  cells_.resize(static_cast<size_t>(width) * height);
+  std::memset(static_cast<void*>(cells_.data()), 0, cells_.size() * sizeof(FlowCell));
+}
+
+void FlowBuffer::add(FlowCell& cell, uint32_t object, float depth, float w, Vec3 colour) const {
+  uint32_t k = 0;
+  for (; k < cell.count; ++k)
+    if (cell.object[k] == object && (std::abs(depth - cell.depth[k]) <= depthTolerance_ * cell.depth[k] ||
+                                     depth == cell.depth[k]))
+      break;
+  if (k == cell.count) {
+    if (cell.count < static_cast<uint32_t>(maxFlows_)) {
+      cell.object[k] = object;
+      cell.depth[k] = depth;
+      cell.weight[k] = cell.r[k] = cell.g[k] = cell.b[k] = 0;
+      ++cell.count;
+    } else {
+      // Full: join the flow nearest in depth, so the pixel still gets the colour.
+      float best = INFINITY;
+      for (uint32_t j = 0; j < cell.count; ++j) {
+        float gap = std::abs(depth - cell.depth[j]);
+        if (gap < best || std::isnan(gap)) { best = gap; k = j; }
+      }
+      if (k == cell.count) k = cell.count - 1;
+    }
+  }
+  cell.weight[k] += w;
+  cell.r[k] += w * colour.x;
+  cell.g[k] += w * colour.y;
+  cell.b[k] += w * colour.z;
+}
+
+void FlowBuffer::splat(const KernelFootprint& f, float density, uint32_t object, float depth, Vec3 colour,
+                       int rowBegin, int rowEnd) {
+  for (int j = 0; j < f.size; ++j) {
+    int y = f.y0 + j;
+    if (y < rowBegin || y >= rowEnd || y < 0 || y >= height_) continue;
+    for (int i = 0; i < f.size; ++i) {
+      int x = f.x0 + i;
+      if (x < 0 || x >= width_) continue;
+      float w = f.wx[i] * f.wy[j] * density;
+      if (w <= 0) continue;
+      add(cells_[static_cast<size_t>(y) * width_ + x], object, depth, w, colour);
+    }
+  }
+}
+
+void FlowBuffer::resolve(float expectedWeight, const Image& fallback, Image& colour, Image& coverage) const {
+  colour = Image(width_, height_);
+  coverage = Image(width_, height_);
+  tbb::parallel_for(0, height_, [&](int y) {
+    for (int x = 0; x < width_; ++x) {
+      const FlowCell& cell = cells_[static_cast<size_t>(y) * width_ + x];
+      uint32_t order[kMaxFlows];
+      for (uint32_t k = 0; k < cell.count; ++k) order[k] = k;
+      std::sort(order, order + cell.count, [&](uint32_t a, uint32_t b) { return cell.depth[a] < cell.depth[b]; });
+      Vec3 sum{0, 0, 0};
+      float covered = 0, total = 0, front = 0;
+      for (uint32_t n = 0; n < cell.count; ++n) {
+        uint32_t k = order[n];
+        if (cell.weight[k] <= 0) continue;
+        float alpha = std::min(1.f, cell.weight[k] / expectedWeight);
+        if (n == 0) front = alpha;
+        Vec3 mean = Vec3{cell.r[k], cell.g[k], cell.b[k]} / cell.weight[k];
+        sum += mean * ((1 - covered) * alpha);
+        covered += (1 - covered) * alpha;
+        total += cell.weight[k];
+      }
+      // Renormalise what the flows left uncovered (a sampling deficit, not a hole).
+      Vec3 c = covered > 0 ? sum / covered : fallback.rgb(x, y);
+      colour.set(x, y, c, 1.f);
+      coverage.set(x, y, {total / expectedWeight, static_cast<float>(cell.count), front}, 1.f);
+    }
+  });
+}
+
+}  // namespace pixtrace

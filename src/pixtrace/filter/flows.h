@@ -1,0 +1,56 @@
+// Occluding flows (SHINYA93): the samples gathered into one pixel of t0 are separated by
+// surface (object and depth), each flow is normalised on its own, and the flows are
+// alpha-blended front to back with a coverage estimated from their kernel weight.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "pixtrace/core/image.h"
+#include "pixtrace/filter/filter.h"
+
+namespace pixtrace {
+
+/// Most flows one pixel can hold (FilterSettings::maxFlows is clamped to it).
+constexpr int kMaxFlows = 4;
+
+/// The flows of one pixel, kept together so a splat touches one or two cache lines.
+struct FlowCell {
+  uint32_t object[kMaxFlows];
+  float depth[kMaxFlows];   ///< Depth of the flow's first sample: its key.
+  float weight[kMaxFlows];  ///< Sum of kernel weight x density.
+  float r[kMaxFlows], g[kMaxFlows], b[kMaxFlows];
+  uint32_t count;
+};
+
+/// The kernel footprint of a sample: the pixels it touches and their weights w(x0 - x).
+struct KernelFootprint {
+  int x0 = 0, y0 = 0, size = 1;  ///< Top-left pixel and side length (1, 2 or 4).
+  float wx[4]{}, wy[4]{};        ///< Separable weights per column and row.
+};
+/// Footprint of kernel k for a sample at raster (x, y). Each kernel integrates to 1.
+KernelFootprint kernelFootprint(FilterKernel kernel, float x, float y);
+/// Pixel rows a kernel can reach from a sample at row coordinate y: [first, last].
+std::pair<int, int> kernelRows(FilterKernel kernel, float y);
+
+/// The accumulation buffer of one output frame.
+class FlowBuffer {
+ public:
+  void reset(int width, int height, int maxFlows, float depthTolerance);
+  /// Adds a sample to every pixel of its footprint whose row lies in [rowBegin, rowEnd).
+  void splat(const KernelFootprint& footprint, float density, uint32_t object, float depth, Vec3 colour,
+             int rowBegin, int rowEnd);
+  /// Normalises each flow and blends them front to back. `expectedWeight` is the weight a
+  /// fully covered pixel collects (one unit per gathered frame). Pixels with no samples take
+  /// `fallback`'s colour. Writes the colour and the coverage AOV.
+  void resolve(float expectedWeight, const Image& fallback, Image& colour, Image& coverage) const;
+
+ private:
+  void add(FlowCell& cell, uint32_t object, float depth, float w, Vec3 colour) const;
+
+  int width_ = 0, height_ = 0, maxFlows_ = kMaxFlows;
+  float depthTolerance_ = 0.03f;
+  std::vector<FlowCell> cells_;
+};
+
+}  // namespace pixtrace

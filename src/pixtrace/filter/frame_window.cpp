@@ -1,0 +1,98 @@
+#include "pixtrace/filter/frame_window.h"
+
+#include <cmath>
+#include <limits>
+
+#include <tbb/parallel_for.h>
+
+#include "pixtrace/core/error.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
+
+namespace pixtrace {
+
+std::vector<Vec3> faceNormals(const Mesh& mesh, const std::vector<Vec3>& positions) {
+  std::vector<Vec3> normals(mesh.triangles.size());
+  for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const auto& t = mesh.triangles[f];
+    normals[f] = normalize(cross(positions[t[1]] - positions[t[0]], positions[t[2]] - positions[t[0]]));
+  }
+  return normals;
+}
+
+FrameWindow::FrameWindow(std::string directory, const Manifest& manifest)
+    : directory_(std::move(directory)), manifest_(manifest) {}
+
+WindowRange FrameWindow::rangeFor(int t0, int windowFrames) const {
+  WindowRange r;
+  r.first = std::max(t0 - windowFrames / 2, manifest_.frames.front());
+  r.last = std::min(t0 - windowFrames / 2 + windowFrames - 1, manifest_.frames.back());
+  return r;
+}
+
+static std::vector<float> neighbourhoodMaxDepth(const GBufferFrame& g) {
+  const std::vector<float>& z = g.nodes[0].z;
+  const std::vector<uint32_t>& object = g.nodes[0].objectId;
+  std::vector<float> out(g.pixelCount());
+  const float inf = std::numeric_limits<float>::infinity();
+  tbb::parallel_for(0, g.height, [&](int y) {
+    for (int x = 0; x < g.width; ++x) {
+      float m = 0;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          int xx = std::clamp(x + dx, 0, g.width - 1), yy = std::clamp(y + dy, 0, g.height - 1);
+          size_t i = static_cast<size_t>(yy) * g.width + xx;
+          m = std::max(m, object[i] == kNone ? inf : z[i]);
+        }
+      out[static_cast<size_t>(y) * g.width + x] = m;
+    }
+  });
+  return out;
+}
+
+std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) const {
+  int index = manifest_.indexOf(frame);
+  std::string path = frameFilePath(directory_, frame);
+  if (index < 0) throw Error(path, "frame " + std::to_string(frame) + " is not listed in the manifest");
+  auto loaded = std::make_unique<LoadedFrame>();
+  loaded->frame = frame;
+  loaded->gbuffer = readGBufferFrame(path);
+  loaded->state = &manifest_.states[index];
+  const GBufferFrame& g = loaded->gbuffer;
+  if (g.width != manifest_.width || g.height != manifest_.height)
+    throw Error(path, "frame is " + std::to_string(g.width) + "x" + std::to_string(g.height) + " but the sequence is " +
+                          std::to_string(manifest_.width) + "x" + std::to_string(manifest_.height));
+  const Scene& scene = manifest_.scene;
+  for (const NodeLayer& layer : g.nodes)
+    for (size_t i = 0; i < g.pixelCount(); ++i) {
+      uint32_t o = layer.objectId[i];
+      if (o == kNone) continue;
+      if (o >= scene.objects.size() || layer.faceId[i] >= scene.meshes[scene.objects[o].mesh].triangles.size())
+        throw Error(path, "pixel " + std::to_string(i) + " refers to an object or face that the manifest lacks");
+    }
+  loaded->deformedFaceNormals.resize(scene.objects.size());
+  for (uint32_t o = 0; o < scene.objects.size(); ++o)
+    if (scene.objects[o].deformer.active())
+      loaded->deformedFaceNormals[o] =
+          faceNormals(scene.meshes[scene.objects[o].mesh], scene.objectPositions(o, loaded->state->time));
+  loaded->depthMax3x3 = neighbourhoodMaxDepth(g);
+  return loaded;
+}
+
+std::vector<const LoadedFrame*> FrameWindow::acquire(WindowRange range) {
+  for (auto it = resident_.begin(); it != resident_.end();)
+    it = (it->first < range.first || it->first > range.last) ? resident_.erase(it) : std::next(it);
+  std::vector<const LoadedFrame*> frames;
+  for (int f = range.first; f <= range.last; ++f) {
+    if (manifest_.indexOf(f) < 0) continue;  // a gap in the numbering is not a frame
+    auto it = resident_.find(f);
+    if (it == resident_.end()) {
+      it = resident_.emplace(f, load(f)).first;
+      ++reads_;
+      peak_ = std::max(peak_, static_cast<int>(resident_.size()));
+    }
+    frames.push_back(it->second.get());
+  }
+  return frames;
+}
+
+}  // namespace pixtrace

@@ -1,0 +1,55 @@
+// The sliding window of Section 3.5: G-buffer frames are read once, in order, and
+// evicted when no later output frame needs them, so memory is bounded by T frames.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pixtrace/gbuffer/gbuffer.h"
+
+namespace pixtrace {
+
+/// One G-buffer frame in memory, with what the tracer derives from it once.
+struct LoadedFrame {
+  int frame = 0;
+  GBufferFrame gbuffer;
+  const FrameState* state = nullptr;             ///< Points into the manifest.
+  std::vector<std::vector<Vec3>> deformedFaceNormals;  ///< Per object: unit object-space face normals at this frame (deforming objects only).
+  std::vector<float> depthMax3x3;                ///< Slot-0 view depth, max over each pixel's 3x3 neighbourhood (+inf near misses).
+};
+
+/// The frames [first, last] of one output frame's window, clipped to the sequence.
+struct WindowRange {
+  int first = 0, last = 0;
+  int count() const { return last - first + 1; }
+};
+
+/// Holds the frames of the current window; loading is strictly sequential.
+class FrameWindow {
+ public:
+  FrameWindow(std::string directory, const Manifest& manifest);
+  /// The window of T frames around t0 ([t0 - T/2, t0 - T/2 + T - 1]) clipped to the sequence.
+  WindowRange rangeFor(int t0, int windowFrames) const;
+  /// Makes exactly the frames of `range` resident (evicting others) and returns them in order.
+  std::vector<const LoadedFrame*> acquire(WindowRange range);
+  /// The largest number of frames held at once.
+  int peakResident() const { return peak_; }
+  /// How many frame files have been read (each once when outputs run in increasing order).
+  int framesRead() const { return reads_; }
+
+ private:
+  std::unique_ptr<LoadedFrame> load(int frame) const;
+
+  std::string directory_;
+  const Manifest& manifest_;
+  std::map<int, std::unique_ptr<LoadedFrame>> resident_;
+  int peak_ = 0;
+  int reads_ = 0;
+};
+
+/// Unit object-space normal of every face of a mesh whose vertices are `positions`.
+std::vector<Vec3> faceNormals(const Mesh& mesh, const std::vector<Vec3>& positions);
+
+}  // namespace pixtrace

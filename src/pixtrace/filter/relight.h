@@ -1,0 +1,57 @@
+// Re-shading gathered samples with t0's lighting (Section 3.2): the luminance function
+// L_t0 evaluated from a sample's stored surface parameters, plus the step-2.2.2 test
+// of when that is needed.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "pixtrace/filter/filter.h"
+#include "pixtrace/filter/shadow_map.h"
+#include "pixtrace/gbuffer/gbuffer.h"
+
+namespace pixtrace {
+
+/// Answers "which lights does world point p (normal n) see at t0": bit i = light i visible.
+using ShadowQuery = std::function<uint32_t(Vec3 p, Vec3 n)>;
+
+/// Shadow bits at t0 from one depth map per light.
+class ShadowMapSet {
+ public:
+  ShadowMapSet(const Scene& scene, const FrameState& t0, const std::vector<std::vector<Vec3>>& objectPositions, int size);
+  /// Bit i set when light i's map (3x3 PCF, majority) sees p.
+  uint32_t visibleLights(Vec3 p, Vec3 n) const;
+
+ private:
+  const FrameState& t0_;
+  std::vector<ShadowMap> maps_;
+};
+
+/// Decides and performs re-shading of samples traced to one output frame t0.
+class Relighter {
+ public:
+  /// positionsT0: object-space vertices of every object at t0.
+  Relighter(const Scene& scene, const FrameState& t0, const std::vector<std::vector<Vec3>>& positionsT0,
+            ReshadeMode mode, ShadowQuery shadows);
+
+  /// Step 2.2.2 for a node of frame `t` (object, shadow bits) landing at pixel `landing` of t0:
+  /// Always -> true; Auto -> true when its shadow bits differ from t0's sample of the same
+  /// object there (or near it), when a light it may see changed between t and t0, or when
+  /// its material is view dependent and the view direction changed.
+  bool needsReshade(const FrameState& t, uint32_t object, uint32_t shadowBits, const NodeLayer& t0Primary,
+                    size_t landing, int width, int height, Vec3 eyeObjectT, Vec3 eyeObjectT0, Vec3 pointObject) const;
+  /// L_t0 at (object, face, u, v): local shading with t0's lights and shadows.
+  Vec3 shade(uint32_t object, uint32_t face, float u, float v) const;
+
+ private:
+  uint32_t changedLights(const FrameState& t) const;
+
+  const Scene& scene_;
+  const FrameState& t0_;
+  const std::vector<std::vector<Vec3>>& positionsT0_;
+  ReshadeMode mode_;
+  ShadowQuery shadows_;
+};
+
+}  // namespace pixtrace
