@@ -1,0 +1,136 @@
+// G-buffer format: bit-identical round trips and clear errors on damaged files.
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "pixtrace/core/error.h"
+#include "pixtrace/core/random.h"
+#include "pixtrace/gbuffer/channels.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
+#include "support/test_support.h"
+
+namespace fs = std::filesystem;
+using namespace pixtrace;
+
+namespace {
+
+GBufferFrame randomFrame(int w, int h, uint32_t slots, uint64_t seed) {
+  GBufferFrame f;
+  f.allocate(w, h, slots);
+  Rng rng(seed);
+  for (auto* c : {&f.r, &f.g, &f.b, &f.a, &f.sampleX, &f.sampleY})
+    for (float& v : *c) v = rng.uniform() * 3.f - 1.f;
+  for (NodeLayer& layer : f.nodes) {
+    for (const auto& c : gbuffer_channels::nodeFloatChannels())
+      for (float& v : layer.*c.member) v = rng.uniform() * 100.f - 50.f;
+    for (const auto& c : gbuffer_channels::nodeUintChannels())
+      for (uint32_t& v : layer.*c.member) v = static_cast<uint32_t>(rng.bits());
+  }
+  f.nodes[0].z[3] = INFINITY;  // misses may store +inf depth
+  OpticalMatrix m;
+  m.matrix = mirrorMatrix(normalize(Vec3{0.3f, 1.f, 0.1f}), 0.7f);
+  m.objectId = 2;
+  f.matrices.push_back(m);
+  return f;
+}
+
+template <typename T>
+bool bitIdentical(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+}  // namespace
+
+TEST(GBuffer, FrameRoundTripIsBitIdentical) {
+  std::string dir = test::scratchDir("roundtrip");
+  GBufferFrame original = randomFrame(13, 7, 3, 42);
+  std::string path = frameFilePath(dir, 5);
+  writeGBufferFrame(path, original);
+  GBufferFrame read = readGBufferFrame(path);
+  ASSERT_EQ(read.width, 13);
+  ASSERT_EQ(read.height, 7);
+  ASSERT_EQ(read.nodes.size(), 3u);
+  EXPECT_TRUE(bitIdentical(read.r, original.r));
+  EXPECT_TRUE(bitIdentical(read.sampleY, original.sampleY));
+  for (size_t s = 0; s < 3; ++s) {
+    for (const auto& c : gbuffer_channels::nodeFloatChannels())
+      EXPECT_TRUE(bitIdentical(read.nodes[s].*c.member, original.nodes[s].*c.member)) << "node" << s << "." << c.suffix;
+    for (const auto& c : gbuffer_channels::nodeUintChannels())
+      EXPECT_TRUE(bitIdentical(read.nodes[s].*c.member, original.nodes[s].*c.member)) << "node" << s << "." << c.suffix;
+  }
+  ASSERT_EQ(read.matrices.size(), 1u);
+  EXPECT_EQ(read.matrices[0].matrix, original.matrices[0].matrix);
+  EXPECT_EQ(read.matrices[0].objectId, 2u);
+}
+
+TEST(GBuffer, NoTemporaryFileRemainsAfterWriting) {
+  std::string dir = test::scratchDir("tmp");
+  writeGBufferFrame(frameFilePath(dir, 0), randomFrame(4, 4, 1, 1));
+  for (const auto& entry : fs::directory_iterator(dir))
+    EXPECT_EQ(entry.path().filename().string(), "frame_000000.exr");
+}
+
+TEST(GBuffer, TruncatedFileIsAnErrorNamingTheFile) {
+  std::string dir = test::scratchDir("truncated");
+  std::string path = frameFilePath(dir, 0);
+  writeGBufferFrame(path, randomFrame(32, 32, 2, 3));
+  fs::resize_file(path, fs::file_size(path) / 2);
+  try {
+    readGBufferFrame(path);
+    FAIL() << "a truncated file was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
+TEST(GBuffer, CorruptBytesAreAnError) {
+  std::string dir = test::scratchDir("corrupt");
+  std::string path = frameFilePath(dir, 0);
+  {
+    std::ofstream out(path, std::ios::binary);
+    out << "this is not an EXR file at all";
+  }
+  EXPECT_THROW(readGBufferFrame(path), Error);
+}
+
+TEST(GBuffer, NaNInAChannelIsAnError) {
+  std::string dir = test::scratchDir("nan");
+  GBufferFrame f = randomFrame(8, 8, 1, 4);
+  f.nodes[0].u[10] = NAN;
+  std::string path = frameFilePath(dir, 0);
+  writeGBufferFrame(path, f);
+  try {
+    readGBufferFrame(path);
+    FAIL() << "NaN accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("node0.u"), std::string::npos) << e.what();
+  }
+}
+
+TEST(GBuffer, MissingFrameIsAnError) {
+  std::string dir = test::scratchDir("missing");
+  EXPECT_THROW(readGBufferFrame(frameFilePath(dir, 3)), Error);
+}
+
+TEST(GBuffer, SlotHeapLayout) {
+  EXPECT_EQ(reflectionSlot(0), 1u);
+  EXPECT_EQ(refractionSlot(0), 2u);
+  EXPECT_EQ(parentSlot(reflectionSlot(2)), 2u);
+  EXPECT_EQ(parentSlot(refractionSlot(1)), 1u);
+  EXPECT_EQ(slotCount(3), 7u);
+}
+
+TEST(GBuffer, MirrorMatrixReflectsAcrossThePlane) {
+  Vec3 n = normalize(Vec3{0.f, 1.f, 0.f});
+  Mat4 m = mirrorMatrix(n, 2.f);  // plane y = 2
+  Vec3 p = m.point({1.f, 5.f, -3.f});
+  EXPECT_FLOAT_EQ(p.x, 1.f);
+  EXPECT_FLOAT_EQ(p.y, -1.f);
+  EXPECT_FLOAT_EQ(p.z, -3.f);
+  Vec3 q = (m * m).point({0.3f, 0.7f, 0.2f});  // an involution
+  EXPECT_NEAR(q.x, 0.3f, 1e-6f);
+  EXPECT_NEAR(q.y, 0.7f, 1e-6f);
+}
