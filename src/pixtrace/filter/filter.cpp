@@ -11,6 +11,8 @@
 #include "pixtrace/filter/relight.h"
 #include "pixtrace/filter/trace.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/render/embree_scene.h"
+#include "pixtrace/render/shading.h"
 
 namespace pixtrace {
 
@@ -97,6 +99,7 @@ struct PixelTracingFilter::Impl {
   TraceGeometry geometry;
   FlowBuffer flows;
   TracedSamples traced;
+  std::unique_ptr<RayScene> rays;  ///< Only for --shadows rays: exact shadow rays at t0.
 
   void prepareGeometryAt(const FrameState& t0, std::vector<std::vector<Vec3>>& positionsT0);
   std::unique_ptr<Relighter> makeRelighter(const FrameState& t0, const std::vector<std::vector<Vec3>>& positionsT0,
@@ -151,8 +154,24 @@ std::unique_ptr<Relighter> PixelTracingFilter::Impl::makeRelighter(const FrameSt
                                                                    const std::vector<std::vector<Vec3>>& positionsT0,
                                                                    std::unique_ptr<ShadowMapSet>& maps) {
   if (settings.reshade == ReshadeMode::Never) return nullptr;
-  if (settings.shadows == ShadowMode::Rays)
-    throw Error("--shadows rays is not available yet in this build; use --shadows map");
+  if (settings.shadows == ShadowMode::Rays) {
+    if (!rays) rays = std::make_unique<RayScene>(manifest.scene);
+    rays->setFrame(t0);
+    const RayScene* scene = rays.get();
+    const FrameState* state = &t0;
+    auto query = [scene, state](Vec3 p, Vec3 n) {
+      uint32_t bits = 0;
+      for (size_t i = 0; i < state->lights.size(); ++i) {
+        LightSample ls = sampleLight(state->lights[i], p);
+        float eps = rayEpsilon(p);
+        Vec3 origin = p + (dot(n, ls.toLight) >= 0 ? n : -n) * eps;
+        float tFar = std::isinf(ls.distance) ? ls.distance : ls.distance - 2 * eps;
+        if (!scene->occluded(origin, ls.toLight, 0, tFar)) bits |= 1u << i;
+      }
+      return bits;
+    };
+    return std::make_unique<Relighter>(manifest.scene, t0, positionsT0, settings.reshade, query);
+  }
   maps = std::make_unique<ShadowMapSet>(manifest.scene, t0, positionsT0, settings.shadowMapSize);
   const ShadowMapSet* set = maps.get();
   return std::make_unique<Relighter>(manifest.scene, t0, positionsT0, settings.reshade,

@@ -107,9 +107,11 @@ void FlowBuffer::splat(const KernelFootprint& f, float density, uint32_t object,
   }
 }
 
-void FlowBuffer::resolve(float expectedWeight, const Image& fallback, Image& colour, Image& coverage) const {
+void FlowBuffer::resolve(float expectedWeight, const Image& fallback, Image& colour, Image& coverage,
+                         const std::vector<bool>* mirrorObjects, std::vector<float>* mirrorWeight) const {
   colour = Image(width_, height_);
   coverage = Image(width_, height_);
+  if (mirrorWeight) mirrorWeight->assign(cells_.size(), 0.f);
   tbb::parallel_for(0, height_, [&](int y) {
     for (int x = 0; x < width_; ++x) {
       const FlowCell& cell = cells_[static_cast<size_t>(y) * width_ + x];
@@ -117,7 +119,7 @@ void FlowBuffer::resolve(float expectedWeight, const Image& fallback, Image& col
       for (uint32_t k = 0; k < cell.count; ++k) order[k] = k;
       std::sort(order, order + cell.count, [&](uint32_t a, uint32_t b) { return cell.depth[a] < cell.depth[b]; });
       Vec3 sum{0, 0, 0};
-      float covered = 0, total = 0, front = 0;
+      float covered = 0, total = 0, front = 0, mirror = 0;
       for (uint32_t n = 0; n < cell.count; ++n) {
         uint32_t k = order[n];
         if (cell.weight[k] <= 0) continue;
@@ -125,12 +127,15 @@ void FlowBuffer::resolve(float expectedWeight, const Image& fallback, Image& col
         if (n == 0) front = alpha;
         Vec3 mean = Vec3{cell.r[k], cell.g[k], cell.b[k]} / cell.weight[k];
         sum += mean * ((1 - covered) * alpha);
+        if (mirrorObjects && cell.object[k] < mirrorObjects->size() && (*mirrorObjects)[cell.object[k]])
+          mirror += (1 - covered) * alpha;
         covered += (1 - covered) * alpha;
         total += cell.weight[k];
       }
       // Renormalise what the flows left uncovered (a sampling deficit, not a hole).
       Vec3 c = covered > 0 ? sum / covered : fallback.rgb(x, y);
       colour.set(x, y, c, 1.f);
+      if (mirrorWeight) (*mirrorWeight)[static_cast<size_t>(y) * width_ + x] = covered > 0 ? mirror / covered : 0.f;
       coverage.set(x, y, {total / expectedWeight, static_cast<float>(cell.count), front}, 1.f);
     }
   });

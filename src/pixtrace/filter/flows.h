@@ -43,7 +43,10 @@ class FlowBuffer {
   /// Normalises each flow and blends them front to back. `expectedWeight` is the weight a
   /// fully covered pixel collects (one unit per gathered frame). Pixels with no samples take
   /// `fallback`'s colour. Writes the colour and the coverage AOV.
-  void resolve(float expectedWeight, const Image& fallback, Image& colour, Image& coverage) const;
+  /// If `mirrorObjects` is given, `mirrorWeight` receives per pixel the blend weight of
+  /// the flows of objects flagged there (how much of the pixel shows a mirror).
+  void resolve(float expectedWeight, const Image& fallback, Image& colour, Image& coverage,
+               const std::vector<bool>* mirrorObjects = nullptr, std::vector<float>* mirrorWeight = nullptr) const;
 
  private:
   void add(FlowCell& cell, uint32_t object, float depth, float w, Vec3 colour) const;

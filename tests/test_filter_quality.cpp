@@ -1,0 +1,150 @@
+// Image-quality relations of the pixel-tracing filter (issue: the filter), measured against
+// a 1024-spp reference on small renders. Every assertion compares two measured errors, so
+// none depends on numbers recorded from an earlier run.
+//
+// Noise margin: the reference is 1024 spp, so its own error (std ~ 1/32 of a 1-spp sample's)
+// is >= 15 dB below every error compared here and cannot flip a comparison. The compared
+// errors are means over 4 frames x 4096 pixels; their run-to-run spread (different seeds,
+// measured while writing this test) is below 0.3 dB, hence the 0.5 dB margins.
+#include <filesystem>
+#include <map>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include "pixtrace/core/image.h"
+#include "pixtrace/eval/metrics.h"
+#include "pixtrace/filter/filter.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
+#include "support/test_support.h"
+
+using namespace pixtrace;
+
+namespace {
+
+constexpr int kSize = 64;
+constexpr int kFirstEvaluated = 17, kEvaluatedFrames = 4;  // windows up to T=32 fit inside 0:40
+const char* kFrames = "0:40";
+
+std::string framePath(const std::string& dir, int f) { return fmt::format("{}/frame_{:06d}.exr", dir, f); }
+
+// Renders each (scene, kind) once per test program and caches the directory.
+std::string rendered(const std::string& scene, const std::string& what) {
+  static std::map<std::string, std::string> cache;
+  std::string key = scene + "/" + what;
+  if (cache.count(key)) return cache[key];
+  std::string dir = (std::filesystem::path(PIXTRACE_TEST_OUTPUT_DIR) / "quality" / scene / what).string();
+  std::filesystem::remove_all(dir);
+  std::string size = fmt::format("--width {0} --height {0} --quiet", kSize);
+  std::string eval = fmt::format("{}:{}", kFirstEvaluated, kFirstEvaluated + kEvaluatedFrames);
+  std::string args;
+  if (what.rfind("gbuffer-", 0) == 0)
+    args = fmt::format("render {} --frames {} {} --jitter {} --seed 3 --out {}", scene, kFrames, size, what.substr(8), dir);
+  else
+    args = fmt::format("reference {} --frames {} {} --spp {} --out {}", scene, eval, size, what.substr(3), dir);
+  test::CliResult r = test::runCli(args);
+  EXPECT_EQ(r.exitCode, 0) << args << "\n" << r.output;
+  cache[key] = dir;
+  return dir;
+}
+
+std::vector<Image> readFrames(const std::string& dir) {
+  std::vector<Image> frames;
+  for (int f = kFirstEvaluated; f < kFirstEvaluated + kEvaluatedFrames; ++f) frames.push_back(readImage(framePath(dir, f)));
+  return frames;
+}
+
+std::vector<Image> filtered(const std::string& gbuffer, int window, FilterKernel kernel = FilterKernel::Box) {
+  PixelTracingFilter filter(gbuffer);
+  FilterSettings settings;
+  settings.window = window;
+  settings.kernel = kernel;
+  filter.setSettings(settings);
+  filter.commit();
+  std::vector<Image> frames;
+  for (int f = kFirstEvaluated; f < kFirstEvaluated + kEvaluatedFrames; ++f) frames.push_back(filter.execute(f).color);
+  return frames;
+}
+
+// The 1-spp frames themselves (what the renderer wrote as the G-buffer's colour).
+std::vector<Image> oneSample(const std::string& gbuffer) {
+  std::vector<Image> frames;
+  for (int f = kFirstEvaluated; f < kFirstEvaluated + kEvaluatedFrames; ++f) frames.push_back(readImage(framePath(gbuffer, f)));
+  return frames;
+}
+
+double meanPsnr(const std::vector<Image>& out, const std::vector<Image>& ref, const std::vector<PixelMask>& masks = {}) {
+  double mse = 0;
+  for (size_t i = 0; i < out.size(); ++i) mse += meanSquaredErrorSrgb(out[i], ref[i], masks.empty() ? PixelMask{} : masks[i]);
+  return psnrFromMse(mse / out.size());
+}
+
+// Pixels within one pixel of a silhouette at t0: where the primary object id differs in the 3x3 neighbourhood.
+std::vector<PixelMask> silhouetteBands(const std::string& gbuffer) {
+  std::vector<PixelMask> masks;
+  for (int f = kFirstEvaluated; f < kFirstEvaluated + kEvaluatedFrames; ++f) {
+    GBufferFrame g = readGBufferFrame(frameFilePath(gbuffer, f));
+    PixelMask m{g.width, g.height, std::vector<unsigned char>(g.pixelCount(), 0)};
+    for (int y = 1; y + 1 < g.height; ++y)
+      for (int x = 1; x + 1 < g.width; ++x) {
+        uint32_t id = g.nodes[0].objectId[y * g.width + x];
+        for (int d = 0; d < 9; ++d)
+          if (g.nodes[0].objectId[(y + d / 3 - 1) * g.width + x + d % 3 - 1] != id) m.selected[y * g.width + x] = 1;
+      }
+    masks.push_back(m);
+  }
+  return masks;
+}
+
+}  // namespace
+
+class FilterQuality : public ::testing::Test {
+ protected:
+  static std::vector<Image> reference(const std::string& scene) { return readFrames(rendered(scene, "ss-1024")); }
+  static double supersampled(const std::string& scene, int spp) {
+    return meanPsnr(readFrames(rendered(scene, fmt::format("ss-{}", spp))), reference(scene));
+  }
+};
+
+TEST_F(FilterQuality, CheckerWindowSixteenReachesEightSppSupersampling) {
+  std::string gbuffer = rendered("checker", "gbuffer-halton");
+  auto ref = reference("checker");
+  double t16 = meanPsnr(filtered(gbuffer, 16), ref);
+  double ss8 = supersampled("checker", 8);
+  double one = meanPsnr(oneSample(gbuffer), ref);
+  RecordProperty("psnr_T16", fmt::format("{:.2f}", t16));
+  EXPECT_GT(t16, one + 3.0) << "filtering must clearly beat 1 spp";
+  EXPECT_GE(t16, ss8 - 0.5) << "T=16 " << t16 << " dB vs 8 spp " << ss8 << " dB";
+}
+
+TEST_F(FilterQuality, CheckerLargerWindowIsBetter) {
+  std::string gbuffer = rendered("checker", "gbuffer-halton");
+  auto ref = reference("checker");
+  double t4 = meanPsnr(filtered(gbuffer, 4), ref);
+  double t16 = meanPsnr(filtered(gbuffer, 16), ref);
+  double t32 = meanPsnr(filtered(gbuffer, 32), ref);
+  EXPECT_GT(t16, t4 + 1.0);
+  EXPECT_GE(t32, t16 - 0.1) << "T=32 " << t32 << " vs T=16 " << t16;
+}
+
+TEST_F(FilterQuality, MovingEdgesAreNoWorseThanFourSppSupersampling) {
+  std::string gbuffer = rendered("checker", "gbuffer-halton");
+  auto ref = reference("checker");
+  auto bands = silhouetteBands(gbuffer);
+  double filteredBand = meanPsnr(filtered(gbuffer, 16), ref, bands);
+  double ss4Band = meanPsnr(readFrames(rendered("checker", "ss-4")), ref, bands);
+  EXPECT_GE(filteredBand, ss4Band - 0.5) << "edge band: filter " << filteredBand << " dB, 4 spp " << ss4Band << " dB";
+}
+
+TEST_F(FilterQuality, SteadySceneNeedsJitter) {
+  auto ref = reference("steady");
+  std::string regular = rendered("steady", "gbuffer-none");
+  std::string jittered = rendered("steady", "gbuffer-halton");
+  double regularGain = meanPsnr(filtered(regular, 16), ref) - meanPsnr(oneSample(regular), ref);
+  double jitterGain = meanPsnr(filtered(jittered, 16), ref) - meanPsnr(oneSample(jittered), ref);
+  // Section 3.1: with a static camera and regular sampling every frame samples the same
+  // points, so the filter cannot gain; jitter turns it into spatial supersampling.
+  EXPECT_LT(std::abs(regularGain), 0.5) << "regular sampling gained " << regularGain << " dB";
+  EXPECT_GT(jitterGain, 3.0) << "jittered sampling gained only " << jitterGain << " dB";
+  EXPECT_GE(meanPsnr(filtered(jittered, 16), ref), supersampled("steady", 8) - 0.5);
+}
