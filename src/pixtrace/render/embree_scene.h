@@ -1,0 +1,70 @@
+// Ray queries against a Scene at one instant, on Embree 3. One bottom-level BVH per mesh
+// (built once and shared by every object that instances it), one per deforming object
+// (refitted every frame from Scene::objectPositions), and a top-level scene of instances
+// whose transforms are the objects' X(t). The renderer and the filter (exact shadow rays at
+// t0) both use it.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include "pixtrace/gbuffer/gbuffer.h"
+#include "pixtrace/scene/scene.h"
+
+namespace pixtrace {
+
+/// The closest hit of a ray: which face of which object, where on it, and how far.
+struct RayHit {
+  uint32_t object = kNone;  ///< Scene object index, kNone for a miss.
+  uint32_t face = 0;        ///< Triangle index in the object's mesh.
+  float u = 0, v = 0;       ///< Barycentrics: p = (1-u-v) p0 + u p1 + v p2.
+  float t = std::numeric_limits<float>::infinity();  ///< Ray parameter of the hit (direction need not be unit).
+  Vec3 geometricNormal;     ///< World-space unit face normal, following the mesh winding.
+  bool hit() const { return object != kNone; }
+};
+
+/// An Embree device and scene kept in step with a Scene's animation.
+class RayScene {
+ public:
+  /// Builds the static bottom-level BVHs; `scene` must outlive this object.
+  explicit RayScene(const Scene& scene);
+  ~RayScene();
+  RayScene(const RayScene&) = delete;
+  RayScene& operator=(const RayScene&) = delete;
+
+  /// Moves every instance to `state` (and re-deforms deforming objects at state.time).
+  /// Call before queries; queries are thread safe between two calls.
+  void setFrame(const FrameState& state);
+
+  /// The closest hit along origin + t * direction for t in [tNear, tFar].
+  RayHit intersect(Vec3 origin, Vec3 direction, float tNear = 0,
+                   float tFar = std::numeric_limits<float>::infinity()) const;
+  /// True if anything blocks origin + t * direction for t in [tNear, tFar].
+  bool occluded(Vec3 origin, Vec3 direction, float tNear, float tFar) const;
+
+  /// The object-space vertex positions of object o at the current frame (deformed if deforming).
+  const std::vector<Vec3>& objectPositions(uint32_t o) const;
+  /// Object-to-world matrix of object o at the current frame.
+  const Mat4& objectToWorld(uint32_t o) const { return state_.objectToWorld[o]; }
+  /// The state set by the last setFrame().
+  const FrameState& state() const { return state_; }
+  /// The scene this was built for.
+  const Scene& scene() const { return scene_; }
+
+ private:
+  struct Impl;
+  const Scene& scene_;
+  FrameState state_;
+  std::vector<Mat4> normalMatrices_;  ///< (X(t)^-1)^T per object, for hit normals.
+  std::unique_ptr<Impl> impl_;
+};
+
+/// A small offset that moves a ray origin off the surface it starts on, scaled to the
+/// magnitude of the point so it stays above float rounding far from the origin.
+inline float rayEpsilon(Vec3 p) {
+  return 1e-4f * std::max(1.f, std::max(std::abs(p.x), std::max(std::abs(p.y), std::abs(p.z))));
+}
+
+}  // namespace pixtrace

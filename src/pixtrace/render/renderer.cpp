@@ -1,0 +1,310 @@
+#include "pixtrace/render/renderer.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "pixtrace/core/error.h"
+#include "pixtrace/core/random.h"
+#include "pixtrace/render/jitter.h"
+#include "pixtrace/render/shading.h"
+
+namespace pixtrace {
+
+namespace {
+
+constexpr int kTileSize = 16;
+/// Children whose weight in the pixel falls below this are not traced (they cannot show).
+constexpr float kMinWeight = 1e-4f;
+
+/// One node of a pixel's ray tree while it is being traced.
+struct TreeNode {
+  bool reached = false;
+  Vec3 local;  ///< Local radiance (background for a miss).
+  float alpha = 0;
+  float z = kMissDepth;
+  uint32_t object = kNone, face = 0;
+  float u = 0, v = 0;
+  Vec3 objectPoint;
+  uint32_t shadowBits = 0;
+  NodeKind kind = NodeKind::Primary;
+  uint32_t parent = kNone;
+  float weight = 0;
+  uint32_t matrixId = kNone;
+};
+
+/// A ray about to be traced into slot `slot` of the tree.
+struct PendingRay {
+  uint32_t slot;
+  Vec3 origin, direction;
+  Vec3 parentPoint;  ///< Where the ray leaves from (the eye for the primary ray), for z and shading.
+  NodeKind kind;
+  float weight;
+  int depth;         ///< 1 for the primary ray.
+  uint32_t matrixId;
+};
+
+/// Traces the Whitted ray tree of one camera sample at the RayScene's current frame.
+class TreeTracer {
+ public:
+  TreeTracer(const Scene& scene, const RayScene& rays, const std::vector<uint32_t>& mirrorMatrixOfObject)
+      : scene_(scene), rays_(rays), state_(rays.state()), mirrorMatrixOf_(mirrorMatrixOfObject) {}
+
+  /// Fills `nodes` (one per slot) for the sample at raster position `raster`; returns the pixel colour.
+  Vec3 traceSample(Vec2 raster, std::vector<TreeNode>& nodes, uint64_t& rayCount) const {
+    for (TreeNode& n : nodes) n.reached = false;
+    const CameraState& cam = state_.camera;
+    trace({0, cam.eye, cam.rayDirection(raster), cam.eye, NodeKind::Primary, 1.f, 1, kNone}, nodes, rayCount);
+    Vec3 color{0, 0, 0};
+    for (const TreeNode& n : nodes)
+      if (n.reached) color += n.local * n.weight;
+    return color;
+  }
+
+ private:
+  void trace(const PendingRay& ray, std::vector<TreeNode>& nodes, uint64_t& rayCount) const {
+    ++rayCount;
+    TreeNode& node = nodes[ray.slot];
+    node.reached = true;
+    node.kind = ray.kind;
+    node.parent = parentSlot(ray.slot);
+    node.weight = ray.weight;
+    node.matrixId = ray.matrixId;
+    RayHit hit = rays_.intersect(ray.origin, ray.direction);
+    if (!hit.hit()) {
+      node.local = scene_.background;
+      node.alpha = 0;
+      node.z = kMissDepth;
+      node.object = kNone;
+      node.shadowBits = 0;
+      return;
+    }
+    const Object& obj = scene_.objects[hit.object];
+    const Material& material = scene_.materials[obj.material];
+    const std::vector<Vec3>& positions = rays_.objectPositions(hit.object);
+    SurfacePoint sp = surfacePoint(scene_, hit.object, positions, rays_.objectToWorld(hit.object), hit.face, hit.u, hit.v);
+    const auto& tri = scene_.meshes[obj.mesh].triangles[hit.face];
+    node.objectPoint = positions[tri[0]] * (1 - hit.u - hit.v) + positions[tri[1]] * hit.u + positions[tri[2]] * hit.v;
+    node.object = hit.object;
+    node.face = hit.face;
+    node.u = hit.u;
+    node.v = hit.v;
+    node.alpha = 1;
+    node.z = ray.slot == 0 ? -state_.camera.worldToCamera.point(sp.position).z : length(sp.position - ray.parentPoint);
+    node.shadowBits = shadowBits(sp, rayCount);
+    node.local = shadeDirect(material, sp, ray.parentPoint, state_.lights, node.shadowBits);
+    if (ray.depth < scene_.maxDepth) spawnChildren(ray, sp, material, nodes, rayCount);
+  }
+
+  /// Bit i set when nothing blocks the segment from the point to light i.
+  uint32_t shadowBits(const SurfacePoint& sp, uint64_t& rayCount) const {
+    uint32_t bits = 0;
+    float eps = rayEpsilon(sp.position);
+    for (size_t i = 0; i < state_.lights.size(); ++i) {
+      LightSample ls = sampleLight(state_.lights[i], sp.position);
+      // Leave the surface on the light's side so the ray does not hit its own face.
+      Vec3 n = dot(sp.geometricNormal, ls.toLight) >= 0 ? sp.geometricNormal : -sp.geometricNormal;
+      Vec3 origin = sp.position + n * eps;
+      float tFar = std::isinf(ls.distance) ? std::numeric_limits<float>::infinity() : ls.distance - 2 * eps;
+      ++rayCount;
+      if (!rays_.occluded(origin, ls.toLight, 0, tFar)) bits |= 1u << i;
+    }
+    return bits;
+  }
+
+  /// Mirror reflection and Snell refraction (total internal reflection goes to the reflection child).
+  void spawnChildren(const PendingRay& ray, const SurfacePoint& sp, const Material& material,
+                     std::vector<TreeNode>& nodes, uint64_t& rayCount) const {
+    Vec3 d = normalize(ray.direction);
+    bool entering = dot(d, sp.geometricNormal) < 0;
+    Vec3 ng = entering ? sp.geometricNormal : -sp.geometricNormal;  // faces the incoming ray
+    Vec3 n = dot(sp.normal, ng) >= 0 ? sp.normal : -sp.normal;
+    float eps = rayEpsilon(sp.position);
+    float reflectance = material.mirror;
+    if (material.transmission > 0) {
+      float eta = entering ? 1.f / material.ior : material.ior;
+      float cosIn = std::clamp(-dot(d, n), 0.f, 1.f);
+      float k = 1.f - eta * eta * (1.f - cosIn * cosIn);
+      if (k < 0) {
+        reflectance += material.transmission;  // total internal reflection
+      } else if (ray.weight * material.transmission >= kMinWeight) {
+        Vec3 refracted = normalize(d * eta + n * (eta * cosIn - std::sqrt(k)));
+        trace({refractionSlot(ray.slot), sp.position - ng * eps, refracted, sp.position, NodeKind::Refraction,
+               ray.weight * material.transmission, ray.depth + 1, kNone},
+              nodes, rayCount);
+      }
+    }
+    if (reflectance > 0 && ray.weight * reflectance >= kMinWeight) {
+      Vec3 reflected = reflect(d, n);
+      if (dot(reflected, ng) <= 0) reflected = reflect(d, ng);  // shading normal bent it below the surface
+      uint32_t matrixId = material.mirror > 0 ? mirrorMatrixOf_[sp.object] : kNone;
+      trace({reflectionSlot(ray.slot), sp.position + ng * eps, reflected, sp.position, NodeKind::Reflection,
+             ray.weight * reflectance, ray.depth + 1, matrixId},
+            nodes, rayCount);
+    }
+  }
+
+  const Scene& scene_;
+  const RayScene& rays_;
+  const FrameState& state_;
+  const std::vector<uint32_t>& mirrorMatrixOf_;
+};
+
+/// Runs perTile(x0, y0, x1, y1, rays) over 16x16 tiles in parallel; returns the rays counted.
+template <typename PerTile>
+uint64_t forEachTile(int width, int height, PerTile&& perTile) {
+  int tilesX = (width + kTileSize - 1) / kTileSize, tilesY = (height + kTileSize - 1) / kTileSize;
+  std::atomic<uint64_t> total{0};
+  tbb::parallel_for(tbb::blocked_range<int>(0, tilesX * tilesY), [&](const tbb::blocked_range<int>& range) {
+    uint64_t rays = 0;
+    for (int tile = range.begin(); tile != range.end(); ++tile) {
+      int x0 = (tile % tilesX) * kTileSize, y0 = (tile / tilesX) * kTileSize;
+      perTile(x0, y0, std::min(x0 + kTileSize, width), std::min(y0 + kTileSize, height), rays);
+    }
+    total += rays;
+  });
+  return total.load();
+}
+
+/// Stratified sample s of n in a pixel: sqrt(n) x sqrt(n) jittered strata when n is square.
+Vec2 referenceOffset(uint64_t seed, int frame, int px, int py, int s, int n) {
+  uint64_t h = hashCombine(seed, static_cast<uint64_t>(frame), static_cast<uint64_t>(px), static_cast<uint64_t>(py),
+                           static_cast<uint64_t>(s));
+  Vec2 r{toUnitFloat(h), toUnitFloat(mix64(h))};
+  int m = static_cast<int>(std::lround(std::sqrt(static_cast<double>(n))));
+  if (m * m != n) return r;
+  return {((s % m) + r.x) / m, ((s / m) + r.y) / m};
+}
+
+class Stopwatch {
+ public:
+  double seconds() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
+
+ private:
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+/// The plane of a mesh if every face lies in it.
+Renderer::Plane planeOf(const Mesh& mesh) {
+  Renderer::Plane plane;
+  if (mesh.triangles.empty()) return plane;
+  Vec3 sum{0, 0, 0};
+  for (const auto& t : mesh.triangles)
+    sum += cross(mesh.positions[t[1]] - mesh.positions[t[0]], mesh.positions[t[2]] - mesh.positions[t[0]]);
+  if (!(length(sum) > 0)) return plane;
+  Vec3 n = normalize(sum);
+  float d = dot(n, mesh.positions[mesh.triangles[0][0]]);
+  auto [lo, hi] = std::pair{mesh.positions.front(), mesh.positions.front()};
+  for (const Vec3& p : mesh.positions) {
+    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+  }
+  float tolerance = 1e-5f * std::max(1e-6f, length(hi - lo));
+  for (const auto& t : mesh.triangles)
+    for (uint32_t i : t)
+      if (std::abs(dot(n, mesh.positions[i]) - d) > tolerance) return plane;
+  plane.planar = true;
+  plane.normal = n;
+  plane.offset = d;
+  return plane;
+}
+
+}  // namespace
+
+Mat4 worldMirrorMatrix(const Renderer::Plane& meshPlane, const Mat4& objectToWorld) {
+  Vec3 n = objectToWorld.normal(meshPlane.normal);
+  Vec3 pointOnPlane = objectToWorld.point(meshPlane.normal * meshPlane.offset);
+  return mirrorMatrix(n, dot(n, pointOnPlane));
+}
+
+Renderer::Renderer(const Scene& scene) : scene_(scene), rays_(scene) {
+  if (scene.maxDepth < 1 || scene.maxDepth > 8) throw Error("scene '" + scene.name + "': maxDepth must be in [1, 8]");
+  for (const Mesh& m : scene.meshes) meshPlanes_.push_back(planeOf(m));
+}
+
+FrameState Renderer::frameState(int frame, int width, int height) const {
+  if (width < 1 || height < 1) throw Error("image size must be positive, got " + std::to_string(width) + "x" + std::to_string(height));
+  return scene_.evaluate(scene_.frameTime(frame), width, height, frame);
+}
+
+void Renderer::setFrame(const FrameState& state) { rays_.setFrame(state); }
+
+GBufferFrame Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_t seed, RenderStats* stats) {
+  Stopwatch clock;
+  setFrame(state);
+  int width = state.camera.width, height = state.camera.height;
+  uint32_t slots = slotCount(scene_.maxDepth);
+  GBufferFrame frame;
+  frame.allocate(width, height, slots);
+  // One beam matrix per planar mirror object per frame, referenced by its reflection nodes.
+  std::vector<uint32_t> mirrorMatrixOf(scene_.objects.size(), kNone);
+  for (size_t o = 0; o < scene_.objects.size(); ++o) {
+    const Object& obj = scene_.objects[o];
+    const Plane& plane = meshPlanes_[obj.mesh];
+    if (scene_.materials[obj.material].mirror <= 0 || !plane.planar || obj.deformer.active()) continue;
+    mirrorMatrixOf[o] = static_cast<uint32_t>(frame.matrices.size());
+    frame.matrices.push_back({OpticalMatrix::Kind::Mirror, worldMirrorMatrix(plane, state.objectToWorld[o]),
+                              static_cast<uint32_t>(o)});
+  }
+  TreeTracer tracer(scene_, rays_, mirrorMatrixOf);
+  uint64_t rays = forEachTile(width, height, [&](int x0, int y0, int x1, int y1, uint64_t& tileRays) {
+    std::vector<TreeNode> nodes(slots);
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        size_t i = static_cast<size_t>(y) * width + x;
+        Vec2 offset = jitterOffset(jitter, seed, state.frame, x, y);
+        Vec3 color = tracer.traceSample({x + offset.x, y + offset.y}, nodes, tileRays);
+        frame.r[i] = color.x; frame.g[i] = color.y; frame.b[i] = color.z; frame.a[i] = 1;
+        frame.sampleX[i] = offset.x;
+        frame.sampleY[i] = offset.y;
+        for (uint32_t s = 0; s < slots; ++s) {
+          const TreeNode& n = nodes[s];
+          if (!n.reached) continue;
+          NodeLayer& L = frame.nodes[s];
+          L.r[i] = n.local.x; L.g[i] = n.local.y; L.b[i] = n.local.z; L.a[i] = n.alpha;
+          L.z[i] = n.z;
+          L.objectId[i] = n.object;
+          L.faceId[i] = n.face;
+          L.u[i] = n.u; L.v[i] = n.v;
+          L.px[i] = n.objectPoint.x; L.py[i] = n.objectPoint.y; L.pz[i] = n.objectPoint.z;
+          L.shadowBits[i] = n.shadowBits;
+          L.kind[i] = static_cast<uint32_t>(n.kind);
+          L.parent[i] = n.parent;
+          L.weight[i] = n.weight;
+          L.matrixId[i] = n.matrixId;
+        }
+      }
+  });
+  if (stats) *stats = {rays, clock.seconds()};
+  return frame;
+}
+
+Image Renderer::renderReference(const FrameState& state, int spp, uint64_t seed, RenderStats* stats) {
+  if (spp < 1) throw Error("--spp must be at least 1, got " + std::to_string(spp));
+  Stopwatch clock;
+  setFrame(state);
+  int width = state.camera.width, height = state.camera.height;
+  Image image(width, height);
+  std::vector<uint32_t> noMatrices(scene_.objects.size(), kNone);
+  TreeTracer tracer(scene_, rays_, noMatrices);
+  uint32_t slots = slotCount(scene_.maxDepth);
+  uint64_t rays = forEachTile(width, height, [&](int x0, int y0, int x1, int y1, uint64_t& tileRays) {
+    std::vector<TreeNode> nodes(slots);
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        Vec3 sum{0, 0, 0};
+        for (int s = 0; s < spp; ++s) {
+          Vec2 offset = referenceOffset(seed, state.frame, x, y, s, spp);
+          sum += tracer.traceSample({x + offset.x, y + offset.y}, nodes, tileRays);
+        }
+        image.set(x, y, sum / static_cast<float>(spp));
+      }
+  });
+  if (stats) *stats = {rays, clock.seconds()};
+  return image;
+}
+
+}  // namespace pixtrace

@@ -1,0 +1,63 @@
+// The Whitted ray tracer: 1-spp jittered G-buffer frames (the filter's input) and N-spp
+// stratified supersampled reference frames (the ground truth), from the same shading code.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "pixtrace/core/image.h"
+#include "pixtrace/gbuffer/gbuffer.h"
+#include "pixtrace/render/embree_scene.h"
+#include "pixtrace/scene/scene.h"
+
+namespace pixtrace {
+
+/// NodeLayer::z of a ray that hit nothing (FORMAT.md allows +inf in Z only).
+constexpr float kMissDepth = std::numeric_limits<float>::infinity();
+
+/// Work done by one render call.
+struct RenderStats {
+  uint64_t rays = 0;     ///< Every ray traced: primary, reflection, refraction and shadow rays.
+  double seconds = 0;    ///< Wall-clock time of the call.
+  double raysPerSecond() const { return seconds > 0 ? static_cast<double>(rays) / seconds : 0; }
+};
+
+/// Renders frames of one scene. Not thread safe itself; it parallelises internally over
+/// 16x16 tiles with TBB, and its output depends only on the seed, never on the thread count.
+class Renderer {
+ public:
+  /// Prepares the ray-tracing structures; `scene` must outlive the renderer.
+  explicit Renderer(const Scene& scene);
+
+  /// The exact animation state of frame f (t = f / fps) for a width x height image.
+  FrameState frameState(int frame, int width, int height) const;
+
+  /// One jittered sample per pixel with its full ray tree (layout of gbuffer.h).
+  GBufferFrame renderGBuffer(const FrameState& state, JitterMode jitter, uint64_t seed, RenderStats* stats = nullptr);
+
+  /// `spp` stratified samples per pixel, box-filtered over the pixel, exactly at state.time.
+  Image renderReference(const FrameState& state, int spp, uint64_t seed, RenderStats* stats = nullptr);
+
+  /// The ray-query structure, positioned at the state of the last render call.
+  const RayScene& rayScene() const { return rays_; }
+
+  /// Mesh-space plane (unit normal n, offset d with n.p = d) of each mesh if it is planar.
+  struct Plane {
+    bool planar = false;
+    Vec3 normal{0, 1, 0};
+    float offset = 0;
+  };
+
+ private:
+  void setFrame(const FrameState& state);
+
+  const Scene& scene_;
+  RayScene rays_;
+  std::vector<Plane> meshPlanes_;
+};
+
+/// The world-space beam matrix (Eq. 9) of planar object o at `state`, given its mesh plane.
+Mat4 worldMirrorMatrix(const Renderer::Plane& meshPlane, const Mat4& objectToWorld);
+
+}  // namespace pixtrace

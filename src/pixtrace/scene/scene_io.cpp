@@ -1,0 +1,565 @@
+// The JSON scene format of docs/SCENES.md: parsing with precise error locations, and serialising
+// every field of scene.h so that sceneFromJson(sceneToJson(s)) reproduces s.
+#include "pixtrace/scene/scene_io.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <initializer_list>
+
+#include "pixtrace/core/error.h"
+#include "pixtrace/core/files.h"
+#include "pixtrace/core/image.h"
+#include "pixtrace/scene/gltf_loader.h"
+#include "pixtrace/scene/meshgen.h"
+
+namespace pixtrace {
+
+using nlohmann::json;
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Reading. Every accessor takes the JSON path of the value ("objects[2].motion") so that an
+// error says exactly where the problem is: "<file>: objects[2].motion.keys[0].time: expected a number".
+
+class SceneReader {
+ public:
+  SceneReader(std::string source, std::string baseDir) : source_(std::move(source)), baseDir_(std::move(baseDir)) {}
+
+  [[noreturn]] void fail(const std::string& where, const std::string& what) const {
+    throw Error(source_, where.empty() ? what : where + ": " + what);
+  }
+
+  static std::string at(const std::string& where, const std::string& key) {
+    return where.empty() ? key : where + "." + key;
+  }
+  static std::string at(const std::string& where, size_t index) { return where + "[" + std::to_string(index) + "]"; }
+
+  void requireObject(const json& j, const std::string& where) const {
+    if (!j.is_object()) fail(where, "expected an object");
+  }
+  /// Rejects keys outside `allowed`, so that a misspelt key is an error rather than silently ignored.
+  void checkKeys(const json& j, const std::string& where, std::initializer_list<const char*> allowed) const {
+    requireObject(j, where);
+    for (auto it = j.begin(); it != j.end(); ++it)
+      if (std::none_of(allowed.begin(), allowed.end(), [&](const char* k) { return it.key() == k; }))
+        fail(at(where, it.key()), "unknown key");
+  }
+
+  float number(const json& j, const std::string& where) const {
+    if (!j.is_number()) fail(where, "expected a number");
+    double v = j.get<double>();
+    if (!std::isfinite(v)) fail(where, "expected a finite number");
+    return static_cast<float>(v);
+  }
+  int integer(const json& j, const std::string& where) const {
+    if (!j.is_number_integer()) fail(where, "expected an integer");
+    return j.get<int>();
+  }
+  std::string string(const json& j, const std::string& where) const {
+    if (!j.is_string()) fail(where, "expected a string");
+    return j.get<std::string>();
+  }
+  Vec3 vec3(const json& j, const std::string& where) const {
+    if (!j.is_array() || j.size() != 3) fail(where, "expected [x, y, z]");
+    return {number(j[0], at(where, 0)), number(j[1], at(where, 1)), number(j[2], at(where, 2))};
+  }
+  /// A scale is [x, y, z] or one number for a uniform scale.
+  Vec3 scale(const json& j, const std::string& where) const {
+    return j.is_number() ? Vec3(number(j, where)) : vec3(j, where);
+  }
+  Quat quat(const json& j, const std::string& where) const {
+    if (!j.is_array() || j.size() != 4) fail(where, "expected a quaternion [x, y, z, w]");
+    Quat q{number(j[0], at(where, 0)), number(j[1], at(where, 1)), number(j[2], at(where, 2)), number(j[3], at(where, 3))};
+    float n = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+    if (!(n > 0)) fail(where, "quaternion has zero length");
+    if (std::abs(n - 1.f) > 1e-6f) q = {q.x / n, q.y / n, q.z / n, q.w / n};
+    return q;
+  }
+  Quat axisAngle(const json& j, const std::string& where) const {
+    if (!j.is_array() || j.size() != 4) fail(where, "expected [axis x, axis y, axis z, degrees]");
+    Vec3 axis{number(j[0], at(where, 0)), number(j[1], at(where, 1)), number(j[2], at(where, 2))};
+    if (!(length(axis) > 0)) fail(where, "rotation axis has zero length");
+    return Quat::fromAxisAngle(axis, number(j[3], at(where, 3)) * kPi / 180.f);
+  }
+  std::vector<float> numbers(const json& j, const std::string& where, size_t multiple) const {
+    if (!j.is_array() || j.size() % multiple != 0)
+      fail(where, "expected a flat array whose length is a multiple of " + std::to_string(multiple));
+    std::vector<float> out(j.size());
+    for (size_t i = 0; i < j.size(); ++i) out[i] = number(j[i], at(where, i));
+    return out;
+  }
+
+  float numberOr(const json& parent, const char* key, const std::string& where, float fallback) const {
+    return parent.contains(key) ? number(parent[key], at(where, key)) : fallback;
+  }
+  int integerOr(const json& parent, const char* key, const std::string& where, int fallback) const {
+    return parent.contains(key) ? integer(parent[key], at(where, key)) : fallback;
+  }
+  Vec3 vec3Or(const json& parent, const char* key, const std::string& where, Vec3 fallback) const {
+    return parent.contains(key) ? vec3(parent[key], at(where, key)) : fallback;
+  }
+
+  /// A track is a constant value or a list of {"time": t, "value": v} keys in increasing time.
+  template <typename T, typename ReadValue>
+  Track<T> track(const json& j, const std::string& where, ReadValue readValue) const {
+    Track<T> tr;
+    bool keyed = j.is_array() && !j.empty() && j[0].is_object();
+    if (!keyed) {
+      tr.keys.push_back({0.f, readValue(j, where)});
+      return tr;
+    }
+    for (size_t i = 0; i < j.size(); ++i) {
+      std::string w = at(where, i);
+      checkKeys(j[i], w, {"time", "value"});
+      if (!j[i].contains("time") || !j[i].contains("value")) fail(w, "a key needs \"time\" and \"value\"");
+      float time = number(j[i]["time"], at(w, "time"));
+      if (!tr.keys.empty() && time < tr.keys.back().first) fail(at(w, "time"), "keys must be in increasing time");
+      tr.keys.push_back({time, readValue(j[i]["value"], at(w, "value"))});
+    }
+    return tr;
+  }
+  Track<Vec3> vec3Track(const json& j, const std::string& where) const {
+    return track<Vec3>(j, where, [this](const json& v, const std::string& w) { return vec3(v, w); });
+  }
+  Track<float> floatTrack(const json& j, const std::string& where) const {
+    return track<float>(j, where, [this](const json& v, const std::string& w) { return number(v, w); });
+  }
+
+  /// Resolves a file reference relative to the scene file's directory.
+  std::string resolve(const std::string& file) const {
+    std::filesystem::path p(file);
+    if (p.is_absolute() || baseDir_.empty()) return file;
+    return (std::filesystem::path(baseDir_) / p).lexically_normal().string();
+  }
+
+  /// An index into `names`, given as an integer or as one of the names.
+  uint32_t reference(const json& j, const std::string& where, const std::vector<std::string>& names,
+                     bool namesKnown, const char* what) const {
+    if (j.is_string()) {
+      if (!namesKnown) fail(where, std::string("a ") + what + " given by name needs the \"" + what + "es\" list");
+      auto it = std::find(names.begin(), names.end(), j.get<std::string>());
+      if (it == names.end()) fail(where, std::string("no ") + what + " named '" + j.get<std::string>() + "'");
+      return static_cast<uint32_t>(it - names.begin());
+    }
+    int index = integer(j, where);
+    if (index < 0 || (namesKnown && static_cast<size_t>(index) >= names.size()))
+      fail(where, std::string(what) + " index " + std::to_string(index) + " out of range (" +
+                      std::to_string(names.size()) + " defined)");
+    return static_cast<uint32_t>(index);
+  }
+
+  Mesh mesh(const json& j, const std::string& where) const;
+  Texture texture(const json& j, const std::string& where) const;
+  Material material(const json& j, const std::string& where) const;
+  RigidAnimation motion(const json& j, const std::string& where) const;
+  TransformKey transformKey(const json& j, const std::string& where) const;
+  Deformer deformer(const json& j, const std::string& where) const;
+  Camera camera(const json& j, const std::string& where) const;
+  Light light(const json& j, const std::string& where) const;
+
+ private:
+  std::string source_;
+  std::string baseDir_;
+};
+
+Mesh SceneReader::mesh(const json& j, const std::string& where) const {
+  checkKeys(j, where, {"name", "positions", "normals", "uvs", "triangles", "generator", "file", "size", "divisions",
+                       "uvScale", "halfExtents", "radius", "rings", "segments", "triangleCount", "height", "steps"});
+  Mesh m;
+  if (j.contains("generator")) {
+    std::string gen = string(j["generator"], at(where, "generator"));
+    auto num = [&](const char* key, float fallback) { return numberOr(j, key, where, fallback); };
+    auto whole = [&](const char* key, int fallback) { return integerOr(j, key, where, fallback); };
+    try {
+      if (gen == "plane") {
+        Vec3 size = j.contains("size") ? Vec3(0) : Vec3(1, 0, 1);
+        if (j.contains("size")) {
+          const json& s = j["size"];
+          if (!s.is_array() || s.size() != 2) fail(at(where, "size"), "expected [width, depth]");
+          size = {number(s[0], at(where, "size[0]")), 0, number(s[1], at(where, "size[1]"))};
+        }
+        m = makePlane(size.x, size.z, whole("divisions", 1), num("uvScale", 1));
+      } else if (gen == "box") {
+        m = makeBox(vec3Or(j, "halfExtents", where, Vec3(0.5f)));
+      } else if (gen == "sphere") {
+        m = j.contains("triangleCount") ? makeSphereWithTriangles(num("radius", 1), whole("triangleCount", 0))
+                                        : makeUvSphere(num("radius", 1), whole("rings", 16), whole("segments", 32));
+      } else if (gen == "cylinder" || gen == "tube") {
+        m = makeCylinder(num("radius", 0.5f), num("height", 1), whole("segments", 32), gen == "cylinder");
+      } else if (gen == "teapot") {
+        m = makeTeapot(whole("steps", 8));
+      } else if (gen == "bezier") {
+        if (!j.contains("file")) fail(where, "generator \"bezier\" needs \"file\"");
+        m = loadBezierPatches(resolve(string(j["file"], at(where, "file"))), whole("steps", 8));
+      } else {
+        fail(at(where, "generator"), "unknown generator '" + gen + "' (plane, box, sphere, cylinder, tube, teapot, bezier)");
+      }
+    } catch (const Error& e) {
+      if (std::string(e.what()).rfind(source_, 0) == 0) throw;
+      fail(where, e.what());
+    }
+  } else if (j.contains("file")) {
+    std::string file = resolve(string(j["file"], at(where, "file")));
+    if (std::filesystem::path(file).extension() != ".ply") fail(at(where, "file"), "only .ply mesh files are supported");
+    m = loadPly(file);
+  } else {
+    if (!j.contains("positions") || !j.contains("triangles"))
+      fail(where, "a mesh needs \"positions\" and \"triangles\", a \"generator\" or a \"file\"");
+    std::vector<float> p = numbers(j["positions"], at(where, "positions"), 3);
+    for (size_t i = 0; i < p.size(); i += 3) m.positions.push_back({p[i], p[i + 1], p[i + 2]});
+    if (j.contains("normals")) {
+      std::vector<float> n = numbers(j["normals"], at(where, "normals"), 3);
+      for (size_t i = 0; i < n.size(); i += 3) m.normals.push_back({n[i], n[i + 1], n[i + 2]});
+    }
+    if (j.contains("uvs")) {
+      std::vector<float> t = numbers(j["uvs"], at(where, "uvs"), 2);
+      for (size_t i = 0; i < t.size(); i += 2) m.uvs.push_back({t[i], t[i + 1]});
+    }
+    const json& tris = j["triangles"];
+    if (!tris.is_array() || tris.size() % 3 != 0)
+      fail(at(where, "triangles"), "expected a flat array of vertex indices, three per triangle");
+    for (size_t i = 0; i < tris.size(); i += 3) {
+      std::array<uint32_t, 3> t{};
+      for (int k = 0; k < 3; ++k) {
+        int index = integer(tris[i + k], at(at(where, "triangles"), i + k));
+        if (index < 0 || static_cast<size_t>(index) >= m.positions.size())
+          fail(at(at(where, "triangles"), i + k), "vertex index " + std::to_string(index) + " out of range");
+        t[k] = static_cast<uint32_t>(index);
+      }
+      m.triangles.push_back(t);
+    }
+  }
+  if (j.contains("name")) m.name = string(j["name"], at(where, "name"));
+  return m;
+}
+
+Texture SceneReader::texture(const json& j, const std::string& where) const {
+  Texture t;
+  if (j.is_array()) {  // shorthand: a constant colour
+    t.colorA = vec3(j, where);
+    return t;
+  }
+  checkKeys(j, where, {"kind", "colorA", "colorB", "frequency", "center", "image"});
+  std::string kind = j.contains("kind") ? string(j["kind"], at(where, "kind")) : "constant";
+  if (kind == "constant") t.kind = Texture::Kind::Constant;
+  else if (kind == "checker") t.kind = Texture::Kind::Checker;
+  else if (kind == "stripes") t.kind = Texture::Kind::Stripes;
+  else if (kind == "fresnel") t.kind = Texture::Kind::Fresnel;
+  else if (kind == "image") t.kind = Texture::Kind::Image;
+  else fail(at(where, "kind"), "unknown texture kind '" + kind + "' (constant, checker, stripes, fresnel, image)");
+  t.colorA = vec3Or(j, "colorA", where, t.colorA);
+  t.colorB = vec3Or(j, "colorB", where, t.colorB);
+  t.frequency = numberOr(j, "frequency", where, t.frequency);
+  t.center = numberOr(j, "center", where, t.center);
+  if (t.kind == Texture::Kind::Image) {
+    if (!j.contains("image")) fail(where, "an image texture needs \"image\"");
+    t.imagePath = resolve(string(j["image"], at(where, "image")));
+    Image img = readImage(t.imagePath);
+    auto rgb = std::make_shared<std::vector<float>>(img.pixelCount() * 3);
+    for (size_t i = 0; i < img.pixelCount(); ++i)
+      for (int c = 0; c < 3; ++c) (*rgb)[3 * i + c] = img.rgba[4 * i + c];
+    t.imageRgb = rgb;
+    t.imageWidth = img.width;
+    t.imageHeight = img.height;
+  }
+  return t;
+}
+
+Material SceneReader::material(const json& j, const std::string& where) const {
+  checkKeys(j, where, {"name", "diffuse", "specular", "shininess", "mirror", "transmission", "ior", "emission", "ambient"});
+  Material m;
+  if (j.contains("name")) m.name = string(j["name"], at(where, "name"));
+  if (j.contains("diffuse")) m.diffuse = texture(j["diffuse"], at(where, "diffuse"));
+  m.specular = vec3Or(j, "specular", where, m.specular);
+  m.shininess = numberOr(j, "shininess", where, m.shininess);
+  m.mirror = numberOr(j, "mirror", where, m.mirror);
+  m.transmission = numberOr(j, "transmission", where, m.transmission);
+  m.ior = numberOr(j, "ior", where, m.ior);
+  m.emission = vec3Or(j, "emission", where, m.emission);
+  m.ambient = numberOr(j, "ambient", where, m.ambient);
+  if (m.mirror < 0 || m.mirror > 1) fail(at(where, "mirror"), "must be in [0, 1]");
+  if (m.transmission < 0 || m.transmission > 1) fail(at(where, "transmission"), "must be in [0, 1]");
+  if (m.mirror + m.transmission > 1) fail(where, "mirror + transmission must not exceed 1");
+  if (!(m.ior > 0)) fail(at(where, "ior"), "must be positive");
+  return m;
+}
+
+TransformKey SceneReader::transformKey(const json& j, const std::string& where) const {
+  TransformKey k;
+  k.time = numberOr(j, "time", where, 0);
+  k.translation = vec3Or(j, "translation", where, k.translation);
+  if (j.contains("rotation") && j.contains("axisAngle")) fail(where, "give \"rotation\" or \"axisAngle\", not both");
+  if (j.contains("rotation")) k.rotation = quat(j["rotation"], at(where, "rotation"));
+  if (j.contains("axisAngle")) k.rotation = axisAngle(j["axisAngle"], at(where, "axisAngle"));
+  if (j.contains("scale")) k.scale = scale(j["scale"], at(where, "scale"));
+  return k;
+}
+
+RigidAnimation SceneReader::motion(const json& j, const std::string& where) const {
+  checkKeys(j, where, {"interpolation", "keys", "spinAxis", "spinRate"});
+  RigidAnimation a;
+  if (j.contains("interpolation")) {
+    std::string mode = string(j["interpolation"], at(where, "interpolation"));
+    if (mode == "linear") a.interpolation = RigidAnimation::Interpolation::Linear;
+    else if (mode == "step") a.interpolation = RigidAnimation::Interpolation::Step;
+    else fail(at(where, "interpolation"), "expected \"linear\" or \"step\"");
+  }
+  if (j.contains("keys")) {
+    const json& keys = j["keys"];
+    if (!keys.is_array()) fail(at(where, "keys"), "expected an array of keys");
+    for (size_t i = 0; i < keys.size(); ++i) {
+      std::string w = at(at(where, "keys"), i);
+      checkKeys(keys[i], w, {"time", "translation", "rotation", "axisAngle", "scale"});
+      a.keys.push_back(transformKey(keys[i], w));
+      if (i > 0 && a.keys[i].time < a.keys[i - 1].time) fail(at(w, "time"), "keys must be in increasing time");
+    }
+  }
+  a.spinAxis = vec3Or(j, "spinAxis", where, a.spinAxis);
+  a.spinRate = numberOr(j, "spinRate", where, a.spinRate);
+  if (a.spinRate != 0 && !(length(a.spinAxis) > 0)) fail(at(where, "spinAxis"), "has zero length");
+  return a;
+}
+
+Deformer SceneReader::deformer(const json& j, const std::string& where) const {
+  checkKeys(j, where, {"kind", "axis", "waveDirection", "amplitude", "wavelength", "speed"});
+  Deformer d;
+  std::string kind = j.contains("kind") ? string(j["kind"], at(where, "kind")) : "wave";
+  if (kind == "none") d.kind = Deformer::Kind::None;
+  else if (kind == "wave") d.kind = Deformer::Kind::Wave;
+  else fail(at(where, "kind"), "expected \"none\" or \"wave\"");
+  d.axis = vec3Or(j, "axis", where, d.axis);
+  d.waveDirection = vec3Or(j, "waveDirection", where, d.waveDirection);
+  d.amplitude = numberOr(j, "amplitude", where, d.amplitude);
+  d.wavelength = numberOr(j, "wavelength", where, d.wavelength);
+  d.speed = numberOr(j, "speed", where, d.speed);
+  if (!(d.wavelength > 0)) fail(at(where, "wavelength"), "must be positive");
+  return d;
+}
+
+Camera SceneReader::camera(const json& j, const std::string& where) const {
+  checkKeys(j, where, {"eye", "target", "fovY", "up"});
+  Camera c;
+  if (j.contains("eye")) c.eye = vec3Track(j["eye"], at(where, "eye"));
+  if (j.contains("target")) c.target = vec3Track(j["target"], at(where, "target"));
+  if (j.contains("fovY")) c.fovYDegrees = floatTrack(j["fovY"], at(where, "fovY"));
+  c.up = vec3Or(j, "up", where, c.up);
+  for (const auto& [t, fov] : c.fovYDegrees.keys)
+    if (!(fov > 0 && fov < 180)) fail(at(where, "fovY"), "field of view must be in (0, 180) degrees");
+  if (!(length(c.up) > 0)) fail(at(where, "up"), "has zero length");
+  return c;
+}
+
+Light SceneReader::light(const json& j, const std::string& where) const {
+  checkKeys(j, where, {"name", "kind", "position", "direction", "intensity", "color", "spotInner", "spotOuter"});
+  Light l;
+  if (j.contains("name")) l.name = string(j["name"], at(where, "name"));
+  std::string kind = j.contains("kind") ? string(j["kind"], at(where, "kind")) : "point";
+  if (kind == "point") l.kind = Light::Kind::Point;
+  else if (kind == "spot") l.kind = Light::Kind::Spot;
+  else if (kind == "directional") l.kind = Light::Kind::Directional;
+  else fail(at(where, "kind"), "expected \"point\", \"spot\" or \"directional\"");
+  if (j.contains("position")) l.position = vec3Track(j["position"], at(where, "position"));
+  if (j.contains("direction")) l.direction = vec3Track(j["direction"], at(where, "direction"));
+  if (j.contains("intensity")) l.intensity = floatTrack(j["intensity"], at(where, "intensity"));
+  l.color = vec3Or(j, "color", where, l.color);
+  l.spotInnerDegrees = numberOr(j, "spotInner", where, l.spotInnerDegrees);
+  l.spotOuterDegrees = numberOr(j, "spotOuter", where, l.spotOuterDegrees);
+  if (l.spotInnerDegrees > l.spotOuterDegrees) fail(at(where, "spotInner"), "must not exceed spotOuter");
+  return l;
+}
+
+std::vector<std::string> namesOf(const std::vector<Mesh>& v) {
+  std::vector<std::string> n;
+  for (const auto& x : v) n.push_back(x.name);
+  return n;
+}
+std::vector<std::string> namesOf(const std::vector<Material>& v) {
+  std::vector<std::string> n;
+  for (const auto& x : v) n.push_back(x.name);
+  return n;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writing.
+
+json toJson(Vec3 v) { return json::array({v.x, v.y, v.z}); }
+json toJson(Quat q) { return json::array({q.x, q.y, q.z, q.w}); }
+json toJson(float f) { return f; }
+
+template <typename T>
+json trackToJson(const Track<T>& track) {
+  json keys = json::array();
+  for (const auto& [time, value] : track.keys) keys.push_back({{"time", time}, {"value", toJson(value)}});
+  return keys;
+}
+
+json textureToJson(const Texture& t) {
+  static const char* kinds[] = {"constant", "checker", "stripes", "fresnel", "image"};
+  json j{{"kind", kinds[static_cast<int>(t.kind)]}, {"colorA", toJson(t.colorA)}, {"colorB", toJson(t.colorB)},
+         {"frequency", t.frequency}, {"center", t.center}};
+  if (t.kind == Texture::Kind::Image) j["image"] = t.imagePath;
+  return j;
+}
+
+json meshToJson(const Mesh& m) {
+  json positions = json::array(), normals = json::array(), uvs = json::array(), triangles = json::array();
+  for (const Vec3& p : m.positions) positions.insert(positions.end(), {p.x, p.y, p.z});
+  for (const Vec3& n : m.normals) normals.insert(normals.end(), {n.x, n.y, n.z});
+  for (const Vec2& t : m.uvs) uvs.insert(uvs.end(), {t.x, t.y});
+  for (const auto& t : m.triangles) triangles.insert(triangles.end(), {t[0], t[1], t[2]});
+  json j{{"name", m.name}, {"positions", positions}, {"triangles", triangles}};
+  if (!m.normals.empty()) j["normals"] = normals;
+  if (!m.uvs.empty()) j["uvs"] = uvs;
+  return j;
+}
+
+json objectToJson(const Object& o) {
+  json keys = json::array();
+  for (const TransformKey& k : o.motion.keys)
+    keys.push_back({{"time", k.time}, {"translation", toJson(k.translation)}, {"rotation", toJson(k.rotation)},
+                    {"scale", toJson(k.scale)}});
+  json motion{{"interpolation", o.motion.interpolation == RigidAnimation::Interpolation::Step ? "step" : "linear"},
+              {"keys", keys}, {"spinAxis", toJson(o.motion.spinAxis)}, {"spinRate", o.motion.spinRate}};
+  const Deformer& d = o.deformer;
+  json deformer{{"kind", d.kind == Deformer::Kind::Wave ? "wave" : "none"}, {"axis", toJson(d.axis)},
+                {"waveDirection", toJson(d.waveDirection)}, {"amplitude", d.amplitude},
+                {"wavelength", d.wavelength}, {"speed", d.speed}};
+  return {{"name", o.name}, {"mesh", o.mesh}, {"material", o.material}, {"motion", motion}, {"deformer", deformer}};
+}
+
+json lightToJson(const Light& l) {
+  static const char* kinds[] = {"point", "spot", "directional"};
+  json j{{"name", l.name}, {"kind", kinds[static_cast<int>(l.kind)]}, {"color", toJson(l.color)},
+         {"spotInner", l.spotInnerDegrees}, {"spotOuter", l.spotOuterDegrees}};
+  if (!l.position.keys.empty()) j["position"] = trackToJson(l.position);
+  if (!l.direction.keys.empty()) j["direction"] = trackToJson(l.direction);
+  if (!l.intensity.keys.empty()) j["intensity"] = trackToJson(l.intensity);
+  return j;
+}
+
+bool hasExtension(const std::string& path, std::initializer_list<const char*> extensions) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return std::any_of(extensions.begin(), extensions.end(), [&](const char* e) { return ext == e; });
+}
+
+/// Re-labels scene-level validation errors with the file they came from.
+void validateFrom(const Scene& scene, const std::string& source) {
+  try {
+    scene.validate();
+  } catch (const Error& e) {
+    throw Error(source, e.what());
+  }
+}
+
+}  // namespace
+
+Scene sceneFromJson(const json& j, const std::string& baseDir, const std::string& source) {
+  SceneReader r(source, baseDir);
+  r.checkKeys(j, "", {"name", "fps", "frameCount", "width", "height", "background", "maxDepth", "meshes", "materials",
+                      "objects", "camera", "lights"});
+  Scene s;
+  if (j.contains("name")) s.name = r.string(j["name"], "name");
+  s.fps = r.numberOr(j, "fps", "", s.fps);
+  s.frameCount = r.integerOr(j, "frameCount", "", s.frameCount);
+  s.defaultWidth = r.integerOr(j, "width", "", s.defaultWidth);
+  s.defaultHeight = r.integerOr(j, "height", "", s.defaultHeight);
+  s.background = r.vec3Or(j, "background", "", s.background);
+  s.maxDepth = r.integerOr(j, "maxDepth", "", s.maxDepth);
+  if (!(s.fps > 0)) r.fail("fps", "must be positive");
+  if (s.frameCount < 1) r.fail("frameCount", "must be at least 1");
+  if (s.defaultWidth < 1 || s.defaultHeight < 1) r.fail("width", "image size must be positive");
+  if (s.maxDepth < 1 || s.maxDepth > 8) r.fail("maxDepth", "must be in [1, 8]");
+  auto list = [&](const char* key) -> const json& {
+    static const json empty = json::array();
+    if (!j.contains(key)) return empty;
+    if (!j[key].is_array()) r.fail(key, "expected an array");
+    return j[key];
+  };
+  bool meshesKnown = j.contains("meshes");
+  for (size_t i = 0; i < list("meshes").size(); ++i) s.meshes.push_back(r.mesh(j["meshes"][i], SceneReader::at("meshes", i)));
+  for (size_t i = 0; i < list("materials").size(); ++i)
+    s.materials.push_back(r.material(j["materials"][i], SceneReader::at("materials", i)));
+  if (s.materials.empty()) s.materials.push_back(Material{});
+  for (size_t i = 0; i < list("objects").size(); ++i) {
+    const json& oj = j["objects"][i];
+    std::string w = SceneReader::at("objects", i);
+    r.checkKeys(oj, w, {"name", "mesh", "material", "motion", "deformer", "translation", "rotation", "axisAngle", "scale"});
+    Object o;
+    if (oj.contains("name")) o.name = r.string(oj["name"], SceneReader::at(w, "name"));
+    if (!oj.contains("mesh")) r.fail(w, "an object needs \"mesh\"");
+    o.mesh = r.reference(oj["mesh"], SceneReader::at(w, "mesh"), namesOf(s.meshes), meshesKnown, "mesh");
+    if (oj.contains("material"))
+      o.material = r.reference(oj["material"], SceneReader::at(w, "material"), namesOf(s.materials), true, "material");
+    if (oj.contains("motion")) o.motion = r.motion(oj["motion"], SceneReader::at(w, "motion"));
+    bool placed = oj.contains("translation") || oj.contains("rotation") || oj.contains("axisAngle") || oj.contains("scale");
+    if (placed && !o.motion.keys.empty()) r.fail(w, "give a static placement or \"motion\" keys, not both");
+    if (placed) o.motion.keys.push_back(r.transformKey(oj, w));
+    if (oj.contains("deformer")) o.deformer = r.deformer(oj["deformer"], SceneReader::at(w, "deformer"));
+    s.objects.push_back(std::move(o));
+  }
+  if (j.contains("camera")) s.camera = r.camera(j["camera"], "camera");
+  for (size_t i = 0; i < list("lights").size(); ++i) s.lights.push_back(r.light(j["lights"][i], SceneReader::at("lights", i)));
+  if (meshesKnown) validateFrom(s, source);
+  return s;
+}
+
+json sceneToJson(const Scene& s, bool includeMeshData) {
+  json j{{"name", s.name}, {"fps", s.fps}, {"frameCount", s.frameCount}, {"width", s.defaultWidth},
+         {"height", s.defaultHeight}, {"background", toJson(s.background)}, {"maxDepth", s.maxDepth}};
+  if (includeMeshData) {
+    json meshes = json::array();
+    for (const Mesh& m : s.meshes) meshes.push_back(meshToJson(m));
+    j["meshes"] = meshes;
+  }
+  json materials = json::array();
+  for (const Material& m : s.materials)
+    materials.push_back({{"name", m.name}, {"diffuse", textureToJson(m.diffuse)}, {"specular", toJson(m.specular)},
+                         {"shininess", m.shininess}, {"mirror", m.mirror}, {"transmission", m.transmission},
+                         {"ior", m.ior}, {"emission", toJson(m.emission)}, {"ambient", m.ambient}});
+  j["materials"] = materials;
+  json objects = json::array();
+  for (const Object& o : s.objects) objects.push_back(objectToJson(o));
+  j["objects"] = objects;
+  json camera{{"up", toJson(s.camera.up)}};
+  if (!s.camera.eye.keys.empty()) camera["eye"] = trackToJson(s.camera.eye);
+  if (!s.camera.target.keys.empty()) camera["target"] = trackToJson(s.camera.target);
+  if (!s.camera.fovYDegrees.keys.empty()) camera["fovY"] = trackToJson(s.camera.fovYDegrees);
+  j["camera"] = camera;
+  json lights = json::array();
+  for (const Light& l : s.lights) lights.push_back(lightToJson(l));
+  j["lights"] = lights;
+  return j;
+}
+
+Scene loadScene(const std::string& nameOrPath) {
+  namespace fs = std::filesystem;
+  bool looksLikeFile = hasExtension(nameOrPath, {".json", ".gltf", ".glb"}) ||
+                       nameOrPath.find('/') != std::string::npos || fs::is_regular_file(nameOrPath);
+  if (!looksLikeFile) return builtinScene(nameOrPath);
+  if (!fs::exists(nameOrPath)) throw Error(nameOrPath, "scene file not found");
+  if (hasExtension(nameOrPath, {".gltf", ".glb"})) {
+    Scene s = loadGltfScene(nameOrPath);
+    validateFrom(s, nameOrPath);
+    return s;
+  }
+  if (!hasExtension(nameOrPath, {".json"}))
+    throw Error(nameOrPath, "unknown scene file type (expected .json, .gltf or .glb)");
+  std::string text = readTextFile(nameOrPath);
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    // e.what() is "[json.exception.parse_error.101] parse error at line L, column C: ..."; keep the readable part.
+    std::string what = e.what();
+    size_t bracket = what.find("] ");
+    throw Error(nameOrPath, "invalid JSON: " + (bracket == std::string::npos ? what : what.substr(bracket + 2)));
+  }
+  Scene s = sceneFromJson(j, fs::path(nameOrPath).parent_path().string(), nameOrPath);
+  if (s.name.empty()) s.name = fs::path(nameOrPath).stem().string();
+  return s;
+}
+
+}  // namespace pixtrace
