@@ -279,7 +279,7 @@ void requireSameSize(const Image& image, const std::string& path, int width, int
 
 PixelMask checkedMask(const CompareOptions& options, int width, int height) {
   if (!options.mask) return {};
-  requireSameSize(*options.mask, options.maskName, width, height, "the frames are");
+  requireSameSize(*options.mask, options.maskName, width, height, "each frame");
   PixelMask mask = maskFromImage(*options.mask);
   if (mask.countSelected(mask.selected.size()) == 0)
     throw Error(options.maskName, "mask selects no pixel (pixels with red >= 0.5 are counted)");
