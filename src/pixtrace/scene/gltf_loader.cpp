@@ -55,7 +55,12 @@ class GltfImporter {
   std::string path_;
   const tinygltf::Model& model_;
   std::vector<int> parent_;
-  const tinygltf::Animation* animation_ = nullptr;
+  /// Every TRS channel of every animation, with its sampler.
+  struct Channel {
+    const tinygltf::AnimationChannel* channel;
+    const tinygltf::AnimationSampler* sampler;
+  };
+  std::vector<Channel> channels_;
 };
 
 size_t componentSize(int componentType) {
@@ -241,14 +246,11 @@ Mat4 GltfImporter::localMatrix(int nodeIndex, float t) const {
   if (node.rotation.size() == 4)
     rotation = {static_cast<float>(node.rotation[0]), static_cast<float>(node.rotation[1]),
                 static_cast<float>(node.rotation[2]), static_cast<float>(node.rotation[3])};
-  if (animation_) {
-    for (const tinygltf::AnimationChannel& ch : animation_->channels) {
-      if (ch.target_node != nodeIndex || ch.target_path == "weights") continue;
-      const tinygltf::AnimationSampler& sampler = animation_->samplers.at(ch.sampler);
-      int components = ch.target_path == "rotation" ? 4 : 3;
-      applyChannel(readFloats(sampler.input, 1), readFloats(sampler.output, components), components,
-                   sampler.interpolation, ch.target_path, t, translation, rotation, scale);
-    }
+  for (const Channel& c : channels_) {
+    if (c.channel->target_node != nodeIndex) continue;
+    int components = c.channel->target_path == "rotation" ? 4 : 3;
+    applyChannel(readFloats(c.sampler->input, 1), readFloats(c.sampler->output, components), components,
+                 c.sampler->interpolation, c.channel->target_path, t, translation, rotation, scale);
   }
   return Mat4::trs(translation, rotation, scale);
 }
@@ -261,19 +263,16 @@ Mat4 GltfImporter::worldMatrix(int node, float t) const {
 
 std::vector<float> GltfImporter::keyTimes(int node) const {
   std::set<float> times;
-  if (animation_) {
-    std::set<int> chain;
-    for (int n = node; n >= 0; n = parent_[n]) chain.insert(n);
-    for (const tinygltf::AnimationChannel& ch : animation_->channels) {
-      if (!chain.count(ch.target_node) || ch.target_path == "weights") continue;
-      const tinygltf::AnimationSampler& sampler = animation_->samplers.at(ch.sampler);
-      std::vector<float> input = readFloats(sampler.input, 1);
-      for (size_t k = 0; k < input.size(); ++k) {
-        times.insert(input[k]);
-        // A key just before each step keeps a STEP channel constant until the step.
-        if (sampler.interpolation == "STEP" && k + 1 < input.size())
-          times.insert(std::max(input[k], input[k + 1] - 1e-4f * std::max(1.f, input[k + 1] - input[k])));
-      }
+  std::set<int> chain;
+  for (int n = node; n >= 0; n = parent_[n]) chain.insert(n);
+  for (const Channel& c : channels_) {
+    if (!chain.count(c.channel->target_node)) continue;
+    std::vector<float> input = readFloats(c.sampler->input, 1);
+    for (size_t k = 0; k < input.size(); ++k) {
+      times.insert(input[k]);
+      // A key just before each step keeps a STEP channel constant until the step.
+      if (c.sampler->interpolation == "STEP" && k + 1 < input.size())
+        times.insert(std::max(input[k], input[k + 1] - 1e-4f * std::max(1.f, input[k + 1] - input[k])));
     }
   }
   if (times.empty()) times.insert(0.f);
@@ -387,7 +386,15 @@ Scene GltfImporter::import() {
       if (c < 0 || c >= static_cast<int>(model_.nodes.size())) fail("node " + std::to_string(n) + " has a missing child");
       parent_[c] = static_cast<int>(n);
     }
-  if (!model_.animations.empty()) animation_ = &model_.animations[0];
+  for (const tinygltf::Animation& a : model_.animations)
+    for (const tinygltf::AnimationChannel& ch : a.channels) {
+      if (ch.target_path == "weights") continue;  // morph weights: not supported, rest pose
+      if (ch.sampler < 0 || ch.sampler >= static_cast<int>(a.samplers.size()))
+        fail("animation '" + a.name + "' has a channel with a missing sampler");
+      if (ch.target_node < 0 || ch.target_node >= static_cast<int>(model_.nodes.size()))
+        fail("animation '" + a.name + "' targets a missing node");
+      channels_.push_back({&ch, &a.samplers[ch.sampler]});
+    }
   for (const tinygltf::Material& m : model_.materials) scene.materials.push_back(convertMaterial(m));
   uint32_t defaultMaterial = static_cast<uint32_t>(scene.materials.size());
   scene.materials.push_back(Material{});
