@@ -15,6 +15,7 @@
 #include "pixtrace/core/error.h"
 #include "pixtrace/core/files.h"
 #include "pixtrace/core/progress.h"
+#include "pixtrace/eval/experiments.h"
 #include "pixtrace/eval/flicker_stimulus.h"
 #include "pixtrace/eval/metrics.h"
 #include "pixtrace/eval/taa.h"
@@ -204,11 +205,11 @@ GBufferFrame readCheckedFrame(const std::string& dir, int frame, const Manifest&
   return g;
 }
 
-void writeFrame(const std::string& out, int frame, const Image& image, const TaaArgs& args) {
+// Writes frame_NNNNNN.exr (linear, with `attributes`) and .png (sRGB) into out, each atomically.
+void writeFrame(const std::string& out, int frame, const Image& image,
+                const std::vector<std::pair<std::string, std::string>>& attributes) {
   std::string stem = (fs::path(out) / fmt::format("frame_{:06d}", frame)).string();
-  writeExr(stem + ".exr", image,
-           {{"pixtrace:method", "taa"}, {"pixtrace:taa", fmt::format("alpha={} clamp={} history={}", args.alpha,
-                                                                       args.clamp, args.historyFilter)}});
+  writeExr(stem + ".exr", image, attributes);
   writePng(stem + ".png", image);
 }
 
@@ -230,7 +231,9 @@ void runTaa(const TaaArgs& args) {
   for (int f : frames) {
     GBufferFrame g = readCheckedFrame(args.dir, f, manifest);
     Image image = taa.process(g, manifest.states[manifest.indexOf(f)]);
-    writeFrame(args.out, f, image, args);
+    writeFrame(args.out, f, image,
+               {{"pixtrace:method", "taa"},
+                {"pixtrace:taa", fmt::format("alpha={} clamp={} history={}", args.alpha, args.clamp, args.historyFilter)}});
     rejected += taa.lastStats().historyRejected;
     pixels += taa.lastStats().pixels;
     progress.update();
@@ -299,12 +302,87 @@ void registerFlickerStimulus(CLI::App& app) {
   cmd->callback([args] { runFlickerStimulus(*args); });
 }
 
+// ---------------------------------------------------------------------------------------------
+// xt and fresnel-truth (the Fresnel experiment of Section 4)
+
+struct XtArgs {
+  CommonOptions common;
+  std::string dir, out, frames;
+  int row = -1;  ///< -1 = the middle row.
+};
+
+void runXt(const XtArgs& args) {
+  ThreadScope threads(args.common);
+  FrameRange range{-1, -1};
+  if (!args.frames.empty()) range = parseFrameRange(args.frames, range);
+  std::vector<int> frames = listFrameNumbers(args.dir);
+  if (frames.empty()) throw Error(args.dir, "no frame_NNNNNN.exr or .png files");
+  int row = args.row >= 0 ? args.row : readImage(frameImagePath(args.dir, frames.front())).height / 2;
+  Image xt = xtSliceOfDirectory(args.dir, row, range.begin, range.end);
+  std::string ext = fs::path(args.out).extension().string();
+  if (ext == ".exr") writeExr(args.out, xt, {{"pixtrace:xt-row", std::to_string(row)}});
+  else if (ext == ".png") writePng(args.out, xt);
+  else throw Error(args.out, "x-t image must be a .png or .exr file");
+  std::printf("xt: row %d of %d frame(s) -> %s (%dx%d, time runs down)\n", row, xt.height, args.out.c_str(), xt.width,
+              xt.height);
+}
+
+void registerXt(CLI::App& app) {
+  auto args = std::make_shared<XtArgs>();
+  CLI::App* cmd = app.add_subcommand("xt", "Stack one row of every frame into an x-t image (time runs down)");
+  cmd->add_option("DIR", args->dir, "Directory of frame_NNNNNN.exr (or .png)")->required();
+  cmd->add_option("--row", args->row, "Image row to take (default: the middle row)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--frames", args->frames, "Frames A:B (half-open); default all");
+  cmd->add_option("--out", args->out, "Output .png or .exr file")->required();
+  addCommonOptions(cmd, args->common);
+  cmd->callback([args] { runXt(*args); });
+}
+
+struct FresnelTruthArgs {
+  CommonOptions common;
+  std::string dir, out, frames;
+  bool bandLimited = false;
+};
+
+void runFresnelTruth(const FresnelTruthArgs& args) {
+  ThreadScope threads(args.common);
+  Manifest manifest = readManifest(args.dir);
+  std::vector<int> frames = framesToProcess(manifest, args.frames, args.dir);
+  ensureDistinctDirectories(args.dir, args.out);
+  ensureWritableDirectory(args.out);
+  ProgressReporter progress(static_cast<long>(frames.size()), "fresnel-truth", args.common.quiet);
+  for (int f : frames) {
+    writeFrame(args.out, f, fresnelPlaneTruth(manifest.scene, manifest.states[manifest.indexOf(f)], args.bandLimited),
+               {{"pixtrace:method", args.bandLimited ? "fresnel-analytic-box-band-limited" : "fresnel-analytic-box"}});
+    progress.update();
+  }
+  progress.done();
+  std::printf("fresnel-truth: %zu frame(s) %dx%d of the exact box-filtered pattern -> %s\n", frames.size(),
+              manifest.width, manifest.height, args.out.c_str());
+}
+
+void registerFresnelTruth(CLI::App& app) {
+  auto args = std::make_shared<FresnelTruthArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "fresnel-truth", "Write the analytic pixel-box-filtered frames of a `fresnel` scene's G-buffer sequence");
+  cmd->add_option("DIR", args->dir, "G-buffer sequence of the fresnel scene (for its scene and frame states)")
+      ->required();
+  cmd->add_option("--out", args->out, "Output directory for frame_NNNNNN.exr/.png (never DIR)")->required();
+  cmd->add_option("--frames", args->frames, "Frames A:B (half-open); default all");
+  cmd->add_flag("--band-limited", args->bandLimited,
+                "Replace detail above the pixel Nyquist rate by its mean (no aliasing in the truth)");
+  addCommonOptions(cmd, args->common);
+  cmd->callback([args] { runFresnelTruth(*args); });
+}
+
 }  // namespace
 
 void registerEvalCommands(CLI::App& app) {
   registerEval(app);
   registerTaa(app);
   registerFlickerStimulus(app);
+  registerXt(app);
+  registerFresnelTruth(app);
 }
 
 }  // namespace pixtrace::cli
