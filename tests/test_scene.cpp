@@ -329,6 +329,19 @@ TEST(Gltf, CameraAndStepInterpolation) {
   EXPECT_EQ(a, b) << "STEP holds its value between keys";
 }
 
+TEST(Gltf, EmbeddedTextureSurvivesSerialisation) {
+  Scene s = loadScene(test::sharedData("gltf/BoxTextured/BoxTextured.glb"));
+  const Texture& tex = s.materials[s.objects[0].material].diffuse;
+  ASSERT_EQ(tex.kind, Texture::Kind::Image);
+  EXPECT_GT(tex.imageWidth, 0);
+  Scene back = sceneFromJson(sceneToJson(s, false), "/somewhere/else", "manifest.json");
+  const Texture& again = back.materials[s.objects[0].material].diffuse;
+  ASSERT_EQ(again.kind, Texture::Kind::Image);
+  EXPECT_EQ(*again.imageRgb, *tex.imageRgb);
+  Vec3 a = tex.evaluate({0.3f, 0.6f}), b = again.evaluate({0.3f, 0.6f});
+  EXPECT_EQ(a.x, b.x);
+}
+
 TEST(Gltf, CorruptFileNamesTheFile) {
   std::string dir = test::scratchDir("gltf");
   std::string path = dir + "/broken.glb";

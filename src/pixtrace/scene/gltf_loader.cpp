@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <functional>
@@ -123,13 +124,10 @@ std::vector<uint32_t> GltfImporter::readIndices(int accessorIndex) const {
   return out;
 }
 
-Texture GltfImporter::convertTexture(int textureIndex, Vec3 factor) const {
+/// An image texture from decoded glTF image data, with the base-colour factor folded into the texels.
+Texture imageTexture(const tinygltf::Image& img, Vec3 factor, const std::string& reference) {
   Texture t;
   t.colorA = factor;
-  if (textureIndex < 0 || textureIndex >= static_cast<int>(model_.textures.size())) return t;
-  int source = model_.textures[textureIndex].source;
-  if (source < 0 || source >= static_cast<int>(model_.images.size())) return t;
-  const tinygltf::Image& img = model_.images[source];
   if (img.image.empty() || img.width <= 0 || img.height <= 0 || img.bits != 8 || img.component < 3) return t;
   auto rgb = std::make_shared<std::vector<float>>(static_cast<size_t>(img.width) * img.height * 3);
   for (size_t i = 0; i < static_cast<size_t>(img.width) * img.height; ++i)
@@ -139,8 +137,19 @@ Texture GltfImporter::convertTexture(int textureIndex, Vec3 factor) const {
   t.imageRgb = rgb;
   t.imageWidth = img.width;
   t.imageHeight = img.height;
-  t.imagePath = path_ + "#image" + std::to_string(source);
+  t.imagePath = reference;
   return t;
+}
+
+Texture GltfImporter::convertTexture(int textureIndex, Vec3 factor) const {
+  Texture t;
+  t.colorA = factor;
+  if (textureIndex < 0 || textureIndex >= static_cast<int>(model_.textures.size())) return t;
+  int source = model_.textures[textureIndex].source;
+  if (source < 0 || source >= static_cast<int>(model_.images.size())) return t;
+  // "file.glb#image3" lets a serialised scene (the G-buffer manifest) find the texels again.
+  std::string reference = std::filesystem::absolute(path_).lexically_normal().string() + "#image" + std::to_string(source);
+  return imageTexture(model_.images[source], factor, reference);
 }
 
 Material GltfImporter::convertMaterial(const tinygltf::Material& m) const {
@@ -463,9 +472,8 @@ Scene GltfImporter::import() {
   return scene;
 }
 
-}  // namespace
-
-Scene loadGltfScene(const std::string& path) {
+/// Parses a .gltf/.glb file; throws Error naming it (tinygltf's message on one line).
+tinygltf::Model parseGltf(const std::string& path) {
   tinygltf::TinyGLTF loader;
   tinygltf::Model model;
   std::string err, warn;
@@ -478,7 +486,31 @@ Scene loadGltfScene(const std::string& path) {
     while (!what.empty() && what.back() == ' ') what.pop_back();
     throw Error(path, what);
   }
+  return model;
+}
+
+}  // namespace
+
+Scene loadGltfScene(const std::string& path) {
+  tinygltf::Model model = parseGltf(path);
   return GltfImporter(path, model).import();
+}
+
+bool isGltfImageReference(const std::string& reference) {
+  size_t hash = reference.rfind("#image");
+  if (hash == std::string::npos) return false;
+  std::string ext = std::filesystem::path(reference.substr(0, hash)).extension().string();
+  return ext == ".glb" || ext == ".gltf";
+}
+
+Texture loadGltfImage(const std::string& reference, Vec3 factor) {
+  size_t hash = reference.rfind("#image");
+  std::string path = reference.substr(0, hash);
+  int index = std::atoi(reference.c_str() + hash + 6);
+  tinygltf::Model model = parseGltf(path);
+  if (index < 0 || index >= static_cast<int>(model.images.size()))
+    throw Error(path, "has no image " + std::to_string(index) + " (referenced as " + reference + ")");
+  return imageTexture(model.images[index], factor, reference);
 }
 
 }  // namespace pixtrace

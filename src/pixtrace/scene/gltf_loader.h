@@ -11,4 +11,9 @@ namespace pixtrace {
 /// Loads a .gltf or .glb file as a Scene; throws Error naming the file on failure.
 Scene loadGltfScene(const std::string& path);
 
+/// True for an image reference of the form "file.glb#image3" (an image inside a glTF file).
+bool isGltfImageReference(const std::string& reference);
+/// Decodes such a reference into an image texture, texels multiplied by `factor`.
+Texture loadGltfImage(const std::string& reference, Vec3 factor);
+
 }  // namespace pixtrace

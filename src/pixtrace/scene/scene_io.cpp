@@ -127,11 +127,12 @@ class SceneReader {
     return track<float>(j, where, [this](const json& v, const std::string& w) { return number(v, w); });
   }
 
-  /// Resolves a file reference relative to the scene file's directory.
+  /// Resolves a file reference relative to the scene file's directory, as an absolute path so
+  /// that a serialised copy of the scene (the G-buffer manifest) still finds it.
   std::string resolve(const std::string& file) const {
     std::filesystem::path p(file);
-    if (p.is_absolute() || baseDir_.empty()) return file;
-    return (std::filesystem::path(baseDir_) / p).lexically_normal().string();
+    if (!p.is_absolute() && !baseDir_.empty()) p = std::filesystem::path(baseDir_) / p;
+    return std::filesystem::absolute(p).lexically_normal().string();
   }
 
   /// An index into `names`, given as an integer or as one of the names.
@@ -256,6 +257,7 @@ Texture SceneReader::texture(const json& j, const std::string& where) const {
   if (t.kind == Texture::Kind::Image) {
     if (!j.contains("image")) fail(where, "an image texture needs \"image\"");
     t.imagePath = resolve(string(j["image"], at(where, "image")));
+    if (isGltfImageReference(t.imagePath)) return loadGltfImage(t.imagePath, t.colorA);
     Image img = readImage(t.imagePath);
     auto rgb = std::make_shared<std::vector<float>>(img.pixelCount() * 3);
     for (size_t i = 0; i < img.pixelCount(); ++i)
