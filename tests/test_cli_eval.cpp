@@ -253,5 +253,35 @@ TEST(CliTaa, WritesEveryFrameAndNeverIntoTheInput) {
   expectError("taa " + shellQuoted(dir) + " --out " + shellQuoted(out) + " --frames 5:9", "out of range");
 }
 
+double overallPsnr(const std::string& out, const std::string& ref) {
+  std::string json = scratchDir("psnr-json") + "/result.json";
+  test::CliResult r = runCli("eval -q " + shellQuoted(out) + " " + shellQuoted(ref) + " --json " + shellQuoted(json));
+  EXPECT_EQ(r.exitCode, 0) << r.output;
+  return nlohmann::json::parse(readTextFile(json))["overall"]["psnr"].get<double>();
+}
+
+TEST(CliFresnel, AnalyticTruthIsWhatSupersamplingConvergesTo) {
+  // The exact box-filtered truth of the moving Fresnel pattern: 64-spp stratified supersampling
+  // (a box filter too) lands within its sampling noise of it (measured 31.9 dB here; 28 dB
+  // bound), while one jittered sample per pixel is pure aliasing (measured 10.2 dB; 15 dB bound).
+  // A wrong u mapping, speed or phase in the truth drops supersampling to the 1-spp level.
+  std::string gbuffer = scratchDir("gbuffer"), ss = scratchDir("ss64"), truth = scratchDir("truth");
+  std::string common = " fresnel --width 64 --height 32 --frames 0:3 -q -o ";
+  ASSERT_EQ(runCli("render" + common + shellQuoted(gbuffer)).exitCode, 0);
+  ASSERT_EQ(runCli("reference --spp 64" + common + shellQuoted(ss)).exitCode, 0);
+  test::CliResult r = runCli("fresnel-truth -q " + shellQuoted(gbuffer) + " --out " + shellQuoted(truth));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_GT(overallPsnr(ss, truth), 28);
+  EXPECT_LT(overallPsnr(gbuffer, truth), 15);
+  // x-t image of the truth: one row per frame.
+  std::string xt = scratchDir("xt") + "/xt.png";
+  r = runCli("xt " + shellQuoted(truth) + " --row 5 --out " + shellQuoted(xt));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  Image slice = readImage(xt);
+  EXPECT_EQ(slice.width, 64);
+  EXPECT_EQ(slice.height, 3);
+  expectError("xt " + shellQuoted(truth) + " --row 40 --out " + shellQuoted(xt), "has no row 40");
+}
+
 }  // namespace
 }  // namespace pixtrace
