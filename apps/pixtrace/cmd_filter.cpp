@@ -22,6 +22,7 @@ struct FilterCommandOptions {
   CommonOptions common;
   std::string input, output, frames, window = "16", kernel = "box", reshade = "auto", shadows = "map";
   int shadowMapSize = 1024;
+  float flowDepthTolerance = FilterSettings{}.flowDepthTolerance;
   bool noReflections = false;
 };
 
@@ -60,6 +61,7 @@ void runFilter(const FilterCommandOptions& o) {
   settings.shadows = parseShadowMode(o.shadows);
   settings.shadowMapSize = o.shadowMapSize;
   settings.reflections = !o.noReflections;
+  settings.flowDepthTolerance = o.flowDepthTolerance;
   filter.setSettings(settings);
   filter.commit();
 
@@ -113,6 +115,9 @@ void registerFilterCommands(CLI::App& app) {
   cmd->add_option("--shadows", options->shadows, "Shadowing when re-shading: map (depth maps) or rays")
       ->capture_default_str();
   cmd->add_option("--shadow-map-size", options->shadowMapSize, "Depth-map texels per side")->capture_default_str();
+  cmd->add_option("--flow-depth-tolerance", options->flowDepthTolerance,
+                  "Relative depth gap that splits samples of one object into separate flows")
+      ->capture_default_str();
   cmd->add_flag("--no-reflections", options->noReflections,
                 "Treat reflections as the mirror's own surface (the previous method)");
   addCommonOptions(cmd, options->common);

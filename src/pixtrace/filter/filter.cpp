@@ -104,7 +104,8 @@ struct PixelTracingFilter::Impl {
   void prepareGeometryAt(const FrameState& t0, std::vector<std::vector<Vec3>>& positionsT0);
   std::unique_ptr<Relighter> makeRelighter(const FrameState& t0, const std::vector<std::vector<Vec3>>& positionsT0,
                                            std::unique_ptr<ShadowMapSet>& maps);
-  void gatherFrame(const LoadedFrame& source, const LoadedFrame& target, const Relighter* relighter, FilterStats& stats);
+  void gatherFrame(const LoadedFrame& source, int frameIndex, const LoadedFrame& target, const Relighter* relighter,
+                   FilterStats& stats);
 };
 
 PixelTracingFilter::PixelTracingFilter(const std::string& directory) : impl_(std::make_unique<Impl>()) {
@@ -178,7 +179,7 @@ std::unique_ptr<Relighter> PixelTracingFilter::Impl::makeRelighter(const FrameSt
                                      [set](Vec3 p, Vec3 n) { return set->visibleLights(p, n); });
 }
 
-void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, const LoadedFrame& target,
+void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameIndex, const LoadedFrame& target,
                                            const Relighter* relighter, FilterStats& stats) {
   const size_t n = source.gbuffer.pixelCount();
   traced.resize(n);
@@ -204,7 +205,7 @@ void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, const Load
     for (uint32_t e = bins.offsets[b]; e < bins.offsets[b + 1]; ++e) {
       uint32_t i = bins.samples[e];
       flows.splat(kernelFootprint(settings.kernel, traced.x[i], traced.y[i]), traced.weight[i], traced.object[i],
-                  traced.depth[i], {traced.r[i], traced.g[i], traced.b[i]}, rowBegin, rowEnd);
+                  traced.depth[i], {traced.r[i], traced.g[i], traced.b[i]}, frameIndex, rowBegin, rowEnd);
     }
   });
 }
@@ -230,14 +231,16 @@ FilteredFrame PixelTracingFilter::execute(int t0) {
   result.stats.outputFrame = t0;
   result.stats.firstFrame = range.first;
   result.stats.lastFrame = range.last;
-  d.flows.reset(target->gbuffer.width, target->gbuffer.height, d.settings.maxFlows, d.settings.flowDepthTolerance);
-  for (const LoadedFrame* source : frames) d.gatherFrame(*source, *target, relighter.get(), result.stats);
+  d.flows.reset(target->gbuffer.width, target->gbuffer.height, static_cast<int>(frames.size()), d.settings.maxFlows,
+                d.settings.flowDepthTolerance);
+  for (size_t k = 0; k < frames.size(); ++k)
+    d.gatherFrame(*frames[k], static_cast<int>(k), *target, relighter.get(), result.stats);
 
   Image fallback(target->gbuffer.width, target->gbuffer.height);
   for (size_t i = 0; i < fallback.pixelCount(); ++i)
     fallback.set(static_cast<int>(i % fallback.width), static_cast<int>(i / fallback.width),
                  {target->gbuffer.r[i], target->gbuffer.g[i], target->gbuffer.b[i]});
-  d.flows.resolve(static_cast<float>(frames.size()), fallback, result.color, result.coverage);
+  d.flows.resolve(fallback, result.color, result.coverage);
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }

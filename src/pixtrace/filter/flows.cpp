@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <bit>
 #include <cstring>
 
 #include <tbb/parallel_for.h>
@@ -55,16 +56,17 @@ std::pair<int, int> kernelRows(FilterKernel kernel, float y) {
   return {f.y0, f.y0 + f.size - 1};
 }
 
-void FlowBuffer::reset(int width, int height, int maxFlows, float depthTolerance) {
+void FlowBuffer::reset(int width, int height, int frames, int maxFlows, float depthTolerance) {
   width_ = width;
   height_ = height;
+  frames_ = std::max(frames, 1);
   maxFlows_ = std::clamp(maxFlows, 1, kMaxFlows);
   depthTolerance_ = depthTolerance;
   cells_.resize(static_cast<size_t>(width) * height);
   std::memset(static_cast<void*>(cells_.data()), 0, cells_.size() * sizeof(FlowCell));
 }
 
-void FlowBuffer::add(FlowCell& cell, uint32_t object, float depth, float w, Vec3 colour) const {
+void FlowBuffer::add(FlowCell& cell, uint32_t object, float depth, float w, Vec3 colour, uint64_t frameBit) const {
   uint32_t k = 0;
   for (; k < cell.count; ++k)
     if (cell.object[k] == object && (std::abs(depth - cell.depth[k]) <= depthTolerance_ * cell.depth[k] ||
@@ -75,6 +77,7 @@ void FlowBuffer::add(FlowCell& cell, uint32_t object, float depth, float w, Vec3
       cell.object[k] = object;
       cell.depth[k] = depth;
       cell.weight[k] = cell.r[k] = cell.g[k] = cell.b[k] = 0;
+      cell.seen[k] = 0;
       ++cell.count;
     } else {
       // Full: join the flow nearest in depth, so the pixel still gets the colour.
@@ -86,6 +89,7 @@ void FlowBuffer::add(FlowCell& cell, uint32_t object, float depth, float w, Vec3
       if (k == cell.count) k = cell.count - 1;
     }
   }
+  cell.seen[k] |= frameBit;
   cell.weight[k] += w;
   cell.r[k] += w * colour.x;
   cell.g[k] += w * colour.y;
@@ -93,7 +97,9 @@ void FlowBuffer::add(FlowCell& cell, uint32_t object, float depth, float w, Vec3
 }
 
 void FlowBuffer::splat(const KernelFootprint& f, float density, uint32_t object, float depth, Vec3 colour,
-                       int rowBegin, int rowEnd) {
+                       int frameIndex, int rowBegin, int rowEnd) {
+  // Windows longer than 64 frames share bits between consecutive frames.
+  uint64_t frameBit = uint64_t(1) << (static_cast<int64_t>(frameIndex) * 64 / std::max(frames_, 64));
   for (int j = 0; j < f.size; ++j) {
     int y = f.y0 + j;
     if (y < rowBegin || y >= rowEnd || y < 0 || y >= height_) continue;
@@ -102,12 +108,29 @@ void FlowBuffer::splat(const KernelFootprint& f, float density, uint32_t object,
       if (x < 0 || x >= width_) continue;
       float w = f.wx[i] * f.wy[j] * density;
       if (w <= 0) continue;
-      add(cells_[static_cast<size_t>(y) * width_ + x], object, depth, w, colour);
+      add(cells_[static_cast<size_t>(y) * width_ + x], object, depth, w, colour, frameBit);
     }
   }
 }
 
-void FlowBuffer::resolve(float expectedWeight, const Image& fallback, Image& colour, Image& coverage,
+float FlowBuffer::framesSeen(int x, int y, uint32_t object, float depth) const {
+  // The surface counts as observable near this pixel in a frame if that frame put one of
+  // its samples here or in a neighbouring pixel, in a flow of the same object at about the
+  // same depth.
+  uint64_t seen = 0;
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      int xx = x + dx, yy = y + dy;
+      if (xx < 0 || yy < 0 || xx >= width_ || yy >= height_) continue;
+      const FlowCell& c = cells_[static_cast<size_t>(yy) * width_ + xx];
+      for (uint32_t k = 0; k < c.count; ++k)
+        if (c.object[k] == object && (c.depth[k] == depth || std::abs(c.depth[k] - depth) <= 3 * depthTolerance_ * depth))
+          seen |= c.seen[k];
+    }
+  return static_cast<float>(std::popcount(seen)) * std::max(frames_, 64) / 64.f;
+}
+
+void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
                          const std::vector<bool>* mirrorObjects, std::vector<float>* mirrorWeight) const {
   colour = Image(width_, height_);
   coverage = Image(width_, height_);
@@ -123,7 +146,8 @@ void FlowBuffer::resolve(float expectedWeight, const Image& fallback, Image& col
       for (uint32_t n = 0; n < cell.count; ++n) {
         uint32_t k = order[n];
         if (cell.weight[k] <= 0) continue;
-        float alpha = std::min(1.f, cell.weight[k] / expectedWeight);
+        float expected = std::max(framesSeen(x, y, cell.object[k], cell.depth[k]), 1.f);
+        float alpha = std::min(1.f, cell.weight[k] / expected);
         if (n == 0) front = alpha;
         Vec3 mean = Vec3{cell.r[k], cell.g[k], cell.b[k]} / cell.weight[k];
         sum += mean * ((1 - covered) * alpha);
@@ -136,7 +160,7 @@ void FlowBuffer::resolve(float expectedWeight, const Image& fallback, Image& col
       Vec3 c = covered > 0 ? sum / covered : fallback.rgb(x, y);
       colour.set(x, y, c, 1.f);
       if (mirrorWeight) (*mirrorWeight)[static_cast<size_t>(y) * width_ + x] = covered > 0 ? mirror / covered : 0.f;
-      coverage.set(x, y, {total / expectedWeight, static_cast<float>(cell.count), front}, 1.f);
+      coverage.set(x, y, {total / frames_, static_cast<float>(cell.count), front}, 1.f);
     }
   });
 }

@@ -20,6 +20,7 @@ struct FlowCell {
   float depth[kMaxFlows];   ///< Depth of the flow's first sample: its key.
   float weight[kMaxFlows];  ///< Sum of kernel weight x density.
   float r[kMaxFlows], g[kMaxFlows], b[kMaxFlows];
+  uint64_t seen[kMaxFlows];  ///< Bit per gathered frame (or group of frames) that contributed.
   uint32_t count;
 };
 
@@ -36,22 +37,27 @@ std::pair<int, int> kernelRows(FilterKernel kernel, float y);
 /// The accumulation buffer of one output frame.
 class FlowBuffer {
  public:
-  void reset(int width, int height, int maxFlows, float depthTolerance);
-  /// Adds a sample to every pixel of its footprint whose row lies in [rowBegin, rowEnd).
+  /// Clears the buffer for a window of `frames` gathered frames.
+  void reset(int width, int height, int frames, int maxFlows, float depthTolerance);
+  /// Adds a sample of gathered frame `frameIndex` (0-based in the window) to every pixel of
+  /// its footprint whose row lies in [rowBegin, rowEnd).
   void splat(const KernelFootprint& footprint, float density, uint32_t object, float depth, Vec3 colour,
-             int rowBegin, int rowEnd);
-  /// Normalises each flow and blends them front to back. `expectedWeight` is the weight a
-  /// fully covered pixel collects (one unit per gathered frame). Pixels with no samples take
-  /// `fallback`'s colour. Writes the colour and the coverage AOV.
+             int frameIndex, int rowBegin, int rowEnd);
+  /// Normalises each flow and blends them front to back. A flow's coverage is its weight
+  /// over the weight a fully covered pixel collects in the frames where that surface was
+  /// seen at or next to the pixel (one unit per frame): frames in which it was off screen
+  /// or occluded are not held against it. Pixels with no samples take `fallback`'s colour.
+  /// Writes the colour and the coverage AOV.
   /// If `mirrorObjects` is given, `mirrorWeight` receives per pixel the blend weight of
   /// the flows of objects flagged there (how much of the pixel shows a mirror).
-  void resolve(float expectedWeight, const Image& fallback, Image& colour, Image& coverage,
+  void resolve(const Image& fallback, Image& colour, Image& coverage,
                const std::vector<bool>* mirrorObjects = nullptr, std::vector<float>* mirrorWeight = nullptr) const;
 
  private:
-  void add(FlowCell& cell, uint32_t object, float depth, float w, Vec3 colour) const;
+  void add(FlowCell& cell, uint32_t object, float depth, float w, Vec3 colour, uint64_t frameBit) const;
+  float framesSeen(int x, int y, uint32_t object, float depth) const;
 
-  int width_ = 0, height_ = 0, maxFlows_ = kMaxFlows;
+  int width_ = 0, height_ = 0, frames_ = 1, maxFlows_ = kMaxFlows;
   float depthTolerance_ = 0.03f;
   std::vector<FlowCell> cells_;
 };

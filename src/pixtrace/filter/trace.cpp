@@ -22,6 +22,8 @@ float uniformScale(const Mat4& m) {
   return std::cbrt(std::abs(det));
 }
 
+float cube(float x) { return x * x * x; }
+
 Vec3 barycentric(const std::vector<Vec3>& positions, const std::array<uint32_t, 3>& tri, float u, float v) {
   return positions[tri[0]] * (1.f - u - v) + positions[tri[1]] * u + positions[tri[2]] * v;
 }
@@ -92,12 +94,19 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshade
   size_t landing = static_cast<size_t>(y) * width + static_cast<size_t>(x);
   if (depth > target_.depthMax3x3[landing] * (1.f + kHiddenDepthTolerance)) return TraceOutcome::Hidden;
 
-  // Density correction dchi/dx: image area per unit surface area is f^2 |n.(p-c)| s / z^3.
+  // Which side of the face the camera sees, at t and at t0. A face that turned its back to
+  // the camera is hidden at t0 behind its own object (closed meshes; an open surface seen
+  // from its other side would be dropped too, which needs the camera to cross its plane).
   uint32_t face = node.faceId[i];
-  float areaT0 = route.scaleT0 * std::abs(dot((*route.faceNormalsT0)[face], pointT0 - route.eyeObjectT0)) /
-                 (depth * depth * depth);
+  float facingT0 = dot((*route.faceNormalsT0)[face], pointT0 - route.eyeObjectT0);
+  float facingT = dot((*route.faceNormalsT)[face], pointT - route.eyeObjectT);
+  if ((facingT0 > 0) != (facingT > 0)) return TraceOutcome::Hidden;
+
+  // Density correction dchi/dx: the image area of a surface patch of unit object-space area
+  // is f^2 s^3 |n.(p - c)| / z^3 (s: the transform's uniform scale, z: view depth).
   float zT = node.z[i];
-  float areaT = route.scaleT * std::abs(dot((*route.faceNormalsT)[face], pointT - route.eyeObjectT)) / (zT * zT * zT);
+  float areaT0 = cube(route.scaleT0) * std::abs(facingT0) / cube(depth);
+  float areaT = cube(route.scaleT) * std::abs(facingT) / cube(zT);
   float density = areaT > 0 ? focalRatio2_ * areaT0 / areaT : 1.f;
   density = std::clamp(std::isfinite(density) ? density : 1.f, kMinDensity, kMaxDensity);
 

@@ -1,0 +1,84 @@
+// Throughput of the pixel-tracing filter alone: traced samples per second (T x W x H per
+// output frame), with the window's frames already in memory. Also reports the peak number
+// of G-buffer frames resident, which bounds memory.
+//
+//   build/bin/bench_filter                       # all cases
+//   build/bin/bench_filter --benchmark_filter=256
+#include <filesystem>
+#include <map>
+
+#include <benchmark/benchmark.h>
+#include <fmt/format.h>
+
+#include "pixtrace/filter/filter.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/render/renderer.h"
+#include "pixtrace/scene/scene_io.h"
+
+using namespace pixtrace;
+
+namespace {
+
+// Renders `frames` G-buffer frames of a built-in scene once per process into a temp folder.
+std::string sequence(const std::string& sceneName, int width, int height, int frames) {
+  static std::map<std::string, std::string> cache;
+  std::string key = fmt::format("{}-{}x{}-{}", sceneName, width, height, frames);
+  if (cache.count(key)) return cache[key];
+  std::string dir = (std::filesystem::temp_directory_path() / ("pixtrace-bench-" + key)).string();
+  if (!std::filesystem::exists(dir + "/manifest.json")) {
+    std::filesystem::create_directories(dir);
+    Scene scene = builtinScene(sceneName);
+    Renderer renderer(scene);
+    Manifest manifest;
+    manifest.width = width;
+    manifest.height = height;
+    manifest.fps = scene.fps;
+    manifest.slots = slotCount(scene.maxDepth);
+    manifest.scene = scene;
+    for (int f = 0; f < frames; ++f) {
+      FrameState state = renderer.frameState(f, width, height);
+      writeGBufferFrame(frameFilePath(dir, f), renderer.renderGBuffer(state, JitterMode::Halton, 1));
+      manifest.frames.push_back(f);
+      manifest.states.push_back(state);
+    }
+    writeManifest(dir, manifest);
+  }
+  cache[key] = dir;
+  return dir;
+}
+
+void filterThroughput(benchmark::State& state, const char* sceneName, int width, int height, int window,
+                      ReshadeMode reshade) {
+  std::string dir = sequence(sceneName, width, height, window + 1);
+  PixelTracingFilter filter(dir);
+  FilterSettings settings;
+  settings.window = window;
+  settings.reshade = reshade;
+  filter.setSettings(settings);
+  filter.commit();
+  int t0 = window / 2;
+  filter.execute(t0);  // loads the window once; later iterations measure the filter alone
+  uint64_t traced = 0, reshaded = 0;
+  for (auto _ : state) {
+    FilteredFrame result = filter.execute(t0);
+    traced += result.stats.samplesTraced;
+    reshaded += result.stats.samplesReshaded;
+    benchmark::DoNotOptimize(result.color.rgba.data());
+  }
+  state.counters["samples/s"] = benchmark::Counter(static_cast<double>(traced), benchmark::Counter::kIsRate);
+  state.counters["reshaded"] = traced ? static_cast<double>(reshaded) / traced : 0;
+  state.counters["framesResident"] = filter.peakFramesResident();
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(filterThroughput, checker_256_T16_noreshade, "checker", 256, 256, 16, ReshadeMode::Never)
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(filterThroughput, checker_256_T16_auto, "checker", 256, 256, 16, ReshadeMode::Auto)
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(filterThroughput, checker_720p_T16_noreshade, "checker", 1280, 720, 16, ReshadeMode::Never)
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(filterThroughput, teapot_256_T16_auto, "teapot-shadow", 256, 256, 16, ReshadeMode::Auto)
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+
+BENCHMARK_MAIN();
