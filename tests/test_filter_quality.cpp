@@ -23,17 +23,19 @@ using namespace pixtrace;
 namespace {
 
 constexpr int kSize = 64;
-constexpr int kFirstEvaluated = 17, kEvaluatedFrames = 4;  // windows up to T=32 fit inside 0:40
-const char* kFrames = "0:40";
+constexpr int kFirstEvaluated = 14, kEvaluatedFrames = 4;  // T=16 windows fit inside 0:32 unclipped
+const char* kFrames = "0:32";
 
 std::string framePath(const std::string& dir, int f) { return fmt::format("{}/frame_{:06d}.exr", dir, f); }
 
-// Renders each (scene, kind) once per test program and caches the directory.
+// Renders each (scene, kind) once per test process and caches the directory. ctest runs
+// every test in its own process, possibly at the same time, so each test has its own folder.
 std::string rendered(const std::string& scene, const std::string& what) {
   static std::map<std::string, std::string> cache;
   std::string key = scene + "/" + what;
   if (cache.count(key)) return cache[key];
-  std::string dir = (std::filesystem::path(PIXTRACE_TEST_OUTPUT_DIR) / "quality" / scene / what).string();
+  std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  std::string dir = (std::filesystem::path(PIXTRACE_TEST_OUTPUT_DIR) / "quality" / test / scene / what).string();
   std::filesystem::remove_all(dir);
   std::string size = fmt::format("--width {0} --height {0} --quiet", kSize);
   std::string eval = fmt::format("{}:{}", kFirstEvaluated, kFirstEvaluated + kEvaluatedFrames);

@@ -41,9 +41,17 @@ KernelFootprint kernelFootprint(FilterKernel kernel, float x, float y) {
       f.x0 = static_cast<int>(std::ceil(x - 0.5f - kGaussianRadius));
       f.y0 = static_cast<int>(std::ceil(y - 0.5f - kGaussianRadius));
       f.size = 4;
+      // Sampled at unit spacing a sigma = 0.5 Gaussian sums to 1 +- 1.4%, depending on
+      // the sub-pixel position; normalising each axis keeps every sample's mass exactly 1,
+      // which the coverage estimate relies on.
+      float sx = 0, sy = 0;
       for (int k = 0; k < 4; ++k) {
-        f.wx[k] = gaussian1D(f.x0 + k + 0.5f - x);
-        f.wy[k] = gaussian1D(f.y0 + k + 0.5f - y);
+        sx += f.wx[k] = gaussian1D(f.x0 + k + 0.5f - x);
+        sy += f.wy[k] = gaussian1D(f.y0 + k + 0.5f - y);
+      }
+      for (int k = 0; k < 4; ++k) {
+        f.wx[k] /= sx;
+        f.wy[k] /= sy;
       }
       break;
     }
