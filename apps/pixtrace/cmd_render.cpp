@@ -41,10 +41,11 @@ SequenceSummary renderGBufferSequence(const Scene& scene, FrameRange range, Imag
   manifest.scene = scene;
   SequenceSummary summary{0, size.width, size.height, 0, 0};
   ProgressReporter progress(range.count(), "render", quiet);
+  GBufferFrame frame;  // reused: its node channels are allocated once
   for (int f = range.begin; f < range.end; ++f) {
     FrameState state = renderer.frameState(f, size.width, size.height);
     RenderStats stats;
-    GBufferFrame frame = renderer.renderGBuffer(state, jitter, seed, &stats);
+    renderer.renderGBuffer(state, jitter, seed, frame, &stats);
     writeGBufferFrame(frameFilePath(dir, f), frame);
     manifest.frames.push_back(f);
     manifest.states.push_back(state);

@@ -233,11 +233,17 @@ FrameState Renderer::frameState(int frame, int width, int height) const {
 void Renderer::setFrame(const FrameState& state) { rays_.setFrame(state); }
 
 GBufferFrame Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_t seed, RenderStats* stats) {
+  GBufferFrame frame;
+  renderGBuffer(state, jitter, seed, frame, stats);
+  return frame;
+}
+
+void Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_t seed, GBufferFrame& frame,
+                             RenderStats* stats) {
   Stopwatch clock;
   setFrame(state);
   int width = state.camera.width, height = state.camera.height;
   uint32_t slots = slotCount(scene_.maxDepth);
-  GBufferFrame frame;
   frame.allocate(width, height, slots);
   // One beam matrix per planar mirror object per frame, referenced by its reflection nodes.
   std::vector<uint32_t> mirrorMatrixOf(scene_.objects.size(), kNone);
@@ -279,7 +285,6 @@ GBufferFrame Renderer::renderGBuffer(const FrameState& state, JitterMode jitter,
       }
   });
   if (stats) *stats = {rays, clock.seconds()};
-  return frame;
 }
 
 Image Renderer::renderReference(const FrameState& state, int spp, uint64_t seed, RenderStats* stats) {

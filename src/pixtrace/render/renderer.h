@@ -35,6 +35,10 @@ class Renderer {
 
   /// One jittered sample per pixel with its full ray tree (layout of gbuffer.h).
   GBufferFrame renderGBuffer(const FrameState& state, JitterMode jitter, uint64_t seed, RenderStats* stats = nullptr);
+  /// The same into `frame`, reusing its storage: a sequence render then allocates (and the
+  /// kernel zero-fills) the many node channels once instead of every frame.
+  void renderGBuffer(const FrameState& state, JitterMode jitter, uint64_t seed, GBufferFrame& frame,
+                     RenderStats* stats = nullptr);
 
   /// `spp` stratified samples per pixel, box-filtered over the pixel, exactly at state.time.
   Image renderReference(const FrameState& state, int spp, uint64_t seed, RenderStats* stats = nullptr);
