@@ -23,6 +23,18 @@ TEST(Kernel, EveryKernelIntegratesToOneAtAnyPosition) {
   }
 }
 
+TEST(Kernel, RowsAgreeWithTheFootprint) {
+  Rng rng(11);
+  for (FilterKernel k : {FilterKernel::Box, FilterKernel::Tent, FilterKernel::Gaussian})
+    for (int trial = 0; trial < 500; ++trial) {
+      float y = rng.uniform() * 20 - 2;
+      KernelFootprint f = kernelFootprint(k, 3.3f, y);
+      auto [first, last] = kernelRows(k, y);
+      EXPECT_EQ(first, f.y0) << y;
+      EXPECT_EQ(last, f.y0 + f.size - 1) << y;
+    }
+}
+
 TEST(Kernel, BoxTouchesOnlyThePixelContainingTheSample) {
   KernelFootprint f = kernelFootprint(FilterKernel::Box, 3.99f, 7.01f);
   EXPECT_EQ(f.x0, 3);

@@ -35,5 +35,7 @@ void registerSceneCommands(CLI::App& app);   ///< render, reference, scenes (cmd
 void registerFilterCommands(CLI::App& app);  ///< filter (cmd_filter.cpp)
 void registerEvalCommands(CLI::App& app);    ///< eval, taa, flicker-stimulus, bench (cmd_eval.cpp)
 void registerDemoCommand(CLI::App& app);     ///< demo (cmd_demo.cpp)
+void registerBenchCommands(CLI::App& app);   ///< bench table1|speedup|complexity (cmd_bench.cpp)
+void registerMaskCommand(CLI::App& app);     ///< mask (cmd_mask.cpp)
 
 }  // namespace pixtrace::cli

@@ -21,7 +21,7 @@ namespace {
 struct FilterCommandOptions {
   CommonOptions common;
   std::string input, output, frames, window = "16", kernel = "box", reshade = "auto", shadows = "map";
-  int shadowMapSize = 1024;
+  int shadowMapSize = 0;
   float flowDepthTolerance = FilterSettings{}.flowDepthTolerance;
   bool noReflections = false;
 };
@@ -114,7 +114,7 @@ void registerFilterCommands(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--shadows", options->shadows, "Shadowing when re-shading: map (depth maps) or rays")
       ->capture_default_str();
-  cmd->add_option("--shadow-map-size", options->shadowMapSize, "Depth-map texels per side")->capture_default_str();
+  cmd->add_option("--shadow-map-size", options->shadowMapSize, "Depth-map texels per side (0 = 4 per image pixel, 512..2048)")->capture_default_str();
   cmd->add_option("--flow-depth-tolerance", options->flowDepthTolerance,
                   "Relative depth gap that splits samples of one object into separate flows")
       ->capture_default_str();

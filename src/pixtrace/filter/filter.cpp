@@ -36,6 +36,12 @@ ShadowMode parseShadowMode(const std::string& name) {
   throw Error("unknown shadow mode '" + name + "' (expected map or rays)");
 }
 
+int autoShadowMapSize(int width, int height) {
+  int size = 512;
+  while (size < 4 * std::max(width, height) && size < 2048) size *= 2;
+  return size;
+}
+
 namespace {
 
 // Rows per band of the deterministic parallel splat: each band is written by one task,
@@ -128,9 +134,12 @@ void PixelTracingFilter::commit() {
   if (s.window < 1) throw Error("--window must be at least 1 frame (got " + std::to_string(s.window) + ")");
   if (s.maxFlows < 1 || s.maxFlows > kMaxFlows)
     throw Error("maxFlows must be between 1 and " + std::to_string(kMaxFlows));
-  if (s.shadowMapSize < 16 || s.shadowMapSize > 16384) throw Error("--shadow-map-size must be in [16, 16384]");
+  if (s.shadowMapSize != 0 && (s.shadowMapSize < 16 || s.shadowMapSize > 16384))
+    throw Error("--shadow-map-size must be 0 (auto) or in [16, 16384]");
   if (!(s.flowDepthTolerance > 0)) throw Error("flowDepthTolerance must be positive");
   impl_->settings = s;
+  if (s.shadowMapSize == 0)
+    impl_->settings.shadowMapSize = autoShadowMapSize(impl_->manifest.width, impl_->manifest.height);
   if (!impl_->window) impl_->window = std::make_unique<FrameWindow>(impl_->directory, impl_->manifest);
   impl_->committed = true;
 }

@@ -21,6 +21,10 @@ enum class ReshadeMode { Never, Auto, Always };
 /// How shadowing at t0 is computed when re-shading.
 enum class ShadowMode { ShadowMap, Rays };
 
+/// The automatic depth-map size: 4 texels per image pixel along the larger image side,
+/// as a power of two in [512, 2048] (docs/FILTER.md gives the measurements behind it).
+int autoShadowMapSize(int width, int height);
+
 /// Parses kernel/reshade/shadow names; each throws Error on an unknown name.
 FilterKernel parseFilterKernel(const std::string& name);
 ReshadeMode parseReshadeMode(const std::string& name);
@@ -32,7 +36,7 @@ struct FilterSettings {
   FilterKernel kernel = FilterKernel::Box;
   ReshadeMode reshade = ReshadeMode::Auto;
   ShadowMode shadows = ShadowMode::ShadowMap;
-  int shadowMapSize = 1024;         ///< Texels per side of each light's depth map (per cube face).
+  int shadowMapSize = 0;            ///< Texels per side of each light's depth map (per cube face); 0 = auto.
   bool reflections = true;          ///< Trace reflection/refraction nodes (beam/pencil); false = SHINYA93.
   int maxFlows = 4;                 ///< Occluding flows kept per pixel.
   float flowDepthTolerance = 0.03f; ///< Relative depth gap that separates two flows of one object.

@@ -60,8 +60,23 @@ KernelFootprint kernelFootprint(FilterKernel kernel, float x, float y) {
 }
 
 std::pair<int, int> kernelRows(FilterKernel kernel, float y) {
-  KernelFootprint f = kernelFootprint(kernel, 0.5f, y);
-  return {f.y0, f.y0 + f.size - 1};
+  // Must agree with kernelFootprint's y0 and size; kept separate because binning calls it
+  // for every sample and needs no weights.
+  switch (kernel) {
+    case FilterKernel::Box: {
+      int row = static_cast<int>(std::floor(y));
+      return {row, row};
+    }
+    case FilterKernel::Tent: {
+      int row = static_cast<int>(std::floor(y - 0.5f));
+      return {row, row + 1};
+    }
+    case FilterKernel::Gaussian: {
+      int row = static_cast<int>(std::ceil(y - 0.5f - kGaussianRadius));
+      return {row, row + 3};
+    }
+  }
+  return {0, 0};
 }
 
 void FlowBuffer::reset(int width, int height, int frames, int maxFlows, float depthTolerance) {
@@ -108,6 +123,11 @@ void FlowBuffer::splat(const KernelFootprint& f, float density, uint32_t object,
                        int frameIndex, int rowBegin, int rowEnd) {
   // Windows longer than 64 frames share bits between consecutive frames.
   uint64_t frameBit = uint64_t(1) << (static_cast<int64_t>(frameIndex) * 64 / std::max(frames_, 64));
+  if (f.size == 1) {  // the box kernel: one pixel, weight 1 (the common case, kept branch-light)
+    if (f.y0 >= rowBegin && f.y0 < rowEnd && f.x0 >= 0 && f.x0 < width_ && f.y0 >= 0 && f.y0 < height_)
+      add(cells_[static_cast<size_t>(f.y0) * width_ + f.x0], object, depth, density, colour, frameBit);
+    return;
+  }
   for (int j = 0; j < f.size; ++j) {
     int y = f.y0 + j;
     if (y < rowBegin || y >= rowEnd || y < 0 || y >= height_) continue;

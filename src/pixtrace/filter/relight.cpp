@@ -9,6 +9,10 @@ namespace pixtrace {
 namespace {
 // A view direction change larger than this (about 0.5 degree) moves a highlight visibly.
 constexpr float kViewChangeCosine = 0.99996f;
+// A light whose direction, seen from the object, turns by more than about 0.5 degree
+// changes the object's shading enough to re-shade.
+constexpr float kLightMoveRadians = 0.0087f;
+constexpr float kLightMoveCosine = 0.99996f;  // cos(kLightMoveRadians)
 }  // namespace
 
 ShadowMapSet::ShadowMapSet(const Scene& scene, const FrameState& t0, const std::vector<std::vector<Vec3>>& objectPositions,
@@ -30,36 +34,51 @@ Relighter::Relighter(const Scene& scene, const FrameState& t0, const std::vector
                      ReshadeMode mode, ShadowQuery shadows)
     : scene_(scene), t0_(t0), positionsT0_(positionsT0), mode_(mode), shadows_(std::move(shadows)) {}
 
-uint32_t Relighter::changedLights(const FrameState& t) const {
+uint32_t Relighter::changedLights(const FrameState& t, uint32_t object) const {
+  if (mode_ != ReshadeMode::Auto) return 0;
+  const Object& obj = scene_.objects[object];
+  uint32_t all = t0_.lights.size() >= 32 ? ~0u : (1u << t0_.lights.size()) - 1;
+  if (obj.deformer.active()) return all;  // normals change with the deformation
+  Mat4 toObjectT = t.objectToWorld[object].inverse(), toObjectT0 = t0_.objectToWorld[object].inverse();
   uint32_t mask = 0;
-  for (size_t i = 0; i < t0_.lights.size(); ++i)
-    if (!(t.lights[i] == t0_.lights[i])) mask |= 1u << i;
+  for (size_t i = 0; i < t0_.lights.size(); ++i) {
+    const LightState& a = t.lights[i];
+    const LightState& b = t0_.lights[i];
+    bool changed = !(a.radiance.x == b.radiance.x && a.radiance.y == b.radiance.y && a.radiance.z == b.radiance.z &&
+                     a.cosInner == b.cosInner && a.cosOuter == b.cosOuter);
+    Vec3 dirA = normalize(toObjectT.vector(a.direction)), dirB = normalize(toObjectT0.vector(b.direction));
+    if (a.kind != Light::Kind::Point) changed |= dot(dirA, dirB) < kLightMoveCosine;
+    if (a.kind != Light::Kind::Directional) {
+      Vec3 posA = toObjectT.point(a.position), posB = toObjectT0.point(b.position);
+      // Relative to the light's distance from the object: the angle its rays turn by.
+      changed |= length(posA - posB) > kLightMoveRadians * std::max(length(posB), 1e-3f);
+    }
+    if (changed) mask |= 1u << i;
+  }
   return mask;
 }
 
-bool Relighter::needsReshade(const FrameState& t, uint32_t object, uint32_t shadowBits, const NodeLayer& t0Primary,
+bool Relighter::needsReshade(uint32_t object, uint32_t shadowBits, uint32_t changedLights, const NodeLayer& t0Primary,
                              size_t landing, int width, int height, Vec3 eyeObjectT, Vec3 eyeObjectT0,
                              Vec3 pointObject) const {
   if (mode_ == ReshadeMode::Always) return true;
   if (mode_ == ReshadeMode::Never) return false;
-  // The flow's shadow bits: t0's own sample at the landing pixel, or the nearest one of the
-  // same object in the 3x3 neighbourhood (the landing pixel may belong to another flow).
+  // The flow's shadow bits are t0's own samples of the same object at and around the
+  // landing pixel. Re-shade unless all of them agree with the sample's bits: near a
+  // shadow boundary at t0 the landing pixel alone cannot vouch for the exact position.
   bool found = false;
-  uint32_t reference = 0;
   int lx = static_cast<int>(landing % width), ly = static_cast<int>(landing / width);
-  for (int ring = 0; ring <= 1 && !found; ++ring)
-    for (int dy = -ring; dy <= ring && !found; ++dy)
-      for (int dx = -ring; dx <= ring && !found; ++dx) {
-        int x = lx + dx, y = ly + dy;
-        if (x < 0 || y < 0 || x >= width || y >= height) continue;
-        size_t j = static_cast<size_t>(y) * width + x;
-        if (t0Primary.objectId[j] == object) {
-          reference = t0Primary.shadowBits[j];
-          found = true;
-        }
-      }
-  if (!found || reference != shadowBits) return true;
-  if (changedLights(t) & (shadowBits | reference)) return true;
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      int x = lx + dx, y = ly + dy;
+      if (x < 0 || y < 0 || x >= width || y >= height) continue;
+      size_t j = static_cast<size_t>(y) * width + x;
+      if (t0Primary.objectId[j] != object) continue;
+      if (t0Primary.shadowBits[j] != shadowBits) return true;
+      found = true;
+    }
+  if (!found) return true;
+  if (changedLights & shadowBits) return true;
   const Material& material = scene_.materials[scene_.objects[object].material];
   if (isViewDependent(material)) {
     Vec3 before = normalize(eyeObjectT - pointObject), after = normalize(eyeObjectT0 - pointObject);

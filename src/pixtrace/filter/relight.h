@@ -35,18 +35,22 @@ class Relighter {
   Relighter(const Scene& scene, const FrameState& t0, const std::vector<std::vector<Vec3>>& positionsT0,
             ReshadeMode mode, ShadowQuery shadows);
 
-  /// Step 2.2.2 for a node of frame `t` (object, shadow bits) landing at pixel `landing` of t0:
-  /// Always -> true; Auto -> true when its shadow bits differ from t0's sample of the same
-  /// object there (or near it), when a light it may see changed between t and t0, or when
-  /// its material is view dependent and the view direction changed.
-  bool needsReshade(const FrameState& t, uint32_t object, uint32_t shadowBits, const NodeLayer& t0Primary,
+  /// Lights whose illumination of `object` differs between frame t and t0: the light's own
+  /// state changed, or the object moved relative to it (rotating or translating under a
+  /// point light changes its shading), or the object deforms. Computed once per object and
+  /// frame pair.
+  uint32_t changedLights(const FrameState& t, uint32_t object) const;
+
+  /// Step 2.2.2 for a node of `object` with shadow bits `shadowBits` landing at pixel
+  /// `landing` of t0: Always -> true; Auto -> true when its shadow bits differ from t0's
+  /// sample of the same object there (or next to it), when a light it may see is in
+  /// `changedLights`, or when its material is view dependent and the view direction changed.
+  bool needsReshade(uint32_t object, uint32_t shadowBits, uint32_t changedLights, const NodeLayer& t0Primary,
                     size_t landing, int width, int height, Vec3 eyeObjectT, Vec3 eyeObjectT0, Vec3 pointObject) const;
   /// L_t0 at (object, face, u, v): local shading with t0's lights and shadows.
   Vec3 shade(uint32_t object, uint32_t face, float u, float v) const;
 
  private:
-  uint32_t changedLights(const FrameState& t) const;
-
   const Scene& scene_;
   const FrameState& t0_;
   const std::vector<std::vector<Vec3>>& positionsT0_;

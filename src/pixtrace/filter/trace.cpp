@@ -64,6 +64,7 @@ ObjectRoute NodeTracer::makeRoute(uint32_t object) const {
   } else {
     route.faceNormalsT0 = route.faceNormalsT = &geometry_.restFaceNormals[obj.mesh];
   }
+  if (relighter_) route.changedLights = relighter_->changedLights(t, object);
   return route;
 }
 
@@ -112,8 +113,8 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshade
 
   if (relighter_) {
     const NodeLayer& targetNode = target_.gbuffer.nodes[0];
-    reshaded = relighter_->needsReshade(*source_.state, object, node.shadowBits[i], targetNode, landing, width, height,
-                                        route.eyeObjectT, route.eyeObjectT0, pointT0);
+    reshaded = relighter_->needsReshade(object, node.shadowBits[i], route.changedLights, targetNode, landing, width,
+                                        height, route.eyeObjectT, route.eyeObjectT0, pointT0);
     if (reshaded) {
       Vec3 local{node.r[i], node.g[i], node.b[i]};
       Vec3 relit = relighter_->shade(object, face, node.u[i], node.v[i]);

@@ -30,6 +30,7 @@ struct ObjectRoute {
   const std::vector<Vec3>* positionsT0 = nullptr;  ///< Deformed vertices at t0; null for rigid objects.
   const std::vector<Vec3>* faceNormalsT0 = nullptr;
   const std::vector<Vec3>* faceNormalsT = nullptr;
+  uint32_t changedLights = 0;  ///< Lights whose illumination of the object differs between t and t0.
 };
 
 /// A node traced to t0: where it lands, how much it counts, and its colour at t0.
