@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   pixtrace::cli::registerFilterCommands(app);
   pixtrace::cli::registerEvalCommands(app);
   pixtrace::cli::registerDemoCommand(app);
+  pixtrace::cli::registerBenchCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,240 @@
+// `pixtrace bench table1|speedup|complexity`: the paper's cost experiments (Table 1, the speed-up
+// over supersampling at equal quality, the scene-complexity sweep), written as CSV, Markdown and
+// gnuplot PNGs into --out. The drivers live in pixtrace/eval/bench.h; docs/results-bench.md
+// holds the results.
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "cli_common.h"
+#include "pixtrace/core/error.h"
+#include "pixtrace/core/files.h"
+#include "pixtrace/core/progress.h"
+#include "pixtrace/eval/bench.h"
+
+namespace fs = std::filesystem;
+
+namespace pixtrace::cli {
+namespace {
+
+/// Options every bench subcommand shares.
+struct BenchCommon {
+  CommonOptions common;
+  std::string out = "bench-results";
+  std::string plotScripts;  ///< Folder of the .gp scripts; empty = search (see findPlotScripts).
+  bool keepWork = false;
+  uint64_t seed = 1;
+};
+
+void addBenchOptions(CLI::App* cmd, BenchCommon& options) {
+  cmd->add_option("--out", options.out, "Directory for the CSV, Markdown and PNG results")->capture_default_str();
+  cmd->add_flag("--keep-work", options.keepWork, "Keep the rendered sequences and frames in OUT/work");
+  cmd->add_option("--plot-scripts", options.plotScripts,
+                  "Folder of the gnuplot scripts (default: $PIXTRACE_PLOT_SCRIPTS, else scripts/plots of the source tree)");
+  cmd->add_option("--seed", options.seed, "Seed of the 1-spp jitter and of the supersampling")->capture_default_str();
+  addCommonOptions(cmd, options.common);
+}
+
+std::string workDir(const BenchCommon& options) { return (fs::path(options.out) / "work").string(); }
+
+std::string outPath(const BenchCommon& options, const std::string& name) {
+  return (fs::path(options.out) / name).string();
+}
+
+void prepareOut(const BenchCommon& options) {
+  ensureWritableDirectory(options.out);
+  ensureWritableDirectory(workDir(options));
+}
+
+void finishWork(const BenchCommon& options) {
+  if (!options.keepWork) fs::remove_all(workDir(options));
+}
+
+// The scripts ship in the source tree, not beside the binary: look where a build tree or an
+// install would put them relative to the executable, then in the working directory.
+std::string findPlotScripts(const BenchCommon& options) {
+  if (!options.plotScripts.empty()) return options.plotScripts;
+  if (const char* env = std::getenv("PIXTRACE_PLOT_SCRIPTS")) return env;
+  std::error_code error;
+  fs::path exe = fs::read_symlink("/proc/self/exe", error);
+  std::vector<fs::path> candidates;
+  if (!error) {
+    fs::path bin = exe.parent_path();
+    candidates = {bin / "../../scripts/plots", bin / "../share/pixtrace/plots", bin / "../../../scripts/plots"};
+  }
+  candidates.push_back(fs::current_path() / "scripts/plots");
+  for (const fs::path& dir : candidates)
+    if (fs::is_directory(dir)) return fs::weakly_canonical(dir).string();
+  return {};
+}
+
+std::string shellQuoted(const std::string& text) {
+  std::string quoted = "'";
+  for (char c : text) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
+// Runs `gnuplot -c script args...`; a missing gnuplot or script is a warning, not an error,
+// because the tables are the primary result.
+void plot(const BenchCommon& options, const std::string& script, const std::vector<std::string>& args) {
+  std::string dir = findPlotScripts(options);
+  std::string scriptPath = (fs::path(dir) / script).string();
+  if (dir.empty() || !fs::exists(scriptPath)) {
+    std::fprintf(stderr, "pixtrace: warning: %s not found (use --plot-scripts); no plot written\n", script.c_str());
+    return;
+  }
+  std::string command = "gnuplot -c " + shellQuoted(scriptPath);
+  for (const std::string& arg : args) command += " " + shellQuoted(arg);
+  if (std::system(command.c_str()) != 0)
+    std::fprintf(stderr, "pixtrace: warning: gnuplot failed (is gnuplot installed? scripts/install-deps.sh): %s\n",
+                 command.c_str());
+}
+
+void writeResult(const BenchCommon& options, const std::string& name, const std::string& text) {
+  writeTextFile(outPath(options, name), text);
+}
+
+// ---------------------------------------------------------------------------------------------
+// table1
+
+struct Table1Args {
+  BenchCommon bench;
+  Table1Options options;
+};
+
+void runTable1Command(Table1Args& args) {
+  ThreadScope threads(args.bench.common);
+  prepareOut(args.bench);
+  args.options.workDir = workDir(args.bench);
+  args.options.seed = args.bench.seed;
+  ProgressReporter progress(table1WorkUnits(args.options), "bench table1", args.bench.common.quiet);
+  std::vector<Table1Row> rows = runTable1(args.options, [&] { progress.update(); });
+  progress.done();
+  writeResult(args.bench, "table1.csv", table1Csv(rows));
+  writeResult(args.bench, "table1.md", table1Markdown(rows));
+  finishWork(args.bench);
+  std::printf("%s\nbench table1: T = %d, %d output frame(s) per scene; results in %s\n",
+              table1Markdown(rows).c_str(), args.options.window, args.options.frames, args.bench.out.c_str());
+}
+
+void registerTable1(CLI::App* bench) {
+  auto args = std::make_shared<Table1Args>();
+  Table1Options& o = args->options;
+  CLI::App* cmd = bench->add_subcommand(
+      "table1", "Table 1: filter time per frame of the previous method (SHINYA93) and the full method");
+  cmd->add_option("--scenes", o.scenes, "Built-in scenes, comma separated")->delimiter(',')->capture_default_str();
+  cmd->add_option("--size", o.size, "Image side in pixels (square)")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--window", o.window, "Filter size T in frames")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--frames", o.frames, "Output frames timed per scene and method")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  addBenchOptions(cmd, args->bench);
+  cmd->callback([args] { runTable1Command(*args); });
+}
+
+// ---------------------------------------------------------------------------------------------
+// speedup
+
+struct SpeedupArgs {
+  BenchCommon bench;
+  SpeedupOptions options;
+};
+
+void plotPsnrAgainstTime(const BenchCommon& bench, const SpeedupResult& result) {
+  std::string csv = outPath(bench, "quality-cost.csv");
+  for (const SpeedupRow& row : result.rows)
+    plot(bench, "psnr_time.gp", {csv, row.scene, outPath(bench, "psnr-time-" + row.scene + ".png")});
+}
+
+void runSpeedupCommand(SpeedupArgs& args) {
+  ThreadScope threads(args.bench.common);
+  prepareOut(args.bench);
+  args.options.workDir = workDir(args.bench);
+  args.options.seed = args.bench.seed;
+  ProgressReporter progress(speedupWorkUnits(args.options), "bench speedup", args.bench.common.quiet);
+  SpeedupResult result = runSpeedup(args.options, [&] { progress.update(); });
+  progress.done();
+  writeQualityCostCsv(outPath(args.bench, "quality-cost.csv"), result.points);
+  writeResult(args.bench, "quality-cost.md", qualityCostMarkdown(result.points));
+  writeResult(args.bench, "speedup.csv", speedupCsv(result.rows));
+  writeResult(args.bench, "speedup.md", speedupMarkdown(result.rows));
+  plotPsnrAgainstTime(args.bench, result);
+  finishWork(args.bench);
+  std::printf("%s\nbench speedup: %dx%d, T = %d, reference %d spp, %d frame(s); results in %s\n",
+              speedupMarkdown(result.rows).c_str(), args.options.size, args.options.size, args.options.window,
+              args.options.referenceSpp, args.options.frames, args.bench.out.c_str());
+}
+
+void registerSpeedup(CLI::App* bench) {
+  auto args = std::make_shared<SpeedupArgs>();
+  SpeedupOptions& o = args->options;
+  CLI::App* cmd = bench->add_subcommand(
+      "speedup", "Speed-up over supersampling at equal PSNR (N_eq) and PSNR against time for every method");
+  cmd->add_option("--scenes", o.scenes, "Built-in scenes, comma separated")->delimiter(',')->capture_default_str();
+  cmd->add_option("--size", o.size, "Image side in pixels (square)")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--window", o.window, "Filter size T whose PSNR supersampling must match")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--curve-windows", o.filterWindows, "Further filter sizes T for the PSNR-time curve")
+      ->delimiter(',')->capture_default_str();
+  cmd->add_option("--ss", o.supersampling, "Supersampling rates N tried for N_eq")->delimiter(',')->capture_default_str();
+  cmd->add_option("--reference-spp", o.referenceSpp, "Samples per pixel of the reference")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--frames", o.frames, "Output frames compared per method")->check(CLI::PositiveNumber)->capture_default_str();
+  addBenchOptions(cmd, args->bench);
+  cmd->callback([args] { runSpeedupCommand(*args); });
+}
+
+// ---------------------------------------------------------------------------------------------
+// complexity
+
+struct ComplexityArgs {
+  BenchCommon bench;
+  ComplexityOptions options;
+};
+
+void runComplexityCommand(ComplexityArgs& args) {
+  ThreadScope threads(args.bench.common);
+  prepareOut(args.bench);
+  args.options.workDir = workDir(args.bench);
+  args.options.seed = args.bench.seed;
+  ProgressReporter progress(complexityWorkUnits(args.options), "bench complexity", args.bench.common.quiet);
+  std::vector<ComplexityRow> rows = runComplexity(args.options, [&] { progress.update(); });
+  progress.done();
+  writeResult(args.bench, "complexity.csv", complexityCsv(rows));
+  writeResult(args.bench, "complexity.md", complexityMarkdown(rows));
+  plot(args.bench, "complexity.gp", {outPath(args.bench, "complexity.csv"), outPath(args.bench, "complexity.png")});
+  finishWork(args.bench);
+  std::printf("%s\nbench complexity: %dx%d, T = %d, SS %d spp, %d frame(s); results in %s\n",
+              complexityMarkdown(rows).c_str(), args.options.size, args.options.size, args.options.window,
+              args.options.supersamplingSpp, args.options.frames, args.bench.out.c_str());
+}
+
+void registerComplexity(CLI::App* bench) {
+  auto args = std::make_shared<ComplexityArgs>();
+  ComplexityOptions& o = args->options;
+  CLI::App* cmd = bench->add_subcommand(
+      "complexity", "Scene-complexity sweep: filter, 1-spp and supersampling time against triangle count");
+  cmd->add_option("--counts", o.counts, "Triangle counts of the complexity-<count> scenes, comma separated")
+      ->delimiter(',')->check(CLI::IsMember({"1k", "10k", "100k", "1m", "10m"}))->capture_default_str();
+  cmd->add_option("--size", o.size, "Image side in pixels (square)")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--window", o.window, "Filter size T in frames")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--ss-spp", o.supersamplingSpp, "Samples per pixel of the supersampling compared")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--frames", o.frames, "Output frames timed per scene")->check(CLI::PositiveNumber)->capture_default_str();
+  addBenchOptions(cmd, args->bench);
+  cmd->callback([args] { runComplexityCommand(*args); });
+}
+
+}  // namespace
+
+void registerBenchCommands(CLI::App& app) {
+  CLI::App* bench = app.add_subcommand("bench", "The paper's cost experiments: Table 1, speed-up, scene complexity");
+  bench->require_subcommand(1);
+  registerTable1(bench);
+  registerSpeedup(bench);
+  registerComplexity(bench);
+}
+
+}  // namespace pixtrace::cli

@@ -1,0 +1,488 @@
+#include "pixtrace/eval/bench.h"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "pixtrace/core/error.h"
+#include "pixtrace/core/files.h"
+#include "pixtrace/eval/metrics.h"
+#include "pixtrace/eval/taa.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/render/renderer.h"
+#include "pixtrace/scene/scene_io.h"
+
+namespace fs = std::filesystem;
+
+namespace pixtrace {
+namespace {
+
+// Seeds of the independent sample sets: supersampling and the reference must not share samples,
+// or the reference would favour the supersampled frames.
+constexpr uint64_t kReferenceSeedOffset = 0x5eed0000;
+constexpr uint64_t kSupersamplingSeedOffset = 0x55000000;
+
+void tick(const BenchProgress& progress) {
+  if (progress) progress();
+}
+
+double secondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+std::string subdirectory(const std::string& parent, const std::string& name) {
+  if (parent.empty()) throw Error("bench: no work directory given");
+  std::string dir = (fs::path(parent) / name).string();
+  ensureWritableDirectory(dir);
+  return dir;
+}
+
+std::string frameExrPath(const std::string& dir, int frame) {
+  return (fs::path(dir) / fmt::format("frame_{:06d}.exr", frame)).string();
+}
+
+// The 1-spp image a G-buffer frame carries (the final colour of its one sample per pixel).
+Image gbufferColour(const GBufferFrame& frame) {
+  Image image(frame.width, frame.height);
+  for (size_t i = 0; i < frame.pixelCount(); ++i) {
+    image.rgba[4 * i + 0] = frame.r[i];
+    image.rgba[4 * i + 1] = frame.g[i];
+    image.rgba[4 * i + 2] = frame.b[i];
+    image.rgba[4 * i + 3] = 1;
+  }
+  return image;
+}
+
+// The sequence length that holds every output frame's widest window.
+int sequenceLength(int widestWindow, int outputFrames) { return widestWindow + outputFrames; }
+
+void requirePositive(int value, const char* what) {
+  if (value < 1) throw Error(fmt::format("bench: {} must be at least 1, got {}", what, value));
+}
+
+std::string formatSeconds(double seconds) { return fmt::format("{:.3f}", seconds); }
+
+}  // namespace
+
+void writeTextFile(const std::string& path, const std::string& text) {
+  writeAtomically(path, [&](const std::string& tmp) {
+    std::ofstream file(tmp, std::ios::binary);
+    file << text;
+    if (!file.flush()) throw Error(path, "cannot write");
+  });
+}
+
+RenderedSequence renderBenchSequence(const Scene& scene, int width, int height, int frames, JitterMode jitter,
+                                     uint64_t seed, const std::string& dir, const BenchProgress& progress) {
+  ensureWritableDirectory(dir);
+  Renderer renderer(scene);
+  Manifest manifest;
+  manifest.width = width;
+  manifest.height = height;
+  manifest.fps = scene.fps;
+  manifest.slots = slotCount(scene.maxDepth);
+  manifest.jitter = jitter;
+  manifest.seed = seed;
+  manifest.scene = scene;
+  double seconds = 0;
+  for (int f = 0; f < frames; ++f) {
+    FrameState state = renderer.frameState(f, width, height);
+    RenderStats stats;
+    writeGBufferFrame(frameFilePath(dir, f), renderer.renderGBuffer(state, jitter, seed, &stats));
+    seconds += stats.seconds;
+    manifest.frames.push_back(f);
+    manifest.states.push_back(state);
+    tick(progress);
+  }
+  // The manifest comes last: a directory with a manifest is a complete sequence.
+  writeManifest(dir, manifest);
+  return {dir, frames, frames ? seconds / frames : 0};
+}
+
+FilterSettings previousMethodSettings(int window) {
+  FilterSettings settings;
+  settings.window = window;
+  settings.reshade = ReshadeMode::Never;
+  settings.reflections = false;
+  return settings;
+}
+
+FilterSettings fullMethodSettings(int window) {
+  FilterSettings settings;
+  settings.window = window;
+  settings.reshade = ReshadeMode::Auto;
+  settings.reflections = true;
+  return settings;
+}
+
+// Shared by timeFilter and the speed-up driver, which also keeps the filtered frames.
+static FilterTiming timeFilterFrames(const std::string& dir, const FilterSettings& settings,
+                                     const std::vector<int>& outputFrames, const BenchProgress& progress,
+                                     const std::function<void(int, const FilteredFrame&)>& onOutput) {
+  PixelTracingFilter filter(dir);
+  filter.setSettings(settings);
+  filter.commit();
+  double seconds = 0;
+  uint64_t traced = 0, reshaded = 0;
+  for (int t0 : outputFrames) {
+    filter.execute(t0);  // brings t0's window into memory
+    auto start = std::chrono::steady_clock::now();
+    FilteredFrame result = filter.execute(t0);
+    seconds += secondsSince(start);
+    traced += result.stats.samplesTraced;
+    reshaded += result.stats.samplesReshaded;
+    if (onOutput) onOutput(t0, result);
+    tick(progress);
+  }
+  FilterTiming timing;
+  timing.frames = static_cast<int>(outputFrames.size());
+  if (timing.frames == 0) return timing;
+  double pixels = static_cast<double>(filter.manifest().width) * filter.manifest().height * timing.frames;
+  timing.secondsPerFrame = seconds / timing.frames;
+  timing.samplesTracedPerPixel = traced / pixels;
+  timing.reshadedFraction = traced ? static_cast<double>(reshaded) / traced : 0;
+  return timing;
+}
+
+FilterTiming timeFilter(const std::string& dir, const FilterSettings& settings, const std::vector<int>& outputFrames,
+                        const BenchProgress& progress) {
+  return timeFilterFrames(dir, settings, outputFrames, progress, {});
+}
+
+std::vector<int> centredOutputFrames(int window, int count) {
+  std::vector<int> frames;
+  for (int i = 0; i < count; ++i) frames.push_back(window / 2 + i);
+  return frames;
+}
+
+long sceneTriangles(const Scene& scene) {
+  long triangles = 0;
+  for (const Object& object : scene.objects) triangles += static_cast<long>(scene.meshes.at(object.mesh).triangles.size());
+  return triangles;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Table 1
+
+long table1WorkUnits(const Table1Options& options) {
+  long perScene = 2L * sequenceLength(options.window, options.frames) + 2L * options.frames;
+  return perScene * static_cast<long>(options.scenes.size());
+}
+
+std::vector<Table1Row> runTable1(const Table1Options& options, const BenchProgress& progress) {
+  requirePositive(options.size, "--size");
+  requirePositive(options.window, "--window");
+  requirePositive(options.frames, "--frames");
+  int length = sequenceLength(options.window, options.frames);
+  std::vector<int> outputs = centredOutputFrames(options.window, options.frames);
+  std::vector<Table1Row> rows;
+  for (const std::string& name : options.scenes) {
+    Scene scene = builtinScene(name);
+    std::string sceneDir = subdirectory(options.workDir, name);
+    // The previous method had no jitter; the full method needs it for steady objects (Sec. 3.1).
+    RenderedSequence fixed = renderBenchSequence(scene, options.size, options.size, length, JitterMode::None,
+                                                 options.seed, (fs::path(sceneDir) / "gbuffer-none").string(), progress);
+    RenderedSequence jittered = renderBenchSequence(scene, options.size, options.size, length, JitterMode::Halton,
+                                                    options.seed, (fs::path(sceneDir) / "gbuffer-halton").string(), progress);
+    Table1Row row;
+    row.scene = name;
+    row.width = row.height = options.size;
+    row.previous = timeFilter(fixed.dir, previousMethodSettings(options.window), outputs, progress);
+    row.full = timeFilter(jittered.dir, fullMethodSettings(options.window), outputs, progress);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+std::string table1Markdown(const std::vector<Table1Row>& rows) {
+  auto line = [&](const std::string& label, const std::function<std::string(const Table1Row&)>& cell) {
+    std::string text = fmt::format("| {} |", label);
+    for (const Table1Row& row : rows) text += fmt::format(" {} |", cell(row));
+    return text + "\n";
+  };
+  std::string md = line("image", [](const Table1Row& r) { return r.scene; });
+  md += "|---|";
+  for (size_t i = 0; i < rows.size(); ++i) md += "---:|";
+  md += "\n";
+  md += line("(a) previous method (s/frame)", [](const Table1Row& r) { return formatSeconds(r.previous.secondsPerFrame); });
+  md += line("(b) + jitter + re-shading + reflection (s/frame)",
+             [](const Table1Row& r) { return formatSeconds(r.full.secondsPerFrame); });
+  md += line("(b)/(a)", [](const Table1Row& r) { return fmt::format("{:.2f}", r.ratio()); });
+  md += line("resolution", [](const Table1Row& r) { return fmt::format("{}×{}", r.width, r.height); });
+  md += line("samples re-shaded in (b)", [](const Table1Row& r) { return fmt::format("{:.1f} %", 100 * r.full.reshadedFraction); });
+  md += line("nodes traced per pixel (a) / (b)", [](const Table1Row& r) {
+    return fmt::format("{:.1f} / {:.1f}", r.previous.samplesTracedPerPixel, r.full.samplesTracedPerPixel);
+  });
+  return md;
+}
+
+std::string table1Csv(const std::vector<Table1Row>& rows) {
+  std::string csv = "scene,width,height,previous_s,full_s,ratio,reshaded_fraction,nodes_per_pixel_previous,"
+                    "nodes_per_pixel_full\n";
+  for (const Table1Row& r : rows)
+    csv += fmt::format("{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", r.scene, r.width, r.height,
+                       r.previous.secondsPerFrame, r.full.secondsPerFrame, r.ratio(), r.full.reshadedFraction,
+                       r.previous.samplesTracedPerPixel, r.full.samplesTracedPerPixel);
+  return csv;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Speed-up
+
+std::vector<int> speedupWindows(const SpeedupOptions& options) {
+  std::vector<int> windows = options.filterWindows;
+  windows.push_back(options.window);
+  std::sort(windows.begin(), windows.end());
+  windows.erase(std::unique(windows.begin(), windows.end()), windows.end());
+  return windows;
+}
+
+long speedupWorkUnits(const SpeedupOptions& options) {
+  long frames = options.frames;
+  long length = sequenceLength(speedupWindows(options).back(), options.frames);
+  long windows = static_cast<long>(speedupWindows(options).size());
+  long methods = 2 + static_cast<long>(options.supersampling.size()) + windows + 1;  // 1spp, taa, ss, filter, shinya93
+  long perScene = 2 * length                                        // both G-buffer sequences
+                  + frames * (1 + static_cast<long>(options.supersampling.size()))  // reference and SS
+                  + (speedupWindows(options).back() / 2 + frames)    // TAA from frame 0
+                  + frames * (windows + 1)                           // filter runs and SHINYA93
+                  + methods;                                         // comparisons
+  return perScene * static_cast<long>(options.scenes.size());
+}
+
+namespace {
+
+// One scene's experiment: every method writes its output frames into a folder of its own, so
+// that compareSequences measures them all the same way against the reference.
+class SpeedupScene {
+ public:
+  SpeedupScene(const SpeedupOptions& options, const std::string& name, const BenchProgress& progress)
+      : options_(options), name_(name), progress_(progress), scene_(builtinScene(name)),
+        dir_(subdirectory(options.workDir, name)), outputs_(centredOutputFrames(speedupWindows(options).back(), options.frames)) {}
+
+  std::vector<QualityCostPoint> run() {
+    int length = sequenceLength(speedupWindows(options_).back(), options_.frames);
+    RenderedSequence jittered = renderBenchSequence(scene_, options_.size, options_.size, length, JitterMode::Halton,
+                                                    options_.seed, path("gbuffer-halton"), progress_);
+    RenderedSequence fixed = renderBenchSequence(scene_, options_.size, options_.size, length, JitterMode::None,
+                                                 options_.seed, path("gbuffer-none"), progress_);
+    gbufferSeconds_ = jittered.secondsPerFrame;
+    renderSupersampled(options_.referenceSpp, options_.seed + kReferenceSeedOffset, referenceDir());
+    writeOneSample(jittered.dir);
+    compare("1spp", 1, gbufferSeconds_, path("1spp"));
+    for (int spp : options_.supersampling) {
+      std::string dir = path(fmt::format("ss-{}", spp));
+      compare("ss", spp, renderSupersampled(spp, options_.seed + kSupersamplingSeedOffset + spp, dir), dir);
+    }
+    compare("taa", 1, gbufferSeconds_ + runTaa(jittered.dir), path("taa"));
+    for (int window : speedupWindows(options_)) filterAndCompare("filter", window, jittered, fullMethodSettings(window));
+    filterAndCompare("shinya93", options_.window, fixed, previousMethodSettings(options_.window));
+    return points_;
+  }
+
+  double gbufferSecondsPerFrame() const { return gbufferSeconds_; }
+
+ private:
+  std::string path(const std::string& name) const { return (fs::path(dir_) / name).string(); }
+  std::string referenceDir() const { return path(fmt::format("reference-{}", options_.referenceSpp)); }
+
+  // Renders the output frames at spp into dir; returns the rendering seconds per frame.
+  double renderSupersampled(int spp, uint64_t seed, const std::string& dir) {
+    ensureWritableDirectory(dir);
+    Renderer renderer(scene_);
+    double seconds = 0;
+    for (int f : outputs_) {
+      RenderStats stats;
+      writeExr(frameExrPath(dir, f), renderer.renderReference(renderer.frameState(f, options_.size, options_.size), spp, seed, &stats));
+      seconds += stats.seconds;
+      tick(progress_);
+    }
+    return seconds / outputs_.size();
+  }
+
+  void writeOneSample(const std::string& gbufferDir) {
+    std::string dir = path("1spp");
+    ensureWritableDirectory(dir);
+    for (int f : outputs_) writeExr(frameExrPath(dir, f), gbufferColour(readGBufferFrame(frameFilePath(gbufferDir, f))));
+  }
+
+  // Runs TAA from frame 0 (its history needs the past) and keeps the output frames; returns
+  // TAA's own seconds per frame.
+  double runTaa(const std::string& gbufferDir) {
+    std::string dir = path("taa");
+    ensureWritableDirectory(dir);
+    Manifest manifest = readManifest(gbufferDir);
+    TemporalAntiAliasing taa(TaaSettings{}, &manifest.scene);
+    double seconds = 0;
+    int processed = 0;
+    for (int f = 0; f <= outputs_.back(); ++f) {
+      GBufferFrame frame = readGBufferFrame(frameFilePath(gbufferDir, f));
+      auto start = std::chrono::steady_clock::now();
+      Image image = taa.process(frame, manifest.states[manifest.indexOf(f)]);
+      seconds += secondsSince(start);
+      ++processed;
+      if (std::find(outputs_.begin(), outputs_.end(), f) != outputs_.end()) writeExr(frameExrPath(dir, f), image);
+      tick(progress_);
+    }
+    return seconds / processed;
+  }
+
+  void filterAndCompare(const std::string& method, int window, const RenderedSequence& sequence,
+                        const FilterSettings& settings) {
+    std::string dir = path(fmt::format("{}-{}", method, window));
+    ensureWritableDirectory(dir);
+    FilterTiming timing = timeFilterFrames(sequence.dir, settings, outputs_, progress_,
+                                           [&](int t0, const FilteredFrame& result) {
+                                             writeExr(frameExrPath(dir, t0), result.color);
+                                           });
+    compare(method, window, sequence.secondsPerFrame + timing.secondsPerFrame, dir);
+  }
+
+  void compare(const std::string& method, double parameter, double secondsPerFrame, const std::string& dir) {
+    CompareOptions compareOptions;
+    compareOptions.fps = scene_.fps;
+    points_.push_back(qualityCostPoint(name_, method, parameter, secondsPerFrame,
+                                       compareSequences(dir, referenceDir(), compareOptions)));
+    tick(progress_);
+  }
+
+  const SpeedupOptions& options_;
+  std::string name_;
+  const BenchProgress& progress_;
+  Scene scene_;
+  std::string dir_;
+  std::vector<int> outputs_;
+  double gbufferSeconds_ = 0;
+  std::vector<QualityCostPoint> points_;
+};
+
+}  // namespace
+
+SpeedupResult runSpeedup(const SpeedupOptions& options, const BenchProgress& progress) {
+  requirePositive(options.size, "--size");
+  requirePositive(options.frames, "--frames");
+  requirePositive(options.referenceSpp, "--reference-spp");
+  for (int window : speedupWindows(options)) requirePositive(window, "--window");
+  if (options.supersampling.empty()) throw Error("bench: no supersampling rates given");
+  SpeedupResult result;
+  for (const std::string& name : options.scenes) {
+    SpeedupScene experiment(options, name, progress);
+    std::vector<QualityCostPoint> points = experiment.run();
+    result.rows.push_back(speedupRow(name, points, options.window, experiment.gbufferSecondsPerFrame()));
+    result.points.insert(result.points.end(), points.begin(), points.end());
+  }
+  return result;
+}
+
+SpeedupRow speedupRow(const std::string& scene, const std::vector<QualityCostPoint>& points, int window,
+                      double gbufferSecondsPerFrame) {
+  std::vector<QualityCostPoint> supersampling;
+  std::optional<QualityCostPoint> filter;
+  for (const QualityCostPoint& p : points) {
+    if (p.scene != scene) continue;
+    if (p.method == "ss") supersampling.push_back(p);
+    if (p.method == "filter" && p.parameter == window) filter = p;
+  }
+  if (!filter) throw Error(fmt::format("bench: scene {} has no filter point at T = {}", scene, window));
+  if (supersampling.empty()) throw Error(fmt::format("bench: scene {} has no supersampling points", scene));
+  SpeedupRow row;
+  row.scene = scene;
+  row.filterPsnr = filter->psnr;
+  row.gbufferSecondsPerFrame = gbufferSecondsPerFrame;
+  row.filterSecondsPerFrame = filter->secondsPerFrame - gbufferSecondsPerFrame;
+  row.equalQuality = equalQualitySupersampling(supersampling, filter->psnr);
+  row.largestSupersampling = *std::max_element(supersampling.begin(), supersampling.end(),
+                                               [](const auto& a, const auto& b) { return a.parameter < b.parameter; });
+  row.speedUp = speedUp(row.equalQuality.value_or(row.largestSupersampling), gbufferSecondsPerFrame,
+                        row.filterSecondsPerFrame);
+  return row;
+}
+
+std::string speedupMarkdown(const std::vector<SpeedupRow>& rows) {
+  std::string md = "| scene | filter PSNR (dB) | 1-spp G-buffer (s/frame) | filter (s/frame) | N_eq | SS at N_eq: PSNR (dB) | "
+                   "SS at N_eq (s/frame) | speed-up |\n|---|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const SpeedupRow& r : rows) {
+    const QualityCostPoint& ss = r.equalQuality.value_or(r.largestSupersampling);
+    std::string bound = r.equalQuality ? "" : "> ";
+    md += fmt::format("| {} | {:.2f} | {} | {} | {}{} | {:.2f} | {}{} | {}{:.2f} |\n", r.scene, r.filterPsnr,
+                      formatSeconds(r.gbufferSecondsPerFrame), formatSeconds(r.filterSecondsPerFrame), bound,
+                      ss.parameter, ss.psnr, bound, formatSeconds(ss.secondsPerFrame), bound, r.speedUp);
+  }
+  return md;
+}
+
+std::string speedupCsv(const std::vector<SpeedupRow>& rows) {
+  std::string csv = "scene,filter_psnr,gbuffer_s,filter_s,n_eq,ss_at_n_eq_s,ss_at_n_eq_psnr,speed_up,lower_bound\n";
+  for (const SpeedupRow& r : rows) {
+    const QualityCostPoint& ss = r.equalQuality.value_or(r.largestSupersampling);
+    csv += fmt::format("{},{:.6g},{:.6g},{:.6g},{},{:.6g},{:.6g},{:.6g},{}\n", r.scene, r.filterPsnr,
+                       r.gbufferSecondsPerFrame, r.filterSecondsPerFrame, ss.parameter, ss.secondsPerFrame, ss.psnr,
+                       r.speedUp, r.equalQuality ? 0 : 1);
+  }
+  return csv;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scene complexity
+
+long complexityWorkUnits(const ComplexityOptions& options) {
+  long perScene = sequenceLength(options.window, options.frames) + 2L * options.frames;
+  return perScene * static_cast<long>(options.counts.size());
+}
+
+std::vector<ComplexityRow> runComplexity(const ComplexityOptions& options, const BenchProgress& progress) {
+  requirePositive(options.size, "--size");
+  requirePositive(options.window, "--window");
+  requirePositive(options.frames, "--frames");
+  requirePositive(options.supersamplingSpp, "--ss-spp");
+  int length = sequenceLength(options.window, options.frames);
+  std::vector<int> outputs = centredOutputFrames(options.window, options.frames);
+  std::vector<ComplexityRow> rows;
+  for (const std::string& count : options.counts) {
+    ComplexityRow row;
+    row.scene = "complexity-" + count;
+    Scene scene = builtinScene(row.scene);
+    row.triangles = sceneTriangles(scene);
+    std::string dir = subdirectory(options.workDir, row.scene);
+    RenderedSequence sequence = renderBenchSequence(scene, options.size, options.size, length, JitterMode::Halton,
+                                                    options.seed, (fs::path(dir) / "gbuffer-halton").string(), progress);
+    row.gbufferSecondsPerFrame = sequence.secondsPerFrame;
+    row.filterSecondsPerFrame = timeFilter(sequence.dir, fullMethodSettings(options.window), outputs, progress).secondsPerFrame;
+    row.supersamplingSpp = options.supersamplingSpp;
+    Renderer renderer(scene);
+    double seconds = 0;
+    for (int f : outputs) {
+      RenderStats stats;
+      renderer.renderReference(renderer.frameState(f, options.size, options.size), options.supersamplingSpp,
+                               options.seed + kSupersamplingSeedOffset, &stats);
+      seconds += stats.seconds;
+      tick(progress);
+    }
+    row.supersamplingSecondsPerFrame = seconds / outputs.size();
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+std::string complexityMarkdown(const std::vector<ComplexityRow>& rows) {
+  std::string md = "| scene | triangles | 1-spp G-buffer (s/frame) | filter (s/frame) | SS (s/frame) | SS spp | "
+                   "SS / (G-buffer + filter) |\n|---|---:|---:|---:|---:|---:|---:|\n";
+  for (const ComplexityRow& r : rows)
+    md += fmt::format("| {} | {} | {} | {} | {} | {} | {:.2f} |\n", r.scene, r.triangles,
+                      formatSeconds(r.gbufferSecondsPerFrame), formatSeconds(r.filterSecondsPerFrame),
+                      formatSeconds(r.supersamplingSecondsPerFrame), r.supersamplingSpp, r.speedUp());
+  return md;
+}
+
+std::string complexityCsv(const std::vector<ComplexityRow>& rows) {
+  std::string csv = "scene,triangles,gbuffer_s,filter_s,ss_s,ss_spp,speed_up\n";
+  for (const ComplexityRow& r : rows)
+    csv += fmt::format("{},{},{:.6g},{:.6g},{:.6g},{},{:.6g}\n", r.scene, r.triangles, r.gbufferSecondsPerFrame,
+                       r.filterSecondsPerFrame, r.supersamplingSecondsPerFrame, r.supersamplingSpp, r.speedUp());
+  return csv;
+}
+
+}  // namespace pixtrace
