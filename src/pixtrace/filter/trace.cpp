@@ -111,7 +111,8 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshade
   float density = areaT > 0 ? focalRatio2_ * areaT0 / areaT : 1.f;
   density = std::clamp(std::isfinite(density) ? density : 1.f, kMinDensity, kMaxDensity);
 
-  if (relighter_) {
+  // t0's own samples were shaded under t0's lighting already.
+  if (relighter_ && source_.frame != target_.frame) {
     const NodeLayer& targetNode = target_.gbuffer.nodes[0];
     reshaded = relighter_->needsReshade(object, node.shadowBits[i], route.changedLights, targetNode, landing, width,
                                         height, route.eyeObjectT, route.eyeObjectT0, pointT0);

@@ -1,0 +1,158 @@
+// `pixtrace filter` on bad input: one line naming the file and the problem, a non-zero
+// exit, no crash, nothing half-written under a final name, and inputs left untouched.
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "pixtrace/gbuffer/gbuffer_io.h"
+#include "support/test_support.h"
+
+namespace fs = std::filesystem;
+using namespace pixtrace;
+
+namespace {
+
+std::string renderSmall(const std::string& name, int size = 16, const std::string& frames = "0:6") {
+  std::string dir = test::scratchDir(name);
+  auto r = test::runCli(fmt::format("render checker --frames {} --width {} --height {} --quiet --out {}", frames, size,
+                                    size, dir));
+  EXPECT_EQ(r.exitCode, 0) << r.output;
+  return dir;
+}
+
+// File name -> size and modification time, to show inputs are never modified.
+std::map<std::string, std::pair<uintmax_t, fs::file_time_type>> snapshot(const std::string& dir) {
+  std::map<std::string, std::pair<uintmax_t, fs::file_time_type>> files;
+  for (const auto& e : fs::directory_iterator(dir)) files[e.path().filename()] = {e.file_size(), e.last_write_time()};
+  return files;
+}
+
+bool hasTemporaryFiles(const std::string& dir) {
+  if (!fs::exists(dir)) return false;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().find(".tmp-") != std::string::npos) return true;
+  return false;
+}
+
+int lineCount(const std::string& text) {
+  int lines = 0;
+  for (char c : text) lines += c == '\n';
+  return lines;
+}
+
+// Runs the filter on dir, expects failure with one error line mentioning `needle`.
+void expectCleanFailure(const std::string& dir, const std::string& needle, const std::string& extra = "") {
+  auto before = snapshot(dir);
+  std::string out = dir + "-out";
+  fs::remove_all(out);
+  auto r = test::runCli(fmt::format("filter {} --window 4 --quiet --out {} {}", dir, out, extra));
+  EXPECT_NE(r.exitCode, 0) << r.output;
+  EXPECT_NE(r.exitCode, -1) << "crashed: " << r.output;
+  EXPECT_EQ(lineCount(r.output), 1) << r.output;
+  EXPECT_NE(r.output.find(needle), std::string::npos) << "expected '" << needle << "' in: " << r.output;
+  EXPECT_FALSE(hasTemporaryFiles(out));
+  EXPECT_EQ(snapshot(dir), before) << "the input directory was modified";
+}
+
+}  // namespace
+
+TEST(CliFilter, MissingFrameIsNamed) {
+  std::string dir = renderSmall("missing");
+  fs::remove(frameFilePath(dir, 3));
+  expectCleanFailure(dir, "frame_000003.exr");
+}
+
+TEST(CliFilter, TruncatedFrameIsNamed) {
+  std::string dir = renderSmall("truncated");
+  std::string frame = frameFilePath(dir, 2);
+  fs::resize_file(frame, fs::file_size(frame) / 3);
+  expectCleanFailure(dir, "frame_000002.exr");
+}
+
+TEST(CliFilter, FrameOfAnotherSizeIsNamed) {
+  std::string dir = renderSmall("mismatch");
+  std::string other = renderSmall("mismatch-other", 24);
+  fs::copy_file(frameFilePath(other, 1), frameFilePath(dir, 1), fs::copy_options::overwrite_existing);
+  expectCleanFailure(dir, "frame_000001.exr");
+}
+
+TEST(CliFilter, NaNInAChannelIsNamed) {
+  std::string dir = renderSmall("nan");
+  GBufferFrame frame = readGBufferFrame(frameFilePath(dir, 4));
+  frame.nodes[0].px[7] = NAN;
+  writeGBufferFrame(frameFilePath(dir, 4), frame);
+  expectCleanFailure(dir, "node0.Px");
+}
+
+TEST(CliFilter, LightCountChangingBetweenFramesIsNamed) {
+  std::string dir = renderSmall("lights");
+  std::string path = dir + "/manifest.json";
+  nlohmann::json manifest;
+  std::ifstream(path) >> manifest;
+  manifest["frames"][2]["lights"].erase(0);
+  std::ofstream(path) << manifest.dump();
+  expectCleanFailure(dir, "light");
+}
+
+TEST(CliFilter, OutputInsideTheInputIsRefused) {
+  std::string dir = renderSmall("inside");
+  auto before = snapshot(dir);
+  auto r = test::runCli(fmt::format("filter {} --quiet --out {}", dir, dir));
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find("must not be the input"), std::string::npos) << r.output;
+  EXPECT_EQ(snapshot(dir), before);
+}
+
+TEST(CliFilter, UnwritableOutputIsNamed) {
+  std::string dir = renderSmall("unwritable");
+  std::string blocker = dir + "-file";
+  std::ofstream(blocker) << "a file, not a directory";
+  auto r = test::runCli(fmt::format("filter {} --quiet --out {}/sub", dir, blocker));
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find(blocker), std::string::npos) << r.output;
+}
+
+TEST(CliFilter, MissingDirectoryIsNamed) {
+  std::string dir = test::scratchDir("absent") + "/nothing-here";
+  auto r = test::runCli(fmt::format("filter {} --quiet --out {}-out", dir, dir));
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find(dir), std::string::npos) << r.output;
+}
+
+TEST(CliFilter, WindowLongerThanTheSequenceWarnsAndClips) {
+  std::string dir = renderSmall("long-window");
+  std::string out = dir + "-out";
+  auto r = test::runCli(fmt::format("filter {} --window 64 --out {}", dir, out));
+  EXPECT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_NE(r.output.find("warning"), std::string::npos) << r.output;
+  std::ifstream log(out + "/filter.json");
+  nlohmann::json j;
+  log >> j;
+  EXPECT_EQ(j["frames"][0]["windowFirst"], 0);
+  EXPECT_EQ(j["frames"][0]["windowLast"], 5);
+  EXPECT_TRUE(fs::exists(out + "/frame_000005.png"));
+  EXPECT_TRUE(fs::exists(out + "/coverage_000005.exr"));
+}
+
+TEST(CliFilter, FailureMidwayLeavesOnlyCompleteFrames) {
+  std::string dir = renderSmall("midway", 16, "0:10");
+  fs::remove(frameFilePath(dir, 8));
+  std::string out = dir + "-out";
+  auto r = test::runCli(fmt::format("filter {} --window 2 --quiet --out {}", dir, out));
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_FALSE(hasTemporaryFiles(out));
+  EXPECT_TRUE(fs::exists(out + "/frame_000006.exr"));  // finished before the gap was reached
+  EXPECT_FALSE(fs::exists(out + "/frame_000008.exr"));
+  EXPECT_FALSE(fs::exists(out + "/filter.json"));       // the run's log only appears on success
+}
+
+TEST(CliFilter, HelpListsTheOptions) {
+  auto r = test::runCli("filter --help");
+  EXPECT_EQ(r.exitCode, 0);
+  for (const char* option : {"--window", "--kernel", "--reshade", "--shadows", "--frames", "--out"})
+    EXPECT_NE(r.output.find(option), std::string::npos) << option;
+}

@@ -1,0 +1,90 @@
+// The procedure of Section 3.5: a sliding window read in order, bounded memory,
+// deterministic multi-threading, and what the filter must reproduce exactly.
+#include <filesystem>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include "pixtrace/core/image.h"
+#include "pixtrace/filter/filter.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
+#include "support/test_support.h"
+
+using namespace pixtrace;
+
+namespace {
+
+std::string renderSequence(const std::string& scene, const std::string& frames, int size, const std::string& jitter) {
+  std::string dir = test::scratchDir(scene + "-" + jitter);
+  auto r = test::runCli(fmt::format("render {} --frames {} --width {} --height {} --jitter {} --quiet --out {}", scene,
+                                    frames, size, size, jitter, dir));
+  EXPECT_EQ(r.exitCode, 0) << r.output;
+  return dir;
+}
+
+PixelTracingFilter& configured(PixelTracingFilter& filter, int window) {
+  FilterSettings settings;
+  settings.window = window;
+  filter.setSettings(settings);
+  filter.commit();
+  return filter;
+}
+
+}  // namespace
+
+TEST(FilterStream, MemoryIsBoundedByTheWindowNotTheSequence) {
+  std::string dir = renderSequence("checker", "0:40", 16, "halton");
+  PixelTracingFilter filter(dir);
+  configured(filter, 4);
+  for (int t0 = 0; t0 < 40; ++t0) filter.execute(t0);
+  EXPECT_LE(filter.peakFramesResident(), 4);
+}
+
+TEST(FilterStream, WindowShrinksAtTheEndsAndSaysSo) {
+  std::string dir = renderSequence("checker", "0:12", 16, "halton");
+  PixelTracingFilter filter(dir);
+  configured(filter, 8);
+  FilteredFrame first = filter.execute(0);
+  EXPECT_EQ(first.stats.firstFrame, 0);
+  EXPECT_EQ(first.stats.lastFrame, 3);  // [t0 - T/2, t0 - T/2 + T - 1] = [-4, 3], clipped
+  FilteredFrame middle = filter.execute(6);
+  EXPECT_EQ(middle.stats.firstFrame, 2);
+  EXPECT_EQ(middle.stats.lastFrame, 9);
+  FilteredFrame last = filter.execute(11);
+  EXPECT_EQ(last.stats.lastFrame, 11);
+}
+
+TEST(FilterStream, OutputDoesNotDependOnTheThreadCount) {
+  std::string dir = renderSequence("teapot-shadow", "18:30", 48, "halton");
+  auto run = [&](int threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    PixelTracingFilter filter(dir);
+    configured(filter, 8);
+    return filter.execute(24);
+  };
+  FilteredFrame one = run(1), two = run(2);
+  ASSERT_EQ(one.color.rgba.size(), two.color.rgba.size());
+  EXPECT_TRUE(one.color.rgba == two.color.rgba) << "colour differs between 1 and 2 threads";
+  EXPECT_TRUE(one.coverage.rgba == two.coverage.rgba);
+  EXPECT_EQ(one.stats.samplesReshaded, two.stats.samplesReshaded);
+}
+
+TEST(FilterStream, RegularSamplingOfAStaticSceneReproducesTheOneSampleImage) {
+  // Section 3.1's correlated case: nothing moves and the sample points never change, so
+  // every frame contributes the same sample and the filter can only return it.
+  std::string dir = renderSequence("steady", "0:9", 32, "none");
+  PixelTracingFilter filter(dir);
+  configured(filter, 8);
+  Image filtered = filter.execute(4).color;
+  Image oneSample = readImage(frameFilePath(dir, 4));
+  EXPECT_TRUE(test::imagesClose(filtered, oneSample, 1e-5, 1e-4, 0.0, "regular_static"));
+}
+
+TEST(FilterStream, OneFrameWindowOfAnUnjitteredFrameIsTheFrameItself) {
+  std::string dir = renderSequence("checker", "0:3", 32, "none");
+  PixelTracingFilter filter(dir);
+  configured(filter, 1);
+  Image filtered = filter.execute(1).color;
+  EXPECT_TRUE(test::imagesClose(filtered, readImage(frameFilePath(dir, 1)), 1e-5, 1e-4, 0.0, "window_one"));
+}
