@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   pixtrace::cli::registerEvalCommands(app);
   pixtrace::cli::registerDemoCommand(app);
   pixtrace::cli::registerBenchCommands(app);
+  pixtrace::cli::registerMaskCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
