@@ -103,7 +103,7 @@ struct PixelTracingFilter::Impl {
   bool committed = false;
   std::unique_ptr<FrameWindow> window;
   TraceGeometry geometry;
-  FlowBuffer flows;
+  std::array<FlowBuffer, 2> flows;  ///< Slot 0 (primary) and slot kMirrorSlot (beam-traced reflections).
   TracedSamples traced;
   std::unique_ptr<RayScene> rays;  ///< Only for --shadows rays: exact shadow rays at t0.
 
@@ -111,7 +111,9 @@ struct PixelTracingFilter::Impl {
   std::unique_ptr<Relighter> makeRelighter(const FrameState& t0, const std::vector<std::vector<Vec3>>& positionsT0,
                                            std::unique_ptr<ShadowMapSet>& maps);
   void gatherFrame(const LoadedFrame& source, int frameIndex, const LoadedFrame& target, const Relighter* relighter,
-                   FilterStats& stats);
+                   uint32_t slot, FilterStats& stats);
+  bool beamReflections() const { return settings.reflections && manifest.slots > kMirrorSlot; }
+  Image resolve(const LoadedFrame& target, Image& coverage) const;
 };
 
 PixelTracingFilter::PixelTracingFilter(const std::string& directory) : impl_(std::make_unique<Impl>()) {
@@ -189,34 +191,62 @@ std::unique_ptr<Relighter> PixelTracingFilter::Impl::makeRelighter(const FrameSt
 }
 
 void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameIndex, const LoadedFrame& target,
-                                           const Relighter* relighter, FilterStats& stats) {
+                                           const Relighter* relighter, uint32_t slot, FilterStats& stats) {
   const size_t n = source.gbuffer.pixelCount();
   traced.resize(n);
-  NodeTracer tracer(geometry, source, target, relighter, /*useFinalColour=*/true);
+  NodeTracer tracer(geometry, source, target, relighter, slot, beamReflections());
   size_t chunks = (n + kChunkPixels - 1) / kChunkPixels;
-  std::vector<std::array<uint64_t, 4>> counts(chunks);
+  std::vector<std::array<uint64_t, 5>> counts(chunks);
   tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
-    uint64_t reshaded = 0;
-    auto landed = tracer.trace(c * kChunkPixels, std::min(n, (c + 1) * kChunkPixels), traced, reshaded);
-    counts[c] = {landed[0], landed[1], landed[2], reshaded};
+    counts[c] = tracer.trace(c * kChunkPixels, std::min(n, (c + 1) * kChunkPixels), traced);
   });
   for (const auto& c : counts) {
     stats.samplesTraced += c[0] + c[1] + c[2];
     stats.samplesSplatted += c[0];
     stats.samplesOffscreen += c[1];
     stats.samplesHidden += c[2];
-    stats.samplesReshaded += c[3];
+    stats.samplesReshaded += c[4];
   }
   BandBins bins = binByBand(traced, n, settings.kernel, target.gbuffer.height);
   int bands = static_cast<int>(bins.offsets.size()) - 1;
+  FlowBuffer& buffer = flows[slot];
   tbb::parallel_for(0, bands, [&](int b) {
     int rowBegin = b * kBandRows, rowEnd = rowBegin + kBandRows;
     for (uint32_t e = bins.offsets[b]; e < bins.offsets[b + 1]; ++e) {
       uint32_t i = bins.samples[e];
-      flows.splat(kernelFootprint(settings.kernel, traced.x[i], traced.y[i]), traced.weight[i], traced.object[i],
-                  traced.depth[i], {traced.r[i], traced.g[i], traced.b[i]}, frameIndex, rowBegin, rowEnd);
+      buffer.splat(kernelFootprint(settings.kernel, traced.x[i], traced.y[i]), traced.weight[i], traced.object[i],
+                   traced.depth[i], {traced.r[i], traced.g[i], traced.b[i]}, frameIndex, rowBegin, rowEnd);
     }
   });
+}
+
+Image PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& coverage) const {
+  const GBufferFrame& g = target.gbuffer;
+  bool beam = beamReflections();
+  // Where no sample landed, t0's own sample stands in (split like the traced nodes).
+  Image primaryFallback(g.width, g.height), mirroredFallback(g.width, g.height);
+  for (size_t i = 0; i < g.pixelCount(); ++i) {
+    int x = static_cast<int>(i % g.width), y = static_cast<int>(i / g.width);
+    Vec3 mirrored = beam && isBeamTraced(g, i) ? subtreeColour(g, i, kMirrorSlot) : Vec3{0, 0, 0};
+    primaryFallback.set(x, y, Vec3{g.r[i], g.g[i], g.b[i]} - mirrored);
+    mirroredFallback.set(x, y, mirrored);
+  }
+  Image colour;
+  if (!beam) {
+    flows[0].resolve(primaryFallback, colour, coverage);
+    return colour;
+  }
+  std::vector<bool> isMirror(manifest.scene.objects.size());
+  for (size_t o = 0; o < isMirror.size(); ++o)
+    isMirror[o] = manifest.scene.materials[manifest.scene.objects[o].material].mirror > 0;
+  std::vector<float> mirrorWeight;
+  flows[0].resolve(primaryFallback, colour, coverage, &isMirror, &mirrorWeight);
+  Image reflected, reflectedCoverage;
+  flows[kMirrorSlot].resolve(mirroredFallback, reflected, reflectedCoverage);
+  // The reflected image shows through the part of the pixel the mirror covers at t0.
+  for (size_t i = 0; i < colour.pixelCount(); ++i)
+    for (int c = 0; c < 3; ++c) colour.rgba[4 * i + c] += mirrorWeight[i] * reflected.rgba[4 * i + c];
+  return colour;
 }
 
 FilteredFrame PixelTracingFilter::execute(int t0) {
@@ -240,16 +270,13 @@ FilteredFrame PixelTracingFilter::execute(int t0) {
   result.stats.outputFrame = t0;
   result.stats.firstFrame = range.first;
   result.stats.lastFrame = range.last;
-  d.flows.reset(target->gbuffer.width, target->gbuffer.height, static_cast<int>(frames.size()), d.settings.maxFlows,
-                d.settings.flowDepthTolerance);
-  for (size_t k = 0; k < frames.size(); ++k)
-    d.gatherFrame(*frames[k], static_cast<int>(k), *target, relighter.get(), result.stats);
-
-  Image fallback(target->gbuffer.width, target->gbuffer.height);
-  for (size_t i = 0; i < fallback.pixelCount(); ++i)
-    fallback.set(static_cast<int>(i % fallback.width), static_cast<int>(i / fallback.width),
-                 {target->gbuffer.r[i], target->gbuffer.g[i], target->gbuffer.b[i]});
-  d.flows.resolve(fallback, result.color, result.coverage);
+  for (uint32_t slot = 0; slot < (d.beamReflections() ? 2u : 1u); ++slot) {
+    d.flows[slot].reset(target->gbuffer.width, target->gbuffer.height, static_cast<int>(frames.size()),
+                        d.settings.maxFlows, d.settings.flowDepthTolerance);
+    for (size_t k = 0; k < frames.size(); ++k)
+      d.gatherFrame(*frames[k], static_cast<int>(k), *target, relighter.get(), slot, result.stats);
+  }
+  result.color = d.resolve(*target, result.coverage);
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }

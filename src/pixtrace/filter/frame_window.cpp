@@ -6,6 +6,7 @@
 #include <tbb/parallel_for.h>
 
 #include "pixtrace/core/error.h"
+#include "pixtrace/filter/trace.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
 
 namespace pixtrace {
@@ -29,25 +30,47 @@ WindowRange FrameWindow::rangeFor(int t0, int windowFrames) const {
   return r;
 }
 
-static std::vector<float> neighbourhoodMaxDepth(const GBufferFrame& g) {
-  const std::vector<float>& z = g.nodes[0].z;
-  const std::vector<uint32_t>& object = g.nodes[0].objectId;
-  std::vector<float> out(g.pixelCount());
-  const float inf = std::numeric_limits<float>::infinity();
-  tbb::parallel_for(0, g.height, [&](int y) {
-    for (int x = 0; x < g.width; ++x) {
+namespace {
+
+std::vector<float> neighbourhoodMax(const std::vector<float>& depth, int width, int height) {
+  std::vector<float> out(depth.size());
+  tbb::parallel_for(0, height, [&](int y) {
+    for (int x = 0; x < width; ++x) {
       float m = 0;
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
-          int xx = std::clamp(x + dx, 0, g.width - 1), yy = std::clamp(y + dy, 0, g.height - 1);
-          size_t i = static_cast<size_t>(yy) * g.width + xx;
-          m = std::max(m, object[i] == kNone ? inf : z[i]);
+          int xx = std::clamp(x + dx, 0, width - 1), yy = std::clamp(y + dy, 0, height - 1);
+          m = std::max(m, depth[static_cast<size_t>(yy) * width + xx]);
         }
-      out[static_cast<size_t>(y) * g.width + x] = m;
+      out[static_cast<size_t>(y) * width + x] = m;
     }
   });
   return out;
 }
+
+std::vector<float> primaryDepth(const GBufferFrame& g) {
+  const float inf = std::numeric_limits<float>::infinity();
+  std::vector<float> depth(g.pixelCount());
+  for (size_t i = 0; i < depth.size(); ++i) depth[i] = g.nodes[0].objectId[i] == kNone ? inf : g.nodes[0].z[i];
+  return depth;
+}
+
+// View depth of each mirrored hit's virtual point M X p, the depth the tracer compares.
+std::vector<float> mirroredDepth(const GBufferFrame& g, const FrameState& state) {
+  const float inf = std::numeric_limits<float>::infinity();
+  std::vector<float> depth(g.pixelCount(), inf);
+  if (g.nodes.size() <= kMirrorSlot) return depth;
+  const NodeLayer& node = g.nodes[kMirrorSlot];
+  Mat4 raster = state.camera.worldToRaster();
+  for (size_t i = 0; i < depth.size(); ++i) {
+    if (!isBeamTraced(g, i) || node.objectId[i] == kNone) continue;
+    Mat4 toRaster = raster * g.matrices[node.matrixId[i]].matrix * state.objectToWorld[node.objectId[i]];
+    depth[i] = (toRaster * Vec4(Vec3{node.px[i], node.py[i], node.pz[i]}, 1.f)).w;
+  }
+  return depth;
+}
+
+}  // namespace
 
 std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) const {
   int index = manifest_.indexOf(frame);
@@ -74,7 +97,8 @@ std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) const {
     if (scene.objects[o].deformer.active())
       loaded->deformedFaceNormals[o] =
           faceNormals(scene.meshes[scene.objects[o].mesh], scene.objectPositions(o, loaded->state->time));
-  loaded->depthMax3x3 = neighbourhoodMaxDepth(g);
+  loaded->depthMax3x3[0] = neighbourhoodMax(primaryDepth(g), g.width, g.height);
+  loaded->depthMax3x3[1] = neighbourhoodMax(mirroredDepth(g, *loaded->state), g.width, g.height);
   return loaded;
 }
 

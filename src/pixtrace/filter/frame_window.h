@@ -2,6 +2,7 @@
 // evicted when no later output frame needs them, so memory is bounded by T frames.
 #pragma once
 
+#include <array>
 #include <map>
 #include <memory>
 #include <string>
@@ -17,7 +18,9 @@ struct LoadedFrame {
   GBufferFrame gbuffer;
   const FrameState* state = nullptr;             ///< Points into the manifest.
   std::vector<std::vector<Vec3>> deformedFaceNormals;  ///< Per object: unit object-space face normals at this frame (deforming objects only).
-  std::vector<float> depthMax3x3;                ///< Slot-0 view depth, max over each pixel's 3x3 neighbourhood (+inf near misses).
+  /// Per traced slot (0: primary, 1: mirrored): view depth (virtual, through the mirror, for
+  /// slot 1), max over each pixel's 3x3 neighbourhood; +inf near misses and absent nodes.
+  std::array<std::vector<float>, 2> depthMax3x3;
 };
 
 /// The frames [first, last] of one output frame's window, clipped to the sequence.

@@ -87,11 +87,11 @@ bool Relighter::needsReshade(uint32_t object, uint32_t shadowBits, uint32_t chan
   return false;
 }
 
-Vec3 Relighter::shade(uint32_t object, uint32_t face, float u, float v) const {
+Vec3 Relighter::shade(uint32_t object, uint32_t face, float u, float v, Vec3 eye) const {
   SurfacePoint sp = surfacePoint(scene_, object, positionsT0_[object], t0_.objectToWorld[object], face, u, v);
   uint32_t visible = shadows_(sp.position, sp.geometricNormal);
   const Material& material = scene_.materials[scene_.objects[object].material];
-  return shadeDirect(material, sp, t0_.camera.eye, t0_.lights, visible);
+  return shadeDirect(material, sp, eye, t0_.lights, visible);
 }
 
 }  // namespace pixtrace

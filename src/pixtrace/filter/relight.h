@@ -47,8 +47,9 @@ class Relighter {
   /// `changedLights`, or when its material is view dependent and the view direction changed.
   bool needsReshade(uint32_t object, uint32_t shadowBits, uint32_t changedLights, const NodeLayer& t0Primary,
                     size_t landing, int width, int height, Vec3 eyeObjectT, Vec3 eyeObjectT0, Vec3 pointObject) const;
-  /// L_t0 at (object, face, u, v): local shading with t0's lights and shadows.
-  Vec3 shade(uint32_t object, uint32_t face, float u, float v) const;
+  /// L_t0 at (object, face, u, v): local shading with t0's lights and shadows, seen from
+  /// `eye` (the camera, or its mirror image for reflected nodes).
+  Vec3 shade(uint32_t object, uint32_t face, float u, float v, Vec3 eye) const;
 
  private:
   const Scene& scene_;

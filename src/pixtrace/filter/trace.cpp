@@ -28,34 +28,67 @@ Vec3 barycentric(const std::vector<Vec3>& positions, const std::array<uint32_t, 
   return positions[tri[0]] * (1.f - u - v) + positions[tri[1]] * u + positions[tri[2]] * v;
 }
 
+Vec4 lastRow(const Mat4& m) { return {m(3, 0), m(3, 1), m(3, 2), m(3, 3)}; }
+
 }  // namespace
+
+bool isBeamTraced(const GBufferFrame& frame, size_t i) {
+  if (frame.nodes.size() <= kMirrorSlot) return false;
+  const NodeLayer& node = frame.nodes[kMirrorSlot];
+  uint32_t m = node.matrixId[i];
+  return node.weight[i] > 0 && node.kind[i] == static_cast<uint32_t>(NodeKind::Reflection) && m < frame.matrices.size() &&
+         frame.matrices[m].kind == OpticalMatrix::Kind::Mirror;
+}
+
+Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot) {
+  if (slot >= frame.nodes.size()) return {0, 0, 0};
+  const NodeLayer& node = frame.nodes[slot];
+  Vec3 sum = Vec3{node.r[i], node.g[i], node.b[i]} * node.weight[i];
+  return sum + subtreeColour(frame, i, reflectionSlot(slot)) + subtreeColour(frame, i, refractionSlot(slot));
+}
 
 void TracedSamples::resize(size_t n) {
   for (auto* channel : {&x, &y, &depth, &weight, &r, &g, &b}) channel->resize(n);
   object.resize(n);
-  reshaded.resize(n);
 }
 
 NodeTracer::NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
-                       const Relighter* relighter, bool useFinalColour)
-    : geometry_(geometry), source_(source), target_(target), relighter_(relighter), useFinalColour_(useFinalColour) {
+                       const Relighter* relighter, uint32_t slot, bool beamReflections)
+    : geometry_(geometry), source_(source), target_(target), relighter_(relighter), slot_(slot),
+      beamReflections_(beamReflections) {
   float f0 = target.state->camera.focalPixels(), ft = source.state->camera.focalPixels();
   focalRatio2_ = (f0 * f0) / (ft * ft);
-  for (uint32_t o = 0; o < geometry.scene->objects.size(); ++o) routes_.push_back(makeRoute(o));
+  const size_t objects = geometry.scene->objects.size();
+  if (slot == 0) {
+    for (uint32_t o = 0; o < objects; ++o) routes_.push_back(makeRoute(o, Mat4{}, Mat4{}, kNone));
+    return;
+  }
+  // A mirror's beam matrix at t0 follows its rigid motion: M(t0) = Xm(t0) Xm(t)^-1 M(t) Xm(t) Xm(t0)^-1.
+  for (const OpticalMatrix& m : source.gbuffer.matrices) {
+    mirrorRoutes_.emplace_back();
+    if (m.kind != OpticalMatrix::Kind::Mirror || m.objectId >= objects) continue;
+    const Mat4& mirrorT = source.state->objectToWorld[m.objectId];
+    const Mat4& mirrorT0 = target.state->objectToWorld[m.objectId];
+    Mat4 opticalT0 = mirrorT0 * mirrorT.inverse() * m.matrix * mirrorT * mirrorT0.inverse();
+    for (uint32_t o = 0; o < objects; ++o) mirrorRoutes_.back().push_back(makeRoute(o, m.matrix, opticalT0, m.objectId));
+  }
 }
 
-ObjectRoute NodeTracer::makeRoute(uint32_t object) const {
+ObjectRoute NodeTracer::makeRoute(uint32_t object, const Mat4& opticalT, const Mat4& opticalT0, uint32_t mirror) const {
   const Scene& scene = *geometry_.scene;
   const FrameState& t0 = *target_.state;
   const FrameState& t = *source_.state;
   ObjectRoute route;
-  const Mat4& xT0 = t0.objectToWorld[object];
-  const Mat4& xT = t.objectToWorld[object];
+  Mat4 xT0 = opticalT0 * t0.objectToWorld[object];
+  Mat4 xT = opticalT * t.objectToWorld[object];
   route.toRasterT0 = t0.camera.worldToRaster() * xT0;
+  route.depthRowT = lastRow(t.camera.worldToRaster() * xT);
   route.eyeObjectT0 = xT0.inverse().point(t0.camera.eye);
   route.eyeObjectT = xT.inverse().point(t.camera.eye);
+  route.eyeWorldT0 = opticalT0.point(t0.camera.eye);
   route.scaleT0 = uniformScale(xT0);
   route.scaleT = uniformScale(xT);
+  route.mirror = mirror;
   const Object& obj = scene.objects[object];
   if (obj.deformer.active()) {
     route.positionsT0 = &geometry_.positionsT0[object];
@@ -68,59 +101,92 @@ ObjectRoute NodeTracer::makeRoute(uint32_t object) const {
   return route;
 }
 
+const ObjectRoute* NodeTracer::routeFor(size_t i, uint32_t object) const {
+  if (slot_ == 0) return &routes_[object];
+  uint32_t m = source_.gbuffer.nodes[slot_].matrixId[i];
+  if (m >= mirrorRoutes_.size() || mirrorRoutes_[m].empty()) return nullptr;
+  return &mirrorRoutes_[m][object];
+}
+
+bool NodeTracer::mirrorVisibleAt(uint32_t mirror, size_t landing) const {
+  // The reflected image exists only where the mirror is, at t0: at or next to the landing pixel.
+  const GBufferFrame& g = target_.gbuffer;
+  int lx = static_cast<int>(landing % g.width), ly = static_cast<int>(landing / g.width);
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      int x = lx + dx, y = ly + dy;
+      if (x >= 0 && y >= 0 && x < g.width && y < g.height && g.nodes[0].objectId[static_cast<size_t>(y) * g.width + x] == mirror)
+        return true;
+    }
+  return false;
+}
+
+Vec3 NodeTracer::nodeColour(size_t i) const {
+  const GBufferFrame& g = source_.gbuffer;
+  if (slot_ != 0) return subtreeColour(g, i, slot_);
+  Vec3 colour{g.r[i], g.g[i], g.b[i]};
+  if (beamReflections_ && isBeamTraced(g, i)) colour = colour - subtreeColour(g, i, kMirrorSlot);
+  return colour;
+}
+
 TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshaded) const {
   const GBufferFrame& g = source_.gbuffer;
-  const NodeLayer& node = g.nodes[0];
+  const NodeLayer& node = g.nodes[slot_];
+  if (slot_ != 0 && !isBeamTraced(g, i)) return TraceOutcome::Absent;
   const int width = target_.gbuffer.width, height = target_.gbuffer.height;
   uint32_t object = node.objectId[i];
-  Vec3 colour = useFinalColour_ ? Vec3{g.r[i], g.g[i], g.b[i]} : Vec3{node.r[i], node.g[i], node.b[i]};
+  Vec3 colour = nodeColour(i);
   if (object == kNone) {
     // Misses show the constant background: any position is a valid sample of it, so it stays put.
     out.x[i] = static_cast<float>(i % g.width) + g.sampleX[i];
     out.y[i] = static_cast<float>(i / g.width) + g.sampleY[i];
+    size_t own = i;  // same raster position in t0
+    if (slot_ != 0 && !mirrorVisibleAt(g.nodes[0].objectId[i], own)) return TraceOutcome::Offscreen;
     out.depth[i] = std::numeric_limits<float>::infinity();
     out.weight[i] = 1.f;
     out.object[i] = kBackgroundObject;
     out.r[i] = colour.x; out.g[i] = colour.y; out.b[i] = colour.z;
     return TraceOutcome::Landed;
   }
-  const ObjectRoute& route = routes_[object];
+  const ObjectRoute* route = routeFor(i, object);
+  if (!route) return TraceOutcome::Absent;
   const auto& tri = geometry_.scene->meshes[geometry_.scene->objects[object].mesh].triangles[node.faceId[i]];
   Vec3 pointT{node.px[i], node.py[i], node.pz[i]};
-  Vec3 pointT0 = route.positionsT0 ? barycentric(*route.positionsT0, tri, node.u[i], node.v[i]) : pointT;
-  Vec4 h = route.toRasterT0 * Vec4(pointT0, 1.f);
+  Vec3 pointT0 = route->positionsT0 ? barycentric(*route->positionsT0, tri, node.u[i], node.v[i]) : pointT;
+  Vec4 h = route->toRasterT0 * Vec4(pointT0, 1.f);
   if (!(h.w > 1e-6f)) return TraceOutcome::Offscreen;
   float x = h.x / h.w, y = h.y / h.w, depth = h.w;
   if (!(x >= 0 && y >= 0 && x < width && y < height)) return TraceOutcome::Offscreen;
   size_t landing = static_cast<size_t>(y) * width + static_cast<size_t>(x);
-  if (depth > target_.depthMax3x3[landing] * (1.f + kHiddenDepthTolerance)) return TraceOutcome::Hidden;
+  if (route->mirror != kNone && !mirrorVisibleAt(route->mirror, landing)) return TraceOutcome::Offscreen;
+  if (depth > target_.depthMax3x3[slot_][landing] * (1.f + kHiddenDepthTolerance)) return TraceOutcome::Hidden;
 
   // Which side of the face the camera sees, at t and at t0. A face that turned its back to
   // the camera is hidden at t0 behind its own object (closed meshes; an open surface seen
   // from its other side would be dropped too, which needs the camera to cross its plane).
   uint32_t face = node.faceId[i];
-  float facingT0 = dot((*route.faceNormalsT0)[face], pointT0 - route.eyeObjectT0);
-  float facingT = dot((*route.faceNormalsT)[face], pointT - route.eyeObjectT);
+  float facingT0 = dot((*route->faceNormalsT0)[face], pointT0 - route->eyeObjectT0);
+  float facingT = dot((*route->faceNormalsT)[face], pointT - route->eyeObjectT);
   if ((facingT0 > 0) != (facingT > 0)) return TraceOutcome::Hidden;
 
   // Density correction dchi/dx: the image area of a surface patch of unit object-space area
   // is f^2 s^3 |n.(p - c)| / z^3 (s: the transform's uniform scale, z: view depth).
-  float zT = node.z[i];
-  float areaT0 = cube(route.scaleT0) * std::abs(facingT0) / cube(depth);
-  float areaT = cube(route.scaleT) * std::abs(facingT) / cube(zT);
+  const Vec4& row = route->depthRowT;
+  float zT = row.x * pointT.x + row.y * pointT.y + row.z * pointT.z + row.w;
+  float areaT0 = cube(route->scaleT0) * std::abs(facingT0) / cube(depth);
+  float areaT = cube(route->scaleT) * std::abs(facingT) / cube(zT);
   float density = areaT > 0 ? focalRatio2_ * areaT0 / areaT : 1.f;
   density = std::clamp(std::isfinite(density) ? density : 1.f, kMinDensity, kMaxDensity);
 
   // t0's own samples were shaded under t0's lighting already.
   if (relighter_ && source_.frame != target_.frame) {
-    const NodeLayer& targetNode = target_.gbuffer.nodes[0];
-    reshaded = relighter_->needsReshade(object, node.shadowBits[i], route.changedLights, targetNode, landing, width,
-                                        height, route.eyeObjectT, route.eyeObjectT0, pointT0);
+    reshaded = relighter_->needsReshade(object, node.shadowBits[i], route->changedLights, target_.gbuffer.nodes[slot_],
+                                        landing, width, height, route->eyeObjectT, route->eyeObjectT0, pointT0);
     if (reshaded) {
+      // Keep what the node's children added; only its own shading is redone at t0.
       Vec3 local{node.r[i], node.g[i], node.b[i]};
-      Vec3 relit = relighter_->shade(object, face, node.u[i], node.v[i]);
-      // Keep what the node's children (reflections) added; only its own shading is redone at t0.
-      colour = useFinalColour_ ? colour - local * node.weight[i] + relit * node.weight[i] : relit;
+      Vec3 relit = relighter_->shade(object, face, node.u[i], node.v[i], route->eyeWorldT0);
+      colour = colour + (relit - local) * node.weight[i];
     }
   }
   out.x[i] = x;
@@ -132,14 +198,13 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshade
   return TraceOutcome::Landed;
 }
 
-std::array<uint64_t, 3> NodeTracer::trace(size_t begin, size_t end, TracedSamples& out, uint64_t& reshadedCount) const {
-  std::array<uint64_t, 3> counts{0, 0, 0};
+std::array<uint64_t, 5> NodeTracer::trace(size_t begin, size_t end, TracedSamples& out) const {
+  std::array<uint64_t, 5> counts{0, 0, 0, 0, 0};
   for (size_t i = begin; i < end; ++i) {
     bool reshaded = false;
     TraceOutcome outcome = traceSample(i, out, reshaded);
     if (outcome != TraceOutcome::Landed) out.weight[i] = 0;  // weight 0 marks "not splatted"
-    out.reshaded[i] = reshaded;
-    reshadedCount += reshaded;
+    counts[4] += reshaded;
     ++counts[static_cast<int>(outcome)];
   }
   return counts;

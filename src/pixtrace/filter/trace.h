@@ -1,13 +1,14 @@
 // Tracing G-buffer samples of frame t to frame t0's image plane (Sections 3.3.1-3.3.2).
 //
 // Every node follows one chain:  surface point at t0 (object space)
-//   -> X(t0) world -> optical mapping O(t0) (identity, or a mirror's beam matrix)
+//   -> X(t0) world -> optical mapping O(t0) (identity, or a planar mirror's beam matrix M)
 //   -> S(t0) raster.
 // Rigid and deformed nodes differ only in where the surface point comes from (stored
-// point vs sigma(s, t0), Eq. 8); primary and mirrored nodes only in O. So all of them
-// share ObjectRoute and traceSample; nothing is written per case.
+// point vs sigma(s, t0), Eq. 8); primary and mirrored nodes only in O (Eq. 9). So all of
+// them share ObjectRoute and traceSample; nothing is written per case.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -21,28 +22,33 @@ class Relighter;
 /// Marks background (ray misses) in traced samples; sorts behind every surface.
 constexpr uint32_t kBackgroundObject = 0xFFFFFFFEu;
 
+/// The ray-tree slot traced through a planar mirror (the primary hit's reflection).
+constexpr uint32_t kMirrorSlot = 1;
+
 /// Per-object data to take a node of frame t to t0's raster.
 struct ObjectRoute {
   Mat4 toRasterT0;       ///< S(t0) O(t0) X(t0): object space at t0 -> homogeneous raster.
+  Vec4 depthRowT;        ///< Last row of S(t) O(t) X(t): an object-space point's view depth at t.
   Vec3 eyeObjectT0;      ///< Camera centre mapped into object space at t0 (through O^-1).
   Vec3 eyeObjectT;       ///< The same at t.
+  Vec3 eyeWorldT0;       ///< The (virtual) viewer in world space at t0, for view-dependent shading.
   float scaleT0 = 1, scaleT = 1;  ///< Uniform scale of O X at t0 and t (for the density term).
   const std::vector<Vec3>* positionsT0 = nullptr;  ///< Deformed vertices at t0; null for rigid objects.
   const std::vector<Vec3>* faceNormalsT0 = nullptr;
   const std::vector<Vec3>* faceNormalsT = nullptr;
   uint32_t changedLights = 0;  ///< Lights whose illumination of the object differs between t and t0.
+  uint32_t mirror = kNone;     ///< For mirrored nodes: the mirror that must be visible where they land.
 };
 
 /// A node traced to t0: where it lands, how much it counts, and its colour at t0.
 struct TracedSamples {
   std::vector<float> x, y, depth, weight, r, g, b;
   std::vector<uint32_t> object;
-  std::vector<uint8_t> reshaded;
   void resize(size_t n);
 };
 
 /// Why a traced node is not splatted.
-enum class TraceOutcome : uint8_t { Landed, Offscreen, Hidden };
+enum class TraceOutcome : uint8_t { Landed, Offscreen, Hidden, Absent };
 
 /// Geometry shared by every frame pair: rest face normals and t0's deformed vertices.
 struct TraceGeometry {
@@ -52,25 +58,37 @@ struct TraceGeometry {
   std::vector<std::vector<Vec3>> faceNormalsT0;     ///< Per object (deforming objects only).
 };
 
-/// Traces the slot-0 nodes of one source frame to t0.
+/// True when pixel i's reflection node is traced through its mirror's beam matrix.
+bool isBeamTraced(const GBufferFrame& frame, size_t i);
+/// Colour the subtree rooted at `slot` adds to pixel i (sum of weight x local radiance).
+Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot);
+
+/// Traces the nodes of one slot of one source frame to t0.
 class NodeTracer {
  public:
+  /// slot 0: primary nodes, whose colour includes their reflections unless `beamReflections`
+  /// (then the mirrored subtree is traced separately as slot kMirrorSlot).
   NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
-             const Relighter* relighter, bool useFinalColour);
-  /// Traces source pixels [begin, end) into out (indexed by source pixel); returns counts of
-  /// Landed, Offscreen and Hidden.
-  std::array<uint64_t, 3> trace(size_t begin, size_t end, TracedSamples& out, uint64_t& reshadedCount) const;
+             const Relighter* relighter, uint32_t slot, bool beamReflections);
+  /// Traces source pixels [begin, end) into out (indexed by source pixel). Returns the
+  /// counts of each TraceOutcome and, last, of re-shaded nodes.
+  std::array<uint64_t, 5> trace(size_t begin, size_t end, TracedSamples& out) const;
 
  private:
   TraceOutcome traceSample(size_t i, TracedSamples& out, bool& reshaded) const;
-  ObjectRoute makeRoute(uint32_t object) const;
+  ObjectRoute makeRoute(uint32_t object, const Mat4& opticalT, const Mat4& opticalT0, uint32_t mirror) const;
+  const ObjectRoute* routeFor(size_t i, uint32_t object) const;
+  bool mirrorVisibleAt(uint32_t mirror, size_t landing) const;
+  Vec3 nodeColour(size_t i) const;
 
   const TraceGeometry& geometry_;
   const LoadedFrame& source_;
   const LoadedFrame& target_;
   const Relighter* relighter_;
-  bool useFinalColour_;
-  std::vector<ObjectRoute> routes_;
+  uint32_t slot_;
+  bool beamReflections_;
+  std::vector<ObjectRoute> routes_;                  ///< Slot 0: one per object.
+  std::vector<std::vector<ObjectRoute>> mirrorRoutes_;  ///< Slot 1: per source-frame matrix, per object.
   float focalRatio2_ = 1;
 };
 
