@@ -429,7 +429,7 @@ std::string speedupCsv(const std::vector<SpeedupRow>& rows) {
 // Scene complexity
 
 long complexityWorkUnits(const ComplexityOptions& options) {
-  long perScene = sequenceLength(options.window, options.frames) + 2L * options.frames;
+  long perScene = sequenceLength(options.window, options.frames) + 3L * options.frames;
   return perScene * static_cast<long>(options.counts.size());
 }
 
@@ -451,6 +451,9 @@ std::vector<ComplexityRow> runComplexity(const ComplexityOptions& options, const
                                                     options.seed, (fs::path(dir) / "gbuffer-halton").string(), progress);
     row.gbufferSecondsPerFrame = sequence.secondsPerFrame;
     row.filterSecondsPerFrame = timeFilter(sequence.dir, fullMethodSettings(options.window), outputs, progress).secondsPerFrame;
+    // Without re-shading nothing in the filter looks at the geometry, which isolates what does.
+    row.previousFilterSecondsPerFrame =
+        timeFilter(sequence.dir, previousMethodSettings(options.window), outputs, progress).secondsPerFrame;
     row.supersamplingSpp = options.supersamplingSpp;
     Renderer renderer(scene);
     double seconds = 0;
@@ -468,20 +471,22 @@ std::vector<ComplexityRow> runComplexity(const ComplexityOptions& options, const
 }
 
 std::string complexityMarkdown(const std::vector<ComplexityRow>& rows) {
-  std::string md = "| scene | triangles | 1-spp G-buffer (s/frame) | filter (s/frame) | SS (s/frame) | SS spp | "
-                   "SS / (G-buffer + filter) |\n|---|---:|---:|---:|---:|---:|---:|\n";
+  std::string md = "| scene | triangles | 1-spp G-buffer (s/frame) | filter (s/frame) | filter, no re-shading (s/frame) | "
+                   "SS (s/frame) | SS spp | SS / (G-buffer + filter) |\n|---|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const ComplexityRow& r : rows)
-    md += fmt::format("| {} | {} | {} | {} | {} | {} | {:.2f} |\n", r.scene, r.triangles,
+    md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {:.2f} |\n", r.scene, r.triangles,
                       formatSeconds(r.gbufferSecondsPerFrame), formatSeconds(r.filterSecondsPerFrame),
-                      formatSeconds(r.supersamplingSecondsPerFrame), r.supersamplingSpp, r.speedUp());
+                      formatSeconds(r.previousFilterSecondsPerFrame), formatSeconds(r.supersamplingSecondsPerFrame),
+                      r.supersamplingSpp, r.speedUp());
   return md;
 }
 
 std::string complexityCsv(const std::vector<ComplexityRow>& rows) {
-  std::string csv = "scene,triangles,gbuffer_s,filter_s,ss_s,ss_spp,speed_up\n";
+  std::string csv = "scene,triangles,gbuffer_s,filter_s,ss_s,ss_spp,speed_up,previous_filter_s\n";
   for (const ComplexityRow& r : rows)
-    csv += fmt::format("{},{},{:.6g},{:.6g},{:.6g},{},{:.6g}\n", r.scene, r.triangles, r.gbufferSecondsPerFrame,
-                       r.filterSecondsPerFrame, r.supersamplingSecondsPerFrame, r.supersamplingSpp, r.speedUp());
+    csv += fmt::format("{},{},{:.6g},{:.6g},{:.6g},{},{:.6g},{:.6g}\n", r.scene, r.triangles, r.gbufferSecondsPerFrame,
+                       r.filterSecondsPerFrame, r.supersamplingSecondsPerFrame, r.supersamplingSpp, r.speedUp(),
+                       r.previousFilterSecondsPerFrame);
   return csv;
 }
 

@@ -99,7 +99,7 @@ struct SpeedupOptions {
   std::vector<int> filterWindows{4, 8, 16};  ///< Further T for the PSNR-time curve (window is added).
   std::vector<int> supersampling{1, 2, 4, 8, 16, 32, 64, 128};
   int referenceSpp = 1024;
-  int frames = 6;                        ///< Output frames compared per method.
+  int frames = 4;                        ///< Output frames compared per method.
   uint64_t seed = 1;
   std::string workDir;                   ///< Sequences and every method's frames go here.
 };
@@ -162,6 +162,7 @@ struct ComplexityRow {
   long triangles = 0;
   double gbufferSecondsPerFrame = 0;        ///< 1-spp G-buffer render.
   double filterSecondsPerFrame = 0;         ///< Full method, frames resident.
+  double previousFilterSecondsPerFrame = 0; ///< SHINYA93 settings (no re-shading), same frames.
   double supersamplingSecondsPerFrame = 0;  ///< Reference render at supersamplingSpp.
   int supersamplingSpp = 0;
   /// time(SS) / (1-spp render + filter).
@@ -174,7 +175,7 @@ long complexityWorkUnits(const ComplexityOptions& options);
 std::vector<ComplexityRow> runComplexity(const ComplexityOptions& options, const BenchProgress& progress = {});
 /// The sweep as Markdown.
 std::string complexityMarkdown(const std::vector<ComplexityRow>& rows);
-/// One line per scene: scene,triangles,gbuffer_s,filter_s,ss_s,ss_spp,speed_up.
+/// One line per scene: scene,triangles,gbuffer_s,filter_s,ss_s,ss_spp,speed_up,previous_filter_s.
 std::string complexityCsv(const std::vector<ComplexityRow>& rows);
 
 /// Writes text to path atomically; throws Error naming the file on failure.
