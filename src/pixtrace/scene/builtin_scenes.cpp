@@ -106,7 +106,7 @@ float duration(const Scene& s) { return static_cast<float>(s.frameCount - 1) / s
 const Vec3 kLightCheck{0.85f, 0.85f, 0.8f}, kDarkCheck{0.15f, 0.15f, 0.18f};
 
 Scene checkerScene() {
-  Scene s = baseScene("checker", 24, 48);
+  Scene s = baseScene("checker", 24, 96);
   float end = duration(s);
   uint32_t ground = addMesh(s, makePlane(14, 14, 1, 1), "ground");
   uint32_t box = addMesh(s, makeBox(Vec3(0.45f)), "box");
@@ -136,7 +136,7 @@ Scene checkerScene() {
 }
 
 Scene steadyScene() {
-  Scene s = baseScene("steady", 24, 32);
+  Scene s = baseScene("steady", 24, 96);
   uint32_t ground = addMesh(s, makePlane(16, 16, 1, 1), "ground");
   uint32_t wall = addMesh(s, makePlane(8, 4, 1, 1), "wall");
   uint32_t box = addMesh(s, makeBox({0.6f, 0.6f, 0.6f}), "box");
