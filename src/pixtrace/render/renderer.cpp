@@ -169,14 +169,17 @@ uint64_t forEachTile(int width, int height, PerTile&& perTile) {
   return total.load();
 }
 
-/// Stratified sample s of n in a pixel: sqrt(n) x sqrt(n) jittered strata when n is square.
+/// Stratified sample s of n in a pixel: n is split into cols x rows jittered strata with
+/// cols * rows = n as square as n allows (8 = 4x2, 32 = 8x4), so every count is stratified,
+/// not only squares. A prime n degenerates to n x 1 strips.
 Vec2 referenceOffset(uint64_t seed, int frame, int px, int py, int s, int n) {
   uint64_t h = hashCombine(seed, static_cast<uint64_t>(frame), static_cast<uint64_t>(px), static_cast<uint64_t>(py),
                            static_cast<uint64_t>(s));
   Vec2 r{toUnitFloat(h), toUnitFloat(mix64(h))};
-  int m = static_cast<int>(std::lround(std::sqrt(static_cast<double>(n))));
-  if (m * m != n) return r;
-  return {((s % m) + r.x) / m, ((s / m) + r.y) / m};
+  int rows = static_cast<int>(std::floor(std::sqrt(static_cast<double>(n))));
+  while (n % rows != 0) --rows;
+  int cols = n / rows;
+  return {((s % cols) + r.x) / cols, ((s / cols) + r.y) / rows};
 }
 
 class Stopwatch {
