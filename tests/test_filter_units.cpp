@@ -61,21 +61,50 @@ void splatFrames(FlowBuffer& flows, uint32_t object, float depth, Vec3 colour, f
 }
 }  // namespace
 
+// Splats one sample per frame, on a 4x4 grid of sub-pixel positions over 16 frames, into
+// pixel `px` of a one-row buffer, choosing the surface by the position: `front` where
+// x - px < edge, `back` elsewhere.
+void splatEdge(FlowBuffer& flows, int px, float edge) {
+  for (int f = 0; f < 16; ++f) {
+    float sx = (f % 4 + 0.5f) / 4, sy = (f / 4 + 0.5f) / 4;
+    bool front = sx < edge;
+    flows.splat(kernelFootprint(FilterKernel::Box, px + sx, sy), 1.f, front ? 1 : 2, front ? 2.f : 10.f,
+                front ? Vec3{1, 0, 0} : Vec3{0, 0, 1}, f, 0, 1);
+  }
+}
+
 TEST(Flow, FrontFlowCoverageBlendsAnEdgePixel) {
-  // 16 frames. Pixel 0 lies inside a front object that is seen in all 16 frames; pixel 1 is
-  // on its edge: the object covers a quarter of it, so 4 of the 16 frames put a sample of
-  // the object there. The background fills pixel 1 in the frames where it is uncovered.
-  // Expected at pixel 1: 0.25 front + 0.75 background.
+  // 16 frames. Pixel 0 lies inside a front object; pixel 1 is on its edge, which covers its
+  // left half; pixel 2 shows only the background. Expected at pixel 1: half and half.
   FlowBuffer flows;
-  flows.reset(2, 1, 16, 4, 0.03f);
-  splatFrames(flows, 1, 2.f, {1, 0, 0}, 0.5f, 0, 16);
-  for (int f : {1, 5, 9, 13}) splatFrames(flows, 1, 2.f, {1, 0, 0}, 1.1f, f, 1);
-  splatFrames(flows, 2, 10.f, {0, 0, 1}, 1.6f, 0, 12);  // occluded by the moving front in 4 frames
+  flows.reset(3, 1, 16, 4, 0.03f);
+  splatEdge(flows, 0, 1.f);
+  splatEdge(flows, 1, 0.5f);
+  splatEdge(flows, 2, 0.f);
   Image colour, coverage;
-  flows.resolve(blank(2, 1), colour, coverage);
-  EXPECT_NEAR(colour.rgb(1, 0).x, 0.25f, 1e-5f);
-  EXPECT_NEAR(colour.rgb(1, 0).z, 0.75f, 1e-5f);
+  flows.resolve(blank(3, 1), colour, coverage);
+  EXPECT_NEAR(colour.rgb(1, 0).x, 0.5f, 1e-5f);
+  EXPECT_NEAR(colour.rgb(1, 0).z, 0.5f, 1e-5f);
   EXPECT_FLOAT_EQ(coverage.rgb(1, 0).y, 2.f);  // two flows
+  EXPECT_NEAR(colour.rgb(0, 0).x, 1.f, 1e-6f);
+  EXPECT_NEAR(colour.rgb(2, 0).z, 1.f, 1e-6f);
+}
+
+TEST(Flow, QuadrantsWeighAClumpOfSamplesLikeOneStratum) {
+  // One surface: three samples of value 1 clumped in the top-left quadrant and one sample
+  // of value 0 in each other quadrant. A plain mean gives 3/6 = 0.5; post-stratified, the
+  // quadrant means (1, 0, 0, 0) average to 0.25, as a stratified estimate of the pixel.
+  FlowBuffer flows;
+  flows.reset(1, 1, 6, 4, 0.03f);
+  const float positions[6][2] = {{0.1f, 0.1f}, {0.2f, 0.3f}, {0.3f, 0.2f}, {0.7f, 0.2f}, {0.2f, 0.7f}, {0.8f, 0.8f}};
+  for (int s = 0; s < 6; ++s) {
+    float value = s < 3 ? 1.f : 0.f;
+    flows.splat(kernelFootprint(FilterKernel::Box, positions[s][0], positions[s][1]), 1.f, 7, 3.f,
+                {value, value, value}, s, 0, 1);
+  }
+  Image colour, coverage;
+  flows.resolve(blank(1, 1), colour, coverage);
+  EXPECT_NEAR(colour.rgb(0, 0).x, 0.25f, 1e-6f);
 }
 
 TEST(Flow, FramesWhereASurfaceWasNotSeenDoNotCountAgainstIt) {

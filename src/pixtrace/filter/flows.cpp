@@ -20,6 +20,8 @@ float gaussian1D(float d) {
 
 KernelFootprint kernelFootprint(FilterKernel kernel, float x, float y) {
   KernelFootprint f;
+  f.x = x;
+  f.y = y;
   switch (kernel) {
     case FilterKernel::Box:
       f.x0 = static_cast<int>(std::floor(x));
@@ -89,7 +91,8 @@ void FlowBuffer::reset(int width, int height, int frames, int maxFlows, float de
   std::memset(static_cast<void*>(cells_.data()), 0, cells_.size() * sizeof(FlowCell));
 }
 
-void FlowBuffer::add(FlowCell& cell, uint32_t object, float depth, float w, Vec3 colour, uint64_t frameBit) const {
+void FlowBuffer::add(FlowCell& cell, int quadrant, uint32_t object, float depth, float w, Vec3 colour,
+                     uint64_t frameBit) const {
   uint32_t k = 0;
   for (; k < cell.count; ++k)
     if (cell.object[k] == object && (std::abs(depth - cell.depth[k]) <= depthTolerance_ * cell.depth[k] ||
@@ -99,8 +102,8 @@ void FlowBuffer::add(FlowCell& cell, uint32_t object, float depth, float w, Vec3
     if (cell.count < static_cast<uint32_t>(maxFlows_)) {
       cell.object[k] = object;
       cell.depth[k] = depth;
-      cell.weight[k] = cell.r[k] = cell.g[k] = cell.b[k] = 0;
       cell.seen[k] = 0;
+      for (int q = 0; q < kQuadrants; ++q) cell.weight[k][q] = cell.r[k][q] = cell.g[k][q] = cell.b[k][q] = 0;
       ++cell.count;
     } else {
       // Full: join the flow nearest in depth, so the pixel still gets the colour.
@@ -113,21 +116,24 @@ void FlowBuffer::add(FlowCell& cell, uint32_t object, float depth, float w, Vec3
     }
   }
   cell.seen[k] |= frameBit;
-  cell.weight[k] += w;
-  cell.r[k] += w * colour.x;
-  cell.g[k] += w * colour.y;
-  cell.b[k] += w * colour.z;
+  cell.weight[k][quadrant] += w;
+  cell.r[k][quadrant] += w * colour.x;
+  cell.g[k][quadrant] += w * colour.y;
+  cell.b[k][quadrant] += w * colour.z;
 }
+
+namespace {
+// Quadrant of pixel (px, py) that the sample at raster (x, y) falls in, or faces (for
+// kernels wider than a pixel): the sign of its offset from the pixel centre on each axis.
+int quadrantOf(float x, float y, int px, int py) {
+  return (x >= px + 0.5f ? 1 : 0) + (y >= py + 0.5f ? 2 : 0);
+}
+}  // namespace
 
 void FlowBuffer::splat(const KernelFootprint& f, float density, uint32_t object, float depth, Vec3 colour,
                        int frameIndex, int rowBegin, int rowEnd) {
   // Windows longer than 64 frames share bits between consecutive frames.
   uint64_t frameBit = uint64_t(1) << (static_cast<int64_t>(frameIndex) * 64 / std::max(frames_, 64));
-  if (f.size == 1) {  // the box kernel: one pixel, weight 1 (the common case, kept branch-light)
-    if (f.y0 >= rowBegin && f.y0 < rowEnd && f.x0 >= 0 && f.x0 < width_ && f.y0 >= 0 && f.y0 < height_)
-      add(cells_[static_cast<size_t>(f.y0) * width_ + f.x0], object, depth, density, colour, frameBit);
-    return;
-  }
   for (int j = 0; j < f.size; ++j) {
     int y = f.y0 + j;
     if (y < rowBegin || y >= rowEnd || y < 0 || y >= height_) continue;
@@ -136,7 +142,7 @@ void FlowBuffer::splat(const KernelFootprint& f, float density, uint32_t object,
       if (x < 0 || x >= width_) continue;
       float w = f.wx[i] * f.wy[j] * density;
       if (w <= 0) continue;
-      add(cells_[static_cast<size_t>(y) * width_ + x], object, depth, w, colour, frameBit);
+      add(cells_[static_cast<size_t>(y) * width_ + x], quadrantOf(f.x, f.y, x, y), object, depth, w, colour, frameBit);
     }
   }
 }
@@ -158,6 +164,16 @@ float FlowBuffer::framesSeen(int x, int y, uint32_t object, float depth) const {
   return static_cast<float>(std::popcount(seen)) * std::max(frames_, 64) / 64.f;
 }
 
+namespace {
+
+/// Front-to-back blend of one quadrant's flows (already in depth order).
+struct QuadrantBlend {
+  Vec3 colour{0, 0, 0};
+  float covered = 0, mirror = 0, front = 0;
+};
+
+}  // namespace
+
 void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
                          const std::vector<bool>* mirrorObjects, std::vector<float>* mirrorWeight) const {
   colour = Image(width_, height_);
@@ -167,28 +183,44 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
     for (int x = 0; x < width_; ++x) {
       const FlowCell& cell = cells_[static_cast<size_t>(y) * width_ + x];
       uint32_t order[kMaxFlows];
-      for (uint32_t k = 0; k < cell.count; ++k) order[k] = k;
+      float expected[kMaxFlows];
+      float total = 0;
+      for (uint32_t k = 0; k < cell.count; ++k) {
+        order[k] = k;
+        // A full quadrant collects a quarter of a frame's unit weight in every frame the surface was seen.
+        expected[k] = std::max(framesSeen(x, y, cell.object[k], cell.depth[k]), 1.f) / kQuadrants;
+        for (int q = 0; q < kQuadrants; ++q) total += cell.weight[k][q];
+      }
       std::sort(order, order + cell.count, [&](uint32_t a, uint32_t b) { return cell.depth[a] < cell.depth[b]; });
       Vec3 sum{0, 0, 0};
-      float covered = 0, total = 0, front = 0, mirror = 0;
-      for (uint32_t n = 0; n < cell.count; ++n) {
-        uint32_t k = order[n];
-        if (cell.weight[k] <= 0) continue;
-        float expected = std::max(framesSeen(x, y, cell.object[k], cell.depth[k]), 1.f);
-        float alpha = std::min(1.f, cell.weight[k] / expected);
-        if (n == 0) front = alpha;
-        Vec3 mean = Vec3{cell.r[k], cell.g[k], cell.b[k]} / cell.weight[k];
-        sum += mean * ((1 - covered) * alpha);
-        if (mirrorObjects && cell.object[k] < mirrorObjects->size() && (*mirrorObjects)[cell.object[k]])
-          mirror += (1 - covered) * alpha;
-        covered += (1 - covered) * alpha;
-        total += cell.weight[k];
+      float mirror = 0, front = 0;
+      int filled = 0;
+      for (int q = 0; q < kQuadrants; ++q) {
+        QuadrantBlend blend;
+        bool first = true;
+        for (uint32_t n = 0; n < cell.count; ++n) {
+          uint32_t k = order[n];
+          float w = cell.weight[k][q];
+          if (w <= 0) continue;
+          float alpha = std::min(1.f, w / expected[k]);
+          float share = (1 - blend.covered) * alpha;
+          blend.colour += Vec3{cell.r[k][q], cell.g[k][q], cell.b[k][q]} * (share / w);
+          if (mirrorObjects && cell.object[k] < mirrorObjects->size() && (*mirrorObjects)[cell.object[k]])
+            blend.mirror += share;
+          if (first) blend.front = alpha, first = false;
+          blend.covered += share;
+        }
+        if (blend.covered <= 0) continue;
+        // Renormalise what the flows left uncovered (a sampling deficit, not a hole).
+        sum += blend.colour / blend.covered;
+        mirror += blend.mirror / blend.covered;
+        front += blend.front;
+        ++filled;
       }
-      // Renormalise what the flows left uncovered (a sampling deficit, not a hole).
-      Vec3 c = covered > 0 ? sum / covered : fallback.rgb(x, y);
-      colour.set(x, y, c, 1.f);
-      if (mirrorWeight) (*mirrorWeight)[static_cast<size_t>(y) * width_ + x] = covered > 0 ? mirror / covered : 0.f;
-      coverage.set(x, y, {total / frames_, static_cast<float>(cell.count), front}, 1.f);
+      size_t i = static_cast<size_t>(y) * width_ + x;
+      colour.set(x, y, filled ? sum / static_cast<float>(filled) : fallback.rgb(x, y), 1.f);
+      if (mirrorWeight) (*mirrorWeight)[i] = filled ? mirror / filled : 0.f;
+      coverage.set(x, y, {total / frames_, static_cast<float>(cell.count), filled ? front / filled : 0.f}, 1.f);
     }
   });
 }

@@ -1,6 +1,11 @@
 // Occluding flows (SHINYA93): the samples gathered into one pixel of t0 are separated by
 // surface (object and depth), each flow is normalised on its own, and the flows are
 // alpha-blended front to back with a coverage estimated from their kernel weight.
+//
+// Samples arrive at random sub-pixel positions (they were traced from other frames), so
+// each pixel is post-stratified into 2x2 quadrants: flows are normalised and blended per
+// quadrant and the quadrants averaged. That weighs a clump of samples in one corner no
+// more than a lone sample in another, as stratified supersampling does.
 #pragma once
 
 #include <cstdint>
@@ -13,14 +18,16 @@ namespace pixtrace {
 
 /// Most flows one pixel can hold (FilterSettings::maxFlows is clamped to it).
 constexpr int kMaxFlows = 4;
+/// Post-stratification cells per pixel (2x2 quadrants).
+constexpr int kQuadrants = 4;
 
-/// The flows of one pixel, kept together so a splat touches one or two cache lines.
+/// The flows of one pixel, kept together so a splat touches few cache lines.
 struct FlowCell {
   uint32_t object[kMaxFlows];
   float depth[kMaxFlows];   ///< Depth of the flow's first sample: its key.
-  float weight[kMaxFlows];  ///< Sum of kernel weight x density.
-  float r[kMaxFlows], g[kMaxFlows], b[kMaxFlows];
   uint64_t seen[kMaxFlows];  ///< Bit per gathered frame (or group of frames) that contributed.
+  float weight[kMaxFlows][kQuadrants];  ///< Sum of kernel weight x density, per quadrant.
+  float r[kMaxFlows][kQuadrants], g[kMaxFlows][kQuadrants], b[kMaxFlows][kQuadrants];
   uint32_t count;
 };
 
@@ -28,6 +35,7 @@ struct FlowCell {
 struct KernelFootprint {
   int x0 = 0, y0 = 0, size = 1;  ///< Top-left pixel and side length (1, 2 or 4).
   float wx[4]{}, wy[4]{};        ///< Separable weights per column and row.
+  float x = 0, y = 0;            ///< The sample's raster position (picks the quadrant in each pixel).
 };
 /// Footprint of kernel k for a sample at raster (x, y). Each kernel integrates to 1.
 KernelFootprint kernelFootprint(FilterKernel kernel, float x, float y);
@@ -54,7 +62,7 @@ class FlowBuffer {
                const std::vector<bool>* mirrorObjects = nullptr, std::vector<float>* mirrorWeight = nullptr) const;
 
  private:
-  void add(FlowCell& cell, uint32_t object, float depth, float w, Vec3 colour, uint64_t frameBit) const;
+  void add(FlowCell& cell, int quadrant, uint32_t object, float depth, float w, Vec3 colour, uint64_t frameBit) const;
   float framesSeen(int x, int y, uint32_t object, float depth) const;
 
   int width_ = 0, height_ = 0, frames_ = 1, maxFlows_ = kMaxFlows;

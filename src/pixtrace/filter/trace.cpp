@@ -142,6 +142,8 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshade
     out.y[i] = static_cast<float>(i / g.width) + g.sampleY[i];
     size_t own = i;  // same raster position in t0
     if (slot_ != 0 && !mirrorVisibleAt(g.nodes[0].objectId[i], own)) return TraceOutcome::Offscreen;
+    // Where every t0 sample around is a surface, the background is hidden there at t0.
+    if (std::isfinite(target_.depthMax3x3[slot_][own])) return TraceOutcome::Hidden;
     out.depth[i] = std::numeric_limits<float>::infinity();
     out.weight[i] = 1.f;
     out.object[i] = kBackgroundObject;
