@@ -122,6 +122,9 @@ TEST(MeshGen, BezierFileErrorsNameTheFile) {
 }
 
 TEST(MeshGen, StanfordBunnyPly) {
+  // The bunny ships without a licence file, so the project does not copy it: it is read
+  // from ../shared/data when that is present.
+  if (!test::haveSharedData("meshes/stanford-bunny/bun_zipper.ply")) GTEST_SKIP() << "../shared/data has no bunny";
   Mesh m = loadPly(test::sharedData("meshes/stanford-bunny/bun_zipper.ply"));
   EXPECT_EQ(m.positions.size(), 35947u);
   EXPECT_EQ(m.triangles.size(), 69451u);

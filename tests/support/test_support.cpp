@@ -79,7 +79,16 @@ bool imagesClose(const Image& a, const Image& b, double meanTolerance, double ou
 }
 
 std::string sharedData(const std::string& relative) {
+  // The project's own copies (data/, with their licences) first, then the shared data set
+  // beside the checkout; a missing file is reported by the caller's loader.
+  for (const std::filesystem::path root : {std::filesystem::path(PIXTRACE_SOURCE_DIR) / "data",
+                                           std::filesystem::path(PIXTRACE_SHARED_DIR) / "data"}) {
+    std::filesystem::path candidate = root / relative;
+    if (std::filesystem::exists(candidate)) return candidate.string();
+  }
   return (std::filesystem::path(PIXTRACE_SHARED_DIR) / "data" / relative).string();
 }
+
+bool haveSharedData(const std::string& relative) { return std::filesystem::exists(sharedData(relative)); }
 
 }  // namespace pixtrace::test

@@ -34,7 +34,9 @@ ImageDiff compareImages(const Image& a, const Image& b, double outlierThreshold)
 bool imagesClose(const Image& a, const Image& b, double meanTolerance, double outlierThreshold,
                  double outlierFraction, const std::string& name);
 
-/// Path of a file in ../shared/data.
+/// Path of a test asset: the project's data/ copy if it has one, else ../shared/data.
 std::string sharedData(const std::string& relative);
+/// True if the asset exists in either place (tests of assets the project does not carry skip without it).
+bool haveSharedData(const std::string& relative);
 
 }  // namespace pixtrace::test
