@@ -37,5 +37,6 @@ void registerEvalCommands(CLI::App& app);    ///< eval, taa, flicker-stimulus, b
 void registerDemoCommand(CLI::App& app);     ///< demo (cmd_demo.cpp)
 void registerBenchCommands(CLI::App& app);   ///< bench table1|speedup|complexity (cmd_bench.cpp)
 void registerMaskCommand(CLI::App& app);     ///< mask (cmd_mask.cpp)
+void registerMontageCommand(CLI::App& app);  ///< montage (cmd_montage.cpp)
 
 }  // namespace pixtrace::cli

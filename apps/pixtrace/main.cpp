@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   pixtrace::cli::registerDemoCommand(app);
   pixtrace::cli::registerBenchCommands(app);
   pixtrace::cli::registerMaskCommand(app);
+  pixtrace::cli::registerMontageCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
