@@ -214,8 +214,12 @@ void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameI
     int rowBegin = b * kBandRows, rowEnd = rowBegin + kBandRows;
     for (uint32_t e = bins.offsets[b]; e < bins.offsets[b + 1]; ++e) {
       uint32_t i = bins.samples[e];
-      buffer.splat(kernelFootprint(settings.kernel, traced.x[i], traced.y[i]), traced.weight[i], traced.object[i],
-                   traced.depth[i], {traced.r[i], traced.g[i], traced.b[i]}, frameIndex, rowBegin, rowEnd);
+      Vec3 colour{traced.r[i], traced.g[i], traced.b[i]};
+      if (settings.kernel == FilterKernel::Box)  // its one pixel lies in this band by construction
+        buffer.splatBox(traced.x[i], traced.y[i], traced.weight[i], traced.object[i], traced.depth[i], colour, frameIndex);
+      else
+        buffer.splat(kernelFootprint(settings.kernel, traced.x[i], traced.y[i]), traced.weight[i], traced.object[i],
+                     traced.depth[i], colour, frameIndex, rowBegin, rowEnd);
     }
   });
 }

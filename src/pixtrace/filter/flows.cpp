@@ -61,26 +61,6 @@ KernelFootprint kernelFootprint(FilterKernel kernel, float x, float y) {
   return f;
 }
 
-std::pair<int, int> kernelRows(FilterKernel kernel, float y) {
-  // Must agree with kernelFootprint's y0 and size; kept separate because binning calls it
-  // for every sample and needs no weights.
-  switch (kernel) {
-    case FilterKernel::Box: {
-      int row = static_cast<int>(std::floor(y));
-      return {row, row};
-    }
-    case FilterKernel::Tent: {
-      int row = static_cast<int>(std::floor(y - 0.5f));
-      return {row, row + 1};
-    }
-    case FilterKernel::Gaussian: {
-      int row = static_cast<int>(std::ceil(y - 0.5f - kGaussianRadius));
-      return {row, row + 3};
-    }
-  }
-  return {0, 0};
-}
-
 void FlowBuffer::reset(int width, int height, int frames, int maxFlows, float depthTolerance) {
   width_ = width;
   height_ = height;
@@ -130,10 +110,21 @@ int quadrantOf(float x, float y, int px, int py) {
 }
 }  // namespace
 
+uint64_t FlowBuffer::frameBit(int frameIndex) const {
+  // Windows longer than 64 frames share bits between consecutive frames.
+  return uint64_t(1) << (static_cast<int64_t>(frameIndex) * 64 / std::max(frames_, 64));
+}
+
+void FlowBuffer::splatBox(float x, float y, float density, uint32_t object, float depth, Vec3 colour, int frameIndex) {
+  int px = static_cast<int>(x), py = static_cast<int>(y);  // x, y >= 0: the tracer dropped off-screen samples
+  if (px >= width_ || py >= height_) return;
+  add(cells_[static_cast<size_t>(py) * width_ + px], quadrantOf(x, y, px, py), object, depth, density, colour,
+      frameBit(frameIndex));
+}
+
 void FlowBuffer::splat(const KernelFootprint& f, float density, uint32_t object, float depth, Vec3 colour,
                        int frameIndex, int rowBegin, int rowEnd) {
-  // Windows longer than 64 frames share bits between consecutive frames.
-  uint64_t frameBit = uint64_t(1) << (static_cast<int64_t>(frameIndex) * 64 / std::max(frames_, 64));
+  uint64_t bit = frameBit(frameIndex);
   for (int j = 0; j < f.size; ++j) {
     int y = f.y0 + j;
     if (y < rowBegin || y >= rowEnd || y < 0 || y >= height_) continue;
@@ -142,7 +133,7 @@ void FlowBuffer::splat(const KernelFootprint& f, float density, uint32_t object,
       if (x < 0 || x >= width_) continue;
       float w = f.wx[i] * f.wy[j] * density;
       if (w <= 0) continue;
-      add(cells_[static_cast<size_t>(y) * width_ + x], quadrantOf(f.x, f.y, x, y), object, depth, w, colour, frameBit);
+      add(cells_[static_cast<size_t>(y) * width_ + x], quadrantOf(f.x, f.y, x, y), object, depth, w, colour, bit);
     }
   }
 }

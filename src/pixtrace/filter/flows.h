@@ -8,6 +8,7 @@
 // more than a lone sample in another, as stratified supersampling does.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -39,8 +40,25 @@ struct KernelFootprint {
 };
 /// Footprint of kernel k for a sample at raster (x, y). Each kernel integrates to 1.
 KernelFootprint kernelFootprint(FilterKernel kernel, float x, float y);
-/// Pixel rows a kernel can reach from a sample at row coordinate y: [first, last].
-std::pair<int, int> kernelRows(FilterKernel kernel, float y);
+/// Pixel rows a kernel can reach from a sample at row coordinate y: [first, last]. Must
+/// agree with kernelFootprint's y0 and size; inline because binning calls it per sample.
+inline std::pair<int, int> kernelRows(FilterKernel kernel, float y) {
+  switch (kernel) {
+    case FilterKernel::Box: {
+      int row = static_cast<int>(std::floor(y));
+      return {row, row};
+    }
+    case FilterKernel::Tent: {
+      int row = static_cast<int>(std::floor(y - 0.5f));
+      return {row, row + 1};
+    }
+    case FilterKernel::Gaussian: {
+      int row = static_cast<int>(std::ceil(y - 2.f));  // centres within 1.5 px (3 sigma)
+      return {row, row + 3};
+    }
+  }
+  return {0, 0};
+}
 
 /// The accumulation buffer of one output frame.
 class FlowBuffer {
@@ -51,6 +69,8 @@ class FlowBuffer {
   /// its footprint whose row lies in [rowBegin, rowEnd).
   void splat(const KernelFootprint& footprint, float density, uint32_t object, float depth, Vec3 colour,
              int frameIndex, int rowBegin, int rowEnd);
+  /// The box kernel's splat (one pixel, weight 1), without building a footprint: the hot path.
+  void splatBox(float x, float y, float density, uint32_t object, float depth, Vec3 colour, int frameIndex);
   /// Normalises each flow and blends them front to back. A flow's coverage is its weight
   /// over the weight a fully covered pixel collects in the frames where that surface was
   /// seen at or next to the pixel (one unit per frame): frames in which it was off screen
@@ -62,6 +82,7 @@ class FlowBuffer {
                const std::vector<bool>* mirrorObjects = nullptr, std::vector<float>* mirrorWeight = nullptr) const;
 
  private:
+  uint64_t frameBit(int frameIndex) const;
   void add(FlowCell& cell, int quadrant, uint32_t object, float depth, float w, Vec3 colour, uint64_t frameBit) const;
   float framesSeen(int x, int y, uint32_t object, float depth) const;
 

@@ -70,6 +70,27 @@ std::vector<float> mirroredDepth(const GBufferFrame& g, const FrameState& state)
   return depth;
 }
 
+std::vector<uint8_t> shadowUniformity(const GBufferFrame& g, uint32_t slot) {
+  std::vector<uint8_t> uniform(g.pixelCount(), 0);
+  if (slot >= g.nodes.size()) return uniform;
+  const NodeLayer& node = g.nodes[slot];
+  tbb::parallel_for(0, g.height, [&](int y) {
+    for (int x = 0; x < g.width; ++x) {
+      size_t c = static_cast<size_t>(y) * g.width + x;
+      bool same = true;
+      for (int dy = -1; dy <= 1 && same; ++dy)
+        for (int dx = -1; dx <= 1 && same; ++dx) {
+          int xx = x + dx, yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= g.width || yy >= g.height) continue;
+          size_t n = static_cast<size_t>(yy) * g.width + xx;
+          same = node.objectId[n] != node.objectId[c] || node.shadowBits[n] == node.shadowBits[c];
+        }
+      uniform[c] = same;
+    }
+  });
+  return uniform;
+}
+
 }  // namespace
 
 std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) const {
@@ -99,6 +120,7 @@ std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) const {
           faceNormals(scene.meshes[scene.objects[o].mesh], scene.objectPositions(o, loaded->state->time));
   loaded->depthMax3x3[0] = neighbourhoodMax(primaryDepth(g), g.width, g.height);
   loaded->depthMax3x3[1] = neighbourhoodMax(mirroredDepth(g, *loaded->state), g.width, g.height);
+  for (uint32_t slot = 0; slot < 2; ++slot) loaded->shadowUniform3x3[slot] = shadowUniformity(g, slot);
   return loaded;
 }
 

@@ -58,26 +58,32 @@ uint32_t Relighter::changedLights(const FrameState& t, uint32_t object) const {
   return mask;
 }
 
-bool Relighter::needsReshade(uint32_t object, uint32_t shadowBits, uint32_t changedLights, const NodeLayer& t0Primary,
-                             size_t landing, int width, int height, Vec3 eyeObjectT, Vec3 eyeObjectT0,
-                             Vec3 pointObject) const {
+bool Relighter::needsReshade(uint32_t object, uint32_t shadowBits, uint32_t changedLights, const LoadedFrame& t0,
+                             uint32_t slot, size_t landing, Vec3 eyeObjectT, Vec3 eyeObjectT0, Vec3 pointObject) const {
   if (mode_ == ReshadeMode::Always) return true;
   if (mode_ == ReshadeMode::Never) return false;
   // The flow's shadow bits are t0's own samples of the same object at and around the
   // landing pixel. Re-shade unless all of them agree with the sample's bits: near a
   // shadow boundary at t0 the landing pixel alone cannot vouch for the exact position.
-  bool found = false;
-  int lx = static_cast<int>(landing % width), ly = static_cast<int>(landing / width);
-  for (int dy = -1; dy <= 1; ++dy)
-    for (int dx = -1; dx <= 1; ++dx) {
-      int x = lx + dx, y = ly + dy;
-      if (x < 0 || y < 0 || x >= width || y >= height) continue;
-      size_t j = static_cast<size_t>(y) * width + x;
-      if (t0Primary.objectId[j] != object) continue;
-      if (t0Primary.shadowBits[j] != shadowBits) return true;
-      found = true;
-    }
-  if (!found) return true;
+  const NodeLayer& nodes = t0.gbuffer.nodes[slot];
+  if (nodes.objectId[landing] == object) {
+    // Common case, precomputed per t0 pixel: is the neighbourhood free of boundaries?
+    if (!t0.shadowUniform3x3[slot][landing] || nodes.shadowBits[landing] != shadowBits) return true;
+  } else {
+    const int width = t0.gbuffer.width, height = t0.gbuffer.height;
+    int lx = static_cast<int>(landing % width), ly = static_cast<int>(landing / width);
+    bool found = false;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        int x = lx + dx, y = ly + dy;
+        if (x < 0 || y < 0 || x >= width || y >= height) continue;
+        size_t j = static_cast<size_t>(y) * width + x;
+        if (nodes.objectId[j] != object) continue;
+        if (nodes.shadowBits[j] != shadowBits) return true;
+        found = true;
+      }
+    if (!found) return true;
+  }
   if (changedLights & shadowBits) return true;
   const Material& material = scene_.materials[scene_.objects[object].material];
   if (isViewDependent(material)) {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "pixtrace/filter/filter.h"
+#include "pixtrace/filter/frame_window.h"
 #include "pixtrace/filter/shadow_map.h"
 #include "pixtrace/gbuffer/gbuffer.h"
 
@@ -41,12 +42,12 @@ class Relighter {
   /// frame pair.
   uint32_t changedLights(const FrameState& t, uint32_t object) const;
 
-  /// Step 2.2.2 for a node of `object` with shadow bits `shadowBits` landing at pixel
-  /// `landing` of t0: Always -> true; Auto -> true when its shadow bits differ from t0's
+  /// Step 2.2.2 for a node of `object` in `slot` with shadow bits `shadowBits` landing at
+  /// pixel `landing` of t0: Always -> true; Auto -> true when its shadow bits differ from t0's
   /// sample of the same object there (or next to it), when a light it may see is in
   /// `changedLights`, or when its material is view dependent and the view direction changed.
-  bool needsReshade(uint32_t object, uint32_t shadowBits, uint32_t changedLights, const NodeLayer& t0Primary,
-                    size_t landing, int width, int height, Vec3 eyeObjectT, Vec3 eyeObjectT0, Vec3 pointObject) const;
+  bool needsReshade(uint32_t object, uint32_t shadowBits, uint32_t changedLights, const LoadedFrame& t0, uint32_t slot,
+                    size_t landing, Vec3 eyeObjectT, Vec3 eyeObjectT0, Vec3 pointObject) const;
   /// L_t0 at (object, face, u, v): local shading with t0's lights and shadows, seen from
   /// `eye` (the camera, or its mirror image for reflected nodes).
   Vec3 shade(uint32_t object, uint32_t face, float u, float v, Vec3 eye) const;

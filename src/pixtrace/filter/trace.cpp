@@ -152,12 +152,19 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshade
   }
   const ObjectRoute* route = routeFor(i, object);
   if (!route) return TraceOutcome::Absent;
-  const auto& tri = geometry_.scene->meshes[geometry_.scene->objects[object].mesh].triangles[node.faceId[i]];
   Vec3 pointT{node.px[i], node.py[i], node.pz[i]};
-  Vec3 pointT0 = route->positionsT0 ? barycentric(*route->positionsT0, tri, node.u[i], node.v[i]) : pointT;
-  Vec4 h = route->toRasterT0 * Vec4(pointT0, 1.f);
-  if (!(h.w > 1e-6f)) return TraceOutcome::Offscreen;
-  float x = h.x / h.w, y = h.y / h.w, depth = h.w;
+  Vec3 pointT0 = pointT;
+  if (route->positionsT0) {
+    const auto& tri = geometry_.scene->meshes[geometry_.scene->objects[object].mesh].triangles[node.faceId[i]];
+    pointT0 = barycentric(*route->positionsT0, tri, node.u[i], node.v[i]);
+  }
+  // Only the X, Y and W rows of S O X matter (W is the view depth).
+  const Mat4& m = route->toRasterT0;
+  float depth = m(3, 0) * pointT0.x + m(3, 1) * pointT0.y + m(3, 2) * pointT0.z + m(3, 3);
+  if (!(depth > 1e-6f)) return TraceOutcome::Offscreen;
+  float inverseDepth = 1.f / depth;
+  float x = (m(0, 0) * pointT0.x + m(0, 1) * pointT0.y + m(0, 2) * pointT0.z + m(0, 3)) * inverseDepth;
+  float y = (m(1, 0) * pointT0.x + m(1, 1) * pointT0.y + m(1, 2) * pointT0.z + m(1, 3)) * inverseDepth;
   if (!(x >= 0 && y >= 0 && x < width && y < height)) return TraceOutcome::Offscreen;
   size_t landing = static_cast<size_t>(y) * width + static_cast<size_t>(x);
   if (route->mirror != kNone && !mirrorVisibleAt(route->mirror, landing)) return TraceOutcome::Offscreen;
@@ -175,15 +182,15 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshade
   // is f^2 s^3 |n.(p - c)| / z^3 (s: the transform's uniform scale, z: view depth).
   const Vec4& row = route->depthRowT;
   float zT = row.x * pointT.x + row.y * pointT.y + row.z * pointT.z + row.w;
-  float areaT0 = cube(route->scaleT0) * std::abs(facingT0) / cube(depth);
+  float areaT0 = cube(route->scaleT0) * std::abs(facingT0) * cube(inverseDepth);
   float areaT = cube(route->scaleT) * std::abs(facingT) / cube(zT);
   float density = areaT > 0 ? focalRatio2_ * areaT0 / areaT : 1.f;
   density = std::clamp(std::isfinite(density) ? density : 1.f, kMinDensity, kMaxDensity);
 
   // t0's own samples were shaded under t0's lighting already.
   if (relighter_ && source_.frame != target_.frame) {
-    reshaded = relighter_->needsReshade(object, node.shadowBits[i], route->changedLights, target_.gbuffer.nodes[slot_],
-                                        landing, width, height, route->eyeObjectT, route->eyeObjectT0, pointT0);
+    reshaded = relighter_->needsReshade(object, node.shadowBits[i], route->changedLights, target_, slot_, landing,
+                                        route->eyeObjectT, route->eyeObjectT0, pointT0);
     if (reshaded) {
       // Keep what the node's children added; only its own shading is redone at t0.
       Vec3 local{node.r[i], node.g[i], node.b[i]};
