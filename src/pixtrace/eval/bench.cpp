@@ -24,6 +24,9 @@ namespace {
 // or the reference would favour the supersampled frames.
 constexpr uint64_t kReferenceSeedOffset = 0x5eed0000;
 constexpr uint64_t kSupersamplingSeedOffset = 0x55000000;
+// The filter is timed as the best of this many resident runs: other work on a shared machine
+// only ever adds time, so the minimum is the most repeatable estimate.
+constexpr int kTimedFilterRuns = 2;
 
 void tick(const BenchProgress& progress) {
   if (progress) progress();
@@ -129,9 +132,15 @@ static FilterTiming timeFilterFrames(const std::string& dir, const FilterSetting
   uint64_t traced = 0, reshaded = 0;
   for (int t0 : outputFrames) {
     filter.execute(t0);  // brings t0's window into memory
-    auto start = std::chrono::steady_clock::now();
-    FilteredFrame result = filter.execute(t0);
-    seconds += secondsSince(start);
+    FilteredFrame result;
+    double best = 0;
+    for (int run = 0; run < kTimedFilterRuns; ++run) {
+      auto start = std::chrono::steady_clock::now();
+      result = filter.execute(t0);
+      double elapsed = secondsSince(start);
+      best = run == 0 ? elapsed : std::min(best, elapsed);
+    }
+    seconds += best;
     traced += result.stats.samplesTraced;
     reshaded += result.stats.samplesReshaded;
     if (onOutput) onOutput(t0, result);

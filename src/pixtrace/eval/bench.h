@@ -44,8 +44,8 @@ struct FilterTiming {
   double reshadedFraction = 0;       ///< samplesReshaded / samplesTraced.
 };
 
-/// Times the filter alone: each output frame is executed once to bring its window into memory
-/// and again, timed, so reading the G-buffer files is excluded.
+/// Times the filter alone: each output frame is executed once to bring its window into memory,
+/// then timed as the best of two more runs, so reading the G-buffer files is excluded.
 FilterTiming timeFilter(const std::string& dir, const FilterSettings& settings, const std::vector<int>& outputFrames,
                         const BenchProgress& progress = {});
 
