@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # One entry point for a newcomer and for CI:
 #   scripts/pixtrace.sh demo   install what is missing, build, run `pixtrace demo`
-#   scripts/pixtrace.sh test   install what is missing, build, run the whole test suite
-#                              (Release build, then a sanitizer build of the fast subset)
+#   scripts/pixtrace.sh test   the same, then the whole test suite (Release build), then a
+#                              sanitizer build of the unit and bad-input subset
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
 jobs="${PIXTRACE_JOBS:-$(nproc)}"
+sanitized='^(GBuffer|SceneJson|BuiltinScenes|Gltf|MeshGen|Camera|Jitter|RayScene|Renderer|Kernel|Flow|FilterStream|CliFilter|CliRender|CliEval|Psnr|Ssim|Flicker|Taa|WindowGuidance|XtSlice)[.]'
 
 build() {  # build <dir> [cmake args...]
   local dir="$1"; shift
@@ -23,14 +24,16 @@ case "${1:-}" in
     ./build/bin/pixtrace demo --out build/demo
     ;;
   test)
-    build build
+    build build -DPIXTRACE_BUILD_TESTS=ON -DPIXTRACE_BUILD_BENCH=ON
+    ./build/bin/pixtrace demo --quiet --out build/demo
     (cd build && ctest --output-on-failure -j "$jobs" --timeout 900)
-    # AddressSanitizer + UndefinedBehaviorSanitizer over the tests labelled by name as
-    # unit tests (formats, scene, metrics, filter pieces): the slow image-quality tests
-    # are left to the Release run to keep CI inside its time limit.
+    # AddressSanitizer + UndefinedBehaviorSanitizer over the unit, format, renderer, filter
+    # streaming and CLI bad-input tests. Left to the Release run only: the image-quality
+    # comparisons (FilterQuality, Reshade, Fresnel) and the bench drivers, which render
+    # 1024-spp references and would take most of CI's time limit under the sanitizers.
     build build-asan -DPIXTRACE_SANITIZE=ON -DPIXTRACE_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
-    (cd build-asan && ASAN_OPTIONS=detect_leaks=0 ctest --output-on-failure -j "$jobs" --timeout 900 \
-        -R "${PIXTRACE_SANITIZE_TESTS:-^(GBuffer|Scene|Metrics|Kernel|Flow|Manifest|Cli|Camera|Jitter|Files)}")
+    (cd build-asan && ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure \
+        -j "$jobs" --timeout 900 -R "${PIXTRACE_SANITIZE_TESTS:-$sanitized}")
     ;;
   *)
     echo "usage: $0 demo|test" >&2
