@@ -32,12 +32,12 @@ ShadowMode parseShadowMode(const std::string& name);
 
 /// Every parameter of the filter, with the defaults the CLI uses.
 struct FilterSettings {
-  int window = 16;                  ///< T in frames: output t0 gathers frames within t0 +- T/2.
+  int window = 16;                  ///< T in frames: output t0 gathers [t0 - T/2, t0 - T/2 + T - 1], clipped.
   FilterKernel kernel = FilterKernel::Box;
   ReshadeMode reshade = ReshadeMode::Auto;
   ShadowMode shadows = ShadowMode::ShadowMap;
   int shadowMapSize = 0;            ///< Texels per side of each light's depth map (per cube face); 0 = auto.
-  bool reflections = true;          ///< Trace reflection/refraction nodes (beam/pencil); false = SHINYA93.
+  bool reflections = true;          ///< Beam-trace planar-mirror reflections; false = SHINYA93 (they follow the mirror).
   int maxFlows = 4;                 ///< Occluding flows kept per pixel.
   float flowDepthTolerance = 0.03f; ///< Relative depth gap that separates two flows of one object.
 };
