@@ -171,17 +171,7 @@ std::unique_ptr<Relighter> PixelTracingFilter::Impl::makeRelighter(const FrameSt
     rays->setFrame(t0);
     const RayScene* scene = rays.get();
     const FrameState* state = &t0;
-    auto query = [scene, state](Vec3 p, Vec3 n) {
-      uint32_t bits = 0;
-      for (size_t i = 0; i < state->lights.size(); ++i) {
-        LightSample ls = sampleLight(state->lights[i], p);
-        float eps = rayEpsilon(p);
-        Vec3 origin = p + (dot(n, ls.toLight) >= 0 ? n : -n) * eps;
-        float tFar = std::isinf(ls.distance) ? ls.distance : ls.distance - 2 * eps;
-        if (!scene->occluded(origin, ls.toLight, 0, tFar)) bits |= 1u << i;
-      }
-      return bits;
-    };
+    auto query = [scene, state](Vec3 p, Vec3 n) { return unshadowedLights(*scene, p, n, state->lights); };
     return std::make_unique<Relighter>(manifest.scene, t0, positionsT0, settings.reshade, query);
   }
   maps = std::make_unique<ShadowMapSet>(manifest.scene, t0, positionsT0, settings.shadowMapSize);

@@ -6,6 +6,7 @@
 #include <embree3/rtcore.h>
 
 #include "pixtrace/core/error.h"
+#include "pixtrace/render/shading.h"
 
 namespace pixtrace {
 
@@ -174,6 +175,19 @@ bool RayScene::occluded(Vec3 origin, Vec3 direction, float tNear, float tFar) co
   RTCRay ray = makeRay(origin, direction, tNear, tFar);
   rtcOccluded1(impl_->top, &context, &ray);
   return ray.tfar < 0;  // Embree sets tfar to -inf when something is hit
+}
+
+uint32_t unshadowedLights(const RayScene& rays, Vec3 p, Vec3 geometricNormal, const std::vector<LightState>& lights) {
+  uint32_t bits = 0;
+  float eps = rayEpsilon(p);
+  for (size_t i = 0; i < lights.size(); ++i) {
+    LightSample ls = sampleLight(lights[i], p);
+    // Leave the surface on the light's side so the ray does not hit its own face.
+    Vec3 n = dot(geometricNormal, ls.toLight) >= 0 ? geometricNormal : -geometricNormal;
+    float tFar = std::isinf(ls.distance) ? std::numeric_limits<float>::infinity() : ls.distance - 2 * eps;
+    if (!rays.occluded(p + n * eps, ls.toLight, 0, tFar)) bits |= 1u << i;
+  }
+  return bits;
 }
 
 }  // namespace pixtrace

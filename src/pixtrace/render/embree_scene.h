@@ -61,6 +61,11 @@ class RayScene {
   std::unique_ptr<Impl> impl_;
 };
 
+/// Bit i set when nothing blocks the segment from surface point p (world geometric normal n)
+/// to light i: the shadow bits of Section 3.4, shared by the renderer and the filter's
+/// exact shadow rays at t0.
+uint32_t unshadowedLights(const RayScene& rays, Vec3 p, Vec3 geometricNormal, const std::vector<LightState>& lights);
+
 /// A small offset that moves a ray origin off the surface it starts on, scaled to the
 /// magnitude of the point so it stays above float rounding far from the origin.
 inline float rayEpsilon(Vec3 p) {

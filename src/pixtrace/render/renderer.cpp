@@ -101,18 +101,8 @@ class TreeTracer {
 
   /// Bit i set when nothing blocks the segment from the point to light i.
   uint32_t shadowBits(const SurfacePoint& sp, uint64_t& rayCount) const {
-    uint32_t bits = 0;
-    float eps = rayEpsilon(sp.position);
-    for (size_t i = 0; i < state_.lights.size(); ++i) {
-      LightSample ls = sampleLight(state_.lights[i], sp.position);
-      // Leave the surface on the light's side so the ray does not hit its own face.
-      Vec3 n = dot(sp.geometricNormal, ls.toLight) >= 0 ? sp.geometricNormal : -sp.geometricNormal;
-      Vec3 origin = sp.position + n * eps;
-      float tFar = std::isinf(ls.distance) ? std::numeric_limits<float>::infinity() : ls.distance - 2 * eps;
-      ++rayCount;
-      if (!rays_.occluded(origin, ls.toLight, 0, tFar)) bits |= 1u << i;
-    }
-    return bits;
+    rayCount += state_.lights.size();
+    return unshadowedLights(rays_, sp.position, sp.geometricNormal, state_.lights);
   }
 
   /// Mirror reflection and Snell refraction (total internal reflection goes to the reflection child).
