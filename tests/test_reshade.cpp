@@ -55,11 +55,12 @@ struct Measured {
   double reshadedFraction = 0;
 };
 
-Measured filterAndMeasure(const Sequence& s, ReshadeMode mode, bool shadowOnly) {
+Measured filterAndMeasure(const Sequence& s, ReshadeMode mode, bool shadowOnly, ShadowMode shadows = ShadowMode::ShadowMap) {
   PixelTracingFilter filter(s.gbuffer);
   FilterSettings settings;
   settings.window = 16;
   settings.reshade = mode;
+  settings.shadows = shadows;
   filter.setSettings(settings);
   filter.commit();
   double mse = 0;
@@ -87,6 +88,9 @@ TEST(Reshade, MovingShadowIsSharpOnlyWithReshading) {
   Measured always = filterAndMeasure(s, ReshadeMode::Always, true);
   EXPECT_GT(automatic.psnr, never.psnr + 5.0) << "shadow region: auto " << automatic.psnr << " never " << never.psnr;
   EXPECT_NEAR(automatic.psnr, always.psnr, 0.5);
+  // Depth maps at the automatic size stand in for exact shadow rays at t0 (measured 0.1-0.2 dB apart).
+  Measured rays = filterAndMeasure(s, ReshadeMode::Auto, true, ShadowMode::Rays);
+  EXPECT_NEAR(automatic.psnr, rays.psnr, 1.0);
   EXPECT_EQ(never.reshadedFraction, 0.0);
   // The point of the shadow bits: auto re-shades a small part of what always does.
   EXPECT_LT(automatic.reshadedFraction, 0.25 * always.reshadedFraction)
