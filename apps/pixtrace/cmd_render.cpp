@@ -155,7 +155,7 @@ void registerSceneCommands(CLI::App& app) {
   auto reference = std::make_shared<ReferenceOptions>();
   CLI::App* ref = app.add_subcommand("reference", "Render supersampled reference frames (EXR linear + PNG sRGB)");
   addSequenceOptions(ref, *reference);
-  ref->add_option("--spp", reference->spp, "Samples per pixel (stratified when a square number)")->capture_default_str();
+  ref->add_option("--spp", reference->spp, "Samples per pixel, stratified on a cols x rows grid (8 = 4x2)")->capture_default_str();
   ref->callback([reference] { runReference(*reference); });
 
   auto sceneOptions = std::make_shared<CommonOptions>();
