@@ -97,6 +97,21 @@ void writeResult(const BenchCommon& options, const std::string& name, const std:
   writeTextFile(outPath(options, name), text);
 }
 
+// Runs one driver with what every subcommand shares: the thread limit, the output and work
+// folders, the seed and a progress line.
+template <typename Options, typename Result>
+Result runDriver(const BenchCommon& bench, Options& options, const char* label, long (*workUnits)(const Options&),
+                 Result (*driver)(const Options&, const BenchProgress&)) {
+  ThreadScope threads(bench.common);
+  prepareOut(bench);
+  options.workDir = workDir(bench);
+  options.seed = bench.seed;
+  ProgressReporter progress(workUnits(options), label, bench.common.quiet);
+  Result result = driver(options, [&] { progress.update(); });
+  progress.done();
+  return result;
+}
+
 // ---------------------------------------------------------------------------------------------
 // table1
 
@@ -106,13 +121,7 @@ struct Table1Args {
 };
 
 void runTable1Command(Table1Args& args) {
-  ThreadScope threads(args.bench.common);
-  prepareOut(args.bench);
-  args.options.workDir = workDir(args.bench);
-  args.options.seed = args.bench.seed;
-  ProgressReporter progress(table1WorkUnits(args.options), "bench table1", args.bench.common.quiet);
-  std::vector<Table1Row> rows = runTable1(args.options, [&] { progress.update(); });
-  progress.done();
+  std::vector<Table1Row> rows = runDriver(args.bench, args.options, "bench table1", table1WorkUnits, runTable1);
   writeResult(args.bench, "table1.csv", table1Csv(rows));
   writeResult(args.bench, "table1.md", table1Markdown(rows));
   finishWork(args.bench);
@@ -149,13 +158,7 @@ void plotPsnrAgainstTime(const BenchCommon& bench, const SpeedupResult& result) 
 }
 
 void runSpeedupCommand(SpeedupArgs& args) {
-  ThreadScope threads(args.bench.common);
-  prepareOut(args.bench);
-  args.options.workDir = workDir(args.bench);
-  args.options.seed = args.bench.seed;
-  ProgressReporter progress(speedupWorkUnits(args.options), "bench speedup", args.bench.common.quiet);
-  SpeedupResult result = runSpeedup(args.options, [&] { progress.update(); });
-  progress.done();
+  SpeedupResult result = runDriver(args.bench, args.options, "bench speedup", speedupWorkUnits, runSpeedup);
   writeQualityCostCsv(outPath(args.bench, "quality-cost.csv"), result.points);
   writeResult(args.bench, "quality-cost.md", qualityCostMarkdown(result.points));
   writeResult(args.bench, "speedup.csv", speedupCsv(result.rows));
@@ -195,13 +198,7 @@ struct ComplexityArgs {
 };
 
 void runComplexityCommand(ComplexityArgs& args) {
-  ThreadScope threads(args.bench.common);
-  prepareOut(args.bench);
-  args.options.workDir = workDir(args.bench);
-  args.options.seed = args.bench.seed;
-  ProgressReporter progress(complexityWorkUnits(args.options), "bench complexity", args.bench.common.quiet);
-  std::vector<ComplexityRow> rows = runComplexity(args.options, [&] { progress.update(); });
-  progress.done();
+  std::vector<ComplexityRow> rows = runDriver(args.bench, args.options, "bench complexity", complexityWorkUnits, runComplexity);
   writeResult(args.bench, "complexity.csv", complexityCsv(rows));
   writeResult(args.bench, "complexity.md", complexityMarkdown(rows));
   plot(args.bench, "complexity.gp", {outPath(args.bench, "complexity.csv"), outPath(args.bench, "complexity.png")});
