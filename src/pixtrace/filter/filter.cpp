@@ -7,6 +7,7 @@
 
 #include "pixtrace/core/error.h"
 #include "pixtrace/filter/flows.h"
+#include "pixtrace/filter/pencil.h"
 #include "pixtrace/filter/frame_window.h"
 #include "pixtrace/filter/relight.h"
 #include "pixtrace/filter/trace.h"
@@ -103,7 +104,8 @@ struct PixelTracingFilter::Impl {
   bool committed = false;
   std::unique_ptr<FrameWindow> window;
   TraceGeometry geometry;
-  std::array<FlowBuffer, 2> flows;  ///< Slot 0 (primary) and slot kMirrorSlot (beam-traced reflections).
+  /// Per traced slot: 0 primary, kMirrorSlot beam-traced reflections, kRefractionSlot pencil-traced refractions.
+  std::array<FlowBuffer, 3> flows;
   TracedSamples traced;
   std::unique_ptr<RayScene> rays;  ///< Only for --shadows rays: exact shadow rays at t0.
 
@@ -113,6 +115,8 @@ struct PixelTracingFilter::Impl {
   void gatherFrame(const LoadedFrame& source, int frameIndex, const LoadedFrame& target, const Relighter* relighter,
                    uint32_t slot, FilterStats& stats);
   bool beamReflections() const { return settings.reflections && manifest.slots > kMirrorSlot; }
+  /// Slots traced separately: the primary, and the optical paths when they are on.
+  uint32_t tracedSlots() const { return beamReflections() ? std::min<uint32_t>(manifest.slots, 3) : 1; }
   Image resolve(const LoadedFrame& target, Image& coverage) const;
 };
 
@@ -216,30 +220,37 @@ void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameI
 
 Image PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& coverage) const {
   const GBufferFrame& g = target.gbuffer;
-  bool beam = beamReflections();
+  const uint32_t slots = tracedSlots();
   // Where no sample landed, t0's own sample stands in (split like the traced nodes).
-  Image primaryFallback(g.width, g.height), mirroredFallback(g.width, g.height);
+  std::vector<Image> fallback(slots, Image(g.width, g.height));
   for (size_t i = 0; i < g.pixelCount(); ++i) {
     int x = static_cast<int>(i % g.width), y = static_cast<int>(i / g.width);
-    Vec3 mirrored = beam && isBeamTraced(g, i) ? subtreeColour(g, i, kMirrorSlot) : Vec3{0, 0, 0};
-    primaryFallback.set(x, y, Vec3{g.r[i], g.g[i], g.b[i]} - mirrored);
-    mirroredFallback.set(x, y, mirrored);
+    Vec3 primary{g.r[i], g.g[i], g.b[i]};
+    for (uint32_t slot = 1; slot < slots; ++slot) {
+      bool traced = slot == kMirrorSlot ? isBeamTraced(g, i) : isPencilTraced(g, i);
+      Vec3 path = traced ? subtreeColour(g, i, slot) : Vec3{0, 0, 0};
+      fallback[slot].set(x, y, path);
+      primary = primary - path;
+    }
+    fallback[0].set(x, y, primary);
   }
   Image colour;
-  if (!beam) {
-    flows[0].resolve(primaryFallback, colour, coverage);
-    return colour;
+  flows[0].resolve(fallback[0], colour, coverage);
+  for (uint32_t slot = 1; slot < slots; ++slot) {
+    // The reflected (refracted) image shows through the part of the pixel the mirror
+    // (glass) covers at t0: that share comes from the primary flows.
+    std::vector<bool> optical(manifest.scene.objects.size());
+    for (size_t o = 0; o < optical.size(); ++o) {
+      const Material& m = manifest.scene.materials[manifest.scene.objects[o].material];
+      optical[o] = slot == kMirrorSlot ? m.mirror > 0 : m.transmission > 0;
+    }
+    Image ignoredColour, ignoredCoverage, path, pathCoverage;
+    std::vector<float> share;
+    flows[0].resolve(fallback[0], ignoredColour, ignoredCoverage, &optical, &share);
+    flows[slot].resolve(fallback[slot], path, pathCoverage);
+    for (size_t i = 0; i < colour.pixelCount(); ++i)
+      for (int c = 0; c < 3; ++c) colour.rgba[4 * i + c] += share[i] * path.rgba[4 * i + c];
   }
-  std::vector<bool> isMirror(manifest.scene.objects.size());
-  for (size_t o = 0; o < isMirror.size(); ++o)
-    isMirror[o] = manifest.scene.materials[manifest.scene.objects[o].material].mirror > 0;
-  std::vector<float> mirrorWeight;
-  flows[0].resolve(primaryFallback, colour, coverage, &isMirror, &mirrorWeight);
-  Image reflected, reflectedCoverage;
-  flows[kMirrorSlot].resolve(mirroredFallback, reflected, reflectedCoverage);
-  // The reflected image shows through the part of the pixel the mirror covers at t0.
-  for (size_t i = 0; i < colour.pixelCount(); ++i)
-    for (int c = 0; c < 3; ++c) colour.rgba[4 * i + c] += mirrorWeight[i] * reflected.rgba[4 * i + c];
   return colour;
 }
 
@@ -264,7 +275,7 @@ FilteredFrame PixelTracingFilter::execute(int t0) {
   result.stats.outputFrame = t0;
   result.stats.firstFrame = range.first;
   result.stats.lastFrame = range.last;
-  for (uint32_t slot = 0; slot < (d.beamReflections() ? 2u : 1u); ++slot) {
+  for (uint32_t slot = 0; slot < d.tracedSlots(); ++slot) {
     d.flows[slot].reset(target->gbuffer.width, target->gbuffer.height, static_cast<int>(frames.size()),
                         d.settings.maxFlows, d.settings.flowDepthTolerance);
     for (size_t k = 0; k < frames.size(); ++k)

@@ -121,6 +121,7 @@ std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) const {
   loaded->depthMax3x3[0] = neighbourhoodMax(primaryDepth(g), g.width, g.height);
   loaded->depthMax3x3[1] = neighbourhoodMax(mirroredDepth(g, *loaded->state), g.width, g.height);
   for (uint32_t slot = 0; slot < 2; ++slot) loaded->shadowUniform3x3[slot] = shadowUniformity(g, slot);
+  if (g.nodes.size() > kRefractionSlot) loaded->pencil = PencilMap(g, *loaded->state);
   return loaded;
 }
 

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "pixtrace/filter/pencil.h"
 #include "pixtrace/gbuffer/gbuffer.h"
 
 namespace pixtrace {
@@ -24,6 +25,8 @@ struct LoadedFrame {
   /// Per traced slot: 1 where every node of the pixel's own object in its 3x3 neighbourhood
   /// has the pixel's shadow bits (no shadow boundary there at this frame).
   std::array<std::vector<uint8_t>, 2> shadowUniform3x3;
+  /// Where this frame's refracted rays reach (for pencil tracing into this frame).
+  PencilMap pencil;
 };
 
 /// The frames [first, last] of one output frame's window, clipped to the sequence.

@@ -40,6 +40,10 @@ bool isBeamTraced(const GBufferFrame& frame, size_t i) {
          frame.matrices[m].kind == OpticalMatrix::Kind::Mirror;
 }
 
+bool isPencilTraced(const GBufferFrame& frame, size_t i) {
+  return frame.nodes.size() > kRefractionSlot && refractionLeaf(frame, i) != kNone;
+}
+
 Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot) {
   if (slot >= frame.nodes.size()) return {0, 0, 0};
   const NodeLayer& node = frame.nodes[slot];
@@ -59,7 +63,7 @@ NodeTracer::NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source,
   float f0 = target.state->camera.focalPixels(), ft = source.state->camera.focalPixels();
   focalRatio2_ = (f0 * f0) / (ft * ft);
   const size_t objects = geometry.scene->objects.size();
-  if (slot == 0) {
+  if (slot != kMirrorSlot) {  // primary and refracted nodes start from the object's own motion
     for (uint32_t o = 0; o < objects; ++o) routes_.push_back(makeRoute(o, Mat4{}, Mat4{}, kNone));
     return;
   }
@@ -102,7 +106,7 @@ ObjectRoute NodeTracer::makeRoute(uint32_t object, const Mat4& opticalT, const M
 }
 
 const ObjectRoute* NodeTracer::routeFor(size_t i, uint32_t object) const {
-  if (slot_ == 0) return &routes_[object];
+  if (slot_ != kMirrorSlot) return &routes_[object];
   uint32_t m = source_.gbuffer.nodes[slot_].matrixId[i];
   if (m >= mirrorRoutes_.size() || mirrorRoutes_[m].empty()) return nullptr;
   return &mirrorRoutes_[m][object];
@@ -126,11 +130,40 @@ Vec3 NodeTracer::nodeColour(size_t i) const {
   if (slot_ != 0) return subtreeColour(g, i, slot_);
   Vec3 colour{g.r[i], g.g[i], g.b[i]};
   if (beamReflections_ && isBeamTraced(g, i)) colour = colour - subtreeColour(g, i, kMirrorSlot);
+  if (beamReflections_ && isPencilTraced(g, i)) colour = colour - subtreeColour(g, i, kRefractionSlot);
   return colour;
+}
+
+TraceOutcome NodeTracer::traceRefracted(size_t i, TracedSamples& out) const {
+  const GBufferFrame& g = source_.gbuffer;
+  uint32_t leaf = refractionLeaf(g, i);
+  if (leaf == kNone) return TraceOutcome::Absent;
+  const NodeLayer& node = g.nodes[leaf];
+  uint32_t object = node.objectId[i], glass = g.nodes[0].objectId[i];
+  const ObjectRoute& route = routes_[object];
+  Vec3 point{node.px[i], node.py[i], node.pz[i]};
+  if (route.positionsT0) {
+    const auto& tri = geometry_.scene->meshes[geometry_.scene->objects[object].mesh].triangles[node.faceId[i]];
+    point = barycentric(*route.positionsT0, tri, node.u[i], node.v[i]);
+  }
+  Vec3 world = target_.state->objectToWorld[object].point(point);
+  // Temporal coherence: the search starts where the sample was in its own frame.
+  float startX = static_cast<float>(i % g.width) + g.sampleX[i], startY = static_cast<float>(i / g.width) + g.sampleY[i];
+  float x, y;
+  if (!target_.pencil.project(world, glass, object, startX, startY, x, y)) return TraceOutcome::Hidden;
+  Vec3 colour = subtreeColour(g, i, kRefractionSlot);
+  out.x[i] = x;
+  out.y[i] = y;
+  out.depth[i] = length(world - target_.state->camera.eye);  // orders flows of the refracted image
+  out.weight[i] = 1.f;  // the paraxial area ratio is not estimated: refracted images are not re-weighted
+  out.object[i] = object;
+  out.r[i] = colour.x; out.g[i] = colour.y; out.b[i] = colour.z;
+  return TraceOutcome::Landed;
 }
 
 TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshaded) const {
   const GBufferFrame& g = source_.gbuffer;
+  if (slot_ == kRefractionSlot) return traceRefracted(i, out);
   const NodeLayer& node = g.nodes[slot_];
   if (slot_ != 0 && !isBeamTraced(g, i)) return TraceOutcome::Absent;
   const int width = target_.gbuffer.width, height = target_.gbuffer.height;

@@ -5,7 +5,8 @@
 //   -> S(t0) raster.
 // Rigid and deformed nodes differ only in where the surface point comes from (stored
 // point vs sigma(s, t0), Eq. 8); primary and mirrored nodes only in O (Eq. 9). So all of
-// them share ObjectRoute and traceSample; nothing is written per case.
+// them share ObjectRoute and traceSample; nothing is written per case. Refracted nodes end
+// the chain with pencil tracing (Eq. 10-11, pencil.h) in place of S(t0) O(t0).
 #pragma once
 
 #include <array>
@@ -60,14 +61,17 @@ struct TraceGeometry {
 
 /// True when pixel i's reflection node is traced through its mirror's beam matrix.
 bool isBeamTraced(const GBufferFrame& frame, size_t i);
+/// True when pixel i's refraction chain is pencil-traced (it reaches a surface).
+bool isPencilTraced(const GBufferFrame& frame, size_t i);
 /// Colour the subtree rooted at `slot` adds to pixel i (sum of weight x local radiance).
 Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot);
 
 /// Traces the nodes of one slot of one source frame to t0.
 class NodeTracer {
  public:
-  /// slot 0: primary nodes, whose colour includes their reflections unless `beamReflections`
-  /// (then the mirrored subtree is traced separately as slot kMirrorSlot).
+  /// slot 0: primary nodes, whose colour includes their reflections and refractions unless
+  /// `opticalPaths` (then the mirrored subtree is traced separately as slot kMirrorSlot by
+  /// beam tracing, and the refracted one as slot kRefractionSlot by pencil tracing).
   NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
              const Relighter* relighter, uint32_t slot, bool beamReflections);
   /// Traces source pixels [begin, end) into out (indexed by source pixel). Returns the
@@ -76,6 +80,7 @@ class NodeTracer {
 
  private:
   TraceOutcome traceSample(size_t i, TracedSamples& out, bool& reshaded) const;
+  TraceOutcome traceRefracted(size_t i, TracedSamples& out) const;
   ObjectRoute makeRoute(uint32_t object, const Mat4& opticalT, const Mat4& opticalT0, uint32_t mirror) const;
   const ObjectRoute* routeFor(size_t i, uint32_t object) const;
   bool mirrorVisibleAt(uint32_t mirror, size_t landing) const;
