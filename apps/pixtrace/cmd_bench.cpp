@@ -94,7 +94,7 @@ void plot(const BenchCommon& options, const std::string& script, const std::vect
 }
 
 void writeResult(const BenchCommon& options, const std::string& name, const std::string& text) {
-  writeTextFile(outPath(options, name), text);
+  writeFileAtomically(outPath(options, name), text);
 }
 
 // Runs one driver with what every subcommand shares: the thread limit, the output and work

@@ -92,7 +92,7 @@ void runFilter(const FilterCommandOptions& o) {
   progress.done();
   log["peakFramesResident"] = filter.peakFramesResident();
   std::string logPath = (fs::path(o.output) / "filter.json").string();
-  writeAtomically(logPath, [&](const std::string& tmp) { std::ofstream(tmp) << log.dump(1) << "\n"; });
+  writeFileAtomically(logPath, log.dump(1) + "\n");
   fmt::print("filtered {} frames of {} (T={}) in {:.2f} s: {:.1f} M traced samples/s, {:.1f}% re-shaded -> {}\n",
              log["frames"].size(), o.input, settings.window, total.seconds,
              total.seconds > 0 ? total.samplesTraced / total.seconds / 1e6 : 0.0,

@@ -83,8 +83,7 @@ SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange range, Im
   nlohmann::json info{{"scene", scene.name}, {"spp", spp}, {"seed", seed}, {"width", size.width},
                       {"height", size.height}, {"fps", scene.fps}, {"frames", {range.begin, range.end}},
                       {"seconds", summary.seconds}, {"rays", summary.rays}};
-  writeAtomically((fs::path(dir) / "reference.json").string(),
-                  [&](const std::string& tmp) { std::ofstream(tmp) << info.dump(1) << "\n"; });
+  writeFileAtomically((fs::path(dir) / "reference.json").string(), info.dump(1) + "\n");
   return summary;
 }
 

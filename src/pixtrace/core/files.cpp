@@ -35,6 +35,14 @@ void writeAtomically(const std::string& path, const std::function<void(const std
   }
 }
 
+void writeFileAtomically(const std::string& path, const std::string& bytes) {
+  writeAtomically(path, [&](const std::string& tmp) {
+    std::ofstream file(tmp, std::ios::binary);
+    file.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    if (!file.flush()) throw Error(path, "cannot write");
+  });
+}
+
 void ensureWritableDirectory(const std::string& dir) {
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) throw Error(dir, "exists and is not a directory");

@@ -10,6 +10,9 @@ namespace pixtrace {
 /// temporary file and rethrows, so a partial file never appears under its final name.
 void writeAtomically(const std::string& path, const std::function<void(const std::string& tmpPath)>& write);
 
+/// Writes `bytes` to path atomically (temporary name, then rename); throws Error naming it.
+void writeFileAtomically(const std::string& path, const std::string& bytes);
+
 /// Creates dir (and parents) if needed and checks it is writable; throws Error naming it.
 void ensureWritableDirectory(const std::string& dir);
 

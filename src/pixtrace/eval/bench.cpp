@@ -70,14 +70,6 @@ std::string formatSeconds(double seconds) { return fmt::format("{:.3f}", seconds
 
 }  // namespace
 
-void writeTextFile(const std::string& path, const std::string& text) {
-  writeAtomically(path, [&](const std::string& tmp) {
-    std::ofstream file(tmp, std::ios::binary);
-    file << text;
-    if (!file.flush()) throw Error(path, "cannot write");
-  });
-}
-
 RenderedSequence renderBenchSequence(const Scene& scene, int width, int height, int frames, JitterMode jitter,
                                      uint64_t seed, const std::string& dir, const BenchProgress& progress) {
   ensureWritableDirectory(dir);

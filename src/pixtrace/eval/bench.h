@@ -178,7 +178,4 @@ std::string complexityMarkdown(const std::vector<ComplexityRow>& rows);
 /// One line per scene: scene,triangles,gbuffer_s,filter_s,ss_s,ss_spp,speed_up,previous_filter_s.
 std::string complexityCsv(const std::vector<ComplexityRow>& rows);
 
-/// Writes text to path atomically; throws Error naming the file on failure.
-void writeTextFile(const std::string& path, const std::string& text);
-
 }  // namespace pixtrace

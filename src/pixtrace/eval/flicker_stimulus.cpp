@@ -52,14 +52,6 @@ Image flickerStimulusFrame(const FlickerPatterns& patterns, double modulation) {
   return image;
 }
 
-static void writeTextAtomically(const std::string& path, const std::string& text) {
-  writeAtomically(path, [&](const std::string& tmp) {
-    std::ofstream file(tmp, std::ios::binary);
-    file << text;
-    if (!file.flush()) throw Error(path, "cannot write");
-  });
-}
-
 static std::string stimulusDescription(const FlickerStimulusSettings& s) {
   nlohmann::json json = {{"field", "I = I0 + m sin(2 pi f t) I1 (display values, sRGB-encoded)"},
                          {"frequencyHz", s.frequencyHz},
@@ -85,7 +77,7 @@ void writeFlickerStimulus(const FlickerStimulusSettings& settings, const std::st
     writeExr(stem + ".exr", frame, {{"pixtrace:stimulus", "flicker"}});
     if (onFrame) onFrame();
   }
-  writeTextAtomically((fs::path(dir) / "stimulus.json").string(), stimulusDescription(settings));
+  writeFileAtomically((fs::path(dir) / "stimulus.json").string(), stimulusDescription(settings));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -201,7 +193,7 @@ std::string writeFlickerStimulusPage(const FlickerStimulusSettings& settings, co
   validateFlickerStimulus(settings);
   ensureWritableDirectory(dir);
   std::string path = (fs::path(dir) / "index.html").string();
-  writeTextAtomically(path, flickerStimulusHtml(makeFlickerPatterns(settings.size, settings.seed), settings));
+  writeFileAtomically(path, flickerStimulusHtml(makeFlickerPatterns(settings.size, settings.seed), settings));
   return path;
 }
 

@@ -135,15 +135,6 @@ std::vector<Mesh> readGeometry(const json& list, const std::string& blob, const 
   return meshes;
 }
 
-void writeTextAtomically(const std::string& path, const std::string& text) {
-  writeAtomically(path, [&](const std::string& tmp) {
-    std::ofstream out(tmp, std::ios::binary);
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.close();
-    if (!out) throw Error(path, "cannot write file");
-  });
-}
-
 void checkManifestConsistency(const Manifest& m, const std::string& path) {
   if (m.width <= 0 || m.height <= 0) throw Error(path, "width and height must be positive");
   if (m.frames.empty()) throw Error(path, "the sequence lists no frames");
@@ -182,8 +173,8 @@ void writeManifest(const std::string& dir, const Manifest& m) {
               {"frames", frames},
               {"geometry", {{"file", "geometry.bin"}, {"bytes", blob.size()}, {"meshes", geometry}}},
               {"scene", sceneToJson(m.scene, false)}};
-  writeTextAtomically((fs::path(dir) / "geometry.bin").string(), blob);
-  writeTextAtomically((fs::path(dir) / "manifest.json").string(), doc.dump(1));
+  writeFileAtomically((fs::path(dir) / "geometry.bin").string(), blob);
+  writeFileAtomically((fs::path(dir) / "manifest.json").string(), doc.dump(1));
 }
 
 Manifest readManifest(const std::string& dir) {
