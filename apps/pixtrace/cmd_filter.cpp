@@ -20,7 +20,7 @@ namespace {
 
 struct FilterCommandOptions {
   CommonOptions common;
-  std::string input, output, frames, window = "16", kernel = "box", reshade = "auto", shadows = "map";
+  std::string input, output, frames, window = "16", kernel = "box", reshade = "auto", shadows = "auto";
   int shadowMapSize = 0;
   float flowDepthTolerance = FilterSettings{}.flowDepthTolerance;
   bool noReflections = false;
@@ -112,7 +112,7 @@ void registerFilterCommands(CLI::App& app) {
   cmd->add_option("--kernel", options->kernel, "Anti-aliasing kernel w: box, tent or gaussian")->capture_default_str();
   cmd->add_option("--reshade", options->reshade, "Re-shade with t0's lights: auto, always or never")
       ->capture_default_str();
-  cmd->add_option("--shadows", options->shadows, "Shadowing when re-shading: map (depth maps) or rays")
+  cmd->add_option("--shadows", options->shadows, "Shadowing when re-shading: auto (maps up to 250k triangles, else rays), map or rays")
       ->capture_default_str();
   cmd->add_option("--shadow-map-size", options->shadowMapSize, "Depth-map texels per side (0 = 4 per image pixel, 512..2048)")->capture_default_str();
   cmd->add_option("--flow-depth-tolerance", options->flowDepthTolerance,

@@ -32,9 +32,10 @@ ReshadeMode parseReshadeMode(const std::string& name) {
 }
 
 ShadowMode parseShadowMode(const std::string& name) {
+  if (name == "auto") return ShadowMode::Auto;
   if (name == "map" || name == "shadow-map") return ShadowMode::ShadowMap;
   if (name == "rays") return ShadowMode::Rays;
-  throw Error("unknown shadow mode '" + name + "' (expected map or rays)");
+  throw Error("unknown shadow mode '" + name + "' (expected auto, map or rays)");
 }
 
 int autoShadowMapSize(int width, int height) {
@@ -146,6 +147,11 @@ void PixelTracingFilter::commit() {
   impl_->settings = s;
   if (s.shadowMapSize == 0)
     impl_->settings.shadowMapSize = autoShadowMapSize(impl_->manifest.width, impl_->manifest.height);
+  if (s.shadows == ShadowMode::Auto) {
+    size_t triangles = 0;
+    for (const Object& o : impl_->manifest.scene.objects) triangles += impl_->manifest.scene.meshes[o.mesh].triangles.size();
+    impl_->settings.shadows = triangles <= kShadowMapTriangleLimit ? ShadowMode::ShadowMap : ShadowMode::Rays;
+  }
   if (!impl_->window) impl_->window = std::make_unique<FrameWindow>(impl_->directory, impl_->manifest);
   impl_->committed = true;
 }

@@ -18,8 +18,11 @@ namespace pixtrace {
 enum class FilterKernel { Box, Tent, Gaussian };
 /// When gathered samples are re-shaded with t0's lighting (Section 3.2, step 2.2.2).
 enum class ReshadeMode { Never, Auto, Always };
-/// How shadowing at t0 is computed when re-shading.
-enum class ShadowMode { ShadowMap, Rays };
+/// How shadowing at t0 is computed when re-shading. Auto takes depth maps up to
+/// kShadowMapTriangleLimit scene triangles and exact rays above: rasterising a map costs
+/// in proportion to the triangles, a ray only in their logarithm.
+enum class ShadowMode { Auto, ShadowMap, Rays };
+constexpr size_t kShadowMapTriangleLimit = 250000;
 
 /// The automatic depth-map size: 4 texels per image pixel along the larger image side,
 /// as a power of two in [512, 2048] (docs/FILTER.md gives the measurements behind it).
@@ -35,7 +38,7 @@ struct FilterSettings {
   int window = 16;                  ///< T in frames: output t0 gathers [t0 - T/2, t0 - T/2 + T - 1], clipped.
   FilterKernel kernel = FilterKernel::Box;
   ReshadeMode reshade = ReshadeMode::Auto;
-  ShadowMode shadows = ShadowMode::ShadowMap;
+  ShadowMode shadows = ShadowMode::Auto;
   int shadowMapSize = 0;            ///< Texels per side of each light's depth map (per cube face); 0 = auto.
   bool reflections = true;          ///< Beam-trace planar-mirror reflections; false = SHINYA93 (they follow the mirror).
   int maxFlows = 4;                 ///< Occluding flows kept per pixel.
