@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "pixtrace/core/image.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
 #include "support/test_support.h"
 
@@ -155,4 +156,47 @@ TEST(CliFilter, HelpListsTheOptions) {
   EXPECT_EQ(r.exitCode, 0);
   for (const char* option : {"--window", "--kernel", "--reshade", "--shadows", "--frames", "--out"})
     EXPECT_NE(r.output.find(option), std::string::npos) << option;
+}
+
+TEST(CliFilter, StoredShadowBuffersMatchTheFilterBuiltMaps) {
+  std::string dir = test::scratchDir("stored");
+  auto r = test::runCli(fmt::format(
+      "render teapot-shadow --frames 18:30 --width 32 --height 32 --shadow-buffers --quiet --out {}", dir));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  ASSERT_TRUE(fs::exists(dir + "/shadows_000024.exr"));
+  auto stored = test::runCli(fmt::format("filter {} --frames 24:25 --shadows stored --quiet --out {}-stored", dir, dir));
+  auto built = test::runCli(fmt::format("filter {} --frames 24:25 --shadows map --quiet --out {}-built", dir, dir));
+  ASSERT_EQ(stored.exitCode, 0) << stored.output;
+  ASSERT_EQ(built.exitCode, 0) << built.output;
+  // Same rasteriser, same size, same instant: the renderer's buffers and the filter's maps agree exactly.
+  Image a = readImage(dir + "-stored/frame_000024.exr"), b = readImage(dir + "-built/frame_000024.exr");
+  EXPECT_TRUE(a.rgba == b.rgba);
+}
+
+TEST(CliFilter, MissingShadowBufferIsNamed) {
+  std::string dir = test::scratchDir("no-shadow-buffer");
+  auto r = test::runCli(fmt::format(
+      "render teapot-shadow --frames 20:26 --width 16 --height 16 --shadow-buffers --quiet --out {}", dir));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  fs::remove(dir + "/shadows_000022.exr");
+  expectCleanFailure(dir, "shadows_000022.exr");
+}
+
+TEST(CliFilter, ShadowBufferOfTheWrongSizeIsNamed) {
+  std::string dir = test::scratchDir("wrong-shadow-buffer");
+  std::string other = dir + "-other";
+  for (const auto& [d, size] : {std::pair{dir, 512}, std::pair{other, 256}}) {
+    auto r = test::runCli(fmt::format("render teapot-shadow --frames 20:26 --width 16 --height 16 --shadow-buffers "
+                                      "--shadow-map-size {} --quiet --out {}", size, d));
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+  }
+  fs::copy_file(other + "/shadows_000021.exr", dir + "/shadows_000021.exr", fs::copy_options::overwrite_existing);
+  expectCleanFailure(dir, "shadows_000021.exr");
+}
+
+TEST(CliFilter, StoredShadowsWithoutBuffersAreRefused) {
+  std::string dir = renderSmall("no-buffers");
+  auto r = test::runCli(fmt::format("filter {} --shadows stored --quiet --out {}-out", dir, dir));
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find("--shadow-buffers"), std::string::npos) << r.output;
 }

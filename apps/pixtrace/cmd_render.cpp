@@ -12,6 +12,7 @@
 #include "pixtrace/core/progress.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
 #include "pixtrace/render/renderer.h"
+#include "pixtrace/render/shadow_buffers.h"
 #include "pixtrace/scene/scene_io.h"
 #include "render_jobs.h"
 
@@ -28,7 +29,7 @@ ImageSize resolveSize(const Scene& scene, ImageSize requested) {
 }
 
 SequenceSummary renderGBufferSequence(const Scene& scene, FrameRange range, ImageSize size, JitterMode jitter,
-                                      uint64_t seed, const std::string& dir, bool quiet) {
+                                      uint64_t seed, const std::string& dir, bool quiet, int shadowMapSize) {
   ensureWritableDirectory(dir);
   Renderer renderer(scene);
   Manifest manifest;
@@ -39,6 +40,7 @@ SequenceSummary renderGBufferSequence(const Scene& scene, FrameRange range, Imag
   manifest.jitter = jitter;
   manifest.seed = seed;
   manifest.scene = scene;
+  manifest.shadowMapSize = shadowMapSize;
   SequenceSummary summary{0, size.width, size.height, 0, 0};
   ProgressReporter progress(range.count(), "render", quiet);
   GBufferFrame frame;  // reused: its node channels are allocated once
@@ -47,6 +49,8 @@ SequenceSummary renderGBufferSequence(const Scene& scene, FrameRange range, Imag
     RenderStats stats;
     renderer.renderGBuffer(state, jitter, seed, frame, &stats);
     writeGBufferFrame(frameFilePath(dir, f), frame);
+    if (shadowMapSize > 0)
+      writeShadowBuffers((fs::path(dir) / shadowBufferFileName(f)).string(), buildShadowMaps(scene, state, shadowMapSize));
     manifest.frames.push_back(f);
     manifest.states.push_back(state);
     summary.frames++;
@@ -99,6 +103,8 @@ struct SequenceOptions {
 
 struct RenderOptions : SequenceOptions {
   std::string jitter = "halton";
+  bool shadowBuffers = false;
+  int shadowMapSize = 0;
 };
 
 struct ReferenceOptions : SequenceOptions {
@@ -125,7 +131,9 @@ void runRender(const RenderOptions& o) {
   JitterMode jitter = parseJitterMode(o.jitter);
   Scene scene = loadScene(o.scene);
   FrameRange range = parseFrameRange(o.frames, {0, scene.frameCount}, scene.frameCount);
-  SequenceSummary s = renderGBufferSequence(scene, range, resolveSize(scene, o.size), jitter, o.seed, o.out, o.common.quiet);
+  ImageSize size = resolveSize(scene, o.size);
+  int shadowMapSize = !o.shadowBuffers ? 0 : o.shadowMapSize > 0 ? o.shadowMapSize : autoShadowMapSize(size.width, size.height);
+  SequenceSummary s = renderGBufferSequence(scene, range, size, jitter, o.seed, o.out, o.common.quiet, shadowMapSize);
   fmt::print("{}\n", summaryLine(("rendered G-buffer (" + o.jitter + " jitter):").c_str(), s, o.out));
 }
 
@@ -149,6 +157,10 @@ void registerSceneCommands(CLI::App& app) {
   CLI::App* r = app.add_subcommand("render", "Render a 1-spp jittered G-buffer sequence (EXR per frame + manifest)");
   addSequenceOptions(r, *render);
   r->add_option("--jitter", render->jitter, "Sub-pixel jitter over frames: none, random or halton")->capture_default_str();
+  r->add_flag("--shadow-buffers", render->shadowBuffers,
+              "Also store each frame's shadow depth maps (filter re-shading then costs no scene work)");
+  r->add_option("--shadow-map-size", render->shadowMapSize, "Texels per side of the stored maps (0 = auto)")
+      ->capture_default_str()->check(CLI::Range(0, 16384));
   r->callback([render] { runRender(*render); });
 
   auto reference = std::make_shared<ReferenceOptions>();

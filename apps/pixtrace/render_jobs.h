@@ -27,8 +27,9 @@ struct ImageSize {
 ImageSize resolveSize(const Scene& scene, ImageSize requested);
 
 /// Renders frames [range) as a G-buffer sequence into dir (frame EXRs, then the manifest).
+/// With shadowMapSize > 0 it also stores every frame's shadow buffers at that size.
 SequenceSummary renderGBufferSequence(const Scene& scene, FrameRange range, ImageSize size, JitterMode jitter,
-                                      uint64_t seed, const std::string& dir, bool quiet);
+                                      uint64_t seed, const std::string& dir, bool quiet, int shadowMapSize = 0);
 
 /// Renders frames [range) at spp samples per pixel into dir: frame_%06d.exr/.png and reference.json.
 SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange range, ImageSize size, int spp, uint64_t seed,

@@ -1,6 +1,7 @@
 #include "pixtrace/filter/filter.h"
 
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 
 #include <tbb/parallel_for.h>
@@ -13,6 +14,7 @@
 #include "pixtrace/filter/trace.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
 #include "pixtrace/render/embree_scene.h"
+#include "pixtrace/render/shadow_buffers.h"
 #include "pixtrace/render/shading.h"
 
 namespace pixtrace {
@@ -35,13 +37,8 @@ ShadowMode parseShadowMode(const std::string& name) {
   if (name == "auto") return ShadowMode::Auto;
   if (name == "map" || name == "shadow-map") return ShadowMode::ShadowMap;
   if (name == "rays") return ShadowMode::Rays;
-  throw Error("unknown shadow mode '" + name + "' (expected auto, map or rays)");
-}
-
-int autoShadowMapSize(int width, int height) {
-  int size = 512;
-  while (size < 4 * std::max(width, height) && size < 2048) size *= 2;
-  return size;
+  if (name == "stored") return ShadowMode::Stored;
+  throw Error("unknown shadow mode '" + name + "' (expected auto, map, rays or stored)");
 }
 
 namespace {
@@ -147,7 +144,14 @@ void PixelTracingFilter::commit() {
   impl_->settings = s;
   if (s.shadowMapSize == 0)
     impl_->settings.shadowMapSize = autoShadowMapSize(impl_->manifest.width, impl_->manifest.height);
-  if (s.shadows == ShadowMode::Auto) {
+  const Manifest& manifest = impl_->manifest;
+  if (s.shadows == ShadowMode::Stored && manifest.shadowMapSize == 0)
+    throw Error(impl_->directory, "--shadows stored: the sequence has no shadow buffers (render it with --shadow-buffers)");
+  if (s.shadows == ShadowMode::Stored) impl_->settings.shadowMapSize = manifest.shadowMapSize;
+  if (s.shadows == ShadowMode::Auto && manifest.shadowMapSize > 0) {
+    impl_->settings.shadows = ShadowMode::Stored;
+    impl_->settings.shadowMapSize = manifest.shadowMapSize;
+  } else if (s.shadows == ShadowMode::Auto) {
     size_t triangles = 0;
     for (const Object& o : impl_->manifest.scene.objects) triangles += impl_->manifest.scene.meshes[o.mesh].triangles.size();
     impl_->settings.shadows = triangles <= kShadowMapTriangleLimit ? ShadowMode::ShadowMap : ShadowMode::Rays;
@@ -184,7 +188,12 @@ std::unique_ptr<Relighter> PixelTracingFilter::Impl::makeRelighter(const FrameSt
     auto query = [scene, state](Vec3 p, Vec3 n) { return unshadowedLights(*scene, p, n, state->lights); };
     return std::make_unique<Relighter>(manifest.scene, t0, positionsT0, settings.reshade, query);
   }
-  maps = std::make_unique<ShadowMapSet>(manifest.scene, t0, positionsT0, settings.shadowMapSize);
+  if (settings.shadows == ShadowMode::Stored) {
+    std::string path = (std::filesystem::path(directory) / shadowBufferFileName(t0.frame)).string();
+    maps = std::make_unique<ShadowMapSet>(t0, readShadowBuffers(path, t0.lights, settings.shadowMapSize));
+  } else {
+    maps = std::make_unique<ShadowMapSet>(t0, buildShadowMaps(manifest.scene, t0, settings.shadowMapSize));
+  }
   const ShadowMapSet* set = maps.get();
   return std::make_unique<Relighter>(manifest.scene, t0, positionsT0, settings.reshade,
                                      [set](Vec3 p, Vec3 n) { return set->visibleLights(p, n); });

@@ -18,15 +18,13 @@ namespace pixtrace {
 enum class FilterKernel { Box, Tent, Gaussian };
 /// When gathered samples are re-shaded with t0's lighting (Section 3.2, step 2.2.2).
 enum class ReshadeMode { Never, Auto, Always };
-/// How shadowing at t0 is computed when re-shading. Auto takes depth maps up to
+/// How shadowing at t0 is computed when re-shading. Stored reads the shadow buffers the
+/// renderer wrote with the sequence (`render --shadow-buffers`). Auto takes those when the
+/// sequence has them, else depth maps rasterised by the filter up to
 /// kShadowMapTriangleLimit scene triangles and exact rays above: rasterising a map costs
 /// in proportion to the triangles, a ray only in their logarithm.
-enum class ShadowMode { Auto, ShadowMap, Rays };
+enum class ShadowMode { Auto, ShadowMap, Rays, Stored };
 constexpr size_t kShadowMapTriangleLimit = 250000;
-
-/// The automatic depth-map size: 4 texels per image pixel along the larger image side,
-/// as a power of two in [512, 2048] (docs/FILTER.md gives the measurements behind it).
-int autoShadowMapSize(int width, int height);
 
 /// Parses kernel/reshade/shadow names; each throws Error on an unknown name.
 FilterKernel parseFilterKernel(const std::string& name);

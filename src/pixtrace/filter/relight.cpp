@@ -15,11 +15,7 @@ constexpr float kLightMoveRadians = 0.0087f;
 constexpr float kLightMoveCosine = 0.99996f;  // cos(kLightMoveRadians)
 }  // namespace
 
-ShadowMapSet::ShadowMapSet(const Scene& scene, const FrameState& t0, const std::vector<std::vector<Vec3>>& objectPositions,
-                           int size)
-    : t0_(t0) {
-  for (const LightState& light : t0.lights) maps_.emplace_back(scene, t0, objectPositions, light, size);
-}
+ShadowMapSet::ShadowMapSet(const FrameState& t0, std::vector<ShadowMap> maps) : t0_(t0), maps_(std::move(maps)) {}
 
 uint32_t ShadowMapSet::visibleLights(Vec3 p, Vec3 n) const {
   uint32_t bits = 0;

@@ -9,7 +9,7 @@
 
 #include "pixtrace/filter/filter.h"
 #include "pixtrace/filter/frame_window.h"
-#include "pixtrace/filter/shadow_map.h"
+#include "pixtrace/render/shadow_map.h"
 #include "pixtrace/gbuffer/gbuffer.h"
 
 namespace pixtrace {
@@ -20,7 +20,8 @@ using ShadowQuery = std::function<uint32_t(Vec3 p, Vec3 n)>;
 /// Shadow bits at t0 from one depth map per light.
 class ShadowMapSet {
  public:
-  ShadowMapSet(const Scene& scene, const FrameState& t0, const std::vector<std::vector<Vec3>>& objectPositions, int size);
+  /// Uses `maps` (one per light of t0, in order).
+  ShadowMapSet(const FrameState& t0, std::vector<ShadowMap> maps);
   /// Bit i set when light i's map (3x3 PCF, majority) sees p.
   uint32_t visibleLights(Vec3 p, Vec3 n) const;
 

@@ -79,6 +79,7 @@ struct Manifest {
   uint32_t slots = 1;
   JitterMode jitter = JitterMode::Halton;
   uint64_t seed = 0;
+  int shadowMapSize = 0;              ///< Texels per side of stored shadow buffers; 0 = none stored.
   std::vector<int> frames;            ///< Frame numbers present, ascending.
   std::vector<FrameState> states;     ///< Exact animation state of each listed frame.
   Scene scene;                        ///< Meshes, materials, objects and lights (for L_t and Eq. 8).

@@ -170,6 +170,7 @@ void writeManifest(const std::string& dir, const Manifest& m) {
               {"slots", m.slots},
               {"jitter", jitterModeName(m.jitter)},
               {"seed", m.seed},
+              {"shadowMapSize", m.shadowMapSize},
               {"frames", frames},
               {"geometry", {{"file", "geometry.bin"}, {"bytes", blob.size()}, {"meshes", geometry}}},
               {"scene", sceneToJson(m.scene, false)}};
@@ -197,6 +198,8 @@ Manifest readManifest(const std::string& dir) {
     m.slots = doc.at("slots").get<uint32_t>();
     m.jitter = parseJitterMode(doc.at("jitter").get<std::string>());
     m.seed = doc.at("seed").get<uint64_t>();
+    m.shadowMapSize = doc.value("shadowMapSize", 0);
+    if (m.shadowMapSize < 0 || m.shadowMapSize > 16384) throw Error(path, "shadowMapSize out of range");
     m.scene = sceneFromJson(doc.at("scene"), dir, path);
     std::string blob = readTextFile(geometryPath);
     if (blob.size() != doc.at("geometry").at("bytes").get<size_t>())

@@ -1,4 +1,4 @@
-#include "pixtrace/filter/shadow_map.h"
+#include "pixtrace/render/shadow_map.h"
 
 #include <atomic>
 #include <cmath>
@@ -76,6 +76,9 @@ ShadowMap::ShadowMap(const Scene& scene, const FrameState& t0, const std::vector
   }
   for (View& v : views_) rasterise(v, world, tris);
 }
+
+ShadowMap::ShadowMap(const LightState& light, int size, std::vector<View> views)
+    : size_(size), kind_(light.kind), origin_(light.position), views_(std::move(views)) {}
 
 bool ShadowMap::toTexel(const View& view, Vec3 p, float& tx, float& ty, float& depth) const {
   Vec3 l = view.worldToLight.point(p);
