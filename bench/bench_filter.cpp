@@ -10,9 +10,8 @@
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
 
+#include "pixtrace/eval/bench.h"
 #include "pixtrace/filter/filter.h"
-#include "pixtrace/gbuffer/gbuffer_io.h"
-#include "pixtrace/render/renderer.h"
 #include "pixtrace/scene/scene_io.h"
 
 using namespace pixtrace;
@@ -25,24 +24,8 @@ std::string sequence(const std::string& sceneName, int width, int height, int fr
   std::string key = fmt::format("{}-{}x{}-{}", sceneName, width, height, frames);
   if (cache.count(key)) return cache[key];
   std::string dir = (std::filesystem::temp_directory_path() / ("pixtrace-bench-" + key)).string();
-  if (!std::filesystem::exists(dir + "/manifest.json")) {
-    std::filesystem::create_directories(dir);
-    Scene scene = builtinScene(sceneName);
-    Renderer renderer(scene);
-    Manifest manifest;
-    manifest.width = width;
-    manifest.height = height;
-    manifest.fps = scene.fps;
-    manifest.slots = slotCount(scene.maxDepth);
-    manifest.scene = scene;
-    for (int f = 0; f < frames; ++f) {
-      FrameState state = renderer.frameState(f, width, height);
-      writeGBufferFrame(frameFilePath(dir, f), renderer.renderGBuffer(state, JitterMode::Halton, 1));
-      manifest.frames.push_back(f);
-      manifest.states.push_back(state);
-    }
-    writeManifest(dir, manifest);
-  }
+  if (!std::filesystem::exists(dir + "/manifest.json"))
+    renderBenchSequence(builtinScene(sceneName), width, height, frames, JitterMode::Halton, 1, dir);
   cache[key] = dir;
   return dir;
 }
