@@ -200,3 +200,21 @@ TEST(CliFilter, StoredShadowsWithoutBuffersAreRefused) {
   EXPECT_NE(r.exitCode, 0);
   EXPECT_NE(r.output.find("--shadow-buffers"), std::string::npos) << r.output;
 }
+
+TEST(CliFilter, AutoWindowIsOneSecondOfFrames) {
+  std::string dir = renderSmall("auto-window");
+  std::string out = dir + "-out";
+  auto r = test::runCli(fmt::format("filter {} --window auto --kernel tent --quiet --out {}", dir, out));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  nlohmann::json log;
+  std::ifstream(out + "/filter.json") >> log;
+  EXPECT_EQ(log["window"], 24);  // checker runs at 24 fps
+  EXPECT_EQ(log["kernel"], "tent");
+}
+
+TEST(CliFilter, UnknownKernelIsRefused) {
+  std::string dir = renderSmall("bad-kernel");
+  auto r = test::runCli(fmt::format("filter {} --kernel lanczos --quiet --out {}-out", dir, dir));
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find("lanczos"), std::string::npos) << r.output;
+}
