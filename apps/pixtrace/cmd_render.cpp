@@ -31,6 +31,8 @@ ImageSize resolveSize(const Scene& scene, ImageSize requested) {
 SequenceSummary renderGBufferSequence(const Scene& scene, FrameRange range, ImageSize size, JitterMode jitter,
                                       uint64_t seed, const std::string& dir, bool quiet, int shadowMapSize) {
   ensureWritableDirectory(dir);
+  // An older sequence's manifest would make a half-rewritten directory look complete.
+  std::filesystem::remove(std::filesystem::path(dir) / "manifest.json");
   Renderer renderer(scene);
   Manifest manifest;
   manifest.width = size.width;
