@@ -119,7 +119,7 @@ void registerFilterCommands(CLI::App& app) {
                   "Relative depth gap that splits samples of one object into separate flows")
       ->capture_default_str();
   cmd->add_flag("--no-reflections", options->noReflections,
-                "Treat reflections as the mirror's own surface (the previous method)");
+                "Do not beam/pencil-trace: reflections and refractions move with the mirror or glass (the previous method)");
   addCommonOptions(cmd, options->common);
   cmd->callback([options] { runFilter(*options); });
 }

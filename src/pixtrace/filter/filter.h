@@ -38,7 +38,7 @@ struct FilterSettings {
   ReshadeMode reshade = ReshadeMode::Auto;
   ShadowMode shadows = ShadowMode::Auto;
   int shadowMapSize = 0;            ///< Texels per side of each light's depth map (per cube face); 0 = auto.
-  bool reflections = true;          ///< Beam-trace planar-mirror reflections; false = SHINYA93 (they follow the mirror).
+  bool reflections = true;          ///< Beam-trace mirrors and pencil-trace refractions; false = SHINYA93 (they follow the surface).
   int maxFlows = 4;                 ///< Occluding flows kept per pixel.
   float flowDepthTolerance = 0.03f; ///< Relative depth gap that separates two flows of one object.
 };
