@@ -249,22 +249,21 @@ Image PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& covera
     }
     fallback[0].set(x, y, primary);
   }
+  // The reflected (refracted) image shows through the part of the pixel the mirror
+  // (glass) covers at t0: that share comes from the primary flows.
+  std::vector<uint8_t> surfaceClass(manifest.scene.objects.size(), 0);
+  for (size_t o = 0; o < surfaceClass.size(); ++o) {
+    const Material& m = manifest.scene.materials[manifest.scene.objects[o].material];
+    surfaceClass[o] = (m.mirror > 0 ? 1u << kMirrorSlot : 0u) | (m.transmission > 0 ? 1u << kRefractionSlot : 0u);
+  }
   Image colour;
-  flows[0].resolve(fallback[0], colour, coverage);
+  std::array<std::vector<float>, kSurfaceClasses> share;
+  flows[0].resolve(fallback[0], colour, coverage, &surfaceClass, &share);
   for (uint32_t slot = 1; slot < slots; ++slot) {
-    // The reflected (refracted) image shows through the part of the pixel the mirror
-    // (glass) covers at t0: that share comes from the primary flows.
-    std::vector<bool> optical(manifest.scene.objects.size());
-    for (size_t o = 0; o < optical.size(); ++o) {
-      const Material& m = manifest.scene.materials[manifest.scene.objects[o].material];
-      optical[o] = slot == kMirrorSlot ? m.mirror > 0 : m.transmission > 0;
-    }
-    Image ignoredColour, ignoredCoverage, path, pathCoverage;
-    std::vector<float> share;
-    flows[0].resolve(fallback[0], ignoredColour, ignoredCoverage, &optical, &share);
+    Image path, pathCoverage;
     flows[slot].resolve(fallback[slot], path, pathCoverage);
     for (size_t i = 0; i < colour.pixelCount(); ++i)
-      for (int c = 0; c < 3; ++c) colour.rgba[4 * i + c] += share[i] * path.rgba[4 * i + c];
+      for (int c = 0; c < 3; ++c) colour.rgba[4 * i + c] += share[slot][i] * path.rgba[4 * i + c];
   }
   return colour;
 }

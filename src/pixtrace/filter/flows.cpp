@@ -160,16 +160,19 @@ namespace {
 /// Front-to-back blend of one quadrant's flows (already in depth order).
 struct QuadrantBlend {
   Vec3 colour{0, 0, 0};
-  float covered = 0, mirror = 0, front = 0;
+  float covered = 0, front = 0;
+  std::array<float, kSurfaceClasses> share{};
 };
 
 }  // namespace
 
 void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
-                         const std::vector<bool>* mirrorObjects, std::vector<float>* mirrorWeight) const {
+                         const std::vector<uint8_t>* surfaceClass,
+                         std::array<std::vector<float>, kSurfaceClasses>* classShare) const {
   colour = Image(width_, height_);
   coverage = Image(width_, height_);
-  if (mirrorWeight) mirrorWeight->assign(cells_.size(), 0.f);
+  if (classShare)
+    for (auto& plane : *classShare) plane.assign(cells_.size(), 0.f);
   tbb::parallel_for(0, height_, [&](int y) {
     for (int x = 0; x < width_; ++x) {
       const FlowCell& cell = cells_[static_cast<size_t>(y) * width_ + x];
@@ -184,7 +187,8 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
       }
       std::sort(order, order + cell.count, [&](uint32_t a, uint32_t b) { return cell.depth[a] < cell.depth[b]; });
       Vec3 sum{0, 0, 0};
-      float mirror = 0, front = 0;
+      std::array<float, kSurfaceClasses> classes{};
+      float front = 0;
       int filled = 0;
       for (int q = 0; q < kQuadrants; ++q) {
         QuadrantBlend blend;
@@ -196,21 +200,23 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
           float alpha = std::min(1.f, w / expected[k]);
           float share = (1 - blend.covered) * alpha;
           blend.colour += Vec3{cell.r[k][q], cell.g[k][q], cell.b[k][q]} * (share / w);
-          if (mirrorObjects && cell.object[k] < mirrorObjects->size() && (*mirrorObjects)[cell.object[k]])
-            blend.mirror += share;
+          if (surfaceClass && cell.object[k] < surfaceClass->size())
+            for (int c = 0; c < kSurfaceClasses; ++c)
+              if ((*surfaceClass)[cell.object[k]] & (1u << c)) blend.share[c] += share;
           if (first) blend.front = alpha, first = false;
           blend.covered += share;
         }
         if (blend.covered <= 0) continue;
         // Renormalise what the flows left uncovered (a sampling deficit, not a hole).
         sum += blend.colour / blend.covered;
-        mirror += blend.mirror / blend.covered;
+        for (int c = 0; c < kSurfaceClasses; ++c) classes[c] += blend.share[c] / blend.covered;
         front += blend.front;
         ++filled;
       }
       size_t i = static_cast<size_t>(y) * width_ + x;
       colour.set(x, y, filled ? sum / static_cast<float>(filled) : fallback.rgb(x, y), 1.f);
-      if (mirrorWeight) (*mirrorWeight)[i] = filled ? mirror / filled : 0.f;
+      if (classShare && filled)
+        for (int c = 0; c < kSurfaceClasses; ++c) (*classShare)[c][i] = classes[c] / filled;
       coverage.set(x, y, {total / frames_, static_cast<float>(cell.count), filled ? front / filled : 0.f}, 1.f);
     }
   });

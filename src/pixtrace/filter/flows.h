@@ -8,6 +8,7 @@
 // more than a lone sample in another, as stratified supersampling does.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -19,6 +20,8 @@ namespace pixtrace {
 
 /// Most flows one pixel can hold (FilterSettings::maxFlows is clamped to it).
 constexpr int kMaxFlows = 4;
+/// Classes of surfaces whose pixel share resolve() reports (1 = mirror, 2 = glass; 0 unused).
+constexpr int kSurfaceClasses = 3;
 /// Post-stratification cells per pixel (2x2 quadrants).
 constexpr int kQuadrants = 4;
 
@@ -76,10 +79,12 @@ class FlowBuffer {
   /// seen at or next to the pixel (one unit per frame): frames in which it was off screen
   /// or occluded are not held against it. Pixels with no samples take `fallback`'s colour.
   /// Writes the colour and the coverage AOV.
-  /// If `mirrorObjects` is given, `mirrorWeight` receives per pixel the blend weight of
-  /// the flows of objects flagged there (how much of the pixel shows a mirror).
+  /// If `surfaceClass` is given (a bit mask per object: bit c = class c), `classShare[c]`
+  /// receives per pixel the blend weight of the flows of class-c objects: how much of the
+  /// pixel shows a mirror (class 1) or glass (class 2). An object may be in both.
   void resolve(const Image& fallback, Image& colour, Image& coverage,
-               const std::vector<bool>* mirrorObjects = nullptr, std::vector<float>* mirrorWeight = nullptr) const;
+               const std::vector<uint8_t>* surfaceClass = nullptr,
+               std::array<std::vector<float>, kSurfaceClasses>* classShare = nullptr) const;
 
  private:
   uint64_t frameBit(int frameIndex) const;
