@@ -185,7 +185,9 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
         expected[k] = std::max(framesSeen(x, y, cell.object[k], cell.depth[k]), 1.f) / kQuadrants;
         for (int q = 0; q < kQuadrants; ++q) total += cell.weight[k][q];
       }
-      std::sort(order, order + cell.count, [&](uint32_t a, uint32_t b) { return cell.depth[a] < cell.depth[b]; });
+      // Insertion sort by depth: at most kMaxFlows entries.
+      for (uint32_t n = 1; n < cell.count && n < kMaxFlows; ++n)
+        for (uint32_t m = n; m > 0 && cell.depth[order[m]] < cell.depth[order[m - 1]]; --m) std::swap(order[m], order[m - 1]);
       Vec3 sum{0, 0, 0};
       std::array<float, kSurfaceClasses> classes{};
       float front = 0;
