@@ -45,19 +45,20 @@ struct FilterSettings {
 
 /// Counters of one executed frame, for diagnosis and the cost tables.
 struct FilterStats {
-  int outputFrame = 0;
+  int outputFrame = 0;                ///< t0.
   int firstFrame = 0, lastFrame = 0;  ///< Frames actually gathered (the window, clipped).
   uint64_t samplesTraced = 0;         ///< Ray-tree nodes traced to t0.
   uint64_t samplesSplatted = 0;       ///< Nodes that landed on screen and visible.
-  uint64_t samplesReshaded = 0;
-  uint64_t samplesOffscreen = 0, samplesHidden = 0;
-  double seconds = 0;
+  uint64_t samplesReshaded = 0;       ///< Nodes re-shaded with t0's lighting.
+  uint64_t samplesOffscreen = 0;      ///< Nodes that left the screen (or the mirror) at t0.
+  uint64_t samplesHidden = 0;         ///< Nodes hidden at t0 (depth, facing, or no pencil solution).
+  double seconds = 0;                 ///< Wall-clock time of execute().
 };
 
 /// The result of one output frame.
 struct FilteredFrame {
   Image color;     ///< Anti-aliased frame t0, linear RGB.
-  Image coverage;  ///< AOV: R = total kernel weight, G = number of flows, B = front-flow coverage.
+  Image coverage;  ///< AOV: R = total kernel weight / frames gathered, G = number of flows, B = front-flow coverage.
   FilterStats stats;
 };
 
