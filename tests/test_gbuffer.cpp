@@ -66,6 +66,19 @@ TEST(GBuffer, FrameRoundTripIsBitIdentical) {
   EXPECT_EQ(read.matrices[0].objectId, 2u);
 }
 
+TEST(GBuffer, UncompressedFrameRoundTripsAndIsLarger) {
+  std::string dir = test::scratchDir("uncompressed");
+  GBufferFrame original = randomFrame(16, 16, 2, 9);
+  for (int i = 0; i < 256; ++i) original.nodes[1].objectId[i] = kNone;  // compressible content
+  writeGBufferFrame(frameFilePath(dir, 0), original, GBufferCompression::Zip);
+  writeGBufferFrame(frameFilePath(dir, 1), original, GBufferCompression::None);
+  GBufferFrame read = readGBufferFrame(frameFilePath(dir, 1));
+  EXPECT_TRUE(bitIdentical(read.nodes[0].px, original.nodes[0].px));
+  EXPECT_TRUE(bitIdentical(read.nodes[1].objectId, original.nodes[1].objectId));
+  EXPECT_GT(fs::file_size(frameFilePath(dir, 1)), fs::file_size(frameFilePath(dir, 0)));
+  EXPECT_THROW(parseGBufferCompression("lzma"), Error);
+}
+
 TEST(GBuffer, NoTemporaryFileRemainsAfterWriting) {
   std::string dir = test::scratchDir("tmp");
   writeGBufferFrame(frameFilePath(dir, 0), randomFrame(4, 4, 1, 1));

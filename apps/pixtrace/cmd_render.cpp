@@ -29,7 +29,8 @@ ImageSize resolveSize(const Scene& scene, ImageSize requested) {
 }
 
 SequenceSummary renderGBufferSequence(const Scene& scene, FrameRange range, ImageSize size, JitterMode jitter,
-                                      uint64_t seed, const std::string& dir, bool quiet, int shadowMapSize) {
+                                      uint64_t seed, const std::string& dir, bool quiet, int shadowMapSize,
+                                      GBufferCompression compression) {
   ensureWritableDirectory(dir);
   // An older sequence's manifest would make a half-rewritten directory look complete.
   std::filesystem::remove(std::filesystem::path(dir) / "manifest.json");
@@ -50,7 +51,7 @@ SequenceSummary renderGBufferSequence(const Scene& scene, FrameRange range, Imag
     FrameState state = renderer.frameState(f, size.width, size.height);
     RenderStats stats;
     renderer.renderGBuffer(state, jitter, seed, frame, &stats);
-    writeGBufferFrame(frameFilePath(dir, f), frame);
+    writeGBufferFrame(frameFilePath(dir, f), frame, compression);
     if (shadowMapSize > 0)
       writeShadowBuffers((fs::path(dir) / shadowBufferFileName(f)).string(), buildShadowMaps(scene, state, shadowMapSize));
     manifest.frames.push_back(f);
@@ -107,6 +108,7 @@ struct RenderOptions : SequenceOptions {
   std::string jitter = "halton";
   bool shadowBuffers = false;
   int shadowMapSize = 0;
+  std::string compression = "zip";
 };
 
 struct ReferenceOptions : SequenceOptions {
@@ -135,7 +137,9 @@ void runRender(const RenderOptions& o) {
   FrameRange range = parseFrameRange(o.frames, {0, scene.frameCount}, scene.frameCount);
   ImageSize size = resolveSize(scene, o.size);
   int shadowMapSize = !o.shadowBuffers ? 0 : o.shadowMapSize > 0 ? o.shadowMapSize : autoShadowMapSize(size.width, size.height);
-  SequenceSummary s = renderGBufferSequence(scene, range, size, jitter, o.seed, o.out, o.common.quiet, shadowMapSize);
+  GBufferCompression compression = parseGBufferCompression(o.compression);
+  SequenceSummary s =
+      renderGBufferSequence(scene, range, size, jitter, o.seed, o.out, o.common.quiet, shadowMapSize, compression);
   fmt::print("{}\n", summaryLine(("rendered G-buffer (" + o.jitter + " jitter):").c_str(), s, o.out));
 }
 
@@ -159,6 +163,8 @@ void registerSceneCommands(CLI::App& app) {
   CLI::App* r = app.add_subcommand("render", "Render a 1-spp jittered G-buffer sequence (EXR per frame + manifest)");
   addSequenceOptions(r, *render);
   r->add_option("--jitter", render->jitter, "Sub-pixel jitter over frames: none, random or halton")->capture_default_str();
+  r->add_option("--compression", render->compression, "G-buffer EXR compression: zip or none (both lossless)")
+      ->capture_default_str();
   r->add_flag("--shadow-buffers", render->shadowBuffers,
               "Also store each frame's shadow depth maps (filter re-shading then costs no scene work)");
   r->add_option("--shadow-map-size", render->shadowMapSize, "Texels per side of the stored maps (0 = auto)")

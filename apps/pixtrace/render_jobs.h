@@ -6,6 +6,7 @@
 
 #include "cli_common.h"
 #include "pixtrace/gbuffer/gbuffer.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
 #include "pixtrace/scene/scene.h"
 
 namespace pixtrace::cli {
@@ -29,7 +30,8 @@ ImageSize resolveSize(const Scene& scene, ImageSize requested);
 /// Renders frames [range) as a G-buffer sequence into dir (frame EXRs, then the manifest).
 /// With shadowMapSize > 0 it also stores every frame's shadow buffers at that size.
 SequenceSummary renderGBufferSequence(const Scene& scene, FrameRange range, ImageSize size, JitterMode jitter,
-                                      uint64_t seed, const std::string& dir, bool quiet, int shadowMapSize = 0);
+                                      uint64_t seed, const std::string& dir, bool quiet, int shadowMapSize = 0,
+                                      GBufferCompression compression = GBufferCompression::Zip);
 
 /// Renders frames [range) at spp samples per pixel into dir: frame_%06d.exr/.png and reference.json.
 SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange range, ImageSize size, int spp, uint64_t seed,

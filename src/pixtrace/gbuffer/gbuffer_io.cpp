@@ -88,10 +88,16 @@ std::string frameFilePath(const std::string& dir, int frame) {
   return (std::filesystem::path(dir) / Manifest::frameFileName(frame)).string();
 }
 
-void writeGBufferFrame(const std::string& path, const GBufferFrame& frame) {
+GBufferCompression parseGBufferCompression(const std::string& name) {
+  if (name == "zip") return GBufferCompression::Zip;
+  if (name == "none") return GBufferCompression::None;
+  throw Error("unknown compression '" + name + "' (expected zip or none)");
+}
+
+void writeGBufferFrame(const std::string& path, const GBufferFrame& frame, GBufferCompression compression) {
   writeAtomically(path, [&](const std::string& tmp) {
     Imf::Header header(frame.width, frame.height);
-    header.compression() = Imf::ZIP_COMPRESSION;
+    header.compression() = compression == GBufferCompression::Zip ? Imf::ZIP_COMPRESSION : Imf::NO_COMPRESSION;
     header.insert(kFormatAttribute, Imf::StringAttribute(kFormatName));
     header.insert("pixtrace.slots", Imf::IntAttribute(static_cast<int>(frame.nodes.size())));
     header.insert("pixtrace.matrices", Imf::StringAttribute(matricesToJson(frame.matrices).dump()));

@@ -8,8 +8,14 @@
 
 namespace pixtrace {
 
+/// Lossless EXR compression of G-buffer frames: ZIP (smaller) or none (faster to read and write).
+enum class GBufferCompression { Zip, None };
+/// Parses "zip" | "none"; throws Error otherwise.
+GBufferCompression parseGBufferCompression(const std::string& name);
+
 /// Writes one frame as a multi-channel EXR (written to a temporary name, then renamed).
-void writeGBufferFrame(const std::string& path, const GBufferFrame& frame);
+void writeGBufferFrame(const std::string& path, const GBufferFrame& frame,
+                       GBufferCompression compression = GBufferCompression::Zip);
 /// Reads one frame; throws Error naming the file if it is missing, truncated, corrupt,
 /// lacks a required channel, or holds NaN/Inf where finite values are required.
 GBufferFrame readGBufferFrame(const std::string& path);
