@@ -112,9 +112,9 @@ struct PixelTracingFilter::Impl {
                                            std::unique_ptr<ShadowMapSet>& maps);
   void gatherFrame(const LoadedFrame& source, int frameIndex, const LoadedFrame& target, const Relighter* relighter,
                    uint32_t slot, FilterStats& stats);
-  bool beamReflections() const { return settings.reflections && manifest.slots > kMirrorSlot; }
+  bool opticalPaths() const { return settings.reflections && manifest.slots > kMirrorSlot; }
   /// Slots traced separately: the primary, and the optical paths when they are on.
-  uint32_t tracedSlots() const { return beamReflections() ? std::min<uint32_t>(manifest.slots, 3) : 1; }
+  uint32_t tracedSlots() const { return opticalPaths() ? std::min<uint32_t>(manifest.slots, 3) : 1; }
   Image resolve(const LoadedFrame& target, Image& coverage) const;
 };
 
@@ -203,7 +203,7 @@ void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameI
                                            const Relighter* relighter, uint32_t slot, FilterStats& stats) {
   const size_t n = source.gbuffer.pixelCount();
   traced.resize(n);
-  NodeTracer tracer(geometry, source, target, relighter, slot, beamReflections());
+  NodeTracer tracer(geometry, source, target, relighter, slot, opticalPaths());
   size_t chunks = (n + kChunkPixels - 1) / kChunkPixels;
   std::vector<std::array<uint64_t, 5>> counts(chunks);
   tbb::parallel_for(size_t(0), chunks, [&](size_t c) {

@@ -57,9 +57,9 @@ void TracedSamples::resize(size_t n) {
 }
 
 NodeTracer::NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
-                       const Relighter* relighter, uint32_t slot, bool beamReflections)
+                       const Relighter* relighter, uint32_t slot, bool opticalPaths)
     : geometry_(geometry), source_(source), target_(target), relighter_(relighter), slot_(slot),
-      beamReflections_(beamReflections) {
+      opticalPaths_(opticalPaths) {
   float f0 = target.state->camera.focalPixels(), ft = source.state->camera.focalPixels();
   focalRatio2_ = (f0 * f0) / (ft * ft);
   const size_t objects = geometry.scene->objects.size();
@@ -129,8 +129,8 @@ Vec3 NodeTracer::nodeColour(size_t i) const {
   const GBufferFrame& g = source_.gbuffer;
   if (slot_ != 0) return subtreeColour(g, i, slot_);
   Vec3 colour{g.r[i], g.g[i], g.b[i]};
-  if (beamReflections_ && isBeamTraced(g, i)) colour = colour - subtreeColour(g, i, kMirrorSlot);
-  if (beamReflections_ && isPencilTraced(g, i)) colour = colour - subtreeColour(g, i, kRefractionSlot);
+  if (opticalPaths_ && isBeamTraced(g, i)) colour = colour - subtreeColour(g, i, kMirrorSlot);
+  if (opticalPaths_ && isPencilTraced(g, i)) colour = colour - subtreeColour(g, i, kRefractionSlot);
   return colour;
 }
 

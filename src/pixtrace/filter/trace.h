@@ -73,7 +73,7 @@ class NodeTracer {
   /// `opticalPaths` (then the mirrored subtree is traced separately as slot kMirrorSlot by
   /// beam tracing, and the refracted one as slot kRefractionSlot by pencil tracing).
   NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
-             const Relighter* relighter, uint32_t slot, bool beamReflections);
+             const Relighter* relighter, uint32_t slot, bool opticalPaths);
   /// Traces source pixels [begin, end) into out (indexed by source pixel). Returns the
   /// counts of each TraceOutcome and, last, of re-shaded nodes.
   std::array<uint64_t, 5> trace(size_t begin, size_t end, TracedSamples& out) const;
@@ -91,7 +91,7 @@ class NodeTracer {
   const LoadedFrame& target_;
   const Relighter* relighter_;
   uint32_t slot_;
-  bool beamReflections_;
+  bool opticalPaths_;
   std::vector<ObjectRoute> routes_;                  ///< Slot 0: one per object.
   std::vector<std::vector<ObjectRoute>> mirrorRoutes_;  ///< Slot 1: per source-frame matrix, per object.
   float focalRatio2_ = 1;
