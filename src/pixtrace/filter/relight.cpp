@@ -28,7 +28,9 @@ uint32_t ShadowMapSet::visibleLights(Vec3 p, Vec3 n) const {
 
 Relighter::Relighter(const Scene& scene, const FrameState& t0, const std::vector<std::vector<Vec3>>& positionsT0,
                      ReshadeMode mode, ShadowQuery shadows)
-    : scene_(scene), t0_(t0), positionsT0_(positionsT0), mode_(mode), shadows_(std::move(shadows)) {}
+    : scene_(scene), t0_(t0), positionsT0_(positionsT0), mode_(mode), shadows_(std::move(shadows)) {
+  for (const Mat4& m : t0.objectToWorld) normalMatricesT0_.push_back(m.inverse().transposed());
+}
 
 uint32_t Relighter::changedLights(const FrameState& t, uint32_t object) const {
   if (mode_ != ReshadeMode::Auto) return 0;
@@ -90,7 +92,8 @@ bool Relighter::needsReshade(uint32_t object, uint32_t shadowBits, uint32_t chan
 }
 
 Vec3 Relighter::shade(uint32_t object, uint32_t face, float u, float v, Vec3 eye) const {
-  SurfacePoint sp = surfacePoint(scene_, object, positionsT0_[object], t0_.objectToWorld[object], face, u, v);
+  SurfacePoint sp =
+      surfacePoint(scene_, object, positionsT0_[object], t0_.objectToWorld[object], normalMatricesT0_[object], face, u, v);
   uint32_t visible = shadows_(sp.position, sp.geometricNormal);
   const Material& material = scene_.materials[scene_.objects[object].material];
   return shadeDirect(material, sp, eye, t0_.lights, visible);

@@ -59,6 +59,7 @@ class Relighter {
   const std::vector<std::vector<Vec3>>& positionsT0_;
   ReshadeMode mode_;
   ShadowQuery shadows_;
+  std::vector<Mat4> normalMatricesT0_;  ///< Per object, for surface normals at t0 (computed once).
 };
 
 }  // namespace pixtrace

@@ -48,6 +48,8 @@ class RayScene {
   const std::vector<Vec3>& objectPositions(uint32_t o) const;
   /// Object-to-world matrix of object o at the current frame.
   const Mat4& objectToWorld(uint32_t o) const { return state_.objectToWorld[o]; }
+  /// Its normal matrix (objectToWorld^-1)^T.
+  const Mat4& normalMatrix(uint32_t o) const { return normalMatrices_[o]; }
   /// The state set by the last setFrame().
   const FrameState& state() const { return state_; }
   /// The scene this was built for.

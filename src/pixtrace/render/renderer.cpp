@@ -85,7 +85,8 @@ class TreeTracer {
     const Object& obj = scene_.objects[hit.object];
     const Material& material = scene_.materials[obj.material];
     const std::vector<Vec3>& positions = rays_.objectPositions(hit.object);
-    SurfacePoint sp = surfacePoint(scene_, hit.object, positions, rays_.objectToWorld(hit.object), hit.face, hit.u, hit.v);
+    SurfacePoint sp = surfacePoint(scene_, hit.object, positions, rays_.objectToWorld(hit.object),
+                                   rays_.normalMatrix(hit.object), hit.face, hit.u, hit.v);
     const auto& tri = scene_.meshes[obj.mesh].triangles[hit.face];
     node.objectPoint = positions[tri[0]] * (1 - hit.u - hit.v) + positions[tri[1]] * hit.u + positions[tri[2]] * hit.v;
     node.object = hit.object;

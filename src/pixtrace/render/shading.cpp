@@ -5,7 +5,7 @@
 namespace pixtrace {
 
 SurfacePoint surfacePoint(const Scene& scene, uint32_t object, const std::vector<Vec3>& positions,
-                          const Mat4& objectToWorld, uint32_t face, float u, float v) {
+                          const Mat4& objectToWorld, const Mat4& normalMatrix, uint32_t face, float u, float v) {
   const Object& obj = scene.objects[object];
   const Mesh& mesh = scene.meshes[obj.mesh];
   const auto& tri = mesh.triangles[face];
@@ -21,7 +21,6 @@ SurfacePoint surfacePoint(const Scene& scene, uint32_t object, const std::vector
   sp.object = object;
   sp.face = face;
   sp.position = objectToWorld.point(pObj);
-  Mat4 normalMatrix = objectToWorld.inverse().transposed();
   sp.geometricNormal = normalize(normalMatrix.vector(nGeomObj));
   sp.normal = normalize(normalMatrix.vector(nObj));
   if (!mesh.uvs.empty()) sp.uv = mesh.uvs[tri[0]] * w + mesh.uvs[tri[1]] * u + mesh.uvs[tri[2]] * v;

@@ -22,8 +22,14 @@ struct SurfacePoint {
 
 /// Builds the surface point of face `face` at barycentric (u, v) of `object`, whose
 /// object-space vertex positions are `positions` (deformed for the instant, if deforming).
+/// `normalMatrix` is (objectToWorld^-1)^T, which hot loops compute once per object.
 SurfacePoint surfacePoint(const Scene& scene, uint32_t object, const std::vector<Vec3>& positions,
-                          const Mat4& objectToWorld, uint32_t face, float u, float v);
+                          const Mat4& objectToWorld, const Mat4& normalMatrix, uint32_t face, float u, float v);
+/// The same, computing the normal matrix (for one-off use).
+inline SurfacePoint surfacePoint(const Scene& scene, uint32_t object, const std::vector<Vec3>& positions,
+                                 const Mat4& objectToWorld, uint32_t face, float u, float v) {
+  return surfacePoint(scene, object, positions, objectToWorld, objectToWorld.inverse().transposed(), face, u, v);
+}
 
 /// Where a light is as seen from a point.
 struct LightSample {
