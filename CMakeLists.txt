@@ -38,9 +38,11 @@ target_link_libraries(pixtrace PUBLIC
   TinyGLTF::TinyGLTF PkgConfig::STB)
 add_subdirectory(src/pixtrace/core)
 add_subdirectory(src/pixtrace/scene)
+add_subdirectory(src/pixtrace/shade)
 add_subdirectory(src/pixtrace/render)
 add_subdirectory(src/pixtrace/gbuffer)
 add_subdirectory(src/pixtrace/filter)
+add_subdirectory(src/pixtrace/pipeline)
 add_subdirectory(src/pixtrace/eval)
 
 add_subdirectory(apps/pixtrace)

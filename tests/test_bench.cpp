@@ -82,9 +82,9 @@ TEST(BenchHelpers, MethodSettingsMatchThePaper) {
   FilterSettings previous = previousMethodSettings(8), full = fullMethodSettings(8);
   EXPECT_EQ(previous.window, 8);
   EXPECT_EQ(previous.reshade, ReshadeMode::Never);
-  EXPECT_FALSE(previous.reflections);
+  EXPECT_FALSE(previous.opticalPaths);
   EXPECT_EQ(full.reshade, ReshadeMode::Auto);
-  EXPECT_TRUE(full.reflections);
+  EXPECT_TRUE(full.opticalPaths);
 }
 
 TEST(BenchTable1, OneColumnPerSceneAndTheQuantitiesOfThePaper) {

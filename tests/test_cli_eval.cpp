@@ -227,12 +227,13 @@ std::string gbufferDir() {
     state.camera.height = 6;
     manifest.states.push_back(state);
     GBufferFrame frame;
-    frame.allocate(8, 6, 1);
+    frame.allocate(8, 6, 1, {0});
     for (size_t i = 0; i < frame.pixelCount(); ++i) {
-      frame.r[i] = frame.g[i] = frame.b[i] = f == 0 ? 0.f : 1.f;
-      frame.a[i] = 1;
+      NodeLayer& node = frame.nodes[0];
+      node.r[i] = node.g[i] = node.b[i] = f == 0 ? 0.f : 1.f;  // misses: the background's colour
       frame.sampleX[i] = frame.sampleY[i] = 0.5f;
     }
+    frame.derivePixelColour();
     writeGBufferFrame(framePath(dir, f), frame);
   }
   writeManifest(dir, manifest);

@@ -84,9 +84,9 @@ TEST(CliFilter, FrameOfAnotherSizeIsNamed) {
 TEST(CliFilter, NaNInAChannelIsNamed) {
   std::string dir = renderSmall("nan");
   GBufferFrame frame = readGBufferFrame(frameFilePath(dir, 4));
-  frame.nodes[0].px[7] = NAN;
+  frame.nodes[0].u[7] = NAN;
   writeGBufferFrame(frameFilePath(dir, 4), frame);
-  expectCleanFailure(dir, "node0.Px");
+  expectCleanFailure(dir, "node0.u");
 }
 
 TEST(CliFilter, LightCountChangingBetweenFramesIsNamed) {
@@ -187,7 +187,7 @@ TEST(CliFilter, ShadowBufferOfTheWrongSizeIsNamed) {
   std::string other = dir + "-other";
   for (const auto& [d, size] : {std::pair{dir, 512}, std::pair{other, 256}}) {
     auto r = test::runCli(fmt::format("render teapot-shadow --frames 20:26 --width 16 --height 16 --shadow-buffers "
-                                      "--shadow-map-size {} --quiet --out {}", size, d));
+                                      "--shadow-buffer-size {} --quiet --out {}", size, d));
     ASSERT_EQ(r.exitCode, 0) << r.output;
   }
   fs::copy_file(other + "/shadows_000021.exr", dir + "/shadows_000021.exr", fs::copy_options::overwrite_existing);
@@ -210,6 +210,7 @@ TEST(CliFilter, AutoWindowIsOneSecondOfFrames) {
   std::ifstream(out + "/filter.json") >> log;
   EXPECT_EQ(log["window"], 24);  // checker runs at 24 fps
   EXPECT_EQ(log["kernel"], "tent");
+  EXPECT_EQ(log["shadows"], "map") << "the log records what auto resolved to";
 }
 
 TEST(CliFilter, UnknownKernelIsRefused) {

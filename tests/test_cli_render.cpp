@@ -107,8 +107,9 @@ TEST(CliRender, DemoRunsAndSummarises) {
   std::string dir = test::scratchDir("demo");
   test::CliResult r = test::runCli("demo --frames 2 --size 24 --spp 4 --quiet --out " + dir);
   ASSERT_EQ(r.exitCode, 0) << r.output;
-  EXPECT_NE(r.output.find("Mrays/s"), std::string::npos) << r.output;
-  EXPECT_TRUE(fs::exists(dir + "/gbuffer/manifest.json"));
+  EXPECT_NE(r.output.find("pixel-tracing filter"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("supersampling, 16 spp"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir + "/filtered/run.json")) << "the demo runs the main job, `pixtrace run`";
   EXPECT_TRUE(fs::exists(dir + "/reference/frame_000001.png"));
 }
 

@@ -71,7 +71,7 @@ std::vector<Image> filtered(const std::string& gbuffer, int window, FilterKernel
 // The 1-spp frames themselves (what the renderer wrote as the G-buffer's colour).
 std::vector<Image> oneSample(const std::string& gbuffer) {
   std::vector<Image> frames;
-  for (int f = kFirstEvaluated; f < kFirstEvaluated + kEvaluatedFrames; ++f) frames.push_back(readImage(framePath(gbuffer, f)));
+  for (int f = kFirstEvaluated; f < kFirstEvaluated + kEvaluatedFrames; ++f) frames.push_back(readFrameImage(framePath(gbuffer, f)));
   return frames;
 }
 

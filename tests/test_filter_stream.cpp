@@ -77,7 +77,7 @@ TEST(FilterStream, RegularSamplingOfAStaticSceneReproducesTheOneSampleImage) {
   PixelTracingFilter filter(dir);
   configured(filter, 8);
   Image filtered = filter.execute(4).color;
-  Image oneSample = readImage(frameFilePath(dir, 4));
+  Image oneSample = readFrameImage(frameFilePath(dir, 4));
   EXPECT_TRUE(test::imagesClose(filtered, oneSample, 1e-5, 1e-4, 0.0, "regular_static"));
 }
 
@@ -86,5 +86,5 @@ TEST(FilterStream, OneFrameWindowOfAnUnjitteredFrameIsTheFrameItself) {
   PixelTracingFilter filter(dir);
   configured(filter, 1);
   Image filtered = filter.execute(1).color;
-  EXPECT_TRUE(test::imagesClose(filtered, readImage(frameFilePath(dir, 1)), 1e-5, 1e-4, 0.0, "window_one"));
+  EXPECT_TRUE(test::imagesClose(filtered, readFrameImage(frameFilePath(dir, 1)), 1e-5, 1e-4, 0.0, "window_one"));
 }

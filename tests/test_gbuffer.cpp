@@ -17,18 +17,26 @@ using namespace pixtrace;
 
 namespace {
 
-GBufferFrame randomFrame(int w, int h, uint32_t slots, uint64_t seed) {
+// Random values in every stored channel; what a reader derives (colour, slot 0's weight,
+// matrix ids of refraction slots) is set as the writer leaves it.
+GBufferFrame randomFrame(int w, int h, uint32_t slots, uint64_t seed, std::vector<uint32_t> stored = {}) {
+  if (stored.empty())
+    for (uint32_t s = 0; s < slots; ++s) stored.push_back(s);
   GBufferFrame f;
-  f.allocate(w, h, slots);
+  f.allocate(w, h, slots, stored);
   Rng rng(seed);
-  for (auto* c : {&f.r, &f.g, &f.b, &f.a, &f.sampleX, &f.sampleY})
-    for (float& v : *c) v = rng.uniform() * 3.f - 1.f;
-  for (NodeLayer& layer : f.nodes) {
+  for (auto* c : {&f.sampleX, &f.sampleY})
+    for (float& v : *c) v = std::min(rng.uniform(), 0.999f);
+  for (uint32_t s : stored) {
+    NodeLayer& layer = f.nodes[s];
     for (const auto& c : gbuffer_channels::nodeFloatChannels())
-      for (float& v : layer.*c.member) v = rng.uniform() * 100.f - 50.f;
+      if (gbuffer_channels::storedFor(c.storedIn, s))
+        for (float& v : layer.*c.member) v = rng.uniform() * 100.f - 50.f;
     for (const auto& c : gbuffer_channels::nodeUintChannels())
-      for (uint32_t& v : layer.*c.member) v = static_cast<uint32_t>(rng.bits());
+      if (gbuffer_channels::storedFor(c.storedIn, s))
+        for (uint32_t& v : layer.*c.member) v = static_cast<uint32_t>(rng.bits());
   }
+  f.derivePixelColour();
   f.nodes[0].z[3] = INFINITY;  // misses may store +inf depth
   OpticalMatrix m;
   m.matrix = mirrorMatrix(normalize(Vec3{0.3f, 1.f, 0.1f}), 0.7f);
@@ -73,10 +81,45 @@ TEST(GBuffer, UncompressedFrameRoundTripsAndIsLarger) {
   writeGBufferFrame(frameFilePath(dir, 0), original, GBufferCompression::Zip);
   writeGBufferFrame(frameFilePath(dir, 1), original, GBufferCompression::None);
   GBufferFrame read = readGBufferFrame(frameFilePath(dir, 1));
-  EXPECT_TRUE(bitIdentical(read.nodes[0].px, original.nodes[0].px));
+  EXPECT_TRUE(bitIdentical(read.nodes[0].u, original.nodes[0].u));
   EXPECT_TRUE(bitIdentical(read.nodes[1].objectId, original.nodes[1].objectId));
   EXPECT_GT(fs::file_size(frameFilePath(dir, 1)), fs::file_size(frameFilePath(dir, 0)));
-  EXPECT_THROW(parseGBufferCompression("lzma"), Error);
+  EXPECT_THROW(parseNamed(gbufferCompressionNames(), "lzma", "compression"), Error);
+}
+
+TEST(GBuffer, OnlyTheStoredSlotsAreWrittenAndReadBack) {
+  std::string dir = test::scratchDir("stored_slots");
+  GBufferFrame original = randomFrame(8, 6, 7, 5, {0, 1, 3});  // a mirror-only tree: reflections of reflections
+  writeGBufferFrame(frameFilePath(dir, 0), original);
+  GBufferFrame read = readGBufferFrame(frameFilePath(dir, 0));
+  EXPECT_EQ(read.storedSlots(), (std::vector<uint32_t>{0, 1, 3}));
+  EXPECT_FALSE(read.hasSlot(2));
+  EXPECT_TRUE(bitIdentical(read.nodes[3].weight, original.nodes[3].weight));
+  EXPECT_TRUE(bitIdentical(read.r, original.r)) << "the pixel colour is derived the same way on both sides";
+}
+
+TEST(GBuffer, ProducibleSlotsFollowTheMaterials) {
+  Scene scene;
+  scene.maxDepth = 3;
+  scene.materials.push_back(Material{});
+  EXPECT_EQ(producibleSlots(scene), (std::vector<uint32_t>{0}));
+  scene.materials[0].mirror = 0.5f;
+  EXPECT_EQ(producibleSlots(scene), (std::vector<uint32_t>{0, 1, 3}));
+  scene.materials[0].transmission = 0.5f;
+  EXPECT_EQ(producibleSlots(scene), (std::vector<uint32_t>{0, 1, 2, 3, 4, 5, 6}));
+}
+
+TEST(GBuffer, SampleOffsetsOutsideThePixelAreAnErrorNamingTheChannel) {
+  std::string dir = test::scratchDir("sample_range");
+  GBufferFrame frame = randomFrame(4, 4, 1, 2);
+  frame.sampleX[5] = -5.f;
+  writeGBufferFrame(frameFilePath(dir, 0), frame);
+  try {
+    readGBufferFrame(frameFilePath(dir, 0));
+    FAIL() << "a sample offset of -5 was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("sample.x"), std::string::npos) << e.what();
+  }
 }
 
 TEST(GBuffer, NoTemporaryFileRemainsAfterWriting) {

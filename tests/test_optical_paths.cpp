@@ -50,7 +50,7 @@ double regionPsnr(const Rendered& r, bool opticalPaths, bool mirror) {
   PixelTracingFilter filter(r.gbuffer);
   FilterSettings settings;
   settings.window = 16;
-  settings.reflections = opticalPaths;
+  settings.opticalPaths = opticalPaths;
   filter.setSettings(settings);
   filter.commit();
   double mse = 0;

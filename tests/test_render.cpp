@@ -9,7 +9,8 @@
 #include "pixtrace/render/embree_scene.h"
 #include "pixtrace/render/jitter.h"
 #include "pixtrace/render/renderer.h"
-#include "pixtrace/render/shading.h"
+#include "pixtrace/scene/frame_positions.h"
+#include "pixtrace/shade/shading.h"
 #include "pixtrace/scene/meshgen.h"
 #include "pixtrace/scene/scene_io.h"
 
@@ -167,13 +168,11 @@ TEST(Renderer, PrimaryNodesReprojectToTheirSamples) {
       }
       ++hits;
       // The object-space point, moved by X(t) and projected by S, lands on the jittered sample.
-      Vec3 world = state.objectToWorld[n.objectId[i]].point({n.px[i], n.py[i], n.pz[i]});
+      Vec3 world = state.objectToWorld[n.objectId[i]].point(FramePositions(s, state.time).point(n.objectId[i], n.faceId[i], n.u[i], n.v[i]));
       Vec3 r = state.camera.project(world);
       EXPECT_NEAR(r.x, x + f.sampleX[i], 2e-3);
       EXPECT_NEAR(r.y, y + f.sampleY[i], 2e-3);
       EXPECT_NEAR(r.z, n.z[i], 1e-3 * n.z[i]);
-      EXPECT_EQ(n.kind[i], static_cast<uint32_t>(NodeKind::Primary));
-      EXPECT_EQ(n.parent[i], kNone);
       EXPECT_FLOAT_EQ(n.weight[i], 1);
       EXPECT_FLOAT_EQ(f.r[i], n.r[i]);  // depth 1: the pixel is the primary node
     }
@@ -196,18 +195,17 @@ TEST(Renderer, MirrorNodesCarryTheBeamMatrix) {
   const NodeLayer &primary = f.nodes[0], &reflected = f.nodes[1];
   for (size_t i = 0; i < f.pixelCount(); ++i) {
     if (primary.objectId[i] != 0 || !reflected.present(i)) continue;
-    EXPECT_EQ(reflected.kind[i], static_cast<uint32_t>(NodeKind::Reflection));
-    EXPECT_EQ(reflected.parent[i], 0u);
     EXPECT_FLOAT_EQ(reflected.weight[i], s.materials[0].mirror);
     EXPECT_EQ(reflected.matrixId[i], 0u);
     // Eq. 9: the mirror image M x of the reflected hit projects onto this pixel's sample.
-    Vec3 world = state.objectToWorld[reflected.objectId[i]].point({reflected.px[i], reflected.py[i], reflected.pz[i]});
+    Vec3 world = state.objectToWorld[reflected.objectId[i]].point(
+        FramePositions(s, state.time).point(reflected.objectId[i], reflected.faceId[i], reflected.u[i], reflected.v[i]));
     Vec3 r = state.camera.project(m.matrix.point(world));
     EXPECT_NEAR(r.x, i % f.width + f.sampleX[i], 5e-3);
     EXPECT_NEAR(r.y, i / f.width + f.sampleY[i], 5e-3);
     float colour = primary.r[i] * primary.weight[i] + reflected.r[i] * reflected.weight[i];
     for (uint32_t slot = 2; slot < 7; ++slot)
-      if (f.nodes[slot].weight[i] > 0) colour += f.nodes[slot].r[i] * f.nodes[slot].weight[i];
+      if (f.hasSlot(slot) && f.nodes[slot].weight[i] > 0) colour += f.nodes[slot].r[i] * f.nodes[slot].weight[i];
     EXPECT_NEAR(f.r[i], colour, 1e-5);
     ++checked;
   }
@@ -224,14 +222,13 @@ TEST(Renderer, GlassRefractsIntoTheRefractionSlot) {
   ASSERT_EQ(f.nodes[0].objectId[centre], glass);
   const NodeLayer& inside = f.nodes[refractionSlot(0)];
   EXPECT_EQ(inside.objectId[centre], glass) << "the refracted ray meets the sphere's back";
-  EXPECT_EQ(inside.kind[centre], static_cast<uint32_t>(NodeKind::Refraction));
-  EXPECT_EQ(inside.parent[centre], 0u);
+  EXPECT_EQ(nodeKindOf(refractionSlot(0)), NodeKind::Refraction);
   EXPECT_FLOAT_EQ(inside.weight[centre], 0.9f);
   EXPECT_NEAR(inside.z[centre], 1.6f, 0.05f) << "a near-axial chord is the diameter";
   const NodeLayer& out = f.nodes[refractionSlot(refractionSlot(0))];
   EXPECT_EQ(out.objectId[centre], 0u) << "and leaves towards the backdrop";
   EXPECT_NEAR(out.weight[centre], 0.81f, 1e-6);
-  EXPECT_EQ(f.nodes[reflectionSlot(0)].kind[centre], static_cast<uint32_t>(NodeKind::Reflection));
+  EXPECT_EQ(nodeKindOf(reflectionSlot(0)), NodeKind::Reflection);
   EXPECT_EQ(f.nodes[reflectionSlot(0)].matrixId[centre], kNone) << "a sphere is not a planar mirror";
 }
 
@@ -278,8 +275,8 @@ bool sameFrame(const GBufferFrame& a, const GBufferFrame& b) {
   for (size_t s = 0; s < a.nodes.size(); ++s) {
     const NodeLayer &x = a.nodes[s], &y = b.nodes[s];
     if (!same(x.r, y.r) || !same(x.z, y.z) || !same(x.objectId, y.objectId) || !same(x.faceId, y.faceId) ||
-        !same(x.u, y.u) || !same(x.v, y.v) || !same(x.px, y.px) || !same(x.shadowBits, y.shadowBits) ||
-        !same(x.weight, y.weight) || !same(x.kind, y.kind) || !same(x.matrixId, y.matrixId))
+        !same(x.u, y.u) || !same(x.v, y.v) || !same(x.shadowBits, y.shadowBits) ||
+        !same(x.weight, y.weight) || !same(x.matrixId, y.matrixId))
       return false;
   }
   return true;

@@ -43,6 +43,24 @@ struct Hit {
   Vec3 objectPoint;
 };
 
+// The slab's geometry for TAA's reprojection: one object-space triangle in the slab's plane
+// (z = -kDepth) large enough to hold every visible point, so (u, v) give the point back.
+constexpr float kSlabHalfSize = 100;
+const Scene& slabGeometry() {
+  static const Scene scene = [] {
+    Scene s;
+    Mesh mesh;
+    mesh.positions = {{-kSlabHalfSize, -kSlabHalfSize, -kDepth}, {kSlabHalfSize, -kSlabHalfSize, -kDepth},
+                      {-kSlabHalfSize, kSlabHalfSize, -kDepth}};
+    mesh.triangles = {{0, 1, 2}};
+    s.meshes.push_back(mesh);
+    s.materials.push_back(Material{});
+    s.objects.push_back(Object{});
+    return s;
+  }();
+  return scene;
+}
+
 // The colour seen through raster position `raster`, and what was hit.
 Vec3 shade(const SlabScene& scene, const FrameState& state, Vec2 raster, Hit* hit = nullptr) {
   Vec3 d = state.camera.rayDirection(raster);
@@ -71,32 +89,28 @@ FrameState makeState(const CameraState& camera, Vec3 objectTranslation, int fram
 GBufferFrame renderFrame(const SlabScene& scene, const FrameState& state, Vec2 jitter) {
   const int w = state.camera.width, h = state.camera.height;
   GBufferFrame frame;
-  frame.allocate(w, h, 1);
+  frame.allocate(w, h, 1, {0});
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       size_t i = static_cast<size_t>(y) * w + x;
       Hit hit;
       Vec3 c = shade(scene, state, {x + jitter.x, y + jitter.y}, &hit);
-      frame.r[i] = c.x;
-      frame.g[i] = c.y;
-      frame.b[i] = c.z;
-      frame.a[i] = 1;
       frame.sampleX[i] = jitter.x;
       frame.sampleY[i] = jitter.y;
       if (hit.onObject) {
         NodeLayer& node = frame.nodes[0];
         node.objectId[i] = 0;
-        node.px[i] = hit.objectPoint.x;
-        node.py[i] = hit.objectPoint.y;
-        node.pz[i] = hit.objectPoint.z;
+        node.faceId[i] = 0;
+        node.u[i] = (hit.objectPoint.x + kSlabHalfSize) / (2 * kSlabHalfSize);
+        node.v[i] = (hit.objectPoint.y + kSlabHalfSize) / (2 * kSlabHalfSize);
         node.z[i] = kDepth;
-        node.r[i] = c.x;
-        node.g[i] = c.y;
-        node.b[i] = c.z;
-        node.a[i] = 1;
-        node.weight[i] = 1;
       }
+      NodeLayer& node = frame.nodes[0];
+      node.r[i] = c.x;
+      node.g[i] = c.y;
+      node.b[i] = c.z;
     }
+  frame.derivePixelColour();
   return frame;
 }
 
@@ -148,7 +162,7 @@ struct RunResult {
 RunResult runMoving(const SlabScene& scene, int w, int h, int frames, float pixelsPerFrame, TaaSettings settings,
                     float startWorldX = 0) {
   CameraState camera = makeCamera(w, h);
-  TemporalAntiAliasing taa(settings);
+  TemporalAntiAliasing taa(settings, &slabGeometry());
   RunResult r;
   for (int f = 0; f < frames; ++f) {
     FrameState state = makeState(camera, {startWorldX + f * pixelsPerFrame * worldPerPixel(camera), 0, 0}, f);
@@ -183,7 +197,7 @@ TEST(Taa, WithoutJitterThereIsNothingToAccumulate) {
   SlabScene scene;
   scene.backgroundColor = [](Vec2 p) { return Vec3(stripes(p.x + 0.37f * p.y, 8)); };
   CameraState camera = makeCamera(32, 32);
-  TemporalAntiAliasing taa;
+  TemporalAntiAliasing taa(TaaSettings{}, &slabGeometry());
   Image out;
   GBufferFrame frame;
   for (int f = 0; f < 16; ++f) {
@@ -268,7 +282,7 @@ TEST(Taa, HistoryFromOffScreenIsReset) {
   white.backgroundColor = [](Vec2) { return Vec3(1.f); };
   TaaSettings settings;
   settings.clamp = TaaClamp::None;
-  TemporalAntiAliasing taa(settings);
+  TemporalAntiAliasing taa(settings, &slabGeometry());
   FrameState s0 = makeState(first, {0, 0, 0}, 0), s1 = makeState(second, {0, 0, 0}, 1);
   taa.process(renderFrame(black, s0, {0.5f, 0.5f}), s0);
   Image out = taa.process(renderFrame(white, s1, {0.5f, 0.5f}), s1);
@@ -304,7 +318,7 @@ TEST(Taa, OutputIsIndependentOfTheThreadCount) {
 TEST(Taa, BadSettingsAreRejected) {
   TaaSettings settings;
   settings.alpha = 0;
-  EXPECT_THROW(TemporalAntiAliasing{settings}, Error);
+  EXPECT_THROW((TemporalAntiAliasing{settings, &slabGeometry()}), Error);
   EXPECT_THROW(parseTaaClamp("box"), Error);
   EXPECT_EQ(parseTaaHistoryFilter("bilinear"), TaaHistoryFilter::Bilinear);
 }

@@ -5,6 +5,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "pixtrace/pipeline/sequence.h"
+
 namespace pixtrace::cli {
 
 /// Options every command accepts.
@@ -21,11 +23,7 @@ struct ThreadScope {
   void* control = nullptr;
 };
 
-/// A half-open frame range [begin, end).
-struct FrameRange {
-  int begin = 0, end = 0;
-  int count() const { return end - begin; }
-};
+using pixtrace::FrameRange;
 /// Parses "A:B" (half-open), "A" (one frame) or "" (use fallback). Throws Error when the
 /// text is malformed, empty, or outside [0, limit) when limit >= 0.
 FrameRange parseFrameRange(const std::string& text, FrameRange fallback, int limit = -1);
@@ -38,5 +36,6 @@ void registerDemoCommand(CLI::App& app);     ///< demo (cmd_demo.cpp)
 void registerBenchCommands(CLI::App& app);   ///< bench table1|speedup|complexity (cmd_bench.cpp)
 void registerMaskCommand(CLI::App& app);     ///< mask (cmd_mask.cpp)
 void registerMontageCommand(CLI::App& app);  ///< montage (cmd_montage.cpp)
+void registerRunCommand(CLI::App& app);      ///< run (cmd_run.cpp)
 
 }  // namespace pixtrace::cli

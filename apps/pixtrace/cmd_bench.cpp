@@ -224,6 +224,35 @@ void registerComplexity(CLI::App* bench) {
   cmd->callback([args] { runComplexityCommand(*args); });
 }
 
+// ---------------------------------------------------------------------------------------------
+// pipeline
+
+struct PipelineArgs {
+  BenchCommon bench;
+  PipelineBenchOptions options;
+};
+
+void runPipelineCommand(PipelineArgs& args) {
+  PipelineBenchResult result = runDriver(args.bench, args.options, "bench pipeline", pipelineBenchWorkUnits, runPipelineBench);
+  writeResult(args.bench, "pipeline.md", pipelineBenchMarkdown(result));
+  finishWork(args.bench);
+  std::printf("%s\nbench pipeline: results in %s\n", pipelineBenchMarkdown(result).c_str(), args.bench.out.c_str());
+}
+
+void registerPipeline(CLI::App* bench) {
+  auto args = std::make_shared<PipelineArgs>();
+  PipelineBenchOptions& o = args->options;
+  CLI::App* cmd = bench->add_subcommand(
+      "pipeline", "The main job as the user waits for it: run, render alone, resident and from-disk filter, memory");
+  cmd->add_option("--scene", o.scene, "Built-in scene")->capture_default_str();
+  cmd->add_option("--width", o.width, "Image width")->check(CLI::Range(1, 16384))->capture_default_str();
+  cmd->add_option("--height", o.height, "Image height")->check(CLI::Range(1, 16384))->capture_default_str();
+  cmd->add_option("--window", o.window, "Filter size T in frames")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--outputs", o.outputs, "Output frames timed")->check(CLI::PositiveNumber)->capture_default_str();
+  addBenchOptions(cmd, args->bench);
+  cmd->callback([args] { runPipelineCommand(*args); });
+}
+
 }  // namespace
 
 void registerBenchCommands(CLI::App& app) {
@@ -232,6 +261,7 @@ void registerBenchCommands(CLI::App& app) {
   registerTable1(bench);
   registerSpeedup(bench);
   registerComplexity(bench);
+  registerPipeline(bench);
 }
 
 }  // namespace pixtrace::cli

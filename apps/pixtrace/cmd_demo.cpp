@@ -1,19 +1,19 @@
-// `pixtrace demo`: a small end-to-end run on the built-in `checker` scene: render the 1-spp
-// G-buffer sequence, filter it, render the reference and 16-spp supersampling of the same
-// frames, and print PSNR and time per frame for each.
-#include <chrono>
+// `pixtrace demo`: a small end-to-end run on the built-in `checker` scene: `pixtrace run`
+// (render the 1-spp G-buffer and filter it in one process), then 16-spp supersampling and
+// a reference of the same frames, and print PSNR and time per frame (as the user waits,
+// files included) for each.
 #include <filesystem>
 
 #include <fmt/format.h>
 
 #include "cli_common.h"
+#include "cli_options.h"
 #include "pixtrace/core/files.h"
 #include "pixtrace/core/image.h"
+#include "pixtrace/core/progress.h"
 #include "pixtrace/eval/metrics.h"
-#include "pixtrace/filter/filter.h"
-#include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/pipeline/sequence.h"
 #include "pixtrace/scene/scene_io.h"
-#include "render_jobs.h"
 
 namespace fs = std::filesystem;
 
@@ -25,7 +25,7 @@ struct DemoOptions {
   CommonOptions common;
   std::string out = "pixtrace-demo";
   std::string scene = "checker";
-  int size = 96;
+  int size = 256;
   int frames = 24;
   int window = 16;
   int referenceSpp = 256;
@@ -36,13 +36,13 @@ struct DemoPlan {
   Scene scene;
   FrameRange frames;     ///< Rendered as the G-buffer sequence.
   FrameRange evaluated;  ///< The middle frames, whose windows lie inside the sequence.
-  ImageSize size;
-  std::string gbufferDir, filteredDir, referenceDir, supersampledDir;
+  int size = 0;
+  std::string oneSampleDir, filteredDir, referenceDir, supersampledDir;
 };
 
 DemoPlan planDemo(const DemoOptions& o) {
   auto dir = [&](const char* name) { return (fs::path(o.out) / name).string(); };
-  DemoPlan plan{loadScene(o.scene), {}, {}, {o.size, o.size}, dir("gbuffer"), dir("filtered"), dir("reference"),
+  DemoPlan plan{loadScene(o.scene), {}, {}, o.size, dir("1spp"), dir("filtered"), dir("reference"),
                 dir("supersampled-16spp")};
   plan.frames = parseFrameRange("0:" + std::to_string(o.frames), {0, o.frames}, plan.scene.frameCount);
   int margin = std::min(o.window / 2, (o.frames - 1) / 2);
@@ -50,64 +50,61 @@ DemoPlan planDemo(const DemoOptions& o) {
   return plan;
 }
 
-/// Filters the evaluated frames, writing frame_*.exr/png; returns seconds per frame.
-double filterSequence(const DemoPlan& plan, int window, bool quiet) {
-  ensureWritableDirectory(plan.filteredDir);
-  PixelTracingFilter filter(plan.gbufferDir);
-  FilterSettings settings;
-  settings.window = window;
-  filter.setSettings(settings);
-  filter.commit();
-  double seconds = 0;
-  for (int t0 = plan.evaluated.begin; t0 < plan.evaluated.end; ++t0) {
-    FilteredFrame result = filter.execute(t0);
-    seconds += result.stats.seconds;
-    writeExr(fmt::format("{}/frame_{:06d}.exr", plan.filteredDir, t0), result.color);
-    writePng(fmt::format("{}/frame_{:06d}.png", plan.filteredDir, t0), result.color);
-  }
-  if (!quiet) fmt::print(stderr, "\n");
-  return seconds / plan.evaluated.count();
-}
-
 /// PSNR (sRGB) of the evaluated frames of `dir` against the reference, over all of them.
 double sequencePsnr(const DemoPlan& plan, const std::string& dir) {
   double mse = 0;
   for (int f = plan.evaluated.begin; f < plan.evaluated.end; ++f)
-    mse += meanSquaredErrorSrgb(readImage(fmt::format("{}/frame_{:06d}.exr", dir, f)),
-                                readImage(fmt::format("{}/frame_{:06d}.exr", plan.referenceDir, f)));
+    mse += meanSquaredErrorSrgb(readImage(sequenceFilePath(dir, f, "exr")),
+                                readImage(sequenceFilePath(plan.referenceDir, f, "exr")));
   return psnrFromMse(mse / plan.evaluated.count());
 }
 
-void printStage(const char* stage, const SequenceSummary& s, const std::string& dir) {
-  fmt::print("  {:<22} {:>3} frames {}x{}  {:7.3f} s/frame  {:7.2f} Mrays/s  -> {}\n", stage, s.frames, s.width,
-             s.height, s.secondsPerFrame(), s.raysPerSecond() / 1e6, dir);
+/// Seconds per frame as the user waits for it: the whole command, files included.
+double wallPerFrame(const SequenceSummary& s) { return s.frames ? s.wallSeconds / s.frames : 0; }
+
+SequenceSummary referenceStage(const DemoPlan& plan, FrameRange frames, int spp, uint64_t seed, const std::string& dir,
+                               const char* label, bool quiet) {
+  ProgressReporter progress(frames.count(), label, quiet);
+  SequenceSummary s =
+      renderReferenceSequence(plan.scene, frames, plan.size, plan.size, spp, seed, dir, [&] { progress.update(); });
+  progress.done();
+  fmt::print("  {:<24} {:>3} frames {}x{}  {:7.3f} s/frame  -> {}\n", label, s.frames, s.width, s.height,
+             wallPerFrame(s), dir);
+  return s;
 }
 
 void runDemo(const DemoOptions& o) {
   ThreadScope threads(o.common);
   DemoPlan plan = planDemo(o);
   fmt::print("pixtrace demo: scene '{}', frames {}:{}, {}x{}, evaluated frames {}:{}\n", plan.scene.name,
-             plan.frames.begin, plan.frames.end, plan.size.width, plan.size.height, plan.evaluated.begin,
-             plan.evaluated.end);
-  SequenceSummary gbuffer = renderGBufferSequence(plan.scene, plan.frames, plan.size, JitterMode::Halton, 1,
-                                                  plan.gbufferDir, o.common.quiet);
-  printStage("G-buffer (1 spp)", gbuffer, plan.gbufferDir);
-  double filterSeconds = filterSequence(plan, o.window, o.common.quiet);
-  SequenceSummary supersampled = renderReferenceSequence(plan.scene, plan.evaluated, plan.size, 16, 2,
-                                                         plan.supersampledDir, o.common.quiet);
-  printStage("supersampling (16 spp)", supersampled, plan.supersampledDir);
-  SequenceSummary reference = renderReferenceSequence(plan.scene, plan.evaluated, plan.size, o.referenceSpp, 1,
-                                                      plan.referenceDir, o.common.quiet);
-  printStage(fmt::format("reference ({} spp)", o.referenceSpp).c_str(), reference, plan.referenceDir);
+             plan.frames.begin, plan.frames.end, plan.size, plan.size, plan.evaluated.begin, plan.evaluated.end);
+  RunSettings run;
+  run.render.frames = plan.frames;
+  run.render.width = run.render.height = plan.size;
+  run.filter.window = o.window;
+  run.outDir = plan.filteredDir;
+  ProgressReporter progress(plan.frames.count(), "run", o.common.quiet);
+  RunReport filtered = runPipeline(plan.scene, run, [&] { progress.update(); });
+  progress.done();
+  double filterPerFrame = filtered.wallSeconds / filtered.framesFiltered;
+  fmt::print("  {:<24} {:>3} frames {}x{}  {:7.3f} s/frame  (render {:.3f}, filter {:.3f}, write {:.3f})  -> {}\n",
+             "run: 1 spp + filter", filtered.framesFiltered, plan.size, plan.size, filterPerFrame,
+             filtered.renderSeconds / filtered.framesRendered, filtered.filterSeconds / filtered.framesFiltered,
+             filtered.writeSeconds / filtered.framesFiltered, plan.filteredDir);
+  SequenceSummary supersampled =
+      referenceStage(plan, plan.evaluated, 16, 2, plan.supersampledDir, "supersampling (16 spp)", o.common.quiet);
+  SequenceSummary oneSample = referenceStage(plan, plan.evaluated, 1, 3, plan.oneSampleDir, "1 spp", o.common.quiet);
+  referenceStage(plan, plan.evaluated, o.referenceSpp, 1, plan.referenceDir,
+                 fmt::format("reference ({} spp)", o.referenceSpp).c_str(), o.common.quiet);
 
   fmt::print("\n  {:<34} {:>9} {:>14}\n", "method", "PSNR dB", "s/frame");
-  fmt::print("  {:<34} {:9.2f} {:14.4f}\n", "1 spp (the G-buffer's colour)", sequencePsnr(plan, plan.gbufferDir),
-             gbuffer.secondsPerFrame());
-  fmt::print("  {:<34} {:9.2f} {:14.4f}\n", fmt::format("pixel-tracing filter, T={}", o.window),
-             sequencePsnr(plan, plan.filteredDir), gbuffer.secondsPerFrame() + filterSeconds);
+  fmt::print("  {:<34} {:9.2f} {:14.4f}\n", "1 spp", sequencePsnr(plan, plan.oneSampleDir), wallPerFrame(oneSample));
+  fmt::print("  {:<34} {:9.2f} {:14.4f}\n", fmt::format("pixel-tracing filter, T={}", filtered.window),
+             sequencePsnr(plan, plan.filteredDir), filterPerFrame);
   fmt::print("  {:<34} {:9.2f} {:14.4f}\n", "supersampling, 16 spp", sequencePsnr(plan, plan.supersampledDir),
-             supersampled.secondsPerFrame());
-  fmt::print("  (PSNR on sRGB against {} spp; the filter's time includes its 1-spp render)\n", o.referenceSpp);
+             wallPerFrame(supersampled));
+  fmt::print("  (PSNR on sRGB against {} spp; times are whole commands per frame, files included;\n"
+             "   the filter's includes its 1-spp render)\n", o.referenceSpp);
 }
 
 }  // namespace

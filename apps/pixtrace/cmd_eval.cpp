@@ -317,7 +317,7 @@ void runXt(const XtArgs& args) {
   if (!args.frames.empty()) range = parseFrameRange(args.frames, range);
   std::vector<int> frames = listFrameNumbers(args.dir);
   if (frames.empty()) throw Error(args.dir, "no frame_NNNNNN.exr or .png files");
-  int row = args.row >= 0 ? args.row : readImage(frameImagePath(args.dir, frames.front())).height / 2;
+  int row = args.row >= 0 ? args.row : readFrameImage(frameImagePath(args.dir, frames.front())).height / 2;
   Image xt = xtSliceOfDirectory(args.dir, row, range.begin, range.end);
   std::string ext = fs::path(args.out).extension().string();
   if (ext == ".exr") writeExr(args.out, xt, {{"pixtrace:xt-row", std::to_string(row)}});

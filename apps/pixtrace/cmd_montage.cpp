@@ -7,6 +7,7 @@
 
 #include "cli_common.h"
 #include "pixtrace/core/error.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
 #include "pixtrace/core/image.h"
 
 namespace pixtrace::cli {
@@ -45,7 +46,7 @@ void paste(Image& canvas, int ox, int oy, const Rect& crop, int scale, Pixel&& p
 
 void runMontage(const MontageOptions& o) {
   std::vector<Image> images;
-  for (const std::string& path : o.inputs) images.push_back(readImage(path));
+  for (const std::string& path : o.inputs) images.push_back(readFrameImage(path));
   for (size_t i = 1; i < images.size(); ++i)
     if (images[i].width != images[0].width || images[i].height != images[0].height)
       throw Error(o.inputs[i], fmt::format("is {}x{} but {} is {}x{}", images[i].width, images[i].height, o.inputs[0],

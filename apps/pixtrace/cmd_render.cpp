@@ -1,155 +1,58 @@
-// `pixtrace render`, `pixtrace reference` and `pixtrace scenes`.
-#include <filesystem>
-#include <fstream>
-
+// `pixtrace render`, `pixtrace reference` and `pixtrace scenes`: options in, library calls out.
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include "cli_common.h"
+#include "cli_options.h"
 #include "pixtrace/core/error.h"
-#include "pixtrace/core/files.h"
-#include "pixtrace/core/image.h"
 #include "pixtrace/core/progress.h"
-#include "pixtrace/gbuffer/gbuffer_io.h"
-#include "pixtrace/render/renderer.h"
-#include "pixtrace/render/shadow_buffers.h"
+#include "pixtrace/pipeline/sequence.h"
 #include "pixtrace/scene/scene_io.h"
-#include "render_jobs.h"
-
-namespace fs = std::filesystem;
 
 namespace pixtrace::cli {
 
-ImageSize resolveSize(const Scene& scene, ImageSize requested) {
-  ImageSize size{requested.width > 0 ? requested.width : scene.defaultWidth,
-                 requested.height > 0 ? requested.height : scene.defaultHeight};
-  if (size.width > 16384 || size.height > 16384)
-    throw Error(fmt::format("image size {}x{} is too large (at most 16384 per side)", size.width, size.height));
-  return size;
-}
-
-SequenceSummary renderGBufferSequence(const Scene& scene, FrameRange range, ImageSize size, JitterMode jitter,
-                                      uint64_t seed, const std::string& dir, bool quiet, int shadowMapSize,
-                                      GBufferCompression compression) {
-  ensureWritableDirectory(dir);
-  // An older sequence's manifest would make a half-rewritten directory look complete.
-  std::filesystem::remove(std::filesystem::path(dir) / "manifest.json");
-  Renderer renderer(scene);
-  Manifest manifest;
-  manifest.width = size.width;
-  manifest.height = size.height;
-  manifest.fps = scene.fps;
-  manifest.slots = slotCount(scene.maxDepth);
-  manifest.jitter = jitter;
-  manifest.seed = seed;
-  manifest.scene = scene;
-  manifest.shadowMapSize = shadowMapSize;
-  SequenceSummary summary{0, size.width, size.height, 0, 0};
-  ProgressReporter progress(range.count(), "render", quiet);
-  GBufferFrame frame;  // reused: its node channels are allocated once
-  for (int f = range.begin; f < range.end; ++f) {
-    FrameState state = renderer.frameState(f, size.width, size.height);
-    RenderStats stats;
-    renderer.renderGBuffer(state, jitter, seed, frame, &stats);
-    writeGBufferFrame(frameFilePath(dir, f), frame, compression);
-    if (shadowMapSize > 0)
-      writeShadowBuffers((fs::path(dir) / shadowBufferFileName(f)).string(), buildShadowMaps(scene, state, shadowMapSize));
-    manifest.frames.push_back(f);
-    manifest.states.push_back(state);
-    summary.frames++;
-    summary.rays += stats.rays;
-    summary.seconds += stats.seconds;
-    progress.update();
-  }
-  progress.done();
-  // The manifest comes last: a directory with a manifest is a complete sequence.
-  writeManifest(dir, manifest);
-  return summary;
-}
-
-SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange range, ImageSize size, int spp, uint64_t seed,
-                                        const std::string& dir, bool quiet) {
-  if (spp < 1) throw Error(fmt::format("--spp must be at least 1, got {}", spp));
-  ensureWritableDirectory(dir);
-  Renderer renderer(scene);
-  SequenceSummary summary{0, size.width, size.height, 0, 0};
-  ProgressReporter progress(range.count(), "reference", quiet);
-  for (int f = range.begin; f < range.end; ++f) {
-    RenderStats stats;
-    Image image = renderer.renderReference(renderer.frameState(f, size.width, size.height), spp, seed, &stats);
-    std::string stem = (fs::path(dir) / fmt::format("frame_{:06d}", f)).string();
-    writeExr(stem + ".exr", image, {{"pixtrace.scene", scene.name}, {"pixtrace.spp", std::to_string(spp)},
-                                    {"pixtrace.frame", std::to_string(f)}});
-    writePng(stem + ".png", image);
-    summary.frames++;
-    summary.rays += stats.rays;
-    summary.seconds += stats.seconds;
-    progress.update();
-  }
-  progress.done();
-  nlohmann::json info{{"scene", scene.name}, {"spp", spp}, {"seed", seed}, {"width", size.width},
-                      {"height", size.height}, {"fps", scene.fps}, {"frames", {range.begin, range.end}},
-                      {"seconds", summary.seconds}, {"rays", summary.rays}};
-  writeFileAtomically((fs::path(dir) / "reference.json").string(), info.dump(1) + "\n");
-  return summary;
-}
-
 namespace {
 
-/// Options shared by render and reference.
-struct SequenceOptions {
+struct RenderOptions {
   CommonOptions common;
-  std::string scene, frames, out;
-  ImageSize size;
-  uint64_t seed = 1;
+  SceneOptions scene;
+  GBufferOptions gbuffer;
+  std::string out;
 };
 
-struct RenderOptions : SequenceOptions {
-  std::string jitter = "halton";
-  bool shadowBuffers = false;
-  int shadowMapSize = 0;
-  std::string compression = "zip";
-};
-
-struct ReferenceOptions : SequenceOptions {
+struct ReferenceOptions {
+  CommonOptions common;
+  SceneOptions scene;
+  std::string out;
   int spp = 64;
 };
 
-void addSequenceOptions(CLI::App* cmd, SequenceOptions& o) {
-  cmd->add_option("SCENE", o.scene, "Built-in scene name (see `pixtrace scenes`) or a .json/.gltf/.glb file")->required();
-  cmd->add_option("--frames", o.frames, "Frames A:B, half-open (default: all of the scene's frames)");
-  cmd->add_option("--width", o.size.width, "Image width in pixels (default: the scene's)")->check(CLI::PositiveNumber);
-  cmd->add_option("--height", o.size.height, "Image height in pixels (default: the scene's)")->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", o.seed, "Seed of every random choice (jitter, strata)")->capture_default_str();
-  cmd->add_option("-o,--out", o.out, "Output directory (created if needed)")->required();
-  addCommonOptions(cmd, o.common);
+std::string summaryLine(const std::string& what, const SequenceSummary& s, const std::string& dir) {
+  return fmt::format("{} {} frames at {}x{} in {:.2f} s ({:.3f} s/frame tracing, {:.2f} Mrays/s; {:.2f} s writing) -> {}",
+                     what, s.frames, s.width, s.height, s.wallSeconds, s.secondsPerFrame(), s.raysPerSecond() / 1e6,
+                     s.writeSeconds, dir);
 }
 
-std::string summaryLine(const char* what, const SequenceSummary& s, const std::string& dir) {
-  return fmt::format("{} {} frames at {}x{} in {:.2f} s ({:.3f} s/frame, {:.2f} Mrays/s) -> {}", what, s.frames,
-                     s.width, s.height, s.seconds, s.secondsPerFrame(), s.raysPerSecond() / 1e6, dir);
-}
-
-void runRender(const RenderOptions& o) {
+void runRender(RenderOptions& o) {
   ThreadScope threads(o.common);
-  JitterMode jitter = parseJitterMode(o.jitter);
-  Scene scene = loadScene(o.scene);
-  FrameRange range = parseFrameRange(o.frames, {0, scene.frameCount}, scene.frameCount);
-  ImageSize size = resolveSize(scene, o.size);
-  int shadowMapSize = !o.shadowBuffers ? 0 : o.shadowMapSize > 0 ? o.shadowMapSize : autoShadowMapSize(size.width, size.height);
-  GBufferCompression compression = parseGBufferCompression(o.compression);
-  SequenceSummary s =
-      renderGBufferSequence(scene, range, size, jitter, o.seed, o.out, o.common.quiet, shadowMapSize, compression);
-  fmt::print("{}\n", summaryLine(("rendered G-buffer (" + o.jitter + " jitter):").c_str(), s, o.out));
+  Scene scene = resolveGBufferSettings(o.scene, o.gbuffer);
+  ProgressReporter progress(o.gbuffer.settings.frames.count(), "render", o.common.quiet);
+  SequenceSummary s = renderGBufferSequence(scene, o.gbuffer.settings, o.out, [&] { progress.update(); });
+  progress.done();
+  fmt::print("{}\n", summaryLine(fmt::format("rendered G-buffer ({} jitter):", nameOf(jitterModeNames(), o.gbuffer.settings.jitter)),
+                                 s, o.out));
 }
 
 void runReference(const ReferenceOptions& o) {
   ThreadScope threads(o.common);
-  if (o.spp < 1) throw Error(fmt::format("--spp must be at least 1, got {}", o.spp));
-  Scene scene = loadScene(o.scene);
-  FrameRange range = parseFrameRange(o.frames, {0, scene.frameCount}, scene.frameCount);
-  SequenceSummary s = renderReferenceSequence(scene, range, resolveSize(scene, o.size), o.spp, o.seed, o.out, o.common.quiet);
-  fmt::print("{}\n", summaryLine(fmt::format("rendered reference ({} spp):", o.spp).c_str(), s, o.out));
+  Scene scene = loadScene(o.scene.scene);
+  FrameRange range = parseFrameRange(o.scene.frames, {0, scene.frameCount}, scene.frameCount);
+  int width = o.scene.width > 0 ? o.scene.width : scene.defaultWidth;
+  int height = o.scene.height > 0 ? o.scene.height : scene.defaultHeight;
+  ProgressReporter progress(range.count(), "reference", o.common.quiet);
+  SequenceSummary s =
+      renderReferenceSequence(scene, range, width, height, o.spp, o.scene.seed, o.out, [&] { progress.update(); });
+  progress.done();
+  fmt::print("{}\n", summaryLine(fmt::format("rendered reference ({} spp):", o.spp), s, o.out));
 }
 
 void runScenes() {
@@ -161,20 +64,20 @@ void runScenes() {
 void registerSceneCommands(CLI::App& app) {
   auto render = std::make_shared<RenderOptions>();
   CLI::App* r = app.add_subcommand("render", "Render a 1-spp jittered G-buffer sequence (EXR per frame + manifest)");
-  addSequenceOptions(r, *render);
-  r->add_option("--jitter", render->jitter, "Sub-pixel jitter over frames: none, random or halton")->capture_default_str();
-  r->add_option("--compression", render->compression, "G-buffer EXR compression: zip or none (both lossless)")
-      ->capture_default_str();
-  r->add_flag("--shadow-buffers", render->shadowBuffers,
-              "Also store each frame's shadow depth maps (filter re-shading then costs no scene work)");
-  r->add_option("--shadow-map-size", render->shadowMapSize, "Texels per side of the stored maps (0 = auto)")
-      ->capture_default_str()->check(CLI::Range(0, 16384));
+  addSceneOptions(r, render->scene);
+  addGBufferOptions(r, render->gbuffer);
+  r->add_option("-o,--out", render->out, "Output directory (created if needed)")->required();
+  addCommonOptions(r, render->common);
   r->callback([render] { runRender(*render); });
 
   auto reference = std::make_shared<ReferenceOptions>();
   CLI::App* ref = app.add_subcommand("reference", "Render supersampled reference frames (EXR linear + PNG sRGB)");
-  addSequenceOptions(ref, *reference);
-  ref->add_option("--spp", reference->spp, "Samples per pixel, stratified on a cols x rows grid (8 = 4x2)")->capture_default_str();
+  addSceneOptions(ref, reference->scene);
+  ref->add_option("--spp", reference->spp, "Samples per pixel, stratified on a cols x rows grid (8 = 4x2)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1 << 20));
+  ref->add_option("-o,--out", reference->out, "Output directory (created if needed)")->required();
+  addCommonOptions(ref, reference->common);
   ref->callback([reference] { runReference(*reference); });
 
   auto sceneOptions = std::make_shared<CommonOptions>();

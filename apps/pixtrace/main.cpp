@@ -6,12 +6,15 @@
 
 #include "cli_common.h"
 #include "pixtrace/core/error.h"
+#include "pixtrace/core/memory.h"
 
 int main(int argc, char** argv) {
+  pixtrace::keepFrameBuffersInHeap();
   CLI::App app{"pixtrace: spatio-temporal anti-aliasing of animation by pixel tracing (Shinya)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "pixtrace 0.1.0");
   pixtrace::cli::registerSceneCommands(app);
+  pixtrace::cli::registerRunCommand(app);
   pixtrace::cli::registerFilterCommands(app);
   pixtrace::cli::registerEvalCommands(app);
   pixtrace::cli::registerDemoCommand(app);
@@ -20,8 +23,16 @@ int main(int argc, char** argv) {
   pixtrace::cli::registerMontageCommand(app);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // One line, like every other error: what is wrong, and where to look.
+    std::fprintf(stderr, "pixtrace: error: %s (see --help)\n", e.what());
+    return e.get_exit_code();
   } catch (const pixtrace::Error& e) {
     std::fprintf(stderr, "pixtrace: error: %s\n", e.what());
     return 1;

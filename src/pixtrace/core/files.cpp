@@ -1,6 +1,7 @@
 #include "pixtrace/core/files.h"
 
 #include <atomic>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -57,6 +58,16 @@ void ensureDistinctDirectories(const std::string& in, const std::string& out) {
   fs::path b = fs::weakly_canonical(fs::absolute(out), ec);
   auto [endA, endB] = std::mismatch(a.begin(), a.end(), b.begin(), b.end());
   if (endA == a.end()) throw Error(out, "output directory must not be the input directory " + in + " or inside it");
+}
+
+std::string sequenceFileName(int frame, const std::string& extension, const std::string& stem) {
+  char number[16];
+  std::snprintf(number, sizeof number, "%06d", frame);
+  return stem + "_" + number + "." + extension;
+}
+
+std::string sequenceFilePath(const std::string& dir, int frame, const std::string& extension, const std::string& stem) {
+  return (fs::path(dir) / sequenceFileName(frame, extension, stem)).string();
 }
 
 std::string readTextFile(const std::string& path) {

@@ -19,6 +19,13 @@ void ensureWritableDirectory(const std::string& dir);
 /// Throws Error if `out` is the same directory as, or inside, `in` (outputs never overwrite inputs).
 void ensureDistinctDirectories(const std::string& in, const std::string& out);
 
+/// The one file-name pattern of every per-frame file: dir/<stem>_<frame, 6 digits>.<extension>
+/// ("frame_000012.exr", "coverage_000012.exr", "shadows_000012.exr").
+std::string sequenceFilePath(const std::string& dir, int frame, const std::string& extension,
+                             const std::string& stem = "frame");
+/// The file name alone: <stem>_<frame, 6 digits>.<extension>.
+std::string sequenceFileName(int frame, const std::string& extension, const std::string& stem = "frame");
+
 /// Reads a whole text file; throws Error naming the file if it cannot be read.
 std::string readTextFile(const std::string& path);
 

@@ -9,9 +9,11 @@
 
 #include "pixtrace/core/error.h"
 #include "pixtrace/core/files.h"
+#include "pixtrace/core/memory.h"
 #include "pixtrace/eval/metrics.h"
 #include "pixtrace/eval/taa.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/pipeline/sequence.h"
 #include "pixtrace/render/renderer.h"
 #include "pixtrace/scene/scene_io.h"
 
@@ -43,21 +45,7 @@ std::string subdirectory(const std::string& parent, const std::string& name) {
   return dir;
 }
 
-std::string frameExrPath(const std::string& dir, int frame) {
-  return (fs::path(dir) / fmt::format("frame_{:06d}.exr", frame)).string();
-}
-
-// The 1-spp image a G-buffer frame carries (the final colour of its one sample per pixel).
-Image gbufferColour(const GBufferFrame& frame) {
-  Image image(frame.width, frame.height);
-  for (size_t i = 0; i < frame.pixelCount(); ++i) {
-    image.rgba[4 * i + 0] = frame.r[i];
-    image.rgba[4 * i + 1] = frame.g[i];
-    image.rgba[4 * i + 2] = frame.b[i];
-    image.rgba[4 * i + 3] = 1;
-  }
-  return image;
-}
+std::string frameExrPath(const std::string& dir, int frame) { return sequenceFilePath(dir, frame, "exr"); }
 
 // The sequence length that holds every output frame's widest window.
 int sequenceLength(int widestWindow, int outputFrames) { return widestWindow + outputFrames; }
@@ -72,36 +60,21 @@ std::string formatSeconds(double seconds) { return fmt::format("{:.3f}", seconds
 
 RenderedSequence renderBenchSequence(const Scene& scene, int width, int height, int frames, JitterMode jitter,
                                      uint64_t seed, const std::string& dir, const BenchProgress& progress) {
-  ensureWritableDirectory(dir);
-  Renderer renderer(scene);
-  Manifest manifest;
-  manifest.width = width;
-  manifest.height = height;
-  manifest.fps = scene.fps;
-  manifest.slots = slotCount(scene.maxDepth);
-  manifest.jitter = jitter;
-  manifest.seed = seed;
-  manifest.scene = scene;
-  double seconds = 0;
-  for (int f = 0; f < frames; ++f) {
-    FrameState state = renderer.frameState(f, width, height);
-    RenderStats stats;
-    writeGBufferFrame(frameFilePath(dir, f), renderer.renderGBuffer(state, jitter, seed, &stats));
-    seconds += stats.seconds;
-    manifest.frames.push_back(f);
-    manifest.states.push_back(state);
-    tick(progress);
-  }
-  // The manifest comes last: a directory with a manifest is a complete sequence.
-  writeManifest(dir, manifest);
-  return {dir, frames, frames ? seconds / frames : 0};
+  GBufferRenderSettings settings;
+  settings.frames = {0, frames};
+  settings.width = width;
+  settings.height = height;
+  settings.jitter = jitter;
+  settings.seed = seed;
+  SequenceSummary summary = renderGBufferSequence(scene, settings, dir, progress);
+  return {dir, frames, summary.secondsPerFrame()};
 }
 
 FilterSettings previousMethodSettings(int window) {
   FilterSettings settings;
   settings.window = window;
   settings.reshade = ReshadeMode::Never;
-  settings.reflections = false;
+  settings.opticalPaths = false;
   return settings;
 }
 
@@ -109,7 +82,7 @@ FilterSettings fullMethodSettings(int window) {
   FilterSettings settings;
   settings.window = window;
   settings.reshade = ReshadeMode::Auto;
-  settings.reflections = true;
+  settings.opticalPaths = true;
   return settings;
 }
 
@@ -145,6 +118,7 @@ static FilterTiming timeFilterFrames(const std::string& dir, const FilterSetting
   timing.secondsPerFrame = seconds / timing.frames;
   timing.samplesTracedPerPixel = traced / pixels;
   timing.reshadedFraction = traced ? static_cast<double>(reshaded) / traced : 0;
+  timing.flowBufferBytes = filter.flowBufferBytes();
   return timing;
 }
 
@@ -307,7 +281,7 @@ class SpeedupScene {
   void writeOneSample(const std::string& gbufferDir) {
     std::string dir = path("1spp");
     ensureWritableDirectory(dir);
-    for (int f : outputs_) writeExr(frameExrPath(dir, f), gbufferColour(readGBufferFrame(frameFilePath(gbufferDir, f))));
+    for (int f : outputs_) writeExr(frameExrPath(dir, f), pixelColourImage(readGBufferFrame(frameFilePath(gbufferDir, f))));
   }
 
   // Runs TAA from frame 0 (its history needs the past) and keeps the output frames; returns
@@ -489,6 +463,127 @@ std::string complexityCsv(const std::vector<ComplexityRow>& rows) {
                        r.filterSecondsPerFrame, r.supersamplingSecondsPerFrame, r.supersamplingSpp, r.speedUp(),
                        r.previousFilterSecondsPerFrame);
   return csv;
+}
+
+}  // namespace pixtrace
+
+namespace pixtrace {
+
+namespace {
+
+size_t frameBytes(const GBufferFrame& g) {
+  size_t floats = g.r.size() + g.g.size() + g.b.size() + g.sampleX.size() + g.sampleY.size();
+  size_t bytes = floats * sizeof(float);
+  for (const NodeLayer& n : g.nodes)
+    bytes += sizeof(float) * (n.r.size() + n.g.size() + n.b.size() + n.z.size() + n.u.size() + n.v.size() + n.weight.size()) +
+             sizeof(uint32_t) * (n.objectId.size() + n.faceId.size() + n.shadowBits.size() + n.matrixId.size());
+  return bytes;
+}
+
+// Times the filter over `outputs` with a fresh filter reading the directory (the page cache
+// holds the files just written), writing the outputs as `pixtrace filter` does.
+double timeFilterFromDisk(const std::string& dir, const FilterSettings& settings, const std::vector<int>& outputs,
+                          const std::string& outDir) {
+  auto start = std::chrono::steady_clock::now();
+  PixelTracingFilter filter(dir);
+  filter.setSettings(settings);
+  filter.commit();
+  ensureWritableDirectory(outDir);
+  // The window of the first output is read before it: that is part of what the user waits for.
+  for (int t0 : outputs) writeFilteredFrame(outDir, filter.execute(t0));
+  return secondsSince(start) / outputs.size();
+}
+
+}  // namespace
+
+long pipelineBenchWorkUnits(const PipelineBenchOptions& o) { return 2L * (o.window + o.outputs) + 4L * o.outputs + 4; }
+
+PipelineBenchResult runPipelineBench(const PipelineBenchOptions& options, const BenchProgress& progress) {
+  requirePositive(options.width, "--width");
+  requirePositive(options.height, "--height");
+  requirePositive(options.window, "--window");
+  requirePositive(options.outputs, "--outputs");
+  PipelineBenchResult r;
+  r.options = options;
+  r.frames = options.window + options.outputs;
+  Scene scene = builtinScene(options.scene);
+  GBufferRenderSettings render;
+  render.frames = {0, r.frames};
+  render.width = options.width;
+  render.height = options.height;
+  render.seed = options.seed;
+
+  // The run first: the process's peak resident set afterwards is the run's.
+  RunSettings run{render, FilterSettings{}, subdirectory(options.workDir, "run"), ""};
+  run.filter.window = options.window;
+  RunReport report = runPipeline(scene, run, progress);
+  r.runSecondsPerFrame = report.wallSeconds / report.framesFiltered;
+  r.runFilterSecondsPerFrame = report.filterSeconds / report.framesFiltered;
+  r.runPeakRssMegabytes = peakResidentBytes() / 1e6;
+
+  std::string dir = subdirectory(options.workDir, "gbuffer");
+  SequenceSummary sequence = renderGBufferSequence(scene, render, dir, progress);
+  r.gbufferWriteSecondsPerFrame = sequence.writeSeconds / sequence.frames;
+  r.gbufferMegabytesPerFrame = fs::file_size(frameFilePath(dir, 0)) / 1e6;
+  GBufferFrame frame = readGBufferFrame(frameFilePath(dir, 0));
+  r.compactFrameMegabytes = frameBytes(frame) / 1e6;
+
+  Renderer renderer(scene);
+  double renderSeconds = 0;
+  for (int f = 0; f < options.outputs; ++f) {
+    RenderStats stats;
+    renderer.renderGBuffer(renderer.frameState(f, options.width, options.height), render.jitter, options.seed, frame, &stats);
+    renderSeconds += stats.seconds;
+    tick(progress);
+  }
+  r.renderSecondsPerFrame = renderSeconds / options.outputs;
+
+  std::vector<int> outputs = centredOutputFrames(options.window, options.outputs);
+  FilterSettings full = fullMethodSettings(options.window), noReshade = full;
+  noReshade.reshade = ReshadeMode::Never;
+  FilterTiming timed = timeFilter(dir, full, outputs, progress);
+  r.residentSecondsPerFrame = timed.secondsPerFrame;
+  r.flowBufferMegabytes = timed.flowBufferBytes / 1e6;
+  double samplesPerFrame = timed.samplesTracedPerPixel * options.width * options.height;
+  r.residentSamplesPerSecond = samplesPerFrame / timed.secondsPerFrame;
+  FilterTiming unshaded = timeFilter(dir, noReshade, outputs, progress);
+  r.residentNoReshadeSamplesPerSecond =
+      unshaded.samplesTracedPerPixel * options.width * options.height / unshaded.secondsPerFrame;
+  r.diskFilterSecondsPerFrame = timeFilterFromDisk(dir, full, outputs, subdirectory(options.workDir, "filtered"));
+  tick(progress);
+  return r;
+}
+
+std::string pipelineBenchMarkdown(const PipelineBenchResult& r) {
+  const PipelineBenchOptions& o = r.options;
+  auto row = [](const std::string& what, const std::string& value, const std::string& goal, bool met) {
+    return fmt::format("| {} | {} | {} | {} |\n", what, value, goal, met ? "yes" : "**no**");
+  };
+  double resident = (o.window + 3) * r.compactFrameMegabytes + r.flowBufferMegabytes;
+  std::string md = fmt::format("`{}` at {}x{}, T = {}, {} output frames timed\n\n| measure | value | goal | met |\n|---|---|---|---|\n",
+                               o.scene, o.width, o.height, o.window, o.outputs);
+  md += row("run per output frame / 1-spp render alone",
+            fmt::format("{:.3f} s / {:.3f} s = {:.2f}x", r.runSecondsPerFrame, r.renderSecondsPerFrame,
+                        r.runSecondsPerFrame / r.renderSecondsPerFrame),
+            "<= 2x", r.runSecondsPerFrame <= 2 * r.renderSecondsPerFrame);
+  md += row("resident filter, --reshade never", fmt::format("{:.1f} M samples/s", r.residentNoReshadeSamplesPerSecond / 1e6),
+            ">= 200 M/s", r.residentNoReshadeSamplesPerSecond >= 200e6);
+  md += row("resident filter, --reshade auto", fmt::format("{:.1f} M samples/s ({:.3f} s/frame)", r.residentSamplesPerSecond / 1e6,
+                                                          r.residentSecondsPerFrame),
+            ">= 120 M/s", r.residentSamplesPerSecond >= 120e6);
+  md += row("`filter DIR` (warm cache, outputs written) / resident",
+            fmt::format("{:.3f} s / {:.3f} s = {:.2f}x", r.diskFilterSecondsPerFrame, r.residentSecondsPerFrame,
+                        r.diskFilterSecondsPerFrame / r.residentSecondsPerFrame),
+            "<= 1.5x", r.diskFilterSecondsPerFrame <= 1.5 * r.residentSecondsPerFrame);
+  md += row("peak RSS of the run", fmt::format("{:.0f} MB (T+3 frames {:.0f} MB + flow buffers {:.0f} MB = {:.0f} MB)",
+                                                r.runPeakRssMegabytes, (o.window + 3) * r.compactFrameMegabytes,
+                                                r.flowBufferMegabytes, resident),
+            "<= T+3 frames + flows", r.runPeakRssMegabytes <= resident * 1.1 + 64);
+  md += fmt::format("\nG-buffer frame: {:.1f} MB on disk, {:.1f} MB in memory, {:.3f} s to write; filter stage "
+                    "inside the run {:.3f} s/frame.\n",
+                    r.gbufferMegabytesPerFrame, r.compactFrameMegabytes, r.gbufferWriteSecondsPerFrame,
+                    r.runFilterSecondsPerFrame);
+  return md;
 }
 
 }  // namespace pixtrace

@@ -42,6 +42,7 @@ struct FilterTiming {
   double secondsPerFrame = 0;
   double samplesTracedPerPixel = 0;  ///< Ray-tree nodes traced per output pixel (the cost driver).
   double reshadedFraction = 0;       ///< samplesReshaded / samplesTraced.
+  double flowBufferBytes = 0;        ///< Memory of the filter's flow buffers.
 };
 
 /// Times the filter alone: each output frame is executed once to bring its window into memory,
@@ -177,5 +178,47 @@ std::vector<ComplexityRow> runComplexity(const ComplexityOptions& options, const
 std::string complexityMarkdown(const std::vector<ComplexityRow>& rows);
 /// One line per scene: scene,triangles,gbuffer_s,filter_s,ss_s,ss_spp,speed_up,previous_filter_s.
 std::string complexityCsv(const std::vector<ComplexityRow>& rows);
+
+}  // namespace pixtrace
+
+namespace pixtrace {
+
+// ---------------------------------------------------------------------------------------------
+// The main job's cost as the user waits for it (issue: the filter at the memory-bandwidth bound).
+
+/// What `pixtrace bench pipeline` measures.
+struct PipelineBenchOptions {
+  std::string scene = "checker";
+  int width = 1280, height = 720;
+  int window = 16;
+  int outputs = 4;          ///< Output frames timed in the resident and from-disk filter runs.
+  uint64_t seed = 1;
+  std::string workDir;
+};
+
+/// Every figure of one pipeline bench run, measured in one process.
+struct PipelineBenchResult {
+  PipelineBenchOptions options;
+  int frames = 0;                        ///< Frames rendered (window + outputs).
+  double renderSecondsPerFrame = 0;      ///< The 1-spp render alone, in memory.
+  double runSecondsPerFrame = 0;         ///< `pixtrace run` wall time per output frame, files included.
+  double runFilterSecondsPerFrame = 0;   ///< The filter stage inside the run.
+  double residentSecondsPerFrame = 0;    ///< The filter with its window resident, --reshade auto.
+  double residentSamplesPerSecond = 0;   ///< Traced samples per second of that run.
+  double residentNoReshadeSamplesPerSecond = 0;  ///< The same with --reshade never.
+  double diskFilterSecondsPerFrame = 0;  ///< `pixtrace filter DIR` per output frame (warm page cache), outputs written.
+  double gbufferWriteSecondsPerFrame = 0;  ///< Encoding and writing one G-buffer frame.
+  double gbufferMegabytesPerFrame = 0;   ///< One stored G-buffer frame on disk.
+  double compactFrameMegabytes = 0;      ///< One G-buffer frame in memory.
+  double flowBufferMegabytes = 0;        ///< The filter's flow buffers.
+  double runPeakRssMegabytes = 0;        ///< Peak resident set of the process after the run.
+};
+
+/// Renders the sequence, runs it end to end and times each stage.
+PipelineBenchResult runPipelineBench(const PipelineBenchOptions& options, const BenchProgress& progress = {});
+/// Units of work runPipelineBench reports.
+long pipelineBenchWorkUnits(const PipelineBenchOptions& options);
+/// The figures as a Markdown table of values, goals and ratios.
+std::string pipelineBenchMarkdown(const PipelineBenchResult& result);
 
 }  // namespace pixtrace

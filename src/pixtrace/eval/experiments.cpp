@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "pixtrace/core/error.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
 #include "pixtrace/core/files.h"
 
 namespace pixtrace {
@@ -37,7 +38,7 @@ Image xtSliceOfDirectory(const std::string& dir, int row, int firstFrame, int en
   Image xt;
   for (size_t t = 0; t < frames.size(); ++t) {
     std::string path = frameImagePath(dir, frames[t]);
-    Image frame = readImage(path);
+    Image frame = readFrameImage(path);
     if (t == 0) xt = Image(frame.width, static_cast<int>(frames.size()));
     copyRow(xt, static_cast<int>(t), frame, row, path);
   }

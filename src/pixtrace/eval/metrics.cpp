@@ -11,6 +11,7 @@
 #include <tbb/parallel_for.h>
 
 #include "pixtrace/core/error.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
 #include "pixtrace/core/files.h"
 
 namespace fs = std::filesystem;
@@ -267,7 +268,7 @@ FramePair measureFramePair(const Image& out, const Image& ref, const PixelMask& 
 std::string sizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
 Image readFiniteImage(const std::string& path) {
-  Image image = readImage(path);
+  Image image = readFrameImage(path);
   requireFinite(image, path);
   return image;
 }

@@ -1,5 +1,7 @@
 #include "pixtrace/eval/taa.h"
 
+#include "pixtrace/scene/frame_positions.h"
+
 #include <cmath>
 #include <map>
 #include <optional>
@@ -41,28 +43,6 @@ struct MotionField {
   std::vector<float> depth;         ///< Primary view depth, +infinity for misses.
 };
 
-// Previous-frame object-space vertex positions of the deforming objects, computed once per frame.
-class DeformedHistory {
- public:
-  DeformedHistory(const Scene* scene, float previousTime) {
-    if (!scene) return;
-    for (uint32_t o = 0; o < scene->objects.size(); ++o)
-      if (scene->objects[o].deformer.active()) positions_[o] = scene->objectPositions(o, previousTime);
-  }
-  /// The previous object-space position of the surface point (face, u, v) of object o, if it deforms.
-  std::optional<Vec3> point(const Scene* scene, uint32_t o, uint32_t face, float u, float v) const {
-    auto it = positions_.find(o);
-    if (it == positions_.end()) return std::nullopt;
-    const Mesh& mesh = scene->meshes[scene->objects[o].mesh];
-    if (face >= mesh.triangles.size()) return std::nullopt;
-    const auto& tri = mesh.triangles[face];
-    return it->second[tri[0]] * (1.f - u - v) + it->second[tri[1]] * u + it->second[tri[2]] * v;
-  }
-
- private:
-  std::map<uint32_t, std::vector<Vec3>> positions_;
-};
-
 // Raster position of a homogeneous raster-space point, or nothing when it is behind the camera.
 std::optional<Vec2> dehomogenise(Vec4 h) {
   if (!(h.w > 1e-6f)) return std::nullopt;
@@ -73,7 +53,7 @@ std::optional<Vec2> dehomogenise(Vec4 h) {
 // transform, misses are directions at infinity that only the camera rotation moves.
 std::optional<Vec2> previousRaster(const GBufferFrame& frame, size_t i, Vec2 sample, const FrameState& state,
                                    const FrameState& previous, const Mat4& previousWorldToRaster,
-                                   const DeformedHistory& deformed, const Scene* scene) {
+                                   const FramePositions& previousPositions) {
   const NodeLayer& primary = frame.nodes[0];
   if (!primary.present(i)) {
     Vec3 direction = state.camera.rayDirection(sample);
@@ -81,23 +61,23 @@ std::optional<Vec2> previousRaster(const GBufferFrame& frame, size_t i, Vec2 sam
   }
   uint32_t o = primary.objectId[i];
   if (o >= previous.objectToWorld.size()) return std::nullopt;
-  Vec3 objectPoint{primary.px[i], primary.py[i], primary.pz[i]};
-  if (auto moved = deformed.point(scene, o, primary.faceId[i], primary.u[i], primary.v[i])) objectPoint = *moved;
+  // The surface point (face, u, v) where the object was at the previous frame (deformed, if it deforms).
+  Vec3 objectPoint = previousPositions.point(o, primary.faceId[i], primary.u[i], primary.v[i]);
   Vec3 world = previous.objectToWorld[o].point(objectPoint);
   return dehomogenise(previousWorldToRaster * Vec4(world, 1.f));
 }
 
 MotionField computeMotion(const GBufferFrame& frame, const FrameState& state, const FrameState& previous,
-                          const Scene* scene) {
+                          const Scene& scene) {
   const size_t n = frame.pixelCount();
   MotionField field{std::vector<Vec2>(n), std::vector<unsigned char>(n, 0), std::vector<float>(n, INFINITY)};
   const Mat4 previousWorldToRaster = previous.camera.worldToRaster();
-  const DeformedHistory deformed(scene, previous.time);
+  const FramePositions previousPositions(scene, previous.time);
   tbb::parallel_for(0, frame.height, [&](int y) {
     for (int x = 0; x < frame.width; ++x) {
       size_t i = static_cast<size_t>(y) * frame.width + x;
       Vec2 sample{x + frame.sampleX[i], y + frame.sampleY[i]};
-      auto raster = previousRaster(frame, i, sample, state, previous, previousWorldToRaster, deformed, scene);
+      auto raster = previousRaster(frame, i, sample, state, previous, previousWorldToRaster, previousPositions);
       if (frame.nodes[0].present(i)) field.depth[i] = frame.nodes[0].z[i];
       if (!raster) continue;
       field.motion[i] = *raster - sample;
@@ -185,6 +165,7 @@ bool onScreen(Vec2 raster, int width, int height) {
 
 TemporalAntiAliasing::TemporalAntiAliasing(TaaSettings settings, const Scene* scene)
     : settings_(settings), scene_(scene) {
+  if (!scene) throw Error("TAA needs the scene's geometry to reproject surface points");
   if (!(settings_.alpha > 0 && settings_.alpha <= 1)) throw Error("TAA: --alpha must be in (0, 1]");
 }
 
@@ -197,7 +178,7 @@ Image TemporalAntiAliasing::process(const GBufferFrame& frame, const FrameState&
   Image output(w, h);
   std::vector<unsigned char> rejected(frame.pixelCount(), 0);
   const bool useHistory = hasHistory_;
-  MotionField field = useHistory ? computeMotion(frame, state, previousState_, scene_) : MotionField{};
+  MotionField field = useHistory ? computeMotion(frame, state, previousState_, *scene_) : MotionField{};
   tbb::parallel_for(0, h, [&](int y) {
     for (int x = 0; x < w; ++x) {
       Vec3 current = frameColor(frame, x, y);

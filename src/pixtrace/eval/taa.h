@@ -43,8 +43,9 @@ struct TaaStats {
 /// The TAA state machine: feed frames in display order; each call returns the anti-aliased frame.
 class TemporalAntiAliasing {
  public:
-  /// `scene` (optional) supplies deformers so deforming surfaces reproject exactly.
-  explicit TemporalAntiAliasing(TaaSettings settings = {}, const Scene* scene = nullptr);
+  /// `scene` (required; it must outlive the object) gives each surface sample's object-space
+  /// point from (object, face, u, v), deformed where the object deforms.
+  TemporalAntiAliasing(TaaSettings settings, const Scene* scene);
 
   /// Processes the next frame with its exact animation state and returns the output (linear RGB, alpha 1).
   Image process(const GBufferFrame& frame, const FrameState& state);

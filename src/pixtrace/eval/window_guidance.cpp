@@ -8,11 +8,6 @@
 
 namespace pixtrace {
 
-int autoWindow(float fps) {
-  if (!(std::isfinite(fps) && fps > 0)) throw Error("--window auto: frame rate " + std::to_string(fps) + " is not positive");
-  return std::max(1, static_cast<int>(std::lround(kAutoWindowSeconds * fps)));
-}
-
 double boxWindowGain(double frequencyHz, int windowFrames, double fps) {
   double x = M_PI * frequencyHz / fps;
   double denominator = windowFrames * std::sin(x);

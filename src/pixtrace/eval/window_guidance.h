@@ -4,14 +4,9 @@
 // flicker below the sensitive band. Reasoning and numbers: docs/EVAL.md.
 #pragma once
 
+#include "pixtrace/filter/settings.h"  // autoWindow, the rule this guidance justifies
+
 namespace pixtrace {
-
-/// The span of animation, in seconds, that `--window auto` covers (the paper's lower bound).
-constexpr double kAutoWindowSeconds = 1.0;
-
-/// The window T in frames for `--window auto`: round(kAutoWindowSeconds * fps), at least 1.
-/// Throws Error if fps is not a positive finite number.
-int autoWindow(float fps);
 
 /// Magnitude |H(f)| of an N-frame box (moving) average at frequency f for frames at fps:
 /// |sin(pi f N / fps) / (N sin(pi f / fps))| (1 at f = 0; the residual-flicker transmission).

@@ -1,7 +1,6 @@
 #include "pixtrace/filter/filter.h"
 
 #include <chrono>
-#include <filesystem>
 #include <cmath>
 
 #include <tbb/parallel_for.h>
@@ -11,35 +10,13 @@
 #include "pixtrace/filter/pencil.h"
 #include "pixtrace/filter/frame_window.h"
 #include "pixtrace/filter/relight.h"
+#include "pixtrace/filter/ray_tree.h"
 #include "pixtrace/filter/trace.h"
-#include "pixtrace/gbuffer/gbuffer_io.h"
 #include "pixtrace/render/embree_scene.h"
-#include "pixtrace/render/shadow_buffers.h"
-#include "pixtrace/render/shading.h"
+#include "pixtrace/shade/shadow_buffers.h"
+#include "pixtrace/shade/shading.h"
 
 namespace pixtrace {
-
-FilterKernel parseFilterKernel(const std::string& name) {
-  if (name == "box") return FilterKernel::Box;
-  if (name == "tent") return FilterKernel::Tent;
-  if (name == "gaussian") return FilterKernel::Gaussian;
-  throw Error("unknown kernel '" + name + "' (expected box, tent or gaussian)");
-}
-
-ReshadeMode parseReshadeMode(const std::string& name) {
-  if (name == "never") return ReshadeMode::Never;
-  if (name == "auto") return ReshadeMode::Auto;
-  if (name == "always") return ReshadeMode::Always;
-  throw Error("unknown reshade mode '" + name + "' (expected auto, always or never)");
-}
-
-ShadowMode parseShadowMode(const std::string& name) {
-  if (name == "auto") return ShadowMode::Auto;
-  if (name == "map" || name == "shadow-map") return ShadowMode::ShadowMap;
-  if (name == "rays") return ShadowMode::Rays;
-  if (name == "stored") return ShadowMode::Stored;
-  throw Error("unknown shadow mode '" + name + "' (expected auto, map, rays or stored)");
-}
 
 namespace {
 
@@ -53,12 +30,15 @@ constexpr size_t kChunkPixels = 16384;
 struct BandBins {
   std::vector<uint32_t> offsets;  ///< bands + 1 entries into `samples`.
   std::vector<uint32_t> samples;
+  std::vector<uint32_t> histogram, cursor;  ///< Per chunk and band: counts, then write positions.
 };
 
-BandBins binByBand(const TracedSamples& traced, size_t count, FilterKernel kernel, int height) {
+// Fills `bins` (reusing its storage) with the landed samples of `traced` grouped by band.
+void binByBand(const TracedSamples& traced, size_t count, FilterKernel kernel, int height, BandBins& bins) {
   int bands = (height + kBandRows - 1) / kBandRows;
   size_t chunks = (count + kChunkPixels - 1) / kChunkPixels;
-  std::vector<uint32_t> histogram(chunks * bands, 0);
+  std::vector<uint32_t>& histogram = bins.histogram;
+  histogram.assign(chunks * bands, 0);
   auto bandsOf = [&](size_t i) {
     auto [first, last] = kernelRows(kernel, traced.y[i]);
     return std::pair{std::clamp(first / kBandRows, 0, bands - 1), std::clamp(last / kBandRows, 0, bands - 1)};
@@ -70,9 +50,9 @@ BandBins binByBand(const TracedSamples& traced, size_t count, FilterKernel kerne
       for (int b = b0; b <= b1; ++b) ++histogram[c * bands + b];
     }
   });
-  BandBins bins;
   bins.offsets.assign(bands + 1, 0);
-  std::vector<uint32_t> cursor(chunks * bands);
+  std::vector<uint32_t>& cursor = bins.cursor;
+  cursor.resize(chunks * bands);
   uint32_t running = 0;
   for (int b = 0; b < bands; ++b) {
     bins.offsets[b] = running;
@@ -90,39 +70,44 @@ BandBins binByBand(const TracedSamples& traced, size_t count, FilterKernel kerne
       for (int b = b0; b <= b1; ++b) bins.samples[cursor[c * bands + b]++] = static_cast<uint32_t>(i);
     }
   });
-  return bins;
 }
 
 }  // namespace
 
 struct PixelTracingFilter::Impl {
-  std::string directory;
-  Manifest manifest;
+  std::shared_ptr<GBufferSource> source;
   FilterSettings pending, settings;
   bool committed = false;
   std::unique_ptr<FrameWindow> window;
   TraceGeometry geometry;
   /// Per traced slot: 0 primary, kMirrorSlot beam-traced reflections, kRefractionSlot pencil-traced refractions.
-  std::array<FlowBuffer, 3> flows;
+  std::array<FlowBuffer, kTracedSlots> flows;
   TracedSamples traced;
+  BandBins bins;
+  std::array<Image, kTracedSlots> fallback;  ///< t0's own sample per traced slot, where no sample landed.
   std::unique_ptr<RayScene> rays;  ///< Only for --shadows rays: exact shadow rays at t0.
 
-  void prepareGeometryAt(const FrameState& t0, std::vector<std::vector<Vec3>>& positionsT0);
-  std::unique_ptr<Relighter> makeRelighter(const FrameState& t0, const std::vector<std::vector<Vec3>>& positionsT0,
+  const Manifest& manifest() const { return source->manifest(); }
+  void resolveSettings();
+  void prepareGeometryAt(const FrameState& t0, FramePositions& positionsT0);
+  std::unique_ptr<Relighter> makeRelighter(const FrameState& t0, const FramePositions& positionsT0,
                                            std::unique_ptr<ShadowMapSet>& maps);
   void gatherFrame(const LoadedFrame& source, int frameIndex, const LoadedFrame& target, const Relighter* relighter,
                    uint32_t slot, FilterStats& stats);
-  bool opticalPaths() const { return settings.reflections && manifest.slots > kMirrorSlot; }
+  bool opticalPaths() const { return settings.opticalPaths && manifest().slots > kMirrorSlot; }
   /// Slots traced separately: the primary, and the optical paths when they are on.
-  uint32_t tracedSlots() const { return opticalPaths() ? std::min<uint32_t>(manifest.slots, 3) : 1; }
-  Image resolve(const LoadedFrame& target, Image& coverage) const;
+  uint32_t tracedSlots() const { return opticalPaths() ? std::min<uint32_t>(manifest().slots, kTracedSlots) : 1; }
+  void fillFallback(const GBufferFrame& g);
+  Image resolve(const LoadedFrame& target, Image& coverage);
 };
 
-PixelTracingFilter::PixelTracingFilter(const std::string& directory) : impl_(std::make_unique<Impl>()) {
-  impl_->directory = directory;
-  impl_->manifest = readManifest(directory);
-  impl_->geometry.scene = &impl_->manifest.scene;
-  for (const Mesh& mesh : impl_->manifest.scene.meshes)
+PixelTracingFilter::PixelTracingFilter(const std::string& directory)
+    : PixelTracingFilter(std::make_shared<DirectorySource>(directory)) {}
+
+PixelTracingFilter::PixelTracingFilter(std::shared_ptr<GBufferSource> source) : impl_(std::make_unique<Impl>()) {
+  impl_->source = std::move(source);
+  impl_->geometry.scene = &impl_->manifest().scene;
+  for (const Mesh& mesh : impl_->manifest().scene.meshes)
     impl_->geometry.restFaceNormals.push_back(faceNormals(mesh, mesh.positions));
 }
 
@@ -135,67 +120,79 @@ void PixelTracingFilter::setSettings(const FilterSettings& settings) {
 
 void PixelTracingFilter::commit() {
   const FilterSettings& s = impl_->pending;
-  if (s.window < 1) throw Error("--window must be at least 1 frame (got " + std::to_string(s.window) + ")");
+  if (s.window < 0) throw Error("--window must be at least 1 frame, or auto (got " + std::to_string(s.window) + ")");
   if (s.maxFlows < 1 || s.maxFlows > kMaxFlows)
     throw Error("maxFlows must be between 1 and " + std::to_string(kMaxFlows));
   if (s.shadowMapSize != 0 && (s.shadowMapSize < 16 || s.shadowMapSize > 16384))
     throw Error("--shadow-map-size must be 0 (auto) or in [16, 16384]");
   if (!(s.flowDepthTolerance > 0)) throw Error("flowDepthTolerance must be positive");
+  if (s.shadows == ShadowMode::Stored && impl_->manifest().shadowMapSize == 0)
+    throw Error(impl_->source->name(),
+                "--shadows stored: the sequence has no shadow buffers (render it with --shadow-buffers)");
   impl_->settings = s;
-  if (s.shadowMapSize == 0)
-    impl_->settings.shadowMapSize = autoShadowMapSize(impl_->manifest.width, impl_->manifest.height);
-  const Manifest& manifest = impl_->manifest;
-  if (s.shadows == ShadowMode::Stored && manifest.shadowMapSize == 0)
-    throw Error(impl_->directory, "--shadows stored: the sequence has no shadow buffers (render it with --shadow-buffers)");
-  if (s.shadows == ShadowMode::Stored) impl_->settings.shadowMapSize = manifest.shadowMapSize;
-  if (s.shadows == ShadowMode::Auto && manifest.shadowMapSize > 0) {
-    impl_->settings.shadows = ShadowMode::Stored;
-    impl_->settings.shadowMapSize = manifest.shadowMapSize;
-  } else if (s.shadows == ShadowMode::Auto) {
-    size_t triangles = 0;
-    for (const Object& o : impl_->manifest.scene.objects) triangles += impl_->manifest.scene.meshes[o.mesh].triangles.size();
-    impl_->settings.shadows = triangles <= kShadowMapTriangleLimit ? ShadowMode::ShadowMap : ShadowMode::Rays;
-  }
-  if (!impl_->window) impl_->window = std::make_unique<FrameWindow>(impl_->directory, impl_->manifest);
+  impl_->resolveSettings();
+  if (!impl_->window) impl_->window = std::make_unique<FrameWindow>(*impl_->source);
   impl_->committed = true;
 }
 
-const Manifest& PixelTracingFilter::manifest() const { return impl_->manifest; }
+// Every automatic choice becomes a value here, so settings() and the logs show what ran.
+void PixelTracingFilter::Impl::resolveSettings() {
+  const Manifest& m = manifest();
+  if (settings.window == 0) settings.window = autoWindow(m.fps);
+  if (settings.shadowMapSize == 0) settings.shadowMapSize = autoShadowMapSize(m.width, m.height);
+  if (settings.shadows == ShadowMode::Auto && m.shadowMapSize > 0) settings.shadows = ShadowMode::Stored;
+  if (settings.shadows == ShadowMode::Auto) {
+    size_t triangles = 0;
+    for (const Object& o : m.scene.objects) triangles += m.scene.meshes[o.mesh].triangles.size();
+    settings.shadows = triangles <= kShadowMapTriangleLimit ? ShadowMode::ShadowMap : ShadowMode::Rays;
+  }
+  if (settings.shadows == ShadowMode::Stored) settings.shadowMapSize = m.shadowMapSize;
+}
+
+const FilterSettings& PixelTracingFilter::settings() const {
+  if (!impl_->committed) throw Error("PixelTracingFilter::settings called before commit()");
+  return impl_->settings;
+}
+
+const Manifest& PixelTracingFilter::manifest() const { return impl_->manifest(); }
+size_t PixelTracingFilter::flowBufferBytes() const {
+  size_t bytes = 0;
+  for (const FlowBuffer& f : impl_->flows) bytes += f.bytes();
+  return bytes;
+}
+
 int PixelTracingFilter::peakFramesResident() const { return impl_->window ? impl_->window->peakResident() : 0; }
 
-void PixelTracingFilter::Impl::prepareGeometryAt(const FrameState& t0, std::vector<std::vector<Vec3>>& positionsT0) {
-  const Scene& scene = manifest.scene;
+void PixelTracingFilter::Impl::prepareGeometryAt(const FrameState& t0, FramePositions& positionsT0) {
+  const Scene& scene = manifest().scene;
+  positionsT0 = FramePositions(scene, t0.time);
   geometry.positionsT0.assign(scene.objects.size(), {});
   geometry.faceNormalsT0.assign(scene.objects.size(), {});
-  positionsT0.resize(scene.objects.size());
   for (uint32_t o = 0; o < scene.objects.size(); ++o) {
-    positionsT0[o] = scene.objectPositions(o, t0.time);
     if (!scene.objects[o].deformer.active()) continue;
-    geometry.positionsT0[o] = positionsT0[o];
-    geometry.faceNormalsT0[o] = faceNormals(scene.meshes[scene.objects[o].mesh], positionsT0[o]);
+    geometry.positionsT0[o] = positionsT0.of(o);
+    geometry.faceNormalsT0[o] = faceNormals(scene.meshes[scene.objects[o].mesh], positionsT0.of(o));
   }
 }
 
 std::unique_ptr<Relighter> PixelTracingFilter::Impl::makeRelighter(const FrameState& t0,
-                                                                   const std::vector<std::vector<Vec3>>& positionsT0,
+                                                                   const FramePositions& positionsT0,
                                                                    std::unique_ptr<ShadowMapSet>& maps) {
   if (settings.reshade == ReshadeMode::Never) return nullptr;
   if (settings.shadows == ShadowMode::Rays) {
-    if (!rays) rays = std::make_unique<RayScene>(manifest.scene);
+    if (!rays) rays = std::make_unique<RayScene>(manifest().scene);
     rays->setFrame(t0);
     const RayScene* scene = rays.get();
     const FrameState* state = &t0;
     auto query = [scene, state](Vec3 p, Vec3 n) { return unshadowedLights(*scene, p, n, state->lights); };
-    return std::make_unique<Relighter>(manifest.scene, t0, positionsT0, settings.reshade, query);
+    return std::make_unique<Relighter>(manifest().scene, t0, positionsT0, settings.reshade, query);
   }
-  if (settings.shadows == ShadowMode::Stored) {
-    std::string path = (std::filesystem::path(directory) / shadowBufferFileName(t0.frame)).string();
-    maps = std::make_unique<ShadowMapSet>(t0, readShadowBuffers(path, t0.lights, settings.shadowMapSize));
-  } else {
-    maps = std::make_unique<ShadowMapSet>(t0, buildShadowMaps(manifest.scene, t0, settings.shadowMapSize));
-  }
+  if (settings.shadows == ShadowMode::Stored)
+    maps = std::make_unique<ShadowMapSet>(t0, source->shadowBuffers(t0.frame, t0.lights, settings.shadowMapSize));
+  else
+    maps = std::make_unique<ShadowMapSet>(t0, buildShadowMaps(manifest().scene, t0, settings.shadowMapSize));
   const ShadowMapSet* set = maps.get();
-  return std::make_unique<Relighter>(manifest.scene, t0, positionsT0, settings.reshade,
+  return std::make_unique<Relighter>(manifest().scene, t0, positionsT0, settings.reshade,
                                      [set](Vec3 p, Vec3 n) { return set->visibleLights(p, n); });
 }
 
@@ -205,18 +202,18 @@ void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameI
   traced.resize(n);
   NodeTracer tracer(geometry, source, target, relighter, slot, opticalPaths());
   size_t chunks = (n + kChunkPixels - 1) / kChunkPixels;
-  std::vector<std::array<uint64_t, 5>> counts(chunks);
+  std::vector<TraceCounts> counts(chunks);
   tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
     counts[c] = tracer.trace(c * kChunkPixels, std::min(n, (c + 1) * kChunkPixels), traced);
   });
-  for (const auto& c : counts) {
-    stats.samplesTraced += c[0] + c[1] + c[2];
-    stats.samplesSplatted += c[0];
-    stats.samplesOffscreen += c[1];
-    stats.samplesHidden += c[2];
-    stats.samplesReshaded += c[4];
-  }
-  BandBins bins = binByBand(traced, n, settings.kernel, target.gbuffer.height);
+  TraceCounts total;
+  for (const TraceCounts& c : counts) total += c;
+  stats.samplesTraced += total.traced();
+  stats.samplesSplatted += total.landed;
+  stats.samplesOffscreen += total.offscreen;
+  stats.samplesHidden += total.hidden;
+  stats.samplesReshaded += total.reshaded;
+  binByBand(traced, n, settings.kernel, target.gbuffer.height, bins);
   int bands = static_cast<int>(bins.offsets.size()) - 1;
   FlowBuffer& buffer = flows[slot];
   tbb::parallel_for(0, bands, [&](int b) {
@@ -233,27 +230,34 @@ void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameI
   });
 }
 
-Image PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& coverage) const {
-  const GBufferFrame& g = target.gbuffer;
+// Where no sample landed, t0's own sample stands in, split like the traced nodes.
+void PixelTracingFilter::Impl::fillFallback(const GBufferFrame& g) {
   const uint32_t slots = tracedSlots();
-  // Where no sample landed, t0's own sample stands in (split like the traced nodes).
-  std::vector<Image> fallback(slots, Image(g.width, g.height));
-  for (size_t i = 0; i < g.pixelCount(); ++i) {
-    int x = static_cast<int>(i % g.width), y = static_cast<int>(i / g.width);
-    Vec3 primary{g.r[i], g.g[i], g.b[i]};
-    for (uint32_t slot = 1; slot < slots; ++slot) {
-      bool traced = slot == kMirrorSlot ? isBeamTraced(g, i) : isPencilTraced(g, i);
-      Vec3 path = traced ? subtreeColour(g, i, slot) : Vec3{0, 0, 0};
-      fallback[slot].set(x, y, path);
-      primary = primary - path;
+  for (uint32_t slot = 0; slot < slots; ++slot)
+    if (fallback[slot].width != g.width || fallback[slot].height != g.height) fallback[slot] = Image(g.width, g.height);
+  tbb::parallel_for(0, g.height, [&](int y) {
+    for (int x = 0; x < g.width; ++x) {
+      size_t i = static_cast<size_t>(y) * g.width + x;
+      Vec3 primary{g.r[i], g.g[i], g.b[i]};
+      for (uint32_t slot = 1; slot < slots; ++slot) {
+        Vec3 path = isTracedSeparately(g, i, slot) ? subtreeColour(g, i, slot) : Vec3{0, 0, 0};
+        fallback[slot].set(x, y, path);
+        primary = primary - path;
+      }
+      fallback[0].set(x, y, primary);
     }
-    fallback[0].set(x, y, primary);
-  }
+  });
+}
+
+Image PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& coverage) {
+  const uint32_t slots = tracedSlots();
+  fillFallback(target.gbuffer);
   // The reflected (refracted) image shows through the part of the pixel the mirror
   // (glass) covers at t0: that share comes from the primary flows.
-  std::vector<uint8_t> surfaceClass(manifest.scene.objects.size(), 0);
+  const Scene& scene = manifest().scene;
+  std::vector<uint8_t> surfaceClass(scene.objects.size(), 0);
   for (size_t o = 0; o < surfaceClass.size(); ++o) {
-    const Material& m = manifest.scene.materials[manifest.scene.objects[o].material];
+    const Material& m = scene.materials[scene.objects[o].material];
     surfaceClass[o] = (m.mirror > 0 ? 1u << kMirrorSlot : 0u) | (m.transmission > 0 ? 1u << kRefractionSlot : 0u);
   }
   Image colour;
@@ -272,21 +276,22 @@ FilteredFrame PixelTracingFilter::execute(int t0) {
   if (!impl_->committed) throw Error("PixelTracingFilter::execute called before commit()");
   Impl& d = *impl_;
   auto start = std::chrono::steady_clock::now();
-  if (d.manifest.indexOf(t0) < 0)
-    throw Error(d.directory, "output frame " + std::to_string(t0) + " is not in the sequence");
+  if (d.manifest().indexOf(t0) < 0)
+    throw Error(d.source->name(), "output frame " + std::to_string(t0) + " is not in the sequence");
   WindowRange range = d.window->rangeFor(t0, d.settings.window);
   std::vector<const LoadedFrame*> frames = d.window->acquire(range);
   const LoadedFrame* target = nullptr;
   for (const LoadedFrame* f : frames)
     if (f->frame == t0) target = f;
 
-  std::vector<std::vector<Vec3>> positionsT0;
+  FramePositions positionsT0;
   d.prepareGeometryAt(*target->state, positionsT0);
   std::unique_ptr<ShadowMapSet> shadowMaps;
   std::unique_ptr<Relighter> relighter = d.makeRelighter(*target->state, positionsT0, shadowMaps);
 
   FilteredFrame result;
   result.stats.outputFrame = t0;
+  result.stats.window = d.settings.window;
   result.stats.firstFrame = range.first;
   result.stats.lastFrame = range.last;
   for (uint32_t slot = 0; slot < d.tracedSlots(); ++slot) {

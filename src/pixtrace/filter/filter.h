@@ -10,42 +10,16 @@
 #include <vector>
 
 #include "pixtrace/core/image.h"
+#include "pixtrace/filter/settings.h"
 #include "pixtrace/gbuffer/gbuffer.h"
+#include "pixtrace/gbuffer/source.h"
 
 namespace pixtrace {
-
-/// The spatial anti-aliasing kernel w(x) of Eq. 2, in t0's pixel units.
-enum class FilterKernel { Box, Tent, Gaussian };
-/// When gathered samples are re-shaded with t0's lighting (Section 3.2, step 2.2.2).
-enum class ReshadeMode { Never, Auto, Always };
-/// How shadowing at t0 is computed when re-shading. Stored reads the shadow buffers the
-/// renderer wrote with the sequence (`render --shadow-buffers`). Auto takes those when the
-/// sequence has them, else depth maps rasterised by the filter up to
-/// kShadowMapTriangleLimit scene triangles and exact rays above: rasterising a map costs
-/// in proportion to the triangles, a ray only in their logarithm.
-enum class ShadowMode { Auto, ShadowMap, Rays, Stored };
-constexpr size_t kShadowMapTriangleLimit = 250000;
-
-/// Parses kernel/reshade/shadow names; each throws Error on an unknown name.
-FilterKernel parseFilterKernel(const std::string& name);
-ReshadeMode parseReshadeMode(const std::string& name);
-ShadowMode parseShadowMode(const std::string& name);
-
-/// Every parameter of the filter, with the defaults the CLI uses.
-struct FilterSettings {
-  int window = 16;                  ///< T in frames: output t0 gathers [t0 - T/2, t0 - T/2 + T - 1], clipped.
-  FilterKernel kernel = FilterKernel::Box;
-  ReshadeMode reshade = ReshadeMode::Auto;
-  ShadowMode shadows = ShadowMode::Auto;
-  int shadowMapSize = 0;            ///< Texels per side of each light's depth map (per cube face); 0 = auto.
-  bool reflections = true;          ///< Beam-trace mirrors and pencil-trace refractions; false = SHINYA93 (they follow the surface).
-  int maxFlows = 4;                 ///< Occluding flows kept per pixel.
-  float flowDepthTolerance = 0.03f; ///< Relative depth gap that separates two flows of one object.
-};
 
 /// Counters of one executed frame, for diagnosis and the cost tables.
 struct FilterStats {
   int outputFrame = 0;                ///< t0.
+  int window = 0;                     ///< T, as resolved (auto gives one second of frames).
   int firstFrame = 0, lastFrame = 0;  ///< Frames actually gathered (the window, clipped).
   uint64_t samplesTraced = 0;         ///< Ray-tree nodes traced to t0.
   uint64_t samplesSplatted = 0;       ///< Nodes that landed on screen and visible.
@@ -67,19 +41,26 @@ class PixelTracingFilter {
  public:
   /// Opens the G-buffer sequence in `directory` (reads only its manifest now).
   explicit PixelTracingFilter(const std::string& directory);
+  /// Filters the frames of `source` (a directory, or frames rendered in this process).
+  explicit PixelTracingFilter(std::shared_ptr<GBufferSource> source);
   ~PixelTracingFilter();
   PixelTracingFilter(const PixelTracingFilter&) = delete;
   PixelTracingFilter& operator=(const PixelTracingFilter&) = delete;
 
   /// Replaces the settings; takes effect at the next commit().
   void setSettings(const FilterSettings& settings);
-  /// Validates settings against the sequence; throws Error on a bad combination.
+  /// Validates settings against the sequence and resolves the automatic ones (window,
+  /// shadow mode, map size); throws Error on a bad combination.
   void commit();
+  /// The committed settings with every automatic choice resolved.
+  const FilterSettings& settings() const;
   /// Filters output frame t0 (a frame number present in the sequence).
   FilteredFrame execute(int t0);
 
   /// The sequence's manifest.
   const Manifest& manifest() const;
+  /// Bytes of the flow buffers (the accumulation memory besides the window's frames).
+  size_t flowBufferBytes() const;
   /// Peak number of G-buffer frames held in memory so far.
   int peakFramesResident() const;
 

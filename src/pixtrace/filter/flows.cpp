@@ -67,39 +67,48 @@ void FlowBuffer::reset(int width, int height, int frames, int maxFlows, float de
   frames_ = std::max(frames, 1);
   maxFlows_ = std::clamp(maxFlows, 1, kMaxFlows);
   depthTolerance_ = depthTolerance;
-  cells_.resize(static_cast<size_t>(width) * height);
-  std::memset(static_cast<void*>(cells_.data()), 0, cells_.size() * sizeof(FlowCell));
+  size_t cells = static_cast<size_t>(width) * height;
+  if (cells_.size() != cells || ++epoch_ == 0) {  // new size, or the stamp wrapped: start clean
+    cells_.assign(cells, FlowCell{});
+    epoch_ = 1;
+  }
 }
 
 void FlowBuffer::add(FlowCell& cell, int quadrant, uint32_t object, float depth, float w, Vec3 colour,
                      uint64_t frameBit) const {
+  if (cell.epoch != epoch_) {
+    cell.epoch = epoch_;
+    cell.count = 0;
+  }
   uint32_t k = 0;
-  for (; k < cell.count; ++k)
-    if (cell.object[k] == object && (std::abs(depth - cell.depth[k]) <= depthTolerance_ * cell.depth[k] ||
-                                     depth == cell.depth[k]))
-      break;
+  for (; k < cell.count; ++k) {
+    const Flow& f = cell.flows[k];
+    if (f.object == object && (std::abs(depth - f.depth) <= depthTolerance_ * f.depth || depth == f.depth)) break;
+  }
   if (k == cell.count) {
     if (cell.count < static_cast<uint32_t>(maxFlows_)) {
-      cell.object[k] = object;
-      cell.depth[k] = depth;
-      cell.seen[k] = 0;
-      for (int q = 0; q < kQuadrants; ++q) cell.weight[k][q] = cell.r[k][q] = cell.g[k][q] = cell.b[k][q] = 0;
+      Flow& fresh = cell.flows[k];
+      fresh.object = object;
+      fresh.depth = depth;
+      fresh.seen = 0;
+      for (int q = 0; q < kQuadrants; ++q) fresh.weight[q] = fresh.r[q] = fresh.g[q] = fresh.b[q] = 0;
       ++cell.count;
     } else {
       // Full: join the flow nearest in depth, so the pixel still gets the colour.
       float best = INFINITY;
       for (uint32_t j = 0; j < cell.count; ++j) {
-        float gap = std::abs(depth - cell.depth[j]);
+        float gap = std::abs(depth - cell.flows[j].depth);
         if (gap < best || std::isnan(gap)) { best = gap; k = j; }
       }
       if (k == cell.count) k = cell.count - 1;
     }
   }
-  cell.seen[k] |= frameBit;
-  cell.weight[k][quadrant] += w;
-  cell.r[k][quadrant] += w * colour.x;
-  cell.g[k][quadrant] += w * colour.y;
-  cell.b[k][quadrant] += w * colour.z;
+  Flow& flow = cell.flows[k];
+  flow.seen |= frameBit;
+  flow.weight[quadrant] += w;
+  flow.r[quadrant] += w * colour.x;
+  flow.g[quadrant] += w * colour.y;
+  flow.b[quadrant] += w * colour.z;
 }
 
 namespace {
@@ -148,9 +157,10 @@ float FlowBuffer::framesSeen(int x, int y, uint32_t object, float depth) const {
       int xx = x + dx, yy = y + dy;
       if (xx < 0 || yy < 0 || xx >= width_ || yy >= height_) continue;
       const FlowCell& c = cells_[static_cast<size_t>(yy) * width_ + xx];
-      for (uint32_t k = 0; k < c.count; ++k)
-        if (c.object[k] == object && (c.depth[k] == depth || std::abs(c.depth[k] - depth) <= 3 * depthTolerance_ * depth))
-          seen |= c.seen[k];
+      for (uint32_t k = 0, count = liveCount(c); k < count; ++k)
+        if (const Flow& f = c.flows[k];
+            f.object == object && (f.depth == depth || std::abs(f.depth - depth) <= 3 * depthTolerance_ * depth))
+          seen |= f.seen;
     }
   return static_cast<float>(std::popcount(seen)) * std::max(frames_, 64) / 64.f;
 }
@@ -176,18 +186,19 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
   tbb::parallel_for(0, height_, [&](int y) {
     for (int x = 0; x < width_; ++x) {
       const FlowCell& cell = cells_[static_cast<size_t>(y) * width_ + x];
+      const uint32_t count = liveCount(cell);
       uint32_t order[kMaxFlows];
       float expected[kMaxFlows];
       float total = 0;
-      for (uint32_t k = 0; k < cell.count; ++k) {
+      for (uint32_t k = 0; k < count; ++k) {
         order[k] = k;
         // A full quadrant collects a quarter of a frame's unit weight in every frame the surface was seen.
-        expected[k] = std::max(framesSeen(x, y, cell.object[k], cell.depth[k]), 1.f) / kQuadrants;
-        for (int q = 0; q < kQuadrants; ++q) total += cell.weight[k][q];
+        expected[k] = std::max(framesSeen(x, y, cell.flows[k].object, cell.flows[k].depth), 1.f) / kQuadrants;
+        for (int q = 0; q < kQuadrants; ++q) total += cell.flows[k].weight[q];
       }
       // Insertion sort by depth: at most kMaxFlows entries.
-      for (uint32_t n = 1; n < cell.count && n < kMaxFlows; ++n)
-        for (uint32_t m = n; m > 0 && cell.depth[order[m]] < cell.depth[order[m - 1]]; --m) std::swap(order[m], order[m - 1]);
+      for (uint32_t n = 1; n < count && n < kMaxFlows; ++n)
+        for (uint32_t m = n; m > 0 && cell.flows[order[m]].depth < cell.depth[order[m - 1]]; --m) std::swap(order[m], order[m - 1]);
       Vec3 sum{0, 0, 0};
       std::array<float, kSurfaceClasses> classes{};
       float front = 0;
@@ -195,16 +206,16 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
       for (int q = 0; q < kQuadrants; ++q) {
         QuadrantBlend blend;
         bool first = true;
-        for (uint32_t n = 0; n < cell.count; ++n) {
+        for (uint32_t n = 0; n < count; ++n) {
           uint32_t k = order[n];
-          float w = cell.weight[k][q];
+          float w = cell.flows[k].weight[q];
           if (w <= 0) continue;
           float alpha = std::min(1.f, w / expected[k]);
           float share = (1 - blend.covered) * alpha;
-          blend.colour += Vec3{cell.r[k][q], cell.g[k][q], cell.b[k][q]} * (share / w);
-          if (surfaceClass && cell.object[k] < surfaceClass->size())
+          blend.colour += Vec3{cell.flows[k].r[q], cell.flows[k].g[q], cell.flows[k].b[q]} * (share / w);
+          if (surfaceClass && cell.flows[k].object < surfaceClass->size())
             for (int c = 0; c < kSurfaceClasses; ++c)
-              if ((*surfaceClass)[cell.object[k]] & (1u << c)) blend.share[c] += share;
+              if ((*surfaceClass)[cell.flows[k].object] & (1u << c)) blend.share[c] += share;
           if (first) blend.front = alpha, first = false;
           blend.covered += share;
         }
@@ -219,7 +230,7 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
       colour.set(x, y, filled ? sum / static_cast<float>(filled) : fallback.rgb(x, y), 1.f);
       if (classShare && filled)
         for (int c = 0; c < kSurfaceClasses; ++c) (*classShare)[c][i] = classes[c] / filled;
-      coverage.set(x, y, {total / frames_, static_cast<float>(cell.count), filled ? front / filled : 0.f}, 1.f);
+      coverage.set(x, y, {total / frames_, static_cast<float>(count), filled ? front / filled : 0.f}, 1.f);
     }
   });
 }

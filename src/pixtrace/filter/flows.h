@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "pixtrace/core/image.h"
-#include "pixtrace/filter/filter.h"
+#include "pixtrace/filter/settings.h"
 
 namespace pixtrace {
 
@@ -25,14 +25,21 @@ constexpr int kSurfaceClasses = 3;
 /// Post-stratification cells per pixel (2x2 quadrants).
 constexpr int kQuadrants = 4;
 
+/// One flow of a pixel: a surface (object at about one depth) and what its samples summed to.
+/// 80 bytes, so a splat into a pixel's first flow touches the cell's first two cache lines.
+struct Flow {
+  uint32_t object;
+  float depth;                 ///< Depth of the flow's first sample: its key.
+  uint64_t seen;               ///< Bit per gathered frame (or group of frames) that contributed.
+  float weight[kQuadrants];    ///< Sum of kernel weight x density, per quadrant.
+  float r[kQuadrants], g[kQuadrants], b[kQuadrants];
+};
+
 /// The flows of one pixel, kept together so a splat touches few cache lines.
 struct FlowCell {
-  uint32_t object[kMaxFlows];
-  float depth[kMaxFlows];   ///< Depth of the flow's first sample: its key.
-  uint64_t seen[kMaxFlows];  ///< Bit per gathered frame (or group of frames) that contributed.
-  float weight[kMaxFlows][kQuadrants];  ///< Sum of kernel weight x density, per quadrant.
-  float r[kMaxFlows][kQuadrants], g[kMaxFlows][kQuadrants], b[kMaxFlows][kQuadrants];
   uint32_t count;
+  uint32_t epoch;  ///< The output frame the cell belongs to: cells of older frames count as empty.
+  Flow flows[kMaxFlows];
 };
 
 /// The kernel footprint of a sample: the pixels it touches and their weights w(x0 - x).
@@ -66,7 +73,8 @@ inline std::pair<int, int> kernelRows(FilterKernel kernel, float y) {
 /// The accumulation buffer of one output frame.
 class FlowBuffer {
  public:
-  /// Clears the buffer for a window of `frames` gathered frames.
+  /// Empties the buffer for a window of `frames` gathered frames. Cells are not cleared
+  /// here but on first touch (an epoch stamp), so a frame pays only for the cells it uses.
   void reset(int width, int height, int frames, int maxFlows, float depthTolerance);
   /// Adds a sample of gathered frame `frameIndex` (0-based in the window) to every pixel of
   /// its footprint whose row lies in [rowBegin, rowEnd).
@@ -82,6 +90,8 @@ class FlowBuffer {
   /// If `surfaceClass` is given (a bit mask per object: bit c = class c), `classShare[c]`
   /// receives per pixel the blend weight of the flows of class-c objects: how much of the
   /// pixel shows a mirror (class 1) or glass (class 2). An object may be in both.
+  /// Bytes the cells occupy.
+  size_t bytes() const { return cells_.size() * sizeof(FlowCell); }
   void resolve(const Image& fallback, Image& colour, Image& coverage,
                const std::vector<uint8_t>* surfaceClass = nullptr,
                std::array<std::vector<float>, kSurfaceClasses>* classShare = nullptr) const;
@@ -90,9 +100,12 @@ class FlowBuffer {
   uint64_t frameBit(int frameIndex) const;
   void add(FlowCell& cell, int quadrant, uint32_t object, float depth, float w, Vec3 colour, uint64_t frameBit) const;
   float framesSeen(int x, int y, uint32_t object, float depth) const;
+  /// Flows the cell holds in the current frame (0 for a cell last used by an older frame).
+  uint32_t liveCount(const FlowCell& cell) const { return cell.epoch == epoch_ ? cell.count : 0; }
 
   int width_ = 0, height_ = 0, frames_ = 1, maxFlows_ = kMaxFlows;
   float depthTolerance_ = 0.03f;
+  uint32_t epoch_ = 0;
   std::vector<FlowCell> cells_;
 };
 

@@ -6,8 +6,7 @@
 #include <tbb/parallel_for.h>
 
 #include "pixtrace/core/error.h"
-#include "pixtrace/filter/trace.h"
-#include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/filter/ray_tree.h"
 
 namespace pixtrace {
 
@@ -20,8 +19,7 @@ std::vector<Vec3> faceNormals(const Mesh& mesh, const std::vector<Vec3>& positio
   return normals;
 }
 
-FrameWindow::FrameWindow(std::string directory, const Manifest& manifest)
-    : directory_(std::move(directory)), manifest_(manifest) {}
+FrameWindow::FrameWindow(GBufferSource& source) : source_(source), manifest_(source.manifest()) {}
 
 WindowRange FrameWindow::rangeFor(int t0, int windowFrames) const {
   WindowRange r;
@@ -32,8 +30,8 @@ WindowRange FrameWindow::rangeFor(int t0, int windowFrames) const {
 
 namespace {
 
-std::vector<float> neighbourhoodMax(const std::vector<float>& depth, int width, int height) {
-  std::vector<float> out(depth.size());
+void neighbourhoodMax(const std::vector<float>& depth, int width, int height, std::vector<float>& out) {
+  out.resize(depth.size());
   tbb::parallel_for(0, height, [&](int y) {
     for (int x = 0; x < width; ++x) {
       float m = 0;
@@ -45,34 +43,33 @@ std::vector<float> neighbourhoodMax(const std::vector<float>& depth, int width, 
       out[static_cast<size_t>(y) * width + x] = m;
     }
   });
-  return out;
 }
 
-std::vector<float> primaryDepth(const GBufferFrame& g) {
+void primaryDepth(const GBufferFrame& g, std::vector<float>& depth) {
   const float inf = std::numeric_limits<float>::infinity();
-  std::vector<float> depth(g.pixelCount());
+  depth.resize(g.pixelCount());
   for (size_t i = 0; i < depth.size(); ++i) depth[i] = g.nodes[0].objectId[i] == kNone ? inf : g.nodes[0].z[i];
-  return depth;
 }
 
 // View depth of each mirrored hit's virtual point M X p, the depth the tracer compares.
-std::vector<float> mirroredDepth(const GBufferFrame& g, const FrameState& state) {
+void mirroredDepth(const GBufferFrame& g, const FrameState& state, const FramePositions& positions,
+                   std::vector<float>& depth) {
   const float inf = std::numeric_limits<float>::infinity();
-  std::vector<float> depth(g.pixelCount(), inf);
-  if (g.nodes.size() <= kMirrorSlot) return depth;
+  depth.assign(g.pixelCount(), inf);
+  if (!g.hasSlot(kMirrorSlot)) return;
   const NodeLayer& node = g.nodes[kMirrorSlot];
   Mat4 raster = state.camera.worldToRaster();
   for (size_t i = 0; i < depth.size(); ++i) {
     if (!isBeamTraced(g, i) || node.objectId[i] == kNone) continue;
     Mat4 toRaster = raster * g.matrices[node.matrixId[i]].matrix * state.objectToWorld[node.objectId[i]];
-    depth[i] = (toRaster * Vec4(Vec3{node.px[i], node.py[i], node.pz[i]}, 1.f)).w;
+    Vec3 point = positions.point(node.objectId[i], node.faceId[i], node.u[i], node.v[i]);
+    depth[i] = (toRaster * Vec4(point, 1.f)).w;
   }
-  return depth;
 }
 
-std::vector<uint8_t> shadowUniformity(const GBufferFrame& g, uint32_t slot) {
-  std::vector<uint8_t> uniform(g.pixelCount(), 0);
-  if (slot >= g.nodes.size()) return uniform;
+void shadowUniformity(const GBufferFrame& g, uint32_t slot, std::vector<uint8_t>& uniform) {
+  uniform.assign(g.pixelCount(), 0);
+  if (!g.hasSlot(slot)) return;
   const NodeLayer& node = g.nodes[slot];
   tbb::parallel_for(0, g.height, [&](int y) {
     for (int x = 0; x < g.width; ++x) {
@@ -88,46 +85,48 @@ std::vector<uint8_t> shadowUniformity(const GBufferFrame& g, uint32_t slot) {
       uniform[c] = same;
     }
   });
-  return uniform;
 }
 
 }  // namespace
 
-std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) const {
+std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) {
   int index = manifest_.indexOf(frame);
-  std::string path = frameFilePath(directory_, frame);
-  if (index < 0) throw Error(path, "frame " + std::to_string(frame) + " is not listed in the manifest");
-  auto loaded = std::make_unique<LoadedFrame>();
+  if (index < 0) throw Error(source_.name(), "frame " + std::to_string(frame) + " is not listed in the manifest");
+  std::unique_ptr<LoadedFrame> loaded;
+  if (!pool_.empty()) {
+    loaded = std::move(pool_.back());
+    pool_.pop_back();
+  } else {
+    loaded = std::make_unique<LoadedFrame>();
+  }
   loaded->frame = frame;
-  loaded->gbuffer = readGBufferFrame(path);
+  source_.read(frame, loaded->gbuffer);
   loaded->state = &manifest_.states[index];
   const GBufferFrame& g = loaded->gbuffer;
-  if (g.width != manifest_.width || g.height != manifest_.height)
-    throw Error(path, "frame is " + std::to_string(g.width) + "x" + std::to_string(g.height) + " but the sequence is " +
-                          std::to_string(manifest_.width) + "x" + std::to_string(manifest_.height));
   const Scene& scene = manifest_.scene;
-  for (const NodeLayer& layer : g.nodes)
-    for (size_t i = 0; i < g.pixelCount(); ++i) {
-      uint32_t o = layer.objectId[i];
-      if (o == kNone) continue;
-      if (o >= scene.objects.size() || layer.faceId[i] >= scene.meshes[scene.objects[o].mesh].triangles.size())
-        throw Error(path, "pixel " + std::to_string(i) + " refers to an object or face that the manifest lacks");
-    }
+  loaded->positions = FramePositions(scene, loaded->state->time);
   loaded->deformedFaceNormals.resize(scene.objects.size());
   for (uint32_t o = 0; o < scene.objects.size(); ++o)
     if (scene.objects[o].deformer.active())
-      loaded->deformedFaceNormals[o] =
-          faceNormals(scene.meshes[scene.objects[o].mesh], scene.objectPositions(o, loaded->state->time));
-  loaded->depthMax3x3[0] = neighbourhoodMax(primaryDepth(g), g.width, g.height);
-  loaded->depthMax3x3[1] = neighbourhoodMax(mirroredDepth(g, *loaded->state), g.width, g.height);
-  for (uint32_t slot = 0; slot < 2; ++slot) loaded->shadowUniform3x3[slot] = shadowUniformity(g, slot);
-  if (g.nodes.size() > kRefractionSlot) loaded->pencil = PencilMap(g, *loaded->state);
+      loaded->deformedFaceNormals[o] = faceNormals(scene.meshes[scene.objects[o].mesh], loaded->positions.of(o));
+  primaryDepth(g, depthScratch_);
+  neighbourhoodMax(depthScratch_, g.width, g.height, loaded->depthMax3x3[0]);
+  mirroredDepth(g, *loaded->state, loaded->positions, depthScratch_);
+  neighbourhoodMax(depthScratch_, g.width, g.height, loaded->depthMax3x3[1]);
+  for (uint32_t slot = 0; slot < 2; ++slot) shadowUniformity(g, slot, loaded->shadowUniform3x3[slot]);
+  loaded->pencil = g.hasSlot(kRefractionSlot) ? PencilMap(g, *loaded->state, loaded->positions) : PencilMap();
   return loaded;
 }
 
 std::vector<const LoadedFrame*> FrameWindow::acquire(WindowRange range) {
-  for (auto it = resident_.begin(); it != resident_.end();)
-    it = (it->first < range.first || it->first > range.last) ? resident_.erase(it) : std::next(it);
+  for (auto it = resident_.begin(); it != resident_.end();) {
+    if (it->first >= range.first && it->first <= range.last) {
+      ++it;
+      continue;
+    }
+    pool_.push_back(std::move(it->second));
+    it = resident_.erase(it);
+  }
   std::vector<const LoadedFrame*> frames;
   for (int f = range.first; f <= range.last; ++f) {
     if (manifest_.indexOf(f) < 0) continue;  // a gap in the numbering is not a frame

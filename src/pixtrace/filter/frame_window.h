@@ -1,5 +1,7 @@
 // The sliding window of Section 3.5: G-buffer frames are read once, in order, and
-// evicted when no later output frame needs them, so memory is bounded by T frames.
+// evicted when no later output frame needs them, so memory is bounded by T frames. Evicted
+// frames keep their storage for the next frame read, so a long sequence allocates (and
+// page-faults) only while the window first fills.
 #pragma once
 
 #include <array>
@@ -10,6 +12,8 @@
 
 #include "pixtrace/filter/pencil.h"
 #include "pixtrace/gbuffer/gbuffer.h"
+#include "pixtrace/gbuffer/source.h"
+#include "pixtrace/scene/frame_positions.h"
 
 namespace pixtrace {
 
@@ -18,6 +22,7 @@ struct LoadedFrame {
   int frame = 0;
   GBufferFrame gbuffer;
   const FrameState* state = nullptr;             ///< Points into the manifest.
+  FramePositions positions;                      ///< Every object's vertices at this frame (for hit points).
   std::vector<std::vector<Vec3>> deformedFaceNormals;  ///< Per object: unit object-space face normals at this frame (deforming objects only).
   /// Per traced slot (0: primary, 1: mirrored): view depth (virtual, through the mirror, for
   /// slot 1), max over each pixel's 3x3 neighbourhood; +inf near misses and absent nodes.
@@ -38,7 +43,8 @@ struct WindowRange {
 /// Holds the frames of the current window; loading is strictly sequential.
 class FrameWindow {
  public:
-  FrameWindow(std::string directory, const Manifest& manifest);
+  /// Reads frames from `source`, whose manifest must outlive the window.
+  explicit FrameWindow(GBufferSource& source);
   /// The window of T frames around t0 ([t0 - T/2, t0 - T/2 + T - 1]) clipped to the sequence.
   WindowRange rangeFor(int t0, int windowFrames) const;
   /// Makes exactly the frames of `range` resident (evicting others) and returns them in order.
@@ -49,11 +55,14 @@ class FrameWindow {
   int framesRead() const { return reads_; }
 
  private:
-  std::unique_ptr<LoadedFrame> load(int frame) const;
+  /// Reads frame f into a pooled frame (or a new one) and derives what the tracer needs.
+  std::unique_ptr<LoadedFrame> load(int frame);
 
-  std::string directory_;
+  GBufferSource& source_;
   const Manifest& manifest_;
   std::map<int, std::unique_ptr<LoadedFrame>> resident_;
+  std::vector<std::unique_ptr<LoadedFrame>> pool_;
+  std::vector<float> depthScratch_;  ///< Raw per-pixel depths before their 3x3 maximum.  ///< Evicted frames, whose storage the next read reuses.
   int peak_ = 0;
   int reads_ = 0;
 };

@@ -10,18 +10,7 @@ constexpr float kSettledPixels = 0.5f;     // the paper's threshold th
 constexpr float kResidualPixels = 0.75f;   // settled on the same surface point, in pixel footprints
 }  // namespace
 
-uint32_t refractionLeaf(const GBufferFrame& frame, size_t i) {
-  uint32_t leaf = kNone;
-  for (uint32_t slot = kRefractionSlot; slot < frame.nodes.size(); slot = refractionSlot(slot)) {
-    const NodeLayer& node = frame.nodes[slot];
-    if (node.weight[i] <= 0 || node.kind[i] != static_cast<uint32_t>(NodeKind::Refraction)) break;
-    if (node.objectId[i] == kNone) break;
-    leaf = slot;
-  }
-  return leaf;
-}
-
-PencilMap::PencilMap(const GBufferFrame& frame, const FrameState& state)
+PencilMap::PencilMap(const GBufferFrame& frame, const FrameState& state, const FramePositions& positions)
     : width_(frame.width), height_(frame.height) {
   size_t n = frame.pixelCount();
   reached_.assign(n, Vec3{0, 0, 0});
@@ -38,7 +27,7 @@ PencilMap::PencilMap(const GBufferFrame& frame, const FrameState& state)
     uint32_t object = node.objectId[i];
     glassObject_[i] = frame.nodes[0].objectId[i];
     leafObject_[i] = object;
-    reached_[i] = state.objectToWorld[object].point({node.px[i], node.py[i], node.pz[i]});
+    reached_[i] = state.objectToWorld[object].point(positions.point(object, node.faceId[i], node.u[i], node.v[i]));
   }
 }
 

@@ -11,22 +11,18 @@
 #include <cstdint>
 #include <vector>
 
+#include "pixtrace/filter/ray_tree.h"
 #include "pixtrace/gbuffer/gbuffer.h"
+#include "pixtrace/scene/frame_positions.h"
 
 namespace pixtrace {
-
-/// The refraction-chain slots below the primary hit: 2, 6, 14, ... (refraction of refraction).
-constexpr uint32_t kRefractionSlot = 2;
-
-/// The deepest slot along pixel i's refraction chain that hit a surface, or kNone.
-uint32_t refractionLeaf(const GBufferFrame& frame, size_t i);
 
 /// What t0's refracted rays reach, per pixel, and the search over it.
 class PencilMap {
  public:
   PencilMap() = default;
-  /// Builds the map from frame t0 and its state.
-  PencilMap(const GBufferFrame& frame, const FrameState& state);
+  /// Builds the map from frame t0, its state and its objects' vertex positions.
+  PencilMap(const GBufferFrame& frame, const FrameState& state, const FramePositions& positions);
   /// True if pixel i's primary hit refracts onto a surface.
   bool refracts(size_t i) const { return leafObject_[i] != kNone; }
   /// Searches, from raster position `start`, the sample position whose refracted ray

@@ -1,8 +1,10 @@
 #include "pixtrace/filter/relight.h"
 
+#include "pixtrace/core/error.h"
+
 #include <cmath>
 
-#include "pixtrace/render/shading.h"
+#include "pixtrace/shade/shading.h"
 
 namespace pixtrace {
 
@@ -26,9 +28,10 @@ uint32_t ShadowMapSet::visibleLights(Vec3 p, Vec3 n) const {
   return bits;
 }
 
-Relighter::Relighter(const Scene& scene, const FrameState& t0, const std::vector<std::vector<Vec3>>& positionsT0,
+Relighter::Relighter(const Scene& scene, const FrameState& t0, const FramePositions& positionsT0,
                      ReshadeMode mode, ShadowQuery shadows)
     : scene_(scene), t0_(t0), positionsT0_(positionsT0), mode_(mode), shadows_(std::move(shadows)) {
+  if (mode == ReshadeMode::Never) throw Error("Relighter: ReshadeMode::Never re-shades nothing; make no relighter");
   for (const Mat4& m : t0.objectToWorld) normalMatricesT0_.push_back(m.inverse().transposed());
 }
 
@@ -59,7 +62,6 @@ uint32_t Relighter::changedLights(const FrameState& t, uint32_t object) const {
 bool Relighter::needsReshade(uint32_t object, uint32_t shadowBits, uint32_t changedLights, const LoadedFrame& t0,
                              uint32_t slot, size_t landing, Vec3 eyeObjectT, Vec3 eyeObjectT0, Vec3 pointObject) const {
   if (mode_ == ReshadeMode::Always) return true;
-  if (mode_ == ReshadeMode::Never) return false;
   // The flow's shadow bits are t0's own samples of the same object at and around the
   // landing pixel. Re-shade unless all of them agree with the sample's bits: near a
   // shadow boundary at t0 the landing pixel alone cannot vouch for the exact position.
@@ -93,7 +95,7 @@ bool Relighter::needsReshade(uint32_t object, uint32_t shadowBits, uint32_t chan
 
 Vec3 Relighter::shade(uint32_t object, uint32_t face, float u, float v, Vec3 eye) const {
   SurfacePoint sp =
-      surfacePoint(scene_, object, positionsT0_[object], t0_.objectToWorld[object], normalMatricesT0_[object], face, u, v);
+      surfacePoint(scene_, object, positionsT0_.of(object), t0_.objectToWorld[object], normalMatricesT0_[object], face, u, v);
   uint32_t visible = shadows_(sp.position, sp.geometricNormal);
   const Material& material = scene_.materials[scene_.objects[object].material];
   return shadeDirect(material, sp, eye, t0_.lights, visible);

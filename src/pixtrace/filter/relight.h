@@ -7,10 +7,11 @@
 #include <memory>
 #include <vector>
 
-#include "pixtrace/filter/filter.h"
+#include "pixtrace/filter/settings.h"
 #include "pixtrace/filter/frame_window.h"
-#include "pixtrace/render/shadow_map.h"
+#include "pixtrace/shade/shadow_map.h"
 #include "pixtrace/gbuffer/gbuffer.h"
+#include "pixtrace/scene/frame_positions.h"
 
 namespace pixtrace {
 
@@ -30,11 +31,12 @@ class ShadowMapSet {
   std::vector<ShadowMap> maps_;
 };
 
-/// Decides and performs re-shading of samples traced to one output frame t0.
+/// Decides and performs re-shading of samples traced to one output frame t0. Made only for
+/// ReshadeMode Auto or Always: under Never the filter has no relighter at all.
 class Relighter {
  public:
   /// positionsT0: object-space vertices of every object at t0.
-  Relighter(const Scene& scene, const FrameState& t0, const std::vector<std::vector<Vec3>>& positionsT0,
+  Relighter(const Scene& scene, const FrameState& t0, const FramePositions& positionsT0,
             ReshadeMode mode, ShadowQuery shadows);
 
   /// Lights whose illumination of `object` differs between frame t and t0: the light's own
@@ -56,7 +58,7 @@ class Relighter {
  private:
   const Scene& scene_;
   const FrameState& t0_;
-  const std::vector<std::vector<Vec3>>& positionsT0_;
+  const FramePositions& positionsT0_;
   ReshadeMode mode_;
   ShadowQuery shadows_;
   std::vector<Mat4> normalMatricesT0_;  ///< Per object, for surface normals at t0 (computed once).

@@ -24,32 +24,9 @@ float uniformScale(const Mat4& m) {
 
 float cube(float x) { return x * x * x; }
 
-Vec3 barycentric(const std::vector<Vec3>& positions, const std::array<uint32_t, 3>& tri, float u, float v) {
-  return positions[tri[0]] * (1.f - u - v) + positions[tri[1]] * u + positions[tri[2]] * v;
-}
-
 Vec4 lastRow(const Mat4& m) { return {m(3, 0), m(3, 1), m(3, 2), m(3, 3)}; }
 
 }  // namespace
-
-bool isBeamTraced(const GBufferFrame& frame, size_t i) {
-  if (frame.nodes.size() <= kMirrorSlot) return false;
-  const NodeLayer& node = frame.nodes[kMirrorSlot];
-  uint32_t m = node.matrixId[i];
-  return node.weight[i] > 0 && node.kind[i] == static_cast<uint32_t>(NodeKind::Reflection) && m < frame.matrices.size() &&
-         frame.matrices[m].kind == OpticalMatrix::Kind::Mirror;
-}
-
-bool isPencilTraced(const GBufferFrame& frame, size_t i) {
-  return frame.nodes.size() > kRefractionSlot && refractionLeaf(frame, i) != kNone;
-}
-
-Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot) {
-  if (slot >= frame.nodes.size()) return {0, 0, 0};
-  const NodeLayer& node = frame.nodes[slot];
-  Vec3 sum = Vec3{node.r[i], node.g[i], node.b[i]} * node.weight[i];
-  return sum + subtreeColour(frame, i, reflectionSlot(slot)) + subtreeColour(frame, i, refractionSlot(slot));
-}
 
 void TracedSamples::resize(size_t n) {
   for (auto* channel : {&x, &y, &depth, &weight, &r, &g, &b}) channel->resize(n);
@@ -94,6 +71,7 @@ ObjectRoute NodeTracer::makeRoute(uint32_t object, const Mat4& opticalT, const M
   route.scaleT = uniformScale(xT);
   route.mirror = mirror;
   const Object& obj = scene.objects[object];
+  route.positionsT = &source_.positions.of(object);
   if (obj.deformer.active()) {
     route.positionsT0 = &geometry_.positionsT0[object];
     route.faceNormalsT0 = &geometry_.faceNormalsT0[object];
@@ -141,10 +119,10 @@ TraceOutcome NodeTracer::traceRefracted(size_t i, TracedSamples& out) const {
   const NodeLayer& node = g.nodes[leaf];
   uint32_t object = node.objectId[i], glass = g.nodes[0].objectId[i];
   const ObjectRoute& route = routes_[object];
-  Vec3 point{node.px[i], node.py[i], node.pz[i]};
+  Vec3 point = source_.positions.point(object, node.faceId[i], node.u[i], node.v[i]);
   if (route.positionsT0) {
     const auto& tri = geometry_.scene->meshes[geometry_.scene->objects[object].mesh].triangles[node.faceId[i]];
-    point = barycentric(*route.positionsT0, tri, node.u[i], node.v[i]);
+    point = barycentricPoint(*route.positionsT0, tri, node.u[i], node.v[i]);
   }
   Vec3 world = target_.state->objectToWorld[object].point(point);
   // Temporal coherence: the search starts where the sample was in its own frame.
@@ -165,7 +143,7 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshade
   const GBufferFrame& g = source_.gbuffer;
   if (slot_ == kRefractionSlot) return traceRefracted(i, out);
   const NodeLayer& node = g.nodes[slot_];
-  if (slot_ != 0 && !isBeamTraced(g, i)) return TraceOutcome::Absent;
+  if (slot_ != 0 && !isBeamTraced(g, i)) return TraceOutcome::Absent;  // only the mirror slot gets here
   const int width = target_.gbuffer.width, height = target_.gbuffer.height;
   uint32_t object = node.objectId[i];
   Vec3 colour = nodeColour(i);
@@ -185,12 +163,9 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshade
   }
   const ObjectRoute* route = routeFor(i, object);
   if (!route) return TraceOutcome::Absent;
-  Vec3 pointT{node.px[i], node.py[i], node.pz[i]};
-  Vec3 pointT0 = pointT;
-  if (route->positionsT0) {
-    const auto& tri = geometry_.scene->meshes[geometry_.scene->objects[object].mesh].triangles[node.faceId[i]];
-    pointT0 = barycentric(*route->positionsT0, tri, node.u[i], node.v[i]);
-  }
+  const auto& tri = geometry_.scene->meshes[geometry_.scene->objects[object].mesh].triangles[node.faceId[i]];
+  Vec3 pointT = barycentricPoint(*route->positionsT, tri, node.u[i], node.v[i]);
+  Vec3 pointT0 = route->positionsT0 ? barycentricPoint(*route->positionsT0, tri, node.u[i], node.v[i]) : pointT;
   // Only the X, Y and W rows of S O X matter (W is the view depth).
   const Mat4& m = route->toRasterT0;
   float depth = m(3, 0) * pointT0.x + m(3, 1) * pointT0.y + m(3, 2) * pointT0.z + m(3, 3);
@@ -240,14 +215,19 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshade
   return TraceOutcome::Landed;
 }
 
-std::array<uint64_t, 5> NodeTracer::trace(size_t begin, size_t end, TracedSamples& out) const {
-  std::array<uint64_t, 5> counts{0, 0, 0, 0, 0};
+TraceCounts NodeTracer::trace(size_t begin, size_t end, TracedSamples& out) const {
+  TraceCounts counts;
   for (size_t i = begin; i < end; ++i) {
     bool reshaded = false;
     TraceOutcome outcome = traceSample(i, out, reshaded);
     if (outcome != TraceOutcome::Landed) out.weight[i] = 0;  // weight 0 marks "not splatted"
-    counts[4] += reshaded;
-    ++counts[static_cast<int>(outcome)];
+    counts.reshaded += reshaded;
+    switch (outcome) {
+      case TraceOutcome::Landed: ++counts.landed; break;
+      case TraceOutcome::Offscreen: ++counts.offscreen; break;
+      case TraceOutcome::Hidden: ++counts.hidden; break;
+      case TraceOutcome::Absent: ++counts.absent; break;
+    }
   }
   return counts;
 }

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "pixtrace/filter/frame_window.h"
+#include "pixtrace/filter/ray_tree.h"
 #include "pixtrace/scene/scene.h"
 
 namespace pixtrace {
@@ -23,9 +24,6 @@ class Relighter;
 /// Marks background (ray misses) in traced samples; sorts behind every surface.
 constexpr uint32_t kBackgroundObject = 0xFFFFFFFEu;
 
-/// The ray-tree slot traced through a planar mirror (the primary hit's reflection).
-constexpr uint32_t kMirrorSlot = 1;
-
 /// Per-object data to take a node of frame t to t0's raster.
 struct ObjectRoute {
   Mat4 toRasterT0;       ///< S(t0) O(t0) X(t0): object space at t0 -> homogeneous raster.
@@ -34,6 +32,7 @@ struct ObjectRoute {
   Vec3 eyeObjectT;       ///< The same at t.
   Vec3 eyeWorldT0;       ///< The (virtual) viewer in world space at t0, for view-dependent shading.
   float scaleT0 = 1, scaleT = 1;  ///< Uniform scale of O X at t0 and t (for the density term).
+  const std::vector<Vec3>* positionsT = nullptr;   ///< Vertices at t (rest or deformed): the node's hit point.
   const std::vector<Vec3>* positionsT0 = nullptr;  ///< Deformed vertices at t0; null for rigid objects.
   const std::vector<Vec3>* faceNormalsT0 = nullptr;
   const std::vector<Vec3>* faceNormalsT = nullptr;
@@ -59,13 +58,6 @@ struct TraceGeometry {
   std::vector<std::vector<Vec3>> faceNormalsT0;     ///< Per object (deforming objects only).
 };
 
-/// True when pixel i's reflection node is traced through its mirror's beam matrix.
-bool isBeamTraced(const GBufferFrame& frame, size_t i);
-/// True when pixel i's refraction chain is pencil-traced (it reaches a surface).
-bool isPencilTraced(const GBufferFrame& frame, size_t i);
-/// Colour the subtree rooted at `slot` adds to pixel i (sum of weight x local radiance).
-Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot);
-
 /// Traces the nodes of one slot of one source frame to t0.
 class NodeTracer {
  public:
@@ -74,9 +66,8 @@ class NodeTracer {
   /// beam tracing, and the refracted one as slot kRefractionSlot by pencil tracing).
   NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
              const Relighter* relighter, uint32_t slot, bool opticalPaths);
-  /// Traces source pixels [begin, end) into out (indexed by source pixel). Returns the
-  /// counts of each TraceOutcome and, last, of re-shaded nodes.
-  std::array<uint64_t, 5> trace(size_t begin, size_t end, TracedSamples& out) const;
+  /// Traces source pixels [begin, end) into out (indexed by source pixel) and counts what happened.
+  TraceCounts trace(size_t begin, size_t end, TracedSamples& out) const;
 
  private:
   TraceOutcome traceSample(size_t i, TracedSamples& out, bool& reshaded) const;

@@ -9,32 +9,49 @@
 
 namespace pixtrace::gbuffer_channels {
 
+/// Which slots store a channel: every slot, or only those where it is not implied.
+enum class StoredIn { AllSlots, SecondarySlots, ReflectionSlots };
+
+/// True when a channel kept `in` these slots is stored for slot s (slot 0's weight is
+/// always 1; only reflections reference beam matrices).
+inline bool storedFor(StoredIn in, uint32_t slot) {
+  switch (in) {
+    case StoredIn::AllSlots: return true;
+    case StoredIn::SecondarySlots: return slot != 0;
+    case StoredIn::ReflectionSlots: return slot % 2 == 1;
+  }
+  return true;
+}
+
 /// A float channel of a node layer and whether it must be finite (Z may be +inf on a miss).
 struct FloatChannel {
   const char* suffix;
   std::vector<float> NodeLayer::*member;
   bool mustBeFinite;
+  StoredIn storedIn;
 };
 /// An unsigned-integer channel of a node layer.
 struct UintChannel {
   const char* suffix;
   std::vector<uint32_t> NodeLayer::*member;
+  StoredIn storedIn;
 };
 
 inline const std::vector<FloatChannel>& nodeFloatChannels() {
   static const std::vector<FloatChannel> channels = {
-      {"R", &NodeLayer::r, true},   {"G", &NodeLayer::g, true},   {"B", &NodeLayer::b, true},
-      {"A", &NodeLayer::a, true},   {"Z", &NodeLayer::z, false},  {"u", &NodeLayer::u, true},
-      {"v", &NodeLayer::v, true},   {"Px", &NodeLayer::px, true}, {"Py", &NodeLayer::py, true},
-      {"Pz", &NodeLayer::pz, true}, {"weight", &NodeLayer::weight, true}};
+      {"R", &NodeLayer::r, true, StoredIn::AllSlots},   {"G", &NodeLayer::g, true, StoredIn::AllSlots},
+      {"B", &NodeLayer::b, true, StoredIn::AllSlots},   {"Z", &NodeLayer::z, false, StoredIn::AllSlots},
+      {"u", &NodeLayer::u, true, StoredIn::AllSlots},   {"v", &NodeLayer::v, true, StoredIn::AllSlots},
+      {"weight", &NodeLayer::weight, true, StoredIn::SecondarySlots}};
   return channels;
 }
 
 inline const std::vector<UintChannel>& nodeUintChannels() {
   static const std::vector<UintChannel> channels = {
-      {"objectId", &NodeLayer::objectId}, {"faceId", &NodeLayer::faceId},
-      {"shadowBits", &NodeLayer::shadowBits}, {"kind", &NodeLayer::kind},
-      {"parent", &NodeLayer::parent}, {"matrixId", &NodeLayer::matrixId}};
+      {"objectId", &NodeLayer::objectId, StoredIn::AllSlots},
+      {"faceId", &NodeLayer::faceId, StoredIn::AllSlots},
+      {"shadowBits", &NodeLayer::shadowBits, StoredIn::AllSlots},
+      {"matrixId", &NodeLayer::matrixId, StoredIn::ReflectionSlots}};
   return channels;
 }
 

@@ -1,50 +1,89 @@
 #include "pixtrace/gbuffer/gbuffer.h"
 
+#include <algorithm>
 #include <cstdio>
 
 #include "pixtrace/core/error.h"
+#include "pixtrace/core/files.h"
 
 namespace pixtrace {
 
-void NodeLayer::resize(size_t n) {
-  for (auto* channel : {&r, &g, &b, &a, &z, &u, &v, &px, &py, &pz, &weight}) channel->assign(n, 0.f);
-  for (auto* channel : {&objectId, &parent, &matrixId}) channel->assign(n, kNone);
+void NodeLayer::resize(size_t n, uint32_t slot) {
+  for (auto* channel : {&r, &g, &b, &z, &u, &v}) channel->assign(n, 0.f);
+  weight.assign(n, slot == 0 ? 1.f : 0.f);
+  for (auto* channel : {&objectId, &matrixId}) channel->assign(n, kNone);
   faceId.assign(n, 0);
   shadowBits.assign(n, 0);
-  kind.assign(n, static_cast<uint32_t>(NodeKind::Primary));
 }
 
-void GBufferFrame::allocate(int w, int h, uint32_t slots) {
+std::vector<uint32_t> producibleSlots(const Scene& scene) {
+  bool reflects = false, refracts = false;
+  for (const Material& m : scene.materials) {
+    reflects = reflects || m.mirror > 0 || m.transmission > 0;  // transmission: total internal reflection
+    refracts = refracts || m.transmission > 0;
+  }
+  std::vector<uint32_t> slots;
+  uint32_t count = slotCount(std::max(scene.maxDepth, 1));
+  std::vector<bool> reached(count, false);
+  reached[0] = true;
+  for (uint32_t s = 0; s < count; ++s) {
+    if (!reached[s]) continue;
+    slots.push_back(s);
+    if (reflectionSlot(s) < count) reached[reflectionSlot(s)] = reflects;
+    if (refractionSlot(s) < count) reached[refractionSlot(s)] = refracts;
+  }
+  return slots;
+}
+
+void GBufferFrame::allocate(int w, int h, uint32_t slots, const std::vector<uint32_t>& stored) {
   width = w;
   height = h;
   size_t n = pixelCount();
-  for (auto* channel : {&r, &g, &b, &a, &sampleX, &sampleY}) channel->assign(n, 0.f);
-  nodes.assign(slots, NodeLayer{});
-  for (NodeLayer& layer : nodes) layer.resize(n);
+  for (auto* channel : {&r, &g, &b, &sampleX, &sampleY}) channel->assign(n, 0.f);
+  nodes.resize(slots);
+  std::vector<bool> keep(slots, false);
+  for (uint32_t s : stored)
+    if (s < slots) keep[s] = true;
+  for (uint32_t s = 0; s < slots; ++s) {
+    if (keep[s]) nodes[s].resize(n, s);
+    else nodes[s] = NodeLayer{};
+  }
   matrices.clear();
 }
 
-JitterMode parseJitterMode(const std::string& name) {
-  if (name == "none") return JitterMode::None;
-  if (name == "random") return JitterMode::Random;
-  if (name == "halton") return JitterMode::Halton;
-  throw Error("unknown jitter mode '" + name + "' (expected none, random or halton)");
-}
-
-const char* jitterModeName(JitterMode mode) {
-  switch (mode) {
-    case JitterMode::None: return "none";
-    case JitterMode::Random: return "random";
-    case JitterMode::Halton: return "halton";
+void GBufferFrame::derivePixelColour() {
+  std::vector<uint32_t> stored = storedSlots();
+  for (size_t i = 0; i < pixelCount(); ++i) {
+    float sr = 0, sg = 0, sb = 0;
+    for (uint32_t s : stored) {
+      const NodeLayer& n = nodes[s];
+      float w = n.weight[i];
+      sr += n.r[i] * w;
+      sg += n.g[i] * w;
+      sb += n.b[i] * w;
+    }
+    r[i] = sr;
+    g[i] = sg;
+    b[i] = sb;
   }
-  return "none";
 }
 
-std::string Manifest::frameFileName(int frame) {
-  char name[32];
-  std::snprintf(name, sizeof(name), "frame_%06d.exr", frame);
-  return name;
+std::vector<uint32_t> GBufferFrame::storedSlots() const {
+  std::vector<uint32_t> stored;
+  for (uint32_t s = 0; s < nodes.size(); ++s)
+    if (hasSlot(s)) stored.push_back(s);
+  return stored;
 }
+
+const std::vector<NamedValue<JitterMode>>& jitterModeNames() {
+  static const std::vector<NamedValue<JitterMode>> names = {
+      {"halton", JitterMode::Halton, "Halton (2,3) over frames, rotated per pixel"},
+      {"random", JitterMode::Random, "uniform per frame and pixel"},
+      {"none", JitterMode::None, "pixel centres (regular sampling)"}};
+  return names;
+}
+
+std::string Manifest::frameFileName(int frame) { return sequenceFileName(frame, "exr"); }
 
 int Manifest::indexOf(int frame) const {
   for (size_t i = 0; i < frames.size(); ++i)

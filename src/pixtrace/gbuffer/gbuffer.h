@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "pixtrace/core/names.h"
 #include "pixtrace/scene/scene.h"
 
 namespace pixtrace {
@@ -24,23 +25,27 @@ inline uint32_t refractionSlot(uint32_t slot) { return 2 * slot + 2; }
 inline uint32_t parentSlot(uint32_t slot) { return slot == 0 ? kNone : (slot - 1) / 2; }
 inline uint32_t slotCount(int maxDepth) { return (1u << maxDepth) - 1u; }
 
-/// One ray-tree node slot for every pixel of a frame (Section 3.4, Figure 7).
+/// How a node in slot `slot` was reached: the heap layout fixes it.
+inline NodeKind nodeKindOf(uint32_t slot) {
+  return slot == 0 ? NodeKind::Primary : slot % 2 == 1 ? NodeKind::Reflection : NodeKind::Refraction;
+}
+
+/// One ray-tree node slot for every pixel of a frame (Section 3.4, Figure 7). Only what
+/// cannot be derived is kept: the object-space hit point follows from (object, face, u, v)
+/// and the mesh at the frame's time, the node's kind and parent from its slot.
 struct NodeLayer {
-  std::vector<float> r, g, b, a;     ///< The node's own (local) shaded radiance; a = 1 on a hit.
+  std::vector<float> r, g, b;        ///< The node's own (local) shaded radiance (the background on a miss).
   std::vector<float> z;              ///< Primary: view depth. Secondary: ray length from the parent hit.
   std::vector<uint32_t> objectId;    ///< Scene object index, or kNone for a miss/absent node.
   std::vector<uint32_t> faceId;      ///< Triangle index within the object's mesh.
   std::vector<float> u, v;           ///< Barycentric surface parameter on the face (Eq. 8's s).
-  std::vector<float> px, py, pz;     ///< Object-space hit point (derivable from face,u,v; kept for speed).
   std::vector<uint32_t> shadowBits;  ///< Bit i set when light i is visible (unshadowed) at the hit.
-  std::vector<uint32_t> kind;        ///< NodeKind.
-  std::vector<uint32_t> parent;      ///< Parent slot, or kNone for the primary node.
-  std::vector<float> weight;         ///< The node's weight in the pixel colour (product of reflectances).
+  std::vector<float> weight;         ///< The node's weight in the pixel colour (product of reflectances); 0 when absent.
   std::vector<uint32_t> matrixId;    ///< Beam/system matrix reference (FrameMatrices), or kNone.
 
-  /// Sizes every channel for n pixels and marks every node absent.
-  void resize(size_t n);
-  /// True when slot data exist for pixel i.
+  /// Sizes every channel for n pixels and marks every node absent (slot 0: weight 1, it is always reached).
+  void resize(size_t n, uint32_t slot);
+  /// True when the node hit a surface for pixel i.
   bool present(size_t i) const { return objectId[i] != kNone; }
 };
 
@@ -52,31 +57,43 @@ struct OpticalMatrix {
   uint32_t objectId = kNone;  ///< The reflecting/refracting object.
 };
 
+/// Which ray-tree slots a scene can fill: the primary, reflections below surfaces that
+/// mirror or refract (total internal reflection), refractions below surfaces that transmit.
+/// Slots no material can reach are neither stored nor allocated.
+std::vector<uint32_t> producibleSlots(const Scene& scene);
+
 /// One frame of the G-buffer sequence.
 struct GBufferFrame {
   int width = 0, height = 0;
-  std::vector<float> r, g, b, a;     ///< Final pixel colour (sum of weighted nodes), linear.
+  std::vector<float> r, g, b;        ///< Final pixel colour (sum of weighted nodes, in slot order), linear; derived.
   std::vector<float> sampleX, sampleY;  ///< Sample offset within its pixel, in [0,1).
-  std::vector<NodeLayer> nodes;      ///< Ray-tree slots (see reflectionSlot/refractionSlot).
+  std::vector<NodeLayer> nodes;      ///< Ray-tree slots (see reflectionSlot/refractionSlot); unstored ones are empty.
   std::vector<OpticalMatrix> matrices;  ///< Beam/system matrices of this frame.
 
   size_t pixelCount() const { return static_cast<size_t>(width) * static_cast<size_t>(height); }
-  /// Allocates a width x height frame with `slots` node slots, all absent.
-  void allocate(int w, int h, uint32_t slots);
+  /// True when slot s is stored (allocated) in this frame.
+  bool hasSlot(uint32_t s) const { return s < nodes.size() && !nodes[s].objectId.empty(); }
+  /// Allocates a width x height frame of a tree with `slots` slots, of which `stored` are
+  /// allocated, every node absent. Reuses the storage it already has.
+  void allocate(int w, int h, uint32_t slots, const std::vector<uint32_t>& stored);
+  /// Recomputes r, g, b from the nodes: the sum over slots of weight x local radiance, in
+  /// slot order. The renderer and the reader both call it, so the colour is the same bits.
+  void derivePixelColour();
+  /// The stored slots, ascending.
+  std::vector<uint32_t> storedSlots() const;
 };
 
 /// How the per-frame sub-pixel jitter was chosen.
 enum class JitterMode { None, Random, Halton };
-/// Parses "none" | "random" | "halton"; throws Error otherwise.
-JitterMode parseJitterMode(const std::string& name);
-/// The canonical name of a jitter mode.
-const char* jitterModeName(JitterMode mode);
+/// The names of the jitter modes, for parsing, printing and help.
+const std::vector<NamedValue<JitterMode>>& jitterModeNames();
 
 /// What a G-buffer sequence directory records besides the per-frame EXR files.
 struct Manifest {
   int width = 0, height = 0;
   float fps = 24;
-  uint32_t slots = 1;
+  uint32_t slots = 1;                 ///< Slots of the ray tree (2^maxDepth - 1).
+  std::vector<uint32_t> storedSlots{0};  ///< The slots every frame stores (producibleSlots of the scene).
   JitterMode jitter = JitterMode::Halton;
   uint64_t seed = 0;
   int shadowMapSize = 0;              ///< Texels per side of stored shadow buffers; 0 = none stored.

@@ -1,6 +1,7 @@
 #include "pixtrace/gbuffer/gbuffer_io.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 
 #include <ImfChannelList.h>
@@ -24,28 +25,64 @@ using namespace gbuffer_channels;
 namespace {
 
 constexpr const char* kFormatAttribute = "pixtrace.format";
-constexpr const char* kFormatName = "pixtrace-gbuffer/1";
+constexpr const char* kFormatName = "pixtrace-gbuffer/2";
+constexpr const char* kOlderFormatName = "pixtrace-gbuffer/1";
+constexpr int kMaxSide = 16384;
 
 template <typename T>
 Imf::Slice sliceOf(std::vector<T>& data, Imf::PixelType type, int width) {
   return Imf::Slice(type, reinterpret_cast<char*>(data.data()), sizeof(T), sizeof(T) * width);
 }
 
-// Visits every channel of a frame with (name, pixel type, data vector); the one place
-// the frame layout is enumerated for both reading and writing.
+// Visits every stored channel of a frame with (name, data vector, must be finite); the one
+// place the frame layout is enumerated for both reading and writing.
 template <typename Frame, typename Visit>
 void forEachChannel(Frame& frame, Visit&& visit) {
-  visit("R", frame.r, true);
-  visit("G", frame.g, true);
-  visit("B", frame.b, true);
-  visit("A", frame.a, true);
   visit("sample.x", frame.sampleX, true);
   visit("sample.y", frame.sampleY, true);
-  for (size_t s = 0; s < frame.nodes.size(); ++s) {
+  for (uint32_t s = 0; s < frame.nodes.size(); ++s) {
+    if (!frame.hasSlot(s)) continue;
     auto& layer = frame.nodes[s];
-    for (const FloatChannel& c : nodeFloatChannels()) visit(nodeChannelName(s, c.suffix), layer.*c.member, c.mustBeFinite);
-    for (const UintChannel& c : nodeUintChannels()) visit(nodeChannelName(s, c.suffix), layer.*c.member, false);
+    for (const FloatChannel& c : nodeFloatChannels())
+      if (storedFor(c.storedIn, s)) visit(nodeChannelName(s, c.suffix), layer.*c.member, c.mustBeFinite);
+    for (const UintChannel& c : nodeUintChannels())
+      if (storedFor(c.storedIn, s)) visit(nodeChannelName(s, c.suffix), layer.*c.member, false);
   }
+}
+
+std::string slotListText(const std::vector<uint32_t>& slots) {
+  std::string text;
+  for (uint32_t s : slots) text += (text.empty() ? "" : ",") + std::to_string(s);
+  return text;
+}
+
+std::vector<uint32_t> parseSlotList(const std::string& path, const std::string& text, uint32_t slots) {
+  std::vector<uint32_t> list;
+  size_t start = 0;
+  while (start <= text.size()) {
+    size_t end = text.find(',', start);
+    std::string item = text.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    char* rest = nullptr;
+    unsigned long value = std::strtoul(item.c_str(), &rest, 10);
+    if (item.empty() || *rest != '\0' || value >= slots || (!list.empty() && value <= list.back()))
+      throw Error(path, "invalid pixtrace.storedSlots attribute '" + text + "'");
+    list.push_back(static_cast<uint32_t>(value));
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  if (list.empty() || list.front() != 0) throw Error(path, "pixtrace.storedSlots must start with slot 0");
+  return list;
+}
+
+Imf::Compression exrCompression(GBufferCompression c) {
+  switch (c) {
+    case GBufferCompression::None: return Imf::NO_COMPRESSION;
+    case GBufferCompression::Rle: return Imf::RLE_COMPRESSION;
+    case GBufferCompression::Zips: return Imf::ZIPS_COMPRESSION;
+    case GBufferCompression::Zip: return Imf::ZIP_COMPRESSION;
+    case GBufferCompression::Piz: return Imf::PIZ_COMPRESSION;
+  }
+  return Imf::ZIP_COMPRESSION;
 }
 
 template <typename T>
@@ -88,18 +125,23 @@ std::string frameFilePath(const std::string& dir, int frame) {
   return (std::filesystem::path(dir) / Manifest::frameFileName(frame)).string();
 }
 
-GBufferCompression parseGBufferCompression(const std::string& name) {
-  if (name == "zip") return GBufferCompression::Zip;
-  if (name == "none") return GBufferCompression::None;
-  throw Error("unknown compression '" + name + "' (expected zip or none)");
+const std::vector<NamedValue<GBufferCompression>>& gbufferCompressionNames() {
+  static const std::vector<NamedValue<GBufferCompression>> names = {
+      {"none", GBufferCompression::None, "no compression (fastest to read and write, largest)"},
+      {"rle", GBufferCompression::Rle, "run-length"},
+      {"zips", GBufferCompression::Zips, "zlib per scan line"},
+      {"zip", GBufferCompression::Zip, "zlib per 16 scan lines (smallest, slowest)"},
+      {"piz", GBufferCompression::Piz, "wavelet"}};
+  return names;
 }
 
 void writeGBufferFrame(const std::string& path, const GBufferFrame& frame, GBufferCompression compression) {
   writeAtomically(path, [&](const std::string& tmp) {
     Imf::Header header(frame.width, frame.height);
-    header.compression() = compression == GBufferCompression::Zip ? Imf::ZIP_COMPRESSION : Imf::NO_COMPRESSION;
+    header.compression() = exrCompression(compression);
     header.insert(kFormatAttribute, Imf::StringAttribute(kFormatName));
     header.insert("pixtrace.slots", Imf::IntAttribute(static_cast<int>(frame.nodes.size())));
+    header.insert("pixtrace.storedSlots", Imf::StringAttribute(slotListText(frame.storedSlots())));
     header.insert("pixtrace.matrices", Imf::StringAttribute(matricesToJson(frame.matrices).dump()));
     Imf::FrameBuffer fb;
     auto& mutableFrame = const_cast<GBufferFrame&>(frame);  // Imf slices take char*; we only read.
@@ -115,20 +157,52 @@ void writeGBufferFrame(const std::string& path, const GBufferFrame& frame, GBuff
 }
 
 GBufferFrame readGBufferFrame(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw Error(path, "G-buffer frame is missing");
   GBufferFrame frame;
+  readGBufferFrame(path, frame);
+  return frame;
+}
+
+namespace {
+
+// Reads the header and allocates `frame` for it; every size is checked before allocating.
+void allocateFromHeader(const std::string& path, const Imf::Header& header, GBufferFrame& frame) {
+  auto* format = header.findTypedAttribute<Imf::StringAttribute>(kFormatAttribute);
+  if (format && format->value() == kOlderFormatName)
+    throw Error(path, "written by an older pixtrace (G-buffer format 1); render the sequence again");
+  if (!format || format->value() != kFormatName) throw Error(path, "not a pixtrace G-buffer frame (no pixtrace.format attribute)");
+  auto* slots = header.findTypedAttribute<Imf::IntAttribute>("pixtrace.slots");
+  if (!slots || slots->value() < 1 || slots->value() > static_cast<int>(slotCount(8)))
+    throw Error(path, "missing or invalid pixtrace.slots attribute");
+  auto* stored = header.findTypedAttribute<Imf::StringAttribute>("pixtrace.storedSlots");
+  if (!stored) throw Error(path, "missing pixtrace.storedSlots attribute");
+  std::vector<uint32_t> storedSlots = parseSlotList(path, stored->value(), static_cast<uint32_t>(slots->value()));
+  Imath::Box2i dw = header.dataWindow();
+  if (dw.min.x != 0 || dw.min.y != 0) throw Error(path, "data window must start at (0,0)");
+  if (dw.max.x < 0 || dw.max.y < 0 || dw.max.x >= kMaxSide || dw.max.y >= kMaxSide)
+    throw Error(path, "data window of " + std::to_string(int64_t(dw.max.x) + 1) + "x" + std::to_string(int64_t(dw.max.y) + 1) +
+                          " pixels is outside 1..16384 per side");
+  frame.allocate(dw.max.x + 1, dw.max.y + 1, static_cast<uint32_t>(slots->value()), storedSlots);
+  if (auto* m = header.findTypedAttribute<Imf::StringAttribute>("pixtrace.matrices"))
+    frame.matrices = matricesFromJson(nlohmann::json::parse(m->value()));
+}
+
+void checkSampleOffsets(const std::string& path, const GBufferFrame& frame) {
+  for (const auto* channel : {&frame.sampleX, &frame.sampleY})
+    for (size_t i = 0; i < channel->size(); ++i)
+      if (!((*channel)[i] >= 0.f && (*channel)[i] < 1.f))
+        throw Error(path, std::string("channel ") + (channel == &frame.sampleX ? "sample.x" : "sample.y") + " holds " +
+                              std::to_string((*channel)[i]) + " at pixel (" + std::to_string(i % frame.width) + ", " +
+                              std::to_string(i / frame.width) + "); sample offsets lie in [0, 1)");
+}
+
+}  // namespace
+
+void readGBufferFrame(const std::string& path, GBufferFrame& frame) {
+  if (!std::filesystem::exists(path)) throw Error(path, "G-buffer frame is missing");
   try {
     Imf::InputFile file(path.c_str());
     const Imf::Header& header = file.header();
-    auto* format = header.findTypedAttribute<Imf::StringAttribute>(kFormatAttribute);
-    if (!format || format->value() != kFormatName) throw Error(path, "not a pixtrace G-buffer frame (no pixtrace.format attribute)");
-    auto* slots = header.findTypedAttribute<Imf::IntAttribute>("pixtrace.slots");
-    if (!slots || slots->value() < 1 || slots->value() > 64) throw Error(path, "missing or invalid pixtrace.slots attribute");
-    Imath::Box2i dw = header.dataWindow();
-    if (dw.min.x != 0 || dw.min.y != 0) throw Error(path, "data window must start at (0,0)");
-    frame.allocate(dw.max.x + 1, dw.max.y + 1, static_cast<uint32_t>(slots->value()));
-    if (auto* m = header.findTypedAttribute<Imf::StringAttribute>("pixtrace.matrices"))
-      frame.matrices = matricesFromJson(nlohmann::json::parse(m->value()));
+    allocateFromHeader(path, header, frame);
     Imf::FrameBuffer fb;
     forEachChannel(frame, [&](const std::string& name, auto& data, bool) {
       using T = typename std::decay_t<decltype(data)>::value_type;
@@ -149,7 +223,32 @@ GBufferFrame readGBufferFrame(const std::string& path) {
     if constexpr (std::is_same_v<typename std::decay_t<decltype(data)>::value_type, float>)
       if (mustBeFinite) checkFinite(path, name, data, frame.width);
   });
-  return frame;
+  checkSampleOffsets(path, frame);
+  frame.derivePixelColour();
+}
+
+Image pixelColourImage(const GBufferFrame& frame) {
+  Image image(frame.width, frame.height);
+  for (size_t i = 0; i < frame.pixelCount(); ++i) {
+    image.rgba[4 * i + 0] = frame.r[i];
+    image.rgba[4 * i + 1] = frame.g[i];
+    image.rgba[4 * i + 2] = frame.b[i];
+    image.rgba[4 * i + 3] = 1;
+  }
+  return image;
+}
+
+Image readFrameImage(const std::string& path) {
+  bool gbuffer = false;
+  if (std::filesystem::path(path).extension() == ".exr" && std::filesystem::exists(path)) {
+    try {
+      Imf::InputFile file(path.c_str());
+      gbuffer = file.header().findTypedAttribute<Imf::StringAttribute>(kFormatAttribute) != nullptr;
+    } catch (const std::exception&) {
+      // not readable as EXR: readImage names the problem
+    }
+  }
+  return gbuffer ? pixelColourImage(readGBufferFrame(path)) : readImage(path);
 }
 
 }  // namespace pixtrace

@@ -3,22 +3,46 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
+#include "pixtrace/core/image.h"
+#include "pixtrace/core/names.h"
 #include "pixtrace/gbuffer/gbuffer.h"
 
 namespace pixtrace {
 
-/// Lossless EXR compression of G-buffer frames: ZIP (smaller) or none (faster to read and write).
-enum class GBufferCompression { Zip, None };
-/// Parses "zip" | "none"; throws Error otherwise.
-GBufferCompression parseGBufferCompression(const std::string& name);
+/// Lossless EXR compression of G-buffer frames (docs/RESULTS.md measures each on real frames).
+enum class GBufferCompression { None, Rle, Zips, Zip, Piz };
+/// The names of the compressions, for parsing, printing and help.
+const std::vector<NamedValue<GBufferCompression>>& gbufferCompressionNames();
 
 /// Writes one frame as a multi-channel EXR (written to a temporary name, then renamed).
 void writeGBufferFrame(const std::string& path, const GBufferFrame& frame,
                        GBufferCompression compression = GBufferCompression::Zip);
+/// Reads one frame into `frame`, reusing its storage; throws as the other overload.
+void readGBufferFrame(const std::string& path, GBufferFrame& frame);
 /// Reads one frame; throws Error naming the file if it is missing, truncated, corrupt,
 /// lacks a required channel, or holds NaN/Inf where finite values are required.
 GBufferFrame readGBufferFrame(const std::string& path);
+
+/// A manifest as its two files' contents.
+struct EncodedManifest {
+  std::string json;      ///< manifest.json
+  std::string geometry;  ///< geometry.bin
+};
+/// Encodes a manifest as the contents of manifest.json and geometry.bin.
+EncodedManifest encodeManifest(const Manifest& manifest);
+/// Decodes and validates them; `dir` resolves relative paths, `path` names the source in errors.
+Manifest decodeManifest(const EncodedManifest& encoded, const std::string& dir, const std::string& path);
+/// The manifest as a reader of its files would see it (every value through its stored
+/// form), so frames filtered from memory and from disk see the same bits.
+Manifest normalisedManifest(const Manifest& manifest);
+
+/// The 1-spp image a G-buffer frame carries (the colour of its one sample per pixel), alpha 1.
+Image pixelColourImage(const GBufferFrame& frame);
+/// Reads any frame file as an image: a G-buffer frame gives its pixel colour, other EXR and
+/// PNG files are read as images. Throws Error naming the file.
+Image readFrameImage(const std::string& path);
 
 /// Writes manifest.json and geometry.bin into dir (each atomically).
 void writeManifest(const std::string& dir, const Manifest& manifest);

@@ -16,6 +16,11 @@ using nlohmann::json;
 
 namespace pixtrace {
 
+namespace {
+// Version 2: compact frames (only producible slots; no stored point, kind, parent, alpha or pixel colour).
+constexpr int kManifestVersion = 2;
+}  // namespace
+
 json mat4ToJson(const Mat4& m) { return json(m.m); }
 
 Mat4 mat4FromJson(const json& j) {
@@ -153,7 +158,7 @@ void checkManifestConsistency(const Manifest& m, const std::string& path) {
 
 }  // namespace
 
-void writeManifest(const std::string& dir, const Manifest& m) {
+EncodedManifest encodeManifest(const Manifest& m) {
   std::string blob;
   json geometry = writeGeometry(m.scene.meshes, blob);
   json frames = json::array();
@@ -163,45 +168,74 @@ void writeManifest(const std::string& dir, const Manifest& m) {
     frames.push_back(entry);
   }
   json doc = {{"format", "pixtrace-gbuffer"},
-              {"version", 1},
+              {"version", kManifestVersion},
               {"width", m.width},
               {"height", m.height},
               {"fps", m.fps},
               {"slots", m.slots},
-              {"jitter", jitterModeName(m.jitter)},
+              {"storedSlots", m.storedSlots},
+              {"jitter", nameOf(jitterModeNames(), m.jitter)},
               {"seed", m.seed},
               {"shadowMapSize", m.shadowMapSize},
               {"frames", frames},
               {"geometry", {{"file", "geometry.bin"}, {"bytes", blob.size()}, {"meshes", geometry}}},
               {"scene", sceneToJson(m.scene, false)}};
-  writeFileAtomically((fs::path(dir) / "geometry.bin").string(), blob);
-  writeFileAtomically((fs::path(dir) / "manifest.json").string(), doc.dump(1));
+  return {doc.dump(1), std::move(blob)};
+}
+
+void writeManifest(const std::string& dir, const Manifest& m) {
+  EncodedManifest encoded = encodeManifest(m);
+  writeFileAtomically((fs::path(dir) / "geometry.bin").string(), encoded.geometry);
+  writeFileAtomically((fs::path(dir) / "manifest.json").string(), encoded.json);
+}
+
+Manifest normalisedManifest(const Manifest& m) {
+  EncodedManifest encoded = encodeManifest(m);
+  return decodeManifest(encoded, ".", "in-memory manifest");
 }
 
 Manifest readManifest(const std::string& dir) {
   std::string path = (fs::path(dir) / "manifest.json").string();
   if (!fs::is_directory(dir)) throw Error(dir, "G-buffer directory does not exist");
   if (!fs::exists(path)) throw Error(path, "missing: not a G-buffer sequence directory");
+  EncodedManifest encoded;
+  encoded.json = readTextFile(path);
+  std::string geometryPath = (fs::path(dir) / "geometry.bin").string();
+  encoded.geometry = readTextFile(geometryPath);
+  return decodeManifest(encoded, dir, path);
+}
+
+Manifest decodeManifest(const EncodedManifest& encoded, const std::string& dir, const std::string& path) {
   Manifest m;
   json doc;
   try {
-    doc = json::parse(readTextFile(path));
+    doc = json::parse(encoded.json);
   } catch (const json::exception& e) {
     throw Error(path, std::string("malformed JSON (") + e.what() + ")");
   }
   std::string geometryPath = (fs::path(dir) / "geometry.bin").string();
   try {
     if (doc.value("format", "") != "pixtrace-gbuffer") throw Error(path, "not a pixtrace G-buffer manifest");
+    int version = doc.value("version", 0);
+    if (version != kManifestVersion)
+      throw Error(path, "G-buffer format version " + std::to_string(version) + ", but this pixtrace reads version " +
+                            std::to_string(kManifestVersion) + " (render the sequence again with this version)");
     m.width = doc.at("width").get<int>();
     m.height = doc.at("height").get<int>();
     m.fps = doc.at("fps").get<float>();
     m.slots = doc.at("slots").get<uint32_t>();
-    m.jitter = parseJitterMode(doc.at("jitter").get<std::string>());
+    if (m.slots < 1 || m.slots > slotCount(8)) throw Error(path, "slots out of range: " + std::to_string(m.slots));
+    m.storedSlots = doc.at("storedSlots").get<std::vector<uint32_t>>();
+    if (m.storedSlots.empty() || m.storedSlots.front() != 0) throw Error(path, "storedSlots must start with slot 0");
+    for (size_t i = 0; i < m.storedSlots.size(); ++i)
+      if (m.storedSlots[i] >= m.slots || (i > 0 && m.storedSlots[i] <= m.storedSlots[i - 1]))
+        throw Error(path, "storedSlots must be ascending slots below " + std::to_string(m.slots));
+    m.jitter = parseNamed(jitterModeNames(), doc.at("jitter").get<std::string>(), "jitter mode");
     m.seed = doc.at("seed").get<uint64_t>();
     m.shadowMapSize = doc.value("shadowMapSize", 0);
     if (m.shadowMapSize < 0 || m.shadowMapSize > 16384) throw Error(path, "shadowMapSize out of range");
     m.scene = sceneFromJson(doc.at("scene"), dir, path);
-    std::string blob = readTextFile(geometryPath);
+    const std::string& blob = encoded.geometry;
     if (blob.size() != doc.at("geometry").at("bytes").get<size_t>())
       throw Error(geometryPath, "size differs from the manifest (truncated or replaced)");
     m.scene.meshes = readGeometry(doc.at("geometry").at("meshes"), blob, geometryPath);

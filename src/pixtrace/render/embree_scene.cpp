@@ -1,26 +1,48 @@
 #include "pixtrace/render/embree_scene.h"
 
+#include <mutex>
+#include <string>
+
 #include <cstring>
 #include <string>
 
 #include <embree3/rtcore.h>
 
 #include "pixtrace/core/error.h"
-#include "pixtrace/render/shading.h"
+#include "pixtrace/shade/shading.h"
 
 namespace pixtrace {
 
 namespace {
 
-void throwOnDeviceError(RTCDevice device, const char* during) {
+// Embree describes each error in words through its callback; the code alone says little.
+struct DeviceErrors {
+  std::mutex mutex;
+  std::string last;
+};
+
+void recordDeviceError(void* user, RTCError code, const char* message) {
+  auto* errors = static_cast<DeviceErrors*>(user);
+  std::lock_guard lock(errors->mutex);
+  errors->last = message && *message ? message : "error code " + std::to_string(static_cast<int>(code));
+}
+
+void throwOnDeviceError(RTCDevice device, const char* during, DeviceErrors* errors = nullptr) {
   RTCError code = rtcGetDeviceError(device);
-  if (code != RTC_ERROR_NONE) throw Error(std::string("Embree error ") + std::to_string(static_cast<int>(code)) + " during " + during);
+  if (code == RTC_ERROR_NONE) return;
+  std::string what = "error code " + std::to_string(static_cast<int>(code));
+  if (errors) {
+    std::lock_guard lock(errors->mutex);
+    if (!errors->last.empty()) what = errors->last;
+  }
+  throw Error(std::string("Embree: ") + what + " during " + during);
 }
 
 }  // namespace
 
 struct RayScene::Impl {
   RTCDevice device = nullptr;
+  DeviceErrors errors;
   RTCScene top = nullptr;
   std::vector<RTCScene> meshScenes;           ///< Per mesh, for rigid objects (nullptr if unused).
   std::vector<RTCScene> deformScenes;         ///< Per object, for deforming objects (nullptr otherwise).
@@ -39,7 +61,7 @@ struct RayScene::Impl {
         rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), positions.size()));
     auto* indices = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                                                    3 * sizeof(uint32_t), mesh.triangles.size()));
-    if (!vertices || !indices) throwOnDeviceError(device, "buffer allocation");
+    if (!vertices || !indices) throwOnDeviceError(device, "buffer allocation", &errors);
     std::memcpy(vertices, positions.data(), positions.size() * sizeof(Vec3));
     std::memcpy(indices, mesh.triangles.data(), mesh.triangles.size() * sizeof(mesh.triangles[0]));
     rtcCommitGeometry(g);
@@ -47,7 +69,7 @@ struct RayScene::Impl {
     if (geometryOut) *geometryOut = g;
     else rtcReleaseGeometry(g);
     rtcCommitScene(s);
-    throwOnDeviceError(device, "BVH build");
+    throwOnDeviceError(device, "BVH build", &errors);
     return s;
   }
 
@@ -67,6 +89,7 @@ RayScene::RayScene(const Scene& scene) : scene_(scene), impl_(std::make_unique<I
   Impl& im = *impl_;
   im.device = rtcNewDevice(nullptr);
   if (!im.device) throw Error("Embree: cannot create a device (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")");
+  rtcSetDeviceErrorFunction(im.device, recordDeviceError, &im.errors);
   im.top = rtcNewScene(im.device);
   rtcSetSceneFlags(im.top, RTC_SCENE_FLAG_DYNAMIC);
   rtcSetSceneBuildQuality(im.top, RTC_BUILD_QUALITY_LOW);
@@ -92,7 +115,7 @@ RayScene::RayScene(const Scene& scene) : scene_(scene), impl_(std::make_unique<I
     rtcAttachGeometryByID(im.top, inst, static_cast<unsigned>(o));
     im.instances[o] = inst;
   }
-  throwOnDeviceError(im.device, "scene set-up");
+  throwOnDeviceError(im.device, "scene set-up", &im.errors);
 }
 
 RayScene::~RayScene() = default;
@@ -122,7 +145,7 @@ void RayScene::setFrame(const FrameState& state) {
     normalMatrices_[o] = m.inverse().transposed();
   }
   rtcCommitScene(im.top);
-  throwOnDeviceError(im.device, "frame update");
+  throwOnDeviceError(im.device, "frame update", &im.errors);
 }
 
 const std::vector<Vec3>& RayScene::objectPositions(uint32_t o) const {

@@ -10,7 +10,7 @@
 #include "pixtrace/core/error.h"
 #include "pixtrace/core/random.h"
 #include "pixtrace/render/jitter.h"
-#include "pixtrace/render/shading.h"
+#include "pixtrace/shade/shading.h"
 
 namespace pixtrace {
 
@@ -28,7 +28,6 @@ struct TreeNode {
   float z = kMissDepth;
   uint32_t object = kNone, face = 0;
   float u = 0, v = 0;
-  Vec3 objectPoint;
   uint32_t shadowBits = 0;
   NodeKind kind = NodeKind::Primary;
   uint32_t parent = kNone;
@@ -87,8 +86,6 @@ class TreeTracer {
     const std::vector<Vec3>& positions = rays_.objectPositions(hit.object);
     SurfacePoint sp = surfacePoint(scene_, hit.object, positions, rays_.objectToWorld(hit.object),
                                    rays_.normalMatrix(hit.object), hit.face, hit.u, hit.v);
-    const auto& tri = scene_.meshes[obj.mesh].triangles[hit.face];
-    node.objectPoint = positions[tri[0]] * (1 - hit.u - hit.v) + positions[tri[1]] * hit.u + positions[tri[2]] * hit.v;
     node.object = hit.object;
     node.face = hit.face;
     node.u = hit.u;
@@ -217,6 +214,7 @@ Mat4 worldMirrorMatrix(const Renderer::Plane& meshPlane, const Mat4& objectToWor
 Renderer::Renderer(const Scene& scene) : scene_(scene), rays_(scene) {
   if (scene.maxDepth < 1 || scene.maxDepth > 8) throw Error("scene '" + scene.name + "': maxDepth must be in [1, 8]");
   for (const Mesh& m : scene.meshes) meshPlanes_.push_back(planeOf(m));
+  storedSlots_ = producibleSlots(scene);
 }
 
 FrameState Renderer::frameState(int frame, int width, int height) const {
@@ -238,7 +236,7 @@ void Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_
   setFrame(state);
   int width = state.camera.width, height = state.camera.height;
   uint32_t slots = slotCount(scene_.maxDepth);
-  frame.allocate(width, height, slots);
+  frame.allocate(width, height, slots, storedSlots_);
   // One beam matrix per planar mirror object per frame, referenced by its reflection nodes.
   std::vector<uint32_t> mirrorMatrixOf(scene_.objects.size(), kNone);
   for (size_t o = 0; o < scene_.objects.size(); ++o) {
@@ -256,28 +254,26 @@ void Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_
       for (int x = x0; x < x1; ++x) {
         size_t i = static_cast<size_t>(y) * width + x;
         Vec2 offset = jitterOffset(jitter, seed, state.frame, x, y);
-        Vec3 color = tracer.traceSample({x + offset.x, y + offset.y}, nodes, tileRays);
-        frame.r[i] = color.x; frame.g[i] = color.y; frame.b[i] = color.z; frame.a[i] = 1;
+        tracer.traceSample({x + offset.x, y + offset.y}, nodes, tileRays);
         frame.sampleX[i] = offset.x;
         frame.sampleY[i] = offset.y;
         for (uint32_t s = 0; s < slots; ++s) {
           const TreeNode& n = nodes[s];
           if (!n.reached) continue;
+          if (!frame.hasSlot(s)) throw Error("renderer: slot " + std::to_string(s) + " reached but not producible");
           NodeLayer& L = frame.nodes[s];
-          L.r[i] = n.local.x; L.g[i] = n.local.y; L.b[i] = n.local.z; L.a[i] = n.alpha;
+          L.r[i] = n.local.x; L.g[i] = n.local.y; L.b[i] = n.local.z;
           L.z[i] = n.z;
           L.objectId[i] = n.object;
           L.faceId[i] = n.face;
           L.u[i] = n.u; L.v[i] = n.v;
-          L.px[i] = n.objectPoint.x; L.py[i] = n.objectPoint.y; L.pz[i] = n.objectPoint.z;
           L.shadowBits[i] = n.shadowBits;
-          L.kind[i] = static_cast<uint32_t>(n.kind);
-          L.parent[i] = n.parent;
           L.weight[i] = n.weight;
           L.matrixId[i] = n.matrixId;
         }
       }
   });
+  frame.derivePixelColour();
   if (stats) *stats = {rays, clock.seconds()};
 }
 

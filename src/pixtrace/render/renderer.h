@@ -59,6 +59,7 @@ class Renderer {
   const Scene& scene_;
   RayScene rays_;
   std::vector<Plane> meshPlanes_;
+  std::vector<uint32_t> storedSlots_;  ///< producibleSlots of the scene: the slots frames allocate.
 };
 
 /// The world-space beam matrix (Eq. 9) of planar object o at `state`, given its mesh plane.

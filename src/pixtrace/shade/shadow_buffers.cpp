@@ -1,4 +1,4 @@
-#include "pixtrace/render/shadow_buffers.h"
+#include "pixtrace/shade/shadow_buffers.h"
 
 #include <cstdio>
 #include <filesystem>
@@ -42,11 +42,7 @@ int autoShadowMapSize(int width, int height) {
   return size;
 }
 
-std::string shadowBufferFileName(int frame) {
-  char name[32];
-  std::snprintf(name, sizeof(name), "shadows_%06d.exr", frame);
-  return name;
-}
+std::string shadowBufferFileName(int frame) { return sequenceFileName(frame, "exr", "shadows"); }
 
 std::vector<ShadowMap> buildShadowMaps(const Scene& scene, const FrameState& state, int size) {
   std::vector<std::vector<Vec3>> positions;

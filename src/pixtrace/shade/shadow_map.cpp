@@ -1,4 +1,4 @@
-#include "pixtrace/render/shadow_map.h"
+#include "pixtrace/shade/shadow_map.h"
 
 #include <atomic>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "pixtrace/render/shading.h"
+#include "pixtrace/shade/shading.h"
 
 #include <cmath>
 

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "pixtrace/render/shadow_map.h"
+#include "pixtrace/shade/shadow_map.h"
 
 namespace pixtrace {
 

@@ -1,0 +1,89 @@
+#include "cli_options.h"
+
+#include <fmt/format.h>
+
+#include "pixtrace/core/error.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/scene/scene_io.h"
+#include "pixtrace/shade/shadow_buffers.h"
+
+namespace pixtrace::cli {
+
+namespace {
+constexpr int kMaxImageSide = 16384;
+
+// --window takes a number of frames or "auto" (stored as 0, which the library resolves).
+std::string parseWindow(std::string& text) {
+  if (text == "auto") {
+    text = "0";
+    return {};
+  }
+  size_t used = 0;
+  try {
+    int value = std::stoi(text, &used);
+    if (used == text.size() && value >= 1) return {};
+  } catch (const std::exception&) {
+  }
+  return "--window '" + text + "': expected a number of frames (at least 1) or 'auto'";
+}
+}  // namespace
+
+void addSceneOptions(CLI::App* cmd, SceneOptions& o) {
+  cmd->add_option("SCENE", o.scene, "Built-in scene name (see `pixtrace scenes`) or a .json/.gltf/.glb file")->required();
+  cmd->add_option("--frames", o.frames, "Frames A:B, half-open (default: all of the scene's frames)");
+  cmd->add_option("--width", o.width, "Image width in pixels (default: the scene's)")->check(CLI::Range(1, kMaxImageSide));
+  cmd->add_option("--height", o.height, "Image height in pixels (default: the scene's)")->check(CLI::Range(1, kMaxImageSide));
+  cmd->add_option("--seed", o.seed, "Seed of every random choice (jitter, strata)")->capture_default_str();
+}
+
+void addGBufferOptions(CLI::App* cmd, GBufferOptions& o) {
+  addChoice(cmd, "--jitter", o.settings.jitter, jitterModeNames(), "Sub-pixel jitter over frames", "jitter mode");
+  addChoice(cmd, "--compression", o.settings.compression, gbufferCompressionNames(), "G-buffer EXR codec, all lossless", "compression");
+  cmd->add_flag("--shadow-buffers", o.shadowBuffers,
+                "Also store each frame's shadow depth maps (filter re-shading then costs no scene work)");
+  cmd->add_option("--shadow-buffer-size", o.settings.shadowMapSize, "Texels per side of the stored maps (0 = auto)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 16384));
+}
+
+Scene resolveGBufferSettings(const SceneOptions& s, GBufferOptions& g) {
+  Scene scene = loadScene(s.scene);
+  g.settings.frames = parseFrameRange(s.frames, {0, scene.frameCount}, scene.frameCount);
+  g.settings.width = s.width > 0 ? s.width : scene.defaultWidth;
+  g.settings.height = s.height > 0 ? s.height : scene.defaultHeight;
+  g.settings.seed = s.seed;
+  if (!g.shadowBuffers) g.settings.shadowMapSize = 0;
+  else if (g.settings.shadowMapSize == 0) g.settings.shadowMapSize = autoShadowMapSize(g.settings.width, g.settings.height);
+  return scene;
+}
+
+void addFilterOptions(CLI::App* cmd, FilterOptions& o) {
+  const FilterSettings defaults;
+  cmd->add_option_function<std::string>(
+         "-T,--window",
+         [&o](std::string text) {
+           std::string problem = parseWindow(text);
+           if (!problem.empty()) throw CLI::ValidationError(problem);
+           o.settings.window = std::stoi(text);
+         },
+         settings_help::kWindow)
+      ->default_str(std::to_string(defaults.window));
+  addChoice(cmd, "--kernel", o.settings.kernel, filterKernelNames(), settings_help::kKernel, "kernel");
+  addChoice(cmd, "--reshade", o.settings.reshade, reshadeModeNames(), settings_help::kReshade, "reshade mode");
+  addChoice(cmd, "--shadows", o.settings.shadows, shadowModeNames(), settings_help::kShadows, "shadow mode");
+  cmd->add_option("--shadow-map-size", o.settings.shadowMapSize, settings_help::kShadowMapSize)
+      ->capture_default_str()
+      ->check(CLI::Range(0, 16384));
+  cmd->add_option("--flow-depth-tolerance", o.settings.flowDepthTolerance, settings_help::kFlowDepthTolerance)
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--no-optical-paths,--no-reflections", o.noOpticalPaths, settings_help::kNoOpticalPaths);
+}
+
+FilterSettings filterSettingsOf(const FilterOptions& o) {
+  FilterSettings settings = o.settings;
+  settings.opticalPaths = !o.noOpticalPaths;
+  return settings;
+}
+
+}  // namespace pixtrace::cli

@@ -1,0 +1,48 @@
+// The ray-tree vocabulary of the filter (Section 3.4, Figure 7): which slots are traced on
+// their own (the primary hit, its planar-mirror reflection by beam tracing, its refraction
+// chain by pencil tracing), which pixels take each path, and the colour a subtree adds.
+#pragma once
+
+#include <cstdint>
+
+#include "pixtrace/core/math.h"
+#include "pixtrace/gbuffer/gbuffer.h"
+
+namespace pixtrace {
+
+/// The ray-tree slot traced through a planar mirror (the primary hit's reflection).
+constexpr uint32_t kMirrorSlot = 1;
+/// The refraction-chain slots below the primary hit start here: 2, 6, 14, ... (refraction of refraction).
+constexpr uint32_t kRefractionSlot = 2;
+/// Slots traced separately at most: primary, mirror, refraction.
+constexpr uint32_t kTracedSlots = 3;
+
+/// True when pixel i's reflection node is traced through its mirror's beam matrix.
+bool isBeamTraced(const GBufferFrame& frame, size_t i);
+/// The deepest slot along pixel i's refraction chain that hit a surface, or kNone.
+uint32_t refractionLeaf(const GBufferFrame& frame, size_t i);
+/// True when pixel i's refraction chain is pencil-traced (it reaches a surface).
+inline bool isPencilTraced(const GBufferFrame& frame, size_t i) { return refractionLeaf(frame, i) != kNone; }
+/// True when pixel i's subtree at `slot` (kMirrorSlot or kRefractionSlot) is traced on its own.
+inline bool isTracedSeparately(const GBufferFrame& frame, size_t i, uint32_t slot) {
+  return slot == kMirrorSlot ? isBeamTraced(frame, i) : isPencilTraced(frame, i);
+}
+/// Colour the subtree rooted at `slot` adds to pixel i (sum of weight x local radiance).
+Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot);
+
+/// What happened to the nodes of one traced chunk: the counters every tracing path keeps.
+struct TraceCounts {
+  uint64_t landed = 0;     ///< Landed on screen and visible: splatted.
+  uint64_t offscreen = 0;  ///< Left the screen (or the mirror) at t0.
+  uint64_t hidden = 0;     ///< Hidden at t0 (depth, facing, or no pencil solution).
+  uint64_t absent = 0;     ///< No node in this slot for the pixel.
+  uint64_t reshaded = 0;   ///< Re-shaded with t0's lighting.
+  /// Nodes traced: every node that existed.
+  uint64_t traced() const { return landed + offscreen + hidden; }
+  TraceCounts& operator+=(const TraceCounts& o) {
+    landed += o.landed; offscreen += o.offscreen; hidden += o.hidden; absent += o.absent; reshaded += o.reshaded;
+    return *this;
+  }
+};
+
+}  // namespace pixtrace

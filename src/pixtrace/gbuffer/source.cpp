@@ -1,0 +1,87 @@
+#include "pixtrace/gbuffer/source.h"
+
+#include <filesystem>
+
+#include "pixtrace/core/error.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/shade/shadow_buffers.h"
+
+namespace pixtrace {
+
+namespace {
+
+// Every id a frame holds must name something the manifest has: the filter indexes with them.
+void checkAgainstManifest(const std::string& path, const GBufferFrame& g, const Manifest& manifest) {
+  if (g.width != manifest.width || g.height != manifest.height)
+    throw Error(path, "frame is " + std::to_string(g.width) + "x" + std::to_string(g.height) + " but the sequence is " +
+                          std::to_string(manifest.width) + "x" + std::to_string(manifest.height));
+  const Scene& scene = manifest.scene;
+  for (uint32_t s = 0; s < g.nodes.size(); ++s) {
+    const NodeLayer& layer = g.nodes[s];
+    if (!g.hasSlot(s)) continue;
+    for (size_t i = 0; i < g.pixelCount(); ++i) {
+      uint32_t o = layer.objectId[i];
+      if (o == kNone) continue;
+      if (o >= scene.objects.size() || layer.faceId[i] >= scene.meshes[scene.objects[o].mesh].triangles.size())
+        throw Error(path, "pixel " + std::to_string(i) + " refers to an object or face that the manifest lacks");
+    }
+  }
+}
+
+}  // namespace
+
+DirectorySource::DirectorySource(std::string directory)
+    : directory_(std::move(directory)), manifest_(readManifest(directory_)) {}
+
+void DirectorySource::read(int frame, GBufferFrame& into) {
+  std::string path = frameFilePath(directory_, frame);
+  int index = manifest_.indexOf(frame);
+  if (index < 0) throw Error(path, "frame " + std::to_string(frame) + " is not listed in the manifest");
+  readGBufferFrame(path, into);
+  checkAgainstManifest(path, into, manifest_);
+}
+
+std::vector<ShadowMap> DirectorySource::shadowBuffers(int frame, const std::vector<LightState>& lights, int size) {
+  return readShadowBuffers((std::filesystem::path(directory_) / shadowBufferFileName(frame)).string(), lights, size);
+}
+
+MemorySource::MemorySource(Manifest manifest) : manifest_(std::move(manifest)) {}
+
+void MemorySource::read(int frame, GBufferFrame& into) {
+  std::lock_guard lock(mutex_);
+  auto it = frames_.find(frame);
+  if (it == frames_.end()) throw Error(name(), "frame " + std::to_string(frame) + " was not rendered yet");
+  std::swap(into, it->second);
+  spare_.push_back(std::move(it->second));
+  frames_.erase(it);
+}
+
+std::vector<ShadowMap> MemorySource::shadowBuffers(int frame, const std::vector<LightState>&, int) {
+  std::lock_guard lock(mutex_);
+  auto it = shadows_.find(frame);
+  if (it == shadows_.end()) throw Error(name(), "frame " + std::to_string(frame) + " has no shadow buffers");
+  std::vector<ShadowMap> maps = std::move(it->second);
+  shadows_.erase(it);
+  return maps;
+}
+
+void MemorySource::put(int frame, GBufferFrame&& gbuffer, std::vector<ShadowMap> shadows) {
+  std::lock_guard lock(mutex_);
+  frames_[frame] = std::move(gbuffer);
+  if (!shadows.empty()) shadows_[frame] = std::move(shadows);
+}
+
+size_t MemorySource::pending() const {
+  std::lock_guard lock(mutex_);
+  return frames_.size();
+}
+
+GBufferFrame MemorySource::spareFrame() {
+  std::lock_guard lock(mutex_);
+  if (spare_.empty()) return {};
+  GBufferFrame frame = std::move(spare_.back());
+  spare_.pop_back();
+  return frame;
+}
+
+}  // namespace pixtrace

@@ -1,0 +1,104 @@
+// Sequences on disk and the main job in one process. This stage owns everything a
+// sequence directory holds: the 1-spp G-buffer sequence (frames, shadow buffers, manifest),
+// supersampled reference frames, filtered frames; the CLI, the bench drivers and the
+// tests all write through it. `runPipeline` is `pixtrace run`: render the 1-spp G-buffer
+// into an in-memory window and filter each output frame as soon as its window is complete
+// (Section 3.5), rendering ahead while filtering.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "pixtrace/core/image.h"
+#include "pixtrace/filter/filter.h"
+#include "pixtrace/gbuffer/gbuffer.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/scene/scene.h"
+
+namespace pixtrace {
+
+/// A half-open frame range [begin, end).
+struct FrameRange {
+  int begin = 0, end = 0;
+  /// Number of frames.
+  int count() const { return end - begin; }
+};
+
+/// How the 1-spp G-buffer of a sequence is rendered and stored.
+struct GBufferRenderSettings {
+  FrameRange frames;                 ///< Frames to render.
+  int width = 0, height = 0;         ///< Image size in pixels.
+  JitterMode jitter = JitterMode::Halton;
+  uint64_t seed = 1;                 ///< Seed of every random choice (jitter).
+  int shadowMapSize = 0;             ///< > 0: also store each frame's shadow buffers at this size.
+  GBufferCompression compression = GBufferCompression::Zips;  ///< EXR codec of stored frames.
+};
+
+/// Called after each unit of work (a frame), for progress reporting.
+using ProgressTick = std::function<void()>;
+
+/// What rendering a sequence did, for summaries and cost tables.
+struct SequenceSummary {
+  int frames = 0;
+  int width = 0, height = 0;
+  uint64_t rays = 0;
+  double renderSeconds = 0;  ///< Ray tracing only.
+  double writeSeconds = 0;   ///< Encoding and writing files.
+  double wallSeconds = 0;    ///< The whole call, as the user waits for it.
+  /// Ray-tracing seconds per frame.
+  double secondsPerFrame() const { return frames ? renderSeconds / frames : 0; }
+  /// Rays per ray-tracing second.
+  double raysPerSecond() const { return renderSeconds > 0 ? rays / renderSeconds : 0; }
+};
+
+/// The manifest of a sequence before any frame exists: size, settings, every frame's exact
+/// state and the scene. Written last, so a directory with a manifest is complete.
+Manifest makeManifest(const Scene& scene, const GBufferRenderSettings& settings);
+
+/// Renders the G-buffer sequence into dir: frame EXRs (and shadow buffers), then the manifest.
+SequenceSummary renderGBufferSequence(const Scene& scene, const GBufferRenderSettings& settings,
+                                      const std::string& dir, const ProgressTick& tick = {});
+
+/// Renders frames at spp stratified samples per pixel into dir: frame_*.exr/.png and reference.json.
+SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange frames, int width, int height, int spp,
+                                        uint64_t seed, const std::string& dir, const ProgressTick& tick = {});
+
+/// Writes one filtered frame: frame_*.exr (linear) and .png (sRGB), and coverage_*.exr.
+void writeFilteredFrame(const std::string& dir, const FilteredFrame& result);
+
+/// The output frames a filter run produces over `frames` of a sequence: every listed frame in the range.
+std::vector<int> outputFramesIn(const Manifest& manifest, FrameRange frames);
+
+/// What `pixtrace run` does: render, filter and write in one process.
+struct RunSettings {
+  GBufferRenderSettings render;  ///< The G-buffer (its frames are also the output frames).
+  FilterSettings filter;
+  std::string outDir;            ///< Filtered frames, coverage and run.json.
+  std::string keepGBufferDir;    ///< Non-empty: also write the G-buffer sequence here.
+};
+
+/// Per-stage times of one run, and what it held in memory.
+struct RunReport {
+  int framesRendered = 0, framesFiltered = 0;
+  int width = 0, height = 0;
+  int window = 0;                ///< T as resolved.
+  double renderSeconds = 0;      ///< Ray tracing the 1-spp G-buffer.
+  double filterSeconds = 0;      ///< The filter's execute().
+  double writeSeconds = 0;       ///< Writing filtered frames (and the kept G-buffer).
+  double wallSeconds = 0;        ///< The whole run, as the user waits for it.
+  uint64_t rays = 0, samplesTraced = 0, samplesReshaded = 0;
+  int peakFramesResident = 0;    ///< G-buffer frames held by the filter's window at once.
+  std::vector<FilterStats> frames;  ///< Per output frame.
+};
+
+/// Renders and filters in one process (overlapping the two) and writes the outputs. The
+/// result is bit-identical to renderGBufferSequence then the filter over that directory.
+RunReport runPipeline(const Scene& scene, const RunSettings& settings, const ProgressTick& tick = {});
+
+/// The run's report as JSON text (run.json).
+std::string runReportJson(const RunReport& report, const RunSettings& settings, const Scene& scene);
+
+}  // namespace pixtrace

@@ -1,0 +1,40 @@
+// Object-space vertex positions of every object at one instant (Section 3.3.1): the mesh's
+// rest positions for rigid objects, the deformed ones for deforming objects. With a node's
+// (object, face, u, v) they give its object-space hit point, which G-buffer frames do not
+// store: the renderer and every reader compute it by this one formula, so it is the same bits.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "pixtrace/scene/scene.h"
+
+namespace pixtrace {
+
+/// The point of triangle `tri` of `positions` at barycentric (u, v).
+inline Vec3 barycentricPoint(const std::vector<Vec3>& positions, const std::array<uint32_t, 3>& tri, float u, float v) {
+  return positions[tri[0]] * (1.f - u - v) + positions[tri[1]] * u + positions[tri[2]] * v;
+}
+
+/// Vertex positions of every object of a scene at time t.
+class FramePositions {
+ public:
+  FramePositions() = default;
+  /// Evaluates the deforming objects of `scene` at time t; `scene` must outlive this.
+  FramePositions(const Scene& scene, float time);
+  /// Object o's object-space vertices at the instant.
+  const std::vector<Vec3>& of(uint32_t object) const {
+    return deformed_[object].empty() ? scene_->meshes[scene_->objects[object].mesh].positions : deformed_[object];
+  }
+  /// Object-space hit point of face `face` of `object` at barycentric (u, v).
+  Vec3 point(uint32_t object, uint32_t face, float u, float v) const {
+    return barycentricPoint(of(object), scene_->meshes[scene_->objects[object].mesh].triangles[face], u, v);
+  }
+
+ private:
+  const Scene* scene_ = nullptr;
+  std::vector<std::vector<Vec3>> deformed_;  ///< Per object; empty for rigid ones.
+};
+
+}  // namespace pixtrace

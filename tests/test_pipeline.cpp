@@ -1,0 +1,124 @@
+// `pixtrace run` in the library: the in-process pipeline gives the same bits as rendering a
+// sequence to disk and filtering it, keeps memory bounded by the window, and reports its stages.
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <tbb/global_control.h>
+
+#include "pixtrace/core/files.h"
+#include "pixtrace/filter/filter.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/pipeline/sequence.h"
+#include "pixtrace/scene/scene_io.h"
+#include "support/test_support.h"
+
+namespace fs = std::filesystem;
+
+namespace pixtrace {
+namespace {
+
+std::string fileBytes(const std::string& path) {
+  std::ifstream file(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()};
+}
+
+bool sameBits(const Image& a, const Image& b) {
+  return a.width == b.width && a.height == b.height && a.rgba == b.rgba;
+}
+
+RunSettings smallRun(const std::string& dir, int frames, int window, int shadowMapSize = 0) {
+  RunSettings run;
+  run.render.frames = {0, frames};
+  run.render.width = 32;
+  run.render.height = 24;
+  run.render.shadowMapSize = shadowMapSize;
+  run.filter.window = window;
+  run.outDir = dir + "/run";
+  run.keepGBufferDir = dir + "/kept";
+  return run;
+}
+
+// Renders the same sequence to disk, filters it from there, and compares with the run.
+void expectRunMatchesRenderThenFilter(const std::string& sceneName, int shadowMapSize, ShadowMode shadows) {
+  std::string dir = test::scratchDir("pipeline_" + sceneName);
+  Scene scene = builtinScene(sceneName);
+  RunSettings run = smallRun(dir, 8, 4, shadowMapSize);
+  run.filter.shadows = shadows;
+  RunReport report = runPipeline(scene, run);
+  ASSERT_EQ(report.framesFiltered, 8);
+
+  std::string sequence = dir + "/sequence";
+  renderGBufferSequence(scene, run.render, sequence);
+  PixelTracingFilter filter(sequence);
+  filter.setSettings(run.filter);
+  filter.commit();
+  for (int t0 = 0; t0 < 8; ++t0) {
+    FilteredFrame fromDisk = filter.execute(t0);
+    Image fromRun = readImage(sequenceFilePath(run.outDir, t0, "exr"));
+    EXPECT_TRUE(sameBits(fromRun, fromDisk.color)) << sceneName << " frame " << t0;
+    EXPECT_EQ(fileBytes(frameFilePath(sequence, t0)), fileBytes(frameFilePath(run.keepGBufferDir, t0)))
+        << "kept G-buffer frame " << t0 << " differs from `render`'s";
+  }
+  EXPECT_EQ(fileBytes(sequence + "/manifest.json"), fileBytes(run.keepGBufferDir + "/manifest.json"));
+}
+
+TEST(Pipeline, RunIsBitIdenticalToRenderThenFilterOnAMovingScene) {
+  expectRunMatchesRenderThenFilter("checker", 0, ShadowMode::Auto);
+}
+
+TEST(Pipeline, RunIsBitIdenticalToRenderThenFilterThroughMirrorsAndGlass) {
+  expectRunMatchesRenderThenFilter("mirror", 0, ShadowMode::Auto);
+  expectRunMatchesRenderThenFilter("glass", 0, ShadowMode::Auto);
+}
+
+TEST(Pipeline, RunIsBitIdenticalToRenderThenFilterWithStoredShadowBuffers) {
+  expectRunMatchesRenderThenFilter("teapot-shadow", 256, ShadowMode::Stored);
+}
+
+TEST(Pipeline, RunIsTheSameWhateverTheThreadCount) {
+  std::string dir = test::scratchDir("pipeline_threads");
+  Scene scene = builtinScene("teapot-shadow");
+  RunSettings one = smallRun(dir + "/one", 6, 4), two = smallRun(dir + "/two", 6, 4);
+  one.keepGBufferDir = two.keepGBufferDir = "";
+  {
+    tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+    runPipeline(scene, one);
+  }
+  runPipeline(scene, two);
+  for (int t0 = 0; t0 < 6; ++t0)
+    EXPECT_TRUE(sameBits(readImage(sequenceFilePath(one.outDir, t0, "exr")), readImage(sequenceFilePath(two.outDir, t0, "exr"))))
+        << "frame " << t0;
+}
+
+TEST(Pipeline, MemoryHoldsTheWindowAndNoMoreAndTheReportNamesEveryStage) {
+  std::string dir = test::scratchDir("pipeline_report");
+  RunSettings run = smallRun(dir, 12, 4);
+  run.keepGBufferDir = "";
+  RunReport report = runPipeline(builtinScene("checker"), run);
+  EXPECT_EQ(report.framesRendered, 12);
+  EXPECT_EQ(report.framesFiltered, 12);
+  EXPECT_LE(report.peakFramesResident, 4);
+  EXPECT_GT(report.renderSeconds, 0);
+  EXPECT_GT(report.filterSeconds, 0);
+  EXPECT_GE(report.wallSeconds, report.filterSeconds);
+  nlohmann::json doc = nlohmann::json::parse(readTextFile(run.outDir + "/run.json"));
+  EXPECT_EQ(doc.at("window").get<int>(), 4);
+  for (const char* stage : {"render", "filter", "write", "wall"}) EXPECT_TRUE(doc.at("seconds").contains(stage)) << stage;
+  EXPECT_EQ(doc.at("outputFrames").size(), 12u);
+  EXPECT_FALSE(fs::exists(dir + "/kept"));
+}
+
+TEST(Pipeline, AutoWindowIsResolvedByTheLibraryToOneSecondOfFrames) {
+  std::string dir = test::scratchDir("pipeline_auto");
+  RunSettings run = smallRun(dir, 3, 0);
+  run.keepGBufferDir = "";
+  RunReport report = runPipeline(builtinScene("checker"), run);
+  EXPECT_EQ(report.window, 24);  // checker runs at 24 fps
+  for (const FilterStats& s : report.frames) EXPECT_EQ(s.window, 24);
+}
+
+}  // namespace
+}  // namespace pixtrace
