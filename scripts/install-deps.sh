@@ -9,6 +9,7 @@ PACKAGES=(
   libtinygltf-dev nlohmann-json3-dev libcli11-dev libfmt-dev libstb-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
+  ffmpeg chromium
 )
 
 missing=()

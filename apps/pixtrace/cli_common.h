@@ -38,5 +38,6 @@ void registerDemoCommand(CLI::App& app);     ///< demo (cmd_demo.cpp)
 void registerBenchCommands(CLI::App& app);   ///< bench table1|speedup|complexity (cmd_bench.cpp)
 void registerMaskCommand(CLI::App& app);     ///< mask (cmd_mask.cpp)
 void registerMontageCommand(CLI::App& app);  ///< montage (cmd_montage.cpp)
+void registerReportCommand(CLI::App& app);   ///< report (cmd_report.cpp)
 
 }  // namespace pixtrace::cli

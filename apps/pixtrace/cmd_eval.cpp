@@ -19,6 +19,7 @@
 #include "pixtrace/eval/flicker_stimulus.h"
 #include "pixtrace/eval/metrics.h"
 #include "pixtrace/eval/taa.h"
+#include "pixtrace/eval/video.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
 
 namespace fs = std::filesystem;
@@ -181,8 +182,10 @@ void registerEval(CLI::App& app) {
 struct TaaArgs {
   CommonOptions common;
   std::string dir, out, frames, clamp = "minmax", historyFilter = "catmull-rom";
+  std::string json;
   float alpha = 0.1f;
   bool noDilation = false;
+  bool video = false;
 };
 
 std::vector<int> framesToProcess(const Manifest& manifest, const std::string& text, const std::string& dir) {
@@ -205,16 +208,33 @@ GBufferFrame readCheckedFrame(const std::string& dir, int frame, const Manifest&
   return g;
 }
 
-// Writes frame_NNNNNN.exr (linear, with `attributes`) and .png (sRGB) into out, each atomically.
-void writeFrame(const std::string& out, int frame, const Image& image,
-                const std::vector<std::pair<std::string, std::string>>& attributes) {
+// Writes frame_NNNNNN.exr (linear, with `attributes` and the frame rate) and .png (sRGB) into
+// out, each atomically.
+void writeFrame(const std::string& out, int frame, const Image& image, const std::vector<ExrAttribute>& attributes,
+                double fps) {
   std::string stem = (fs::path(out) / fmt::format("frame_{:06d}", frame)).string();
-  writeExr(stem + ".exr", image, attributes);
+  writeExr(stem + ".exr", image, attributes, fps);
   writePng(stem + ".png", image);
+}
+
+nlohmann::json taaJson(const TaaArgs& args, const Manifest& manifest, const std::vector<int>& frames,
+                       double rejectedFraction, double secondsPerFrame, const std::string& video) {
+  return {{"dir", args.dir},
+          {"out", args.out},
+          {"width", manifest.width},
+          {"height", manifest.height},
+          {"fps", manifest.fps},
+          {"frames", frames},
+          {"settings", {{"alpha", nlohmann::json::parse(fmt::format("{}", args.alpha))},  // 0.1, not 0.10000000149 {"clamp", args.clamp}, {"historyFilter", args.historyFilter},
+                        {"dilateMotion", !args.noDilation}}},
+          {"historyRejectedFraction", rejectedFraction},
+          {"secondsPerFrame", secondsPerFrame},
+          {"video", video.empty() ? nlohmann::json() : nlohmann::json(video)}};
 }
 
 void runTaa(const TaaArgs& args) {
   ThreadScope threads(args.common);
+  if (args.video) requireFfmpeg();
   TaaSettings settings;
   settings.alpha = args.alpha;
   settings.clamp = parseTaaClamp(args.clamp);
@@ -232,17 +252,24 @@ void runTaa(const TaaArgs& args) {
     GBufferFrame g = readCheckedFrame(args.dir, f, manifest);
     Image image = taa.process(g, manifest.states[manifest.indexOf(f)]);
     writeFrame(args.out, f, image,
-               {{"pixtrace:method", "taa"},
-                {"pixtrace:taa", fmt::format("alpha={} clamp={} history={}", args.alpha, args.clamp, args.historyFilter)}});
+               {{"pixtrace.method", "taa"}, {"pixtrace.frame", f}, {"pixtrace.taa.alpha", args.alpha},
+                {"pixtrace.taa.clamp", args.clamp}, {"pixtrace.taa.historyFilter", args.historyFilter}},
+               manifest.fps);
     rejected += taa.lastStats().historyRejected;
     pixels += taa.lastStats().pixels;
     progress.update();
   }
   progress.done();
   double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::string video = args.video ? (fs::path(args.out) / "video.mp4").string() : "";
+  if (args.video) writeSequenceVideo(args.out, manifest.fps, video);
+  double rejectedFraction = static_cast<double>(rejected) / pixels, secondsPerFrame = seconds / frames.size();
   std::printf("taa: %zu frame(s) %dx%d written to %s; %.1f%% of pixels without history; %.3f s per frame\n",
-              frames.size(), manifest.width, manifest.height, args.out.c_str(), 100.0 * rejected / pixels,
-              seconds / frames.size());
+              frames.size(), manifest.width, manifest.height, args.out.c_str(), 100.0 * rejectedFraction,
+              secondsPerFrame);
+  if (!video.empty()) std::printf("taa: video %s\n", video.c_str());
+  if (!args.json.empty())
+    writeJsonFile(args.json, taaJson(args, manifest, frames, rejectedFraction, secondsPerFrame, video));
 }
 
 void registerTaa(CLI::App& app) {
@@ -258,6 +285,8 @@ void registerTaa(CLI::App& app) {
   cmd->add_option("--history-filter", args->historyFilter, "History resampling: bilinear or catmull-rom")
       ->check(CLI::IsMember({"bilinear", "catmull-rom"}));
   cmd->add_flag("--no-dilation", args->noDilation, "Use each pixel's own motion instead of the nearest in 3x3");
+  cmd->add_option("--json", args->json, "Also write the settings and statistics as JSON to this file");
+  cmd->add_flag("--video", args->video, "Also write OUT/video.mp4 (H.264, the sequence's fps; needs ffmpeg)");
   addCommonOptions(cmd, args->common);
   cmd->callback([args] { runTaa(*args); });
 }
@@ -320,7 +349,7 @@ void runXt(const XtArgs& args) {
   int row = args.row >= 0 ? args.row : readImage(frameImagePath(args.dir, frames.front())).height / 2;
   Image xt = xtSliceOfDirectory(args.dir, row, range.begin, range.end);
   std::string ext = fs::path(args.out).extension().string();
-  if (ext == ".exr") writeExr(args.out, xt, {{"pixtrace:xt-row", std::to_string(row)}});
+  if (ext == ".exr") writeExr(args.out, xt, {{"pixtrace.xtRow", row}});
   else if (ext == ".png") writePng(args.out, xt);
   else throw Error(args.out, "x-t image must be a .png or .exr file");
   std::printf("xt: row %d of %d frame(s) -> %s (%dx%d, time runs down)\n", row, xt.height, args.out.c_str(), xt.width,
@@ -353,7 +382,9 @@ void runFresnelTruth(const FresnelTruthArgs& args) {
   ProgressReporter progress(static_cast<long>(frames.size()), "fresnel-truth", args.common.quiet);
   for (int f : frames) {
     writeFrame(args.out, f, fresnelPlaneTruth(manifest.scene, manifest.states[manifest.indexOf(f)], args.bandLimited),
-               {{"pixtrace:method", args.bandLimited ? "fresnel-analytic-box-band-limited" : "fresnel-analytic-box"}});
+               {{"pixtrace.method", args.bandLimited ? "fresnel-analytic-box-band-limited" : "fresnel-analytic-box"},
+                {"pixtrace.frame", f}},
+               manifest.fps);
     progress.update();
   }
   progress.done();

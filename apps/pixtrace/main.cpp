@@ -6,11 +6,12 @@
 
 #include "cli_common.h"
 #include "pixtrace/core/error.h"
+#include "pixtrace/core/version.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"pixtrace: spatio-temporal anti-aliasing of animation by pixel tracing (Shinya)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "pixtrace 0.1.0");
+  app.set_version_flag("--version", pixtrace::kSoftwareName);
   pixtrace::cli::registerSceneCommands(app);
   pixtrace::cli::registerFilterCommands(app);
   pixtrace::cli::registerEvalCommands(app);
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   pixtrace::cli::registerBenchCommands(app);
   pixtrace::cli::registerMaskCommand(app);
   pixtrace::cli::registerMontageCommand(app);
+  pixtrace::cli::registerReportCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -4,10 +4,14 @@
 #include <filesystem>
 
 #include <ImfChannelList.h>
+#include <ImfFloatAttribute.h>
 #include <ImfFrameBuffer.h>
+#include <ImfFramesPerSecond.h>
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
+#include <ImfIntAttribute.h>
 #include <ImfOutputFile.h>
+#include <ImfStandardAttributes.h>
 #include <ImfStringAttribute.h>
 #include <stb_image.h>
 #include <stb_image_write.h>
@@ -27,12 +31,33 @@ float srgbToLinear(float v) {
   return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
 }
 
-void writeExr(const std::string& path, const Image& image,
-              const std::vector<std::pair<std::string, std::string>>& attributes) {
+namespace {
+
+void insertAttribute(Imf::Header& header, const ExrAttribute& attribute) {
+  if (const auto* text = std::get_if<std::string>(&attribute.value))
+    header.insert(attribute.name, Imf::StringAttribute(*text));
+  else if (const auto* number = std::get_if<int>(&attribute.value))
+    header.insert(attribute.name, Imf::IntAttribute(*number));
+  else
+    header.insert(attribute.name, Imf::FloatAttribute(std::get<float>(attribute.value)));
+}
+
+// What every output image says about itself: who wrote it, its primaries, its frame rate.
+void insertStandardAttributes(Imf::Header& header, double framesPerSecond) {
+  header.insert("software", Imf::StringAttribute(kSoftwareName));
+  Imf::addChromaticities(header, Imf::Chromaticities());  // the default is Rec. 709 / sRGB, D65
+  if (framesPerSecond > 0) Imf::addFramesPerSecond(header, Imf::guessExactFps(framesPerSecond));
+}
+
+}  // namespace
+
+void writeExr(const std::string& path, const Image& image, const std::vector<ExrAttribute>& attributes,
+              double framesPerSecond) {
   writeAtomically(path, [&](const std::string& tmp) {
     Imf::Header header(image.width, image.height);
     header.compression() = Imf::ZIP_COMPRESSION;
-    for (const auto& [key, value] : attributes) header.insert(key, Imf::StringAttribute(value));
+    insertStandardAttributes(header, framesPerSecond);
+    for (const ExrAttribute& attribute : attributes) insertAttribute(header, attribute);
     const char* names[4] = {"R", "G", "B", "A"};
     Imf::FrameBuffer fb;
     char* base = reinterpret_cast<char*>(const_cast<float*>(image.rgba.data()));

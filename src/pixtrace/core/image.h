@@ -2,9 +2,11 @@
 #pragma once
 
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "pixtrace/core/math.h"
+#include "pixtrace/core/version.h"
 
 namespace pixtrace {
 
@@ -31,9 +33,26 @@ float linearToSrgb(float v);
 /// sRGB to linear on one channel.
 float srgbToLinear(float v);
 
-/// Writes a float RGBA EXR (temporary name, then rename). Extra string attributes are stored in the header.
+/// One extra EXR header attribute, stored with its own type (EXR string, int or float).
+struct ExrAttribute {
+  std::string name;
+  std::variant<std::string, int, float> value;
+};
+
+/// Writes a float RGBA EXR (temporary name, then rename). Besides `attributes` every file carries
+/// `software` (kSoftwareName), Rec. 709/sRGB `chromaticities` and, when framesPerSecond > 0, the
+/// rational `framesPerSecond` (docs/FORMAT.md, "Output images").
+void writeExr(const std::string& path, const Image& image, const std::vector<ExrAttribute>& attributes = {},
+              double framesPerSecond = 0);
+/// The same with string-valued attributes only, for callers that have not typed theirs yet. A
+/// template only so that a braced list of pairs picks the typed overload above instead.
+template <typename = void>
 void writeExr(const std::string& path, const Image& image,
-              const std::vector<std::pair<std::string, std::string>>& attributes = {});
+              const std::vector<std::pair<std::string, std::string>>& attributes, double framesPerSecond = 0) {
+  std::vector<ExrAttribute> typed;
+  for (const auto& [name, value] : attributes) typed.push_back({name, value});
+  writeExr(path, image, typed, framesPerSecond);
+}
 /// Writes an 8-bit sRGB PNG (temporary name, then rename).
 void writePng(const std::string& path, const Image& image);
 /// Reads an EXR (RGB[A]) or PNG/JPEG (sRGB, converted to linear). Throws Error naming the file.

@@ -74,7 +74,7 @@ void writeFlickerStimulus(const FlickerStimulusSettings& settings, const std::st
     Image frame = flickerStimulusFrame(patterns, flickerModulation(settings, n));
     std::string stem = (fs::path(dir) / fmt::format("frame_{:06d}", n)).string();
     writePng(stem + ".png", frame);
-    writeExr(stem + ".exr", frame, {{"pixtrace:stimulus", "flicker"}});
+    writeExr(stem + ".exr", frame, {{"pixtrace.stimulus", "flicker"}, {"pixtrace.frame", n}}, settings.fps);
     if (onFrame) onFrame();
   }
   writeFileAtomically((fs::path(dir) / "stimulus.json").string(), stimulusDescription(settings));

@@ -295,11 +295,13 @@ Image Renderer::renderReference(const FrameState& state, int spp, uint64_t seed,
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
         Vec3 sum{0, 0, 0};
+        float hits = 0;  // alpha is coverage: the fraction of samples whose primary ray hit a surface
         for (int s = 0; s < spp; ++s) {
           Vec2 offset = referenceOffset(seed, state.frame, x, y, s, spp);
           sum += tracer.traceSample({x + offset.x, y + offset.y}, nodes, tileRays);
+          hits += nodes[0].alpha;
         }
-        image.set(x, y, sum / static_cast<float>(spp));
+        image.set(x, y, sum / static_cast<float>(spp), hits / static_cast<float>(spp));
       }
   });
   if (stats) *stats = {rays, clock.seconds()};

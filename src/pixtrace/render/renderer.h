@@ -40,7 +40,8 @@ class Renderer {
   void renderGBuffer(const FrameState& state, JitterMode jitter, uint64_t seed, GBufferFrame& frame,
                      RenderStats* stats = nullptr);
 
-  /// `spp` stratified samples per pixel, box-filtered over the pixel, exactly at state.time.
+  /// `spp` stratified samples per pixel, box-filtered over the pixel, exactly at state.time; alpha is
+  /// coverage, the fraction of samples whose primary ray hit a surface (background 0).
   Image renderReference(const FrameState& state, int spp, uint64_t seed, RenderStats* stats = nullptr);
 
   /// The ray-query structure, positioned at the state of the last render call.
