@@ -225,8 +225,12 @@ nlohmann::json taaJson(const TaaArgs& args, const Manifest& manifest, const std:
           {"height", manifest.height},
           {"fps", manifest.fps},
           {"frames", frames},
-          {"settings", {{"alpha", nlohmann::json::parse(fmt::format("{}", args.alpha))},  // 0.1, not 0.10000000149 {"clamp", args.clamp}, {"historyFilter", args.historyFilter},
-                        {"dilateMotion", !args.noDilation}}},
+          // The shortest decimal of the float alpha: 0.1, not 0.10000000149.
+          {"settings",
+           {{"alpha", nlohmann::json::parse(fmt::format("{}", args.alpha))},
+            {"clamp", args.clamp},
+            {"historyFilter", args.historyFilter},
+            {"dilateMotion", !args.noDilation}}},
           {"historyRejectedFraction", rejectedFraction},
           {"secondsPerFrame", secondsPerFrame},
           {"video", video.empty() ? nlohmann::json() : nlohmann::json(video)}};

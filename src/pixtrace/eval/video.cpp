@@ -50,7 +50,8 @@ void encode(const std::vector<PngSequence>& inputs, double fps, const std::strin
   if (!(fps > 0)) throw Error(outPath, fmt::format("video frame rate must be positive, got {}", fps));
   requireFfmpeg();
   writeAtomically(outPath, [&](const std::string& tmp) {
-    std::vector<std::string> argv = {"ffmpeg", "-nostdin", "-hide_banner", "-loglevel", "error", "-y"};
+    // -xerror: a frame that cannot be decoded fails the video instead of silently going missing.
+    std::vector<std::string> argv = {"ffmpeg", "-nostdin", "-hide_banner", "-loglevel", "error", "-xerror", "-y"};
     for (const PngSequence& input : inputs)
       for (std::string& a : inputArguments(input, fps)) argv.push_back(std::move(a));
     // libx264 with yuv420p plays everywhere; even sizes are what 4:2:0 chroma needs.
