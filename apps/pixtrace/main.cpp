@@ -12,6 +12,14 @@ int main(int argc, char** argv) {
   CLI::App app{"pixtrace: spatio-temporal anti-aliasing of animation by pixel tracing (Shinya)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", pixtrace::kSoftwareName);
+  // The same list is in README.md ("Exit codes"); scripts may rely on it.
+  app.footer(
+      "Exit codes:\n"
+      "  0        success (also --help, --version)\n"
+      "  1        bad input or output: one line 'pixtrace: error: FILE: what is wrong', nothing half-written\n"
+      "  2        internal error (a bug: please report it)\n"
+      "  100-127  command-line error (CLI11): 105 invalid value, 106 missing option or command,\n"
+      "           107/108 options that need or exclude each other, 109 unexpected argument");
   pixtrace::cli::registerSceneCommands(app);
   pixtrace::cli::registerFilterCommands(app);
   pixtrace::cli::registerEvalCommands(app);
