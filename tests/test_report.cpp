@@ -204,14 +204,15 @@ TEST(Report, PageHasSliderCropsAndPlotsAndNoConsoleErrors) {
   Inputs in = makeInputs();
   test::CliResult r = runCli(reportArgs(in));
   ASSERT_EQ(r.exitCode, 0) << r.output;
-  std::string url = "file://" + fs::absolute(fs::path(in.out) / "index.html").string();
+  // #selfcheck makes the page drive each of its controls once before it checks itself.
+  std::string url = "file://" + fs::absolute(fs::path(in.out) / "index.html").string() + "#selfcheck";
 
   std::vector<std::string> dump = chromiumArguments(scratchDir("profile-dom"));
   dump.insert(dump.end(), {"--dump-dom", url});
   ProgramResult dom = runProgram(dump);
   ASSERT_EQ(dom.exitCode, 0) << lastLine(dom.output);
   EXPECT_EQ(consoleLines(dom.output), std::vector<std::string>{}) << "the page wrote to the console";
-  EXPECT_NE(dom.output.find("ok: slider,crops,plots,players,images"), std::string::npos)
+  EXPECT_NE(dom.output.find("ok: slider,crops,plots,players,images,controls"), std::string::npos)
       << "self-check did not pass; its line: "
       << dom.output.substr(std::min(dom.output.size(), dom.output.find("id=\"selfcheck\"")), 300);
   EXPECT_NE(dom.output.find("id=\"slider\""), std::string::npos);

@@ -179,6 +179,23 @@ const char* kScript = R"js(
 
   showFrame(); showSplit(); showCrops();
 
+  // With #selfcheck in the URL (the browser test), drive every control once and check that the
+  // page followed, then put everything back.
+  function exerciseControls(problems) {
+    function set(id, value, type) { $(id).value = value; $(id).dispatchEvent(new Event(type)); }
+    set('split', 30, 'input');
+    if ($('right-img').style.clipPath.indexOf('30%') < 0) problems.push('split');
+    set('frame', n - 1, 'input');
+    if ($('left-img').getAttribute('src') !== src(seqs[$('left').value], 'frame', n - 1)) problems.push('scrubber');
+    set('left', seqs.length - 1, 'change');
+    if ($('left-img').getAttribute('src') !== src(seqs[seqs.length - 1], 'frame', n - 1)) problems.push('left choice');
+    set('zoom', 8, 'change');
+    if (document.querySelector('.crop img').style.width !== data.width * 8 + 'px') problems.push('zoom');
+    $('play').click(); $('play').click();
+    each('.player .play', function (b) { b.click(); b.click(); });
+    set('split', 50, 'input'); set('frame', 0, 'input'); set('left', 1, 'change'); set('zoom', 4, 'change');
+  }
+
   // Self-check for the browser test: the parts exist, every image loaded, no error was seen.
   window.addEventListener('load', function () {
     var problems = [];
@@ -187,8 +204,9 @@ const char* kScript = R"js(
     if (document.querySelectorAll('svg.plot').length !== 3) problems.push('plots');
     if (document.querySelectorAll('.player').length !== seqs.length) problems.push('players');
     each('img', function (img) { if (!img.complete || !img.naturalWidth) problems.push('image ' + img.getAttribute('src')); });
+    if (location.hash === '#selfcheck') exerciseControls(problems);
     if (window.reportErrors.length) problems.push('errors: ' + window.reportErrors.join('; '));
-    $('selfcheck').textContent = problems.length ? 'fail: ' + problems.join(', ') : 'ok: slider,crops,plots,players,images';
+    $('selfcheck').textContent = problems.length ? 'fail: ' + problems.join(', ') : 'ok: slider,crops,plots,players,images' + (location.hash === '#selfcheck' ? ',controls' : '');
   });
 })();
 )js";
