@@ -146,5 +146,33 @@ TEST(CliTaa, VideoAndJsonDescribeTheRun) {
   EXPECT_EQ(s["r_frame_rate"], "24/1");
 }
 
+TEST(CliReference, VideoAndJsonDescribeTheRun) {
+  SKIP_WITHOUT_FFMPEG();
+  std::string out = (fs::path(scratchDir("ref")) / "out").string();
+  std::string json = (fs::path(scratchDir("json")) / "reference.json").string();
+  test::CliResult r = test::runCli("reference checker --frames 2:6 --width 32 --height 32 --spp 4 -q --video --json '" +
+                                   json + "' --out '" + out + "'");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  nlohmann::json j = nlohmann::json::parse(readTextFile(json));
+  EXPECT_EQ(j["spp"], 4);
+  EXPECT_EQ(j["scene"], "checker");
+  ASSERT_TRUE(j["video"].is_string());
+  nlohmann::json s = probe(j["video"].get<std::string>());
+  EXPECT_EQ(s["nb_read_frames"], "4");
+  EXPECT_EQ(s["r_frame_rate"], "24/1");
+  EXPECT_EQ(s["codec_name"], "h264");
+}
+
+TEST(CliReference, VideoWithoutFfmpegFailsBeforeRendering) {
+  std::string out = (fs::path(scratchDir("ref")) / "out").string();
+  std::string path = std::getenv("PATH") ? std::getenv("PATH") : "";
+  setenv("PATH", scratchDir("empty-path").c_str(), 1);
+  test::CliResult r = test::runCli("reference checker --frames 0:2 --width 16 --height 16 --spp 1 --video --out '" + out + "'");
+  setenv("PATH", path.c_str(), 1);
+  EXPECT_EQ(r.exitCode, 1) << r.output;
+  EXPECT_EQ(r.output, "pixtrace: error: ffmpeg: not found on PATH; videos need it (Debian: apt-get install ffmpeg)\n");
+  EXPECT_FALSE(fs::exists(out)) << "nothing is rendered when the video cannot be made";
+}
+
 }  // namespace
 }  // namespace pixtrace

@@ -39,5 +39,7 @@ void registerBenchCommands(CLI::App& app);   ///< bench table1|speedup|complexit
 void registerMaskCommand(CLI::App& app);     ///< mask (cmd_mask.cpp)
 void registerMontageCommand(CLI::App& app);  ///< montage (cmd_montage.cpp)
 void registerReportCommand(CLI::App& app);   ///< report (cmd_report.cpp)
+/// Adds --video and --json to `reference` (cmd_reference_outputs.cpp); after registerSceneCommands.
+void registerReferenceOutputs(CLI::App& app);
 
 }  // namespace pixtrace::cli

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
       "  100-127  command-line error (CLI11): 105 invalid value, 106 missing option or command,\n"
       "           107/108 options that need or exclude each other, 109 unexpected argument");
   pixtrace::cli::registerSceneCommands(app);
+  pixtrace::cli::registerReferenceOutputs(app);
   pixtrace::cli::registerFilterCommands(app);
   pixtrace::cli::registerEvalCommands(app);
   pixtrace::cli::registerDemoCommand(app);
