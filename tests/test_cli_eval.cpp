@@ -53,7 +53,7 @@ void expectError(const std::string& args, const std::string& needle) {
 }
 
 TEST(CliEval, HelpIsAvailableForEveryCommand) {
-  for (const char* command : {"eval", "taa", "flicker-stimulus"}) {
+  for (const char* command : {"eval", "taa", "flicker-stimulus", "report"}) {
     test::CliResult r = runCli(std::string(command) + " --help");
     EXPECT_EQ(r.exitCode, 0) << command;
     EXPECT_NE(r.output.find("--threads"), std::string::npos) << command << ": " << r.output;
