@@ -180,7 +180,8 @@ TEST(Report, PlotBreaksLinesWhereValuesAreMissingAndMarksLonePoints) {
 const char* kChromium = "chromium";
 
 std::vector<std::string> chromiumArguments(const std::string& profile) {
-  return {kChromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+  // timeout: a browser that hangs fails the test instead of stalling the suite.
+  return {"timeout", "120", kChromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
           "--disable-background-networking", "--disable-component-update", "--disable-sync",
           "--user-data-dir=" + profile, "--enable-logging=stderr", "--v=0", "--virtual-time-budget=3000"};
 }
