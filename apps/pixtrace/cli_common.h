@@ -37,5 +37,6 @@ void registerBenchCommands(CLI::App& app);   ///< bench table1|speedup|complexit
 void registerMaskCommand(CLI::App& app);     ///< mask (cmd_mask.cpp)
 void registerMontageCommand(CLI::App& app);  ///< montage (cmd_montage.cpp)
 void registerRunCommand(CLI::App& app);      ///< run (cmd_run.cpp)
+void registerReportCommand(CLI::App& app);   ///< report (cmd_report.cpp)
 
 }  // namespace pixtrace::cli

@@ -9,6 +9,7 @@
 #include "pixtrace/core/error.h"
 #include "pixtrace/core/files.h"
 #include "pixtrace/core/progress.h"
+#include "pixtrace/eval/video.h"
 #include "pixtrace/filter/filter.h"
 #include "pixtrace/pipeline/sequence.h"
 
@@ -21,7 +22,8 @@ namespace {
 struct FilterCommandOptions {
   CommonOptions common;
   FilterOptions filter;
-  std::string input, output, frames;
+  std::string input, output, frames, json;
+  bool video = false;
 };
 
 nlohmann::json statsToJson(const FilterStats& s) {
@@ -55,6 +57,7 @@ void runFilter(const FilterCommandOptions& o) {
   const Manifest& manifest = filter.manifest();
   ensureDistinctDirectories(o.input, o.output);
   ensureWritableDirectory(o.output);
+  if (o.video) requireFfmpeg();  // before the work, not after it
   filter.setSettings(filterSettingsOf(o.filter));
   filter.commit();
   const FilterSettings& settings = filter.settings();
@@ -71,7 +74,7 @@ void runFilter(const FilterCommandOptions& o) {
   FilterStats total;
   for (int t0 : outputs) {
     FilteredFrame result = filter.execute(t0);
-    writeFilteredFrame(o.output, result);
+    writeFilteredFrame(o.output, result, manifest.fps);
     log["frames"].push_back(statsToJson(result.stats));
     total.samplesTraced += result.stats.samplesTraced;
     total.samplesReshaded += result.stats.samplesReshaded;
@@ -80,7 +83,12 @@ void runFilter(const FilterCommandOptions& o) {
   }
   progress.done();
   log["peakFramesResident"] = filter.peakFramesResident();
+  if (o.video) {
+    log["video"] = (fs::path(o.output) / "video.mp4").string();
+    writeSequenceVideo(o.output, manifest.fps, log["video"]);
+  }
   writeFileAtomically((fs::path(o.output) / "filter.json").string(), log.dump(1) + "\n");
+  if (!o.json.empty()) writeFileAtomically(o.json, log.dump(1) + "\n");
   fmt::print("filtered {} frames of {} (T={}) in {:.2f} s: {:.1f} M traced samples/s, {:.1f}% re-shaded -> {}\n",
              outputs.size(), o.input, settings.window, total.seconds,
              total.seconds > 0 ? total.samplesTraced / total.seconds / 1e6 : 0.0,
@@ -96,6 +104,8 @@ void registerFilterCommands(CLI::App& app) {
   cmd->add_option("-o,--out", options->output, "Output directory for frame_*.exr/png and coverage_*.exr")->required();
   cmd->add_option("--frames", options->frames, "Output frames A:B (half-open); default: the whole sequence");
   addFilterOptions(cmd, options->filter);
+  cmd->add_flag("--video", options->video, "Also write OUT/video.mp4 (H.264, the sequence's fps; needs ffmpeg)");
+  cmd->add_option("--json", options->json, "Also write the run's log (filter.json) here");
   addCommonOptions(cmd, options->common);
   cmd->callback([options] { runFilter(*options); });
 }

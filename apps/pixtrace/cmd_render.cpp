@@ -1,12 +1,19 @@
 // `pixtrace render`, `pixtrace reference` and `pixtrace scenes`: options in, library calls out.
+#include <filesystem>
+
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "cli_common.h"
 #include "cli_options.h"
 #include "pixtrace/core/error.h"
+#include "pixtrace/core/files.h"
 #include "pixtrace/core/progress.h"
+#include "pixtrace/eval/video.h"
 #include "pixtrace/pipeline/sequence.h"
 #include "pixtrace/scene/scene_io.h"
+
+namespace fs = std::filesystem;
 
 namespace pixtrace::cli {
 
@@ -22,8 +29,9 @@ struct RenderOptions {
 struct ReferenceOptions {
   CommonOptions common;
   SceneOptions scene;
-  std::string out;
+  std::string out, json;
   int spp = 64;
+  bool video = false;
 };
 
 std::string summaryLine(const std::string& what, const SequenceSummary& s, const std::string& dir) {
@@ -42,8 +50,24 @@ void runRender(RenderOptions& o) {
                                  s, o.out));
 }
 
+// The description of a reference run (reference.json plus where its video went).
+void writeReferenceOutputs(const ReferenceOptions& o, double fps) {
+  std::string infoPath = (fs::path(o.out) / "reference.json").string();
+  nlohmann::json info = nlohmann::json::parse(readTextFile(infoPath));
+  info["out"] = o.out;
+  info["video"] = nullptr;
+  if (o.video) {
+    std::string video = (fs::path(o.out) / "video.mp4").string();
+    writeSequenceVideo(o.out, fps, video);
+    info["video"] = video;
+    fmt::print("reference: video {}\n", video);
+  }
+  if (!o.json.empty()) writeFileAtomically(o.json, info.dump(2) + "\n");
+}
+
 void runReference(const ReferenceOptions& o) {
   ThreadScope threads(o.common);
+  if (o.video) requireFfmpeg();  // before rendering, not after
   Scene scene = loadScene(o.scene.scene);
   FrameRange range = parseFrameRange(o.scene.frames, {0, scene.frameCount}, scene.frameCount);
   int width = o.scene.width > 0 ? o.scene.width : scene.defaultWidth;
@@ -53,6 +77,7 @@ void runReference(const ReferenceOptions& o) {
       renderReferenceSequence(scene, range, width, height, o.spp, o.scene.seed, o.out, [&] { progress.update(); });
   progress.done();
   fmt::print("{}\n", summaryLine(fmt::format("rendered reference ({} spp):", o.spp), s, o.out));
+  if (o.video || !o.json.empty()) writeReferenceOutputs(o, scene.fps);
 }
 
 void runScenes() {
@@ -77,6 +102,8 @@ void registerSceneCommands(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(1, 1 << 20));
   ref->add_option("-o,--out", reference->out, "Output directory (created if needed)")->required();
+  ref->add_flag("--video", reference->video, "Also write OUT/video.mp4 (H.264, the scene's fps; needs ffmpeg)");
+  ref->add_option("--json", reference->json, "Also write the run's description (reference.json and video) here");
   addCommonOptions(ref, reference->common);
   ref->callback([reference] { runReference(*reference); });
 

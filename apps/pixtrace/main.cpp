@@ -7,12 +7,21 @@
 #include "cli_common.h"
 #include "pixtrace/core/error.h"
 #include "pixtrace/core/memory.h"
+#include "pixtrace/core/version.h"
 
 int main(int argc, char** argv) {
   pixtrace::keepFrameBuffersInHeap();
   CLI::App app{"pixtrace: spatio-temporal anti-aliasing of animation by pixel tracing (Shinya)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "pixtrace 0.1.0");
+  app.set_version_flag("--version", pixtrace::kSoftwareName);
+  // The same list is in README.md ("Exit codes"); scripts may rely on it.
+  app.footer(
+      "Exit codes:\n"
+      "  0        success (also --help, --version)\n"
+      "  1        bad input or output: one line 'pixtrace: error: FILE: what is wrong', nothing half-written\n"
+      "  2        internal error (a bug: please report it)\n"
+      "  100-127  command-line error (CLI11): 105 invalid value, 106 missing option or command,\n"
+      "           107/108 options that need or exclude each other, 109 unexpected argument");
   pixtrace::cli::registerSceneCommands(app);
   pixtrace::cli::registerRunCommand(app);
   pixtrace::cli::registerFilterCommands(app);
@@ -21,6 +30,7 @@ int main(int argc, char** argv) {
   pixtrace::cli::registerBenchCommands(app);
   pixtrace::cli::registerMaskCommand(app);
   pixtrace::cli::registerMontageCommand(app);
+  pixtrace::cli::registerReportCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

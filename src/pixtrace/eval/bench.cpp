@@ -490,7 +490,7 @@ double timeFilterFromDisk(const std::string& dir, const FilterSettings& settings
   filter.commit();
   ensureWritableDirectory(outDir);
   // The window of the first output is read before it: that is part of what the user waits for.
-  for (int t0 : outputs) writeFilteredFrame(outDir, filter.execute(t0));
+  for (int t0 : outputs) writeFilteredFrame(outDir, filter.execute(t0), filter.manifest().fps);
   return secondsSince(start) / outputs.size();
 }
 

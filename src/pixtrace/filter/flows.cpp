@@ -198,7 +198,7 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
       }
       // Insertion sort by depth: at most kMaxFlows entries.
       for (uint32_t n = 1; n < count && n < kMaxFlows; ++n)
-        for (uint32_t m = n; m > 0 && cell.flows[order[m]].depth < cell.depth[order[m - 1]]; --m) std::swap(order[m], order[m - 1]);
+        for (uint32_t m = n; m > 0 && cell.flows[order[m]].depth < cell.flows[order[m - 1]].depth; --m) std::swap(order[m], order[m - 1]);
       Vec3 sum{0, 0, 0};
       std::array<float, kSurfaceClasses> classes{};
       float front = 0;

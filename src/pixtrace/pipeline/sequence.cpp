@@ -37,10 +37,8 @@ void writeShadowBuffersOf(const std::string& dir, int frame, const std::vector<S
   writeShadowBuffers((fs::path(dir) / shadowBufferFileName(frame)).string(), maps);
 }
 
-std::vector<std::pair<std::string, std::string>> filteredAttributes(const FilterStats& s) {
-  return {{"pixtrace.window", std::to_string(s.window)},
-          {"pixtrace.windowFirst", std::to_string(s.firstFrame)},
-          {"pixtrace.windowLast", std::to_string(s.lastFrame)}};
+std::vector<ExrAttribute> filteredAttributes(const FilterStats& s) {
+  return {{"pixtrace.window", s.window}, {"pixtrace.windowFirst", s.firstFrame}, {"pixtrace.windowLast", s.lastFrame}};
 }
 
 }  // namespace
@@ -107,7 +105,7 @@ SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange frames, i
     Image image = renderer.renderReference(renderer.frameState(f, width, height), spp, seed, &stats);
     auto writeStart = Clock::now();
     writeExr(sequenceFilePath(dir, f, "exr"), image,
-             {{"pixtrace.scene", scene.name}, {"pixtrace.spp", std::to_string(spp)}, {"pixtrace.frame", std::to_string(f)}});
+             {{"pixtrace.scene", scene.name}, {"pixtrace.spp", spp}, {"pixtrace.frame", f}}, scene.fps);
     writePng(sequenceFilePath(dir, f, "png"), image);
     summary.writeSeconds += secondsSince(writeStart);
     summary.frames++;
@@ -123,11 +121,11 @@ SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange frames, i
   return summary;
 }
 
-void writeFilteredFrame(const std::string& dir, const FilteredFrame& result) {
+void writeFilteredFrame(const std::string& dir, const FilteredFrame& result, double fps) {
   const FilterStats& s = result.stats;
-  writeExr(sequenceFilePath(dir, s.outputFrame, "exr"), result.color, filteredAttributes(s));
+  writeExr(sequenceFilePath(dir, s.outputFrame, "exr"), result.color, filteredAttributes(s), fps);
   writePng(sequenceFilePath(dir, s.outputFrame, "png"), result.color);
-  writeExr(sequenceFilePath(dir, s.outputFrame, "exr", "coverage"), result.coverage, filteredAttributes(s));
+  writeExr(sequenceFilePath(dir, s.outputFrame, "exr", "coverage"), result.coverage, filteredAttributes(s), fps);
 }
 
 std::vector<int> outputFramesIn(const Manifest& manifest, FrameRange frames) {
@@ -228,7 +226,7 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
                 std::unique_ptr<std::vector<FilteredFrame>> owned(batch);
                 auto writeStart = Clock::now();
                 for (const FilteredFrame& result : *owned) {
-                  writeFilteredFrame(settings.outDir, result);
+                  writeFilteredFrame(settings.outDir, result, manifest.fps);
                   report.frames.push_back(result.stats);
                   report.samplesTraced += result.stats.samplesTraced;
                   report.samplesReshaded += result.stats.samplesReshaded;

@@ -66,8 +66,8 @@ SequenceSummary renderGBufferSequence(const Scene& scene, const GBufferRenderSet
 SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange frames, int width, int height, int spp,
                                         uint64_t seed, const std::string& dir, const ProgressTick& tick = {});
 
-/// Writes one filtered frame: frame_*.exr (linear) and .png (sRGB), and coverage_*.exr.
-void writeFilteredFrame(const std::string& dir, const FilteredFrame& result);
+/// Writes one filtered frame: frame_*.exr (linear) and .png (sRGB), and coverage_*.exr, at `fps`.
+void writeFilteredFrame(const std::string& dir, const FilteredFrame& result, double fps);
 
 /// The output frames a filter run produces over `frames` of a sequence: every listed frame in the range.
 std::vector<int> outputFramesIn(const Manifest& manifest, FrameRange frames);
