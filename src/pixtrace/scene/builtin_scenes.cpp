@@ -4,6 +4,8 @@
 #include <map>
 
 #include "pixtrace/core/error.h"
+#include "pixtrace/core/random.h"
+#include "pixtrace/scene/bamboo.h"
 #include "pixtrace/scene/meshgen.h"
 #include "pixtrace/scene/scene_io.h"
 
@@ -297,6 +299,130 @@ Scene waveFlagScene() {
   return s;
 }
 
+/// Adds a bamboo's culm and leaves as two objects (one material each) deformed by its beams.
+void addBamboo(Scene& s, const std::string& name, const BambooParams& params, const WindModel& wind,
+               uint32_t culmMaterial, uint32_t leafMaterial) {
+  Bamboo plant = makeBamboo(params, wind);
+  addObject(s, name + "-culm", addMesh(s, std::move(plant.culm), name + "-culm"), culmMaterial).deformer =
+      plant.culmDeformer;
+  addObject(s, name + "-leaves", addMesh(s, std::move(plant.leaves), name + "-leaves"), leafMaterial).deformer =
+      plant.leafDeformer;
+}
+
+Material bambooCulmMaterial() {
+  return diffuse("culm", pattern(Texture::Kind::Stripes, {0.45f, 0.6f, 0.2f}, {0.3f, 0.42f, 0.12f}, 26), Vec3(0.25f), 30);
+}
+
+Material bambooLeafMaterial() { return diffuse("leaf", constant({0.18f, 0.45f, 0.12f}), Vec3(0.1f), 20); }
+
+/// The wind of the bamboo scenes: a strong breeze with Davenport gusts, seeded.
+WindModel bambooWind(uint64_t seed) {
+  WindModel w;
+  w.direction = {1, 0, 0.35f};
+  w.meanSpeed = 10;
+  w.seed = seed;
+  return w;
+}
+
+Scene bambooScene() {
+  Scene s = baseScene("bamboo", 24, 48);
+  uint32_t plate = addMesh(s, makePlane(5, 5, 1, 1), "plate");
+  uint32_t plateMat = addMaterial(s, diffuse("plate", pattern(Texture::Kind::Checker, kLightCheck, {0.4f, 0.35f, 0.3f}, 16)));
+  addObject(s, "plate", plate, plateMat);
+  BambooParams params;
+  params.seed = 7;
+  addBamboo(s, "bamboo", params, bambooWind(11), addMaterial(s, bambooCulmMaterial()), addMaterial(s, bambooLeafMaterial()));
+  s.lights = {directionalLight("sun", {-0.55f, -1, -0.3f}, 1.0f)};
+  staticCamera(s, {0.6f, 3.2f, 7.2f}, {0, 1.6f, 0}, 45);
+  s.background = {0.55f, 0.65f, 0.8f};
+  s.maxDepth = 1;
+  return s;
+}
+
+/// Appends `part` to `mesh`, moved by `offset` (for building one mesh from several planes).
+void appendMesh(Mesh& mesh, const Mesh& part, Vec3 offset) {
+  uint32_t base = static_cast<uint32_t>(mesh.positions.size());
+  for (Vec3 p : part.positions) mesh.positions.push_back(p + offset);
+  mesh.normals.insert(mesh.normals.end(), part.normals.begin(), part.normals.end());
+  mesh.uvs.insert(mesh.uvs.end(), part.uvs.begin(), part.uvs.end());
+  for (auto t : part.triangles) mesh.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+}
+
+/// Ground around a rectangular pond hole of pondX by pondZ centred at the origin, in a square of side `size`.
+Mesh groundAroundPond(float size, float pondX, float pondZ) {
+  Mesh ground;
+  float side = 0.5f * (size - pondX), band = 0.5f * (size - pondZ);
+  float uvPerMetre = 1.f / 1.5f;  // one texture check every 1.5 m / frequency
+  appendMesh(ground, makePlane(side, size, 1, side * uvPerMetre), {-0.5f * (size - side), 0, 0});
+  appendMesh(ground, makePlane(side, size, 1, side * uvPerMetre), {0.5f * (size - side), 0, 0});
+  appendMesh(ground, makePlane(pondX, band, 1, pondX * uvPerMetre), {0, 0, -0.5f * (size - band)});
+  appendMesh(ground, makePlane(pondX, band, 1, pondX * uvPerMetre), {0, 0, 0.5f * (size - band)});
+  return ground;
+}
+
+Scene pondScene() {
+  Scene s = baseScene("pond", 24, 48);
+  const float pondX = 7, pondZ = 3.4f;
+  uint32_t water = addMesh(s, makePlane(pondX, pondZ, 1, 1), "water");
+  uint32_t ground = addMesh(s, groundAroundPond(24, pondX, pondZ), "ground");
+  Material waterMat = diffuse("water", constant({0.04f, 0.08f, 0.07f}), Vec3(0.3f), 200);
+  waterMat.mirror = 0.7f;
+  waterMat.ambient = 0.02f;
+  uint32_t waterId = addMaterial(s, waterMat);
+  uint32_t groundMat = addMaterial(s, diffuse("moss-and-gravel", pattern(Texture::Kind::Checker, {0.42f, 0.4f, 0.3f},
+                                                                         {0.25f, 0.3f, 0.16f}, 8)));
+  addObject(s, "water", water, waterId).motion.keys = {key(0, {0, -0.08f, 0})};
+  addObject(s, "ground", ground, groundMat);
+  uint32_t culm = addMaterial(s, bambooCulmMaterial()), leaf = addMaterial(s, bambooLeafMaterial());
+  WindModel wind = bambooWind(23);
+  Rng rng(2718);
+  for (int i = 0; i < 16; ++i) {
+    BambooParams p;
+    p.seed = 100 + i;
+    float x = -5.2f + 10.4f * (i + 0.3f + 0.4f * rng.uniform()) / 16;
+    p.base = {x, 0, -0.5f * pondZ - 0.6f - 2.2f * rng.uniform()};
+    if (i % 5 == 2) p.base.z = 0.5f * pondZ + 1.0f + 0.6f * rng.uniform();  // a few on the near bank, at the sides
+    if (i % 5 == 2) p.base.x = (x < 0 ? -1.f : 1.f) * (0.5f * pondX + 0.8f);
+    p.height = 3.8f + 1.8f * rng.uniform();
+    p.culmRadius = 0.028f + 0.012f * rng.uniform();
+    p.culmSides = 16;
+    p.culmRings = 64;
+    p.branches = 14;
+    p.branchRings = 10;
+    p.leavesPerBranch = 30;
+    addBamboo(s, "bamboo-" + std::to_string(i), p, wind, culm, leaf);
+  }
+  s.lights = {directionalLight("sun", {0.5f, -1, 0.55f}, 1.0f)};
+  staticCamera(s, {0.3f, 1.7f, 6.8f}, {0, 1.2f, -1.5f}, 50);
+  s.background = {0.6f, 0.7f, 0.85f};
+  s.maxDepth = 2;
+  return s;
+}
+
+Scene curvedMirrorScene() {
+  Scene s = baseScene("curved-mirror", 24, 48);
+  float end = duration(s);
+  uint32_t floor = addMesh(s, makePlane(10, 10, 1, 1), "floor");
+  uint32_t wall = addMesh(s, makePlane(10, 5, 1, 1), "wall");
+  uint32_t ball = addMesh(s, makeUvSphere(0.7f, 48, 96), "mirror-sphere");
+  uint32_t floorMat = addMaterial(s, diffuse("floor", pattern(Texture::Kind::Checker, kLightCheck, kDarkCheck, 12)));
+  uint32_t wallMat = addMaterial(s, diffuse("wall", pattern(Texture::Kind::Stripes, {0.85f, 0.55f, 0.2f}, {0.2f, 0.3f, 0.55f}, 16)));
+  Material chrome = diffuse("chrome", constant({0.05f, 0.05f, 0.05f}), Vec3(0.5f), 200);
+  chrome.mirror = 0.9f;
+  chrome.ambient = 0.01f;
+  uint32_t chromeMat = addMaterial(s, chrome);
+  addObject(s, "floor", floor, floorMat);
+  addObject(s, "wall", wall, wallMat).motion.keys = {key(0, {0, 2.5f, -3}, degreesAbout({1, 0, 0}, 90))};
+  Object& sphere = addObject(s, "mirror-sphere", ball, chromeMat);
+  sphere.motion.keys = {key(0, {-1.2f, 0.75f, 0.3f}), key(end, {1.2f, 0.9f, -0.2f})};
+  sphere.motion.spinAxis = {0, 1, 0};
+  sphere.motion.spinRate = 1.5f;  // invisible on a perfect sphere, but it moves every facet of the tessellation
+  s.lights = {pointLight("lamp", {2, 5, 4}, 50), directionalLight("fill", {0.3f, -1, -0.5f}, 0.3f)};
+  staticCamera(s, {0, 2.0f, 5.5f}, {0, 0.7f, 0}, 45);
+  s.maxDepth = 3;
+  return s;
+}
+
 /// A 4 x 4 grid of instances of one sphere (sharing one BLAS) on a ground plane, each under
 /// its own rigid motion; the sphere is tessellated so the instances total `triangles`.
 Scene complexityScene(const std::string& name, long triangles) {
@@ -340,6 +466,12 @@ const std::vector<std::pair<std::string, BuiltinEntry>>& registry() {
         {"mirror", {"a thin tube moving above a planar mirror (Fig. 12)", mirrorScene}},
         {"glass", {"a moving glass sphere refracting a checkered backdrop (Fig. 13)", glassScene}},
         {"wave-flag", {"a flag deformed by a travelling wave (Deformer::Wave, Sec. 3.3.1)", waveFlagScene}},
+        {"bamboo", {"a bamboo swaying in a stochastic wind (modal beams) over a steady plate with its shadow (Fig. 11)",
+                    bambooScene}},
+        {"pond", {"a bamboo grove beside a mirroring pond, shadows on the ground, over 115K triangles (Fig. 14)",
+                  pondScene}},
+        {"curved-mirror", {"a moving mirror sphere over a checkered floor (curved reflector, pencil tracing)",
+                           curvedMirrorScene}},
     };
     const std::pair<const char*, long> sizes[] = {
         {"1k", 1000}, {"10k", 10000}, {"100k", 100000}, {"1m", 1000000}, {"10m", 10000000}};

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "pixtrace/core/error.h"
+#include "pixtrace/scene/modal_beam.h"
 
 namespace pixtrace {
 
@@ -33,7 +34,7 @@ Mat4 RigidAnimation::objectToWorld(float t) const {
 }
 
 Vec3 Deformer::apply(Vec3 p, float t) const {
-  if (!active()) return p;
+  if (!active() || kind != Kind::Wave) return p;
   Vec3 dir = normalize(waveDirection);
   float phase = 2.f * kPi * (dot(p, dir) - speed * t) / wavelength;
   return p + normalize(axis) * (amplitude * std::sin(phase));
@@ -145,6 +146,7 @@ FrameState Scene::evaluate(float t, int width, int height, int frame) const {
 std::vector<Vec3> Scene::objectPositions(uint32_t o, float t) const {
   const Object& obj = objects.at(o);
   std::vector<Vec3> p = meshes.at(obj.mesh).positions;
+  if (obj.deformer.kind == Deformer::Kind::ModalBeam && obj.deformer.active()) return obj.deformer.modalBeams->deform(p, t);
   if (obj.deformer.active())
     for (Vec3& v : p) v = obj.deformer.apply(v, t);
   return p;
@@ -159,6 +161,10 @@ void Scene::validate() const {
     if (o.material >= materials.size())
       throw Error("scene '" + name + "': object '" + o.name + "' refers to missing material " +
                   std::to_string(o.material));
+    if (o.deformer.kind == Deformer::Kind::ModalBeam && o.deformer.active())
+      for (const VertexBinding& v : o.deformer.modalBeams->bindings())
+        if (size_t(v.first) + v.count > meshes[o.mesh].positions.size())
+          throw Error("scene '" + name + "': object '" + o.name + "' binds vertices its mesh does not have");
   }
   for (const Mesh& m : meshes) {
     for (const auto& tri : m.triangles)

@@ -50,19 +50,22 @@ struct RigidAnimation {
   Mat4 objectToWorld(float t) const;
 };
 
+class ModalBeamModel;
+
 /// A parametric deformation sigma(s, t) of object-space vertices (Section 3.3.1, Eq. 8).
 struct Deformer {
-  enum class Kind { None, Wave };
+  enum class Kind { None, Wave, ModalBeam };
   Kind kind = Kind::None;
   Vec3 axis{0, 1, 0};       ///< Displacement direction.
   Vec3 waveDirection{1, 0, 0};  ///< Direction along which the wave travels.
   float amplitude = 0;
   float wavelength = 1;
   float speed = 0;          ///< Wave phase speed in object units per second.
+  std::shared_ptr<const ModalBeamModel> modalBeams;  ///< ModalBeam: wind-driven beams (modal_beam.h).
 
-  /// Displaced object-space position of the rest position p at time t.
+  /// Displaced object-space position of the rest position p at time t (Wave; others are per mesh).
   Vec3 apply(Vec3 p, float t) const;
-  bool active() const { return kind != Kind::None && amplitude != 0; }
+  bool active() const { return kind == Kind::ModalBeam ? modalBeams != nullptr : kind != Kind::None && amplitude != 0; }
 };
 
 /// A surface texture, evaluated analytically (procedural) or by lookup (image).

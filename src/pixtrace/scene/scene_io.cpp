@@ -12,6 +12,7 @@
 #include "pixtrace/core/image.h"
 #include "pixtrace/scene/gltf_loader.h"
 #include "pixtrace/scene/meshgen.h"
+#include "pixtrace/scene/modal_beam.h"
 
 namespace pixtrace {
 
@@ -157,6 +158,8 @@ class SceneReader {
   RigidAnimation motion(const json& j, const std::string& where) const;
   TransformKey transformKey(const json& j, const std::string& where) const;
   Deformer deformer(const json& j, const std::string& where) const;
+  std::shared_ptr<const ModalBeamModel> modalBeams(const json& j, const std::string& where) const;
+  double real(const json& j, const char* key, const std::string& where) const;
   Camera camera(const json& j, const std::string& where) const;
   Light light(const json& j, const std::string& where) const;
 
@@ -325,12 +328,18 @@ RigidAnimation SceneReader::motion(const json& j, const std::string& where) cons
 }
 
 Deformer SceneReader::deformer(const json& j, const std::string& where) const {
-  checkKeys(j, where, {"kind", "axis", "waveDirection", "amplitude", "wavelength", "speed"});
+  checkKeys(j, where, {"kind", "axis", "waveDirection", "amplitude", "wavelength", "speed", "modalBeams"});
   Deformer d;
   std::string kind = j.contains("kind") ? string(j["kind"], at(where, "kind")) : "wave";
   if (kind == "none") d.kind = Deformer::Kind::None;
   else if (kind == "wave") d.kind = Deformer::Kind::Wave;
-  else fail(at(where, "kind"), "expected \"none\" or \"wave\"");
+  else if (kind == "modal-beam") d.kind = Deformer::Kind::ModalBeam;
+  else fail(at(where, "kind"), "expected \"none\", \"wave\" or \"modal-beam\"");
+  if (d.kind == Deformer::Kind::ModalBeam) {
+    if (!j.contains("modalBeams")) fail(where, "a \"modal-beam\" deformer needs \"modalBeams\"");
+    d.modalBeams = modalBeams(j["modalBeams"], at(where, "modalBeams"));
+    return d;
+  }
   d.axis = vec3Or(j, "axis", where, d.axis);
   d.waveDirection = vec3Or(j, "waveDirection", where, d.waveDirection);
   d.amplitude = numberOr(j, "amplitude", where, d.amplitude);
@@ -338,6 +347,68 @@ Deformer SceneReader::deformer(const json& j, const std::string& where) const {
   d.speed = numberOr(j, "speed", where, d.speed);
   if (!(d.wavelength > 0)) fail(at(where, "wavelength"), "must be positive");
   return d;
+}
+
+double SceneReader::real(const json& j, const char* key, const std::string& where) const {
+  if (!j.contains(key)) fail(where, std::string("needs \"") + key + "\"");
+  if (!j[key].is_number() || !std::isfinite(j[key].get<double>())) fail(at(where, key), "expected a finite number");
+  return j[key].get<double>();  // double, so that the manifest reproduces the renderer's beams exactly
+}
+
+std::shared_ptr<const ModalBeamModel> SceneReader::modalBeams(const json& j, const std::string& where) const {
+  checkKeys(j, where, {"wind", "beams", "bindings"});
+  if (!j.contains("wind") || !j.contains("beams") || !j.contains("bindings"))
+    fail(where, "needs \"wind\", \"beams\" and \"bindings\"");
+  std::string ww = at(where, "wind");
+  const json& wj = j["wind"];
+  checkKeys(wj, ww, {"direction", "meanSpeed", "surfaceDrag", "crossWindRatio", "airDensity", "components",
+                     "minFrequency", "maxFrequency", "seed"});
+  WindModel wind;
+  wind.direction = vec3Or(wj, "direction", ww, wind.direction);
+  for (auto [key, value] : {std::pair{"meanSpeed", &wind.meanSpeed}, {"surfaceDrag", &wind.surfaceDrag},
+                            {"crossWindRatio", &wind.crossWindRatio}, {"airDensity", &wind.airDensity},
+                            {"minFrequency", &wind.minFrequency}, {"maxFrequency", &wind.maxFrequency}})
+    if (wj.contains(key)) *value = real(wj, key, ww);
+  wind.components = integerOr(wj, "components", ww, wind.components);
+  if (wj.contains("seed")) {
+    if (!wj["seed"].is_number_unsigned()) fail(at(ww, "seed"), "expected a non-negative integer");
+    wind.seed = wj["seed"].get<uint64_t>();
+  }
+  std::vector<BeamSpec> beams;
+  if (!j["beams"].is_array()) fail(at(where, "beams"), "expected an array");
+  for (size_t i = 0; i < j["beams"].size(); ++i) {
+    std::string w = at(at(where, "beams"), i);
+    const json& bj = j["beams"][i];
+    checkKeys(bj, w, {"root", "axis", "length", "flexuralRigidity", "massPerLength", "dampingRatio", "dragWidth",
+                      "parent", "parentS"});
+    BeamSpec b;
+    b.root = vec3Or(bj, "root", w, b.root);
+    b.axis = vec3Or(bj, "axis", w, b.axis);
+    b.length = real(bj, "length", w);
+    b.flexuralRigidity = real(bj, "flexuralRigidity", w);
+    b.massPerLength = real(bj, "massPerLength", w);
+    b.dampingRatio = bj.contains("dampingRatio") ? real(bj, "dampingRatio", w) : b.dampingRatio;
+    b.dragWidth = bj.contains("dragWidth") ? real(bj, "dragWidth", w) : b.dragWidth;
+    b.parent = integerOr(bj, "parent", w, -1);
+    b.parentS = bj.contains("parentS") ? real(bj, "parentS", w) : 0.0;
+    beams.push_back(b);
+  }
+  std::vector<VertexBinding> bindings;
+  const json& list = j["bindings"];
+  if (!list.is_array()) fail(at(where, "bindings"), "expected an array of [first, count, beam, rigidAt]");
+  for (size_t i = 0; i < list.size(); ++i) {
+    std::string w = at(at(where, "bindings"), i);
+    const json& e = list[i];
+    if (!e.is_array() || e.size() != 4 || !e[0].is_number_unsigned() || !e[1].is_number_unsigned() ||
+        !e[2].is_number_unsigned() || !e[3].is_number())
+      fail(w, "expected [first, count, beam, rigidAt] (rigidAt < 0: bends with the beam)");
+    bindings.push_back({e[0].get<uint32_t>(), e[1].get<uint32_t>(), e[2].get<uint32_t>(), e[3].get<double>()});
+  }
+  try {
+    return std::make_shared<ModalBeamModel>(std::move(beams), wind, std::move(bindings));
+  } catch (const Error& e) {
+    fail(where, e.what());
+  }
 }
 
 Camera SceneReader::camera(const json& j, const std::string& where) const {
@@ -417,6 +488,21 @@ json meshToJson(const Mesh& m) {
   return j;
 }
 
+json modalBeamsToJson(const ModalBeamModel& model) {
+  const WindModel& w = model.wind();
+  json wind{{"direction", toJson(w.direction)}, {"meanSpeed", w.meanSpeed}, {"surfaceDrag", w.surfaceDrag},
+            {"crossWindRatio", w.crossWindRatio}, {"airDensity", w.airDensity}, {"components", w.components},
+            {"minFrequency", w.minFrequency}, {"maxFrequency", w.maxFrequency}, {"seed", w.seed}};
+  json beams = json::array(), bindings = json::array();
+  for (const BeamSpec& b : model.beams())
+    beams.push_back({{"root", toJson(b.root)}, {"axis", toJson(b.axis)}, {"length", b.length},
+                     {"flexuralRigidity", b.flexuralRigidity}, {"massPerLength", b.massPerLength},
+                     {"dampingRatio", b.dampingRatio}, {"dragWidth", b.dragWidth}, {"parent", b.parent},
+                     {"parentS", b.parentS}});
+  for (const VertexBinding& v : model.bindings()) bindings.push_back({v.first, v.count, v.beam, v.rigidAt});
+  return {{"wind", wind}, {"beams", beams}, {"bindings", bindings}};
+}
+
 json objectToJson(const Object& o) {
   json keys = json::array();
   for (const TransformKey& k : o.motion.keys)
@@ -428,6 +514,8 @@ json objectToJson(const Object& o) {
   json deformer{{"kind", d.kind == Deformer::Kind::Wave ? "wave" : "none"}, {"axis", toJson(d.axis)},
                 {"waveDirection", toJson(d.waveDirection)}, {"amplitude", d.amplitude},
                 {"wavelength", d.wavelength}, {"speed", d.speed}};
+  if (d.kind == Deformer::Kind::ModalBeam && d.modalBeams)
+    deformer = {{"kind", "modal-beam"}, {"modalBeams", modalBeamsToJson(*d.modalBeams)}};
   return {{"name", o.name}, {"mesh", o.mesh}, {"material", o.material}, {"motion", motion}, {"deformer", deformer}};
 }
 
