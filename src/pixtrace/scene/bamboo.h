@@ -20,8 +20,8 @@ struct BambooParams {
   float nodeSpacing = 0.3f;    ///< Distance between the culm's nodes (the rings).
   int branches = 10;           ///< Alternate branches over the upper part of the culm.
   float branchLength = 0.9f;
-  int leavesPerBranch = 12;
-  float leafLength = 0.16f, leafWidth = 0.022f;
+  int leavesPerBranch = 16;
+  float leafLength = 0.24f, leafWidth = 0.035f;
   int culmSides = 14, culmRings = 48;
   int branchSides = 6, branchRings = 8;
   int leafStations = 5;        ///< Cross-sections along a leaf (2 * stations - 1 triangles each).

@@ -313,7 +313,11 @@ Material bambooCulmMaterial() {
   return diffuse("culm", pattern(Texture::Kind::Stripes, {0.45f, 0.6f, 0.2f}, {0.3f, 0.42f, 0.12f}, 26), Vec3(0.25f), 30);
 }
 
-Material bambooLeafMaterial() { return diffuse("leaf", constant({0.18f, 0.45f, 0.12f}), Vec3(0.1f), 20); }
+Material bambooLeafMaterial() {
+  Material m = diffuse("leaf", constant({0.2f, 0.5f, 0.12f}), Vec3(0.1f), 20);
+  m.ambient = 0.3f;  // stands in for the light that thin leaves let through
+  return m;
+}
 
 /// The wind of the bamboo scenes: a strong breeze with Davenport gusts, seeded.
 WindModel bambooWind(uint64_t seed) {
@@ -332,8 +336,8 @@ Scene bambooScene() {
   BambooParams params;
   params.seed = 7;
   addBamboo(s, "bamboo", params, bambooWind(11), addMaterial(s, bambooCulmMaterial()), addMaterial(s, bambooLeafMaterial()));
-  s.lights = {directionalLight("sun", {-0.55f, -1, -0.3f}, 1.0f)};
-  staticCamera(s, {0.6f, 3.2f, 7.2f}, {0, 1.6f, 0}, 45);
+  s.lights = {directionalLight("sun", {0.3f, -1, 0.45f}, 1.0f)};
+  staticCamera(s, {0.8f, 3.6f, 7.6f}, {0.2f, 1.7f, 0}, 48);
   s.background = {0.55f, 0.65f, 0.8f};
   s.maxDepth = 1;
   return s;
