@@ -323,7 +323,7 @@ Material bambooLeafMaterial() {
 WindModel bambooWind(uint64_t seed) {
   WindModel w;
   w.direction = {1, 0, 0.35f};
-  w.meanSpeed = 10;
+  w.meanSpeed = 13;
   w.seed = seed;
   return w;
 }
