@@ -319,11 +319,11 @@ Material bambooLeafMaterial() {
   return m;
 }
 
-/// The wind of the bamboo scenes: a strong breeze with Davenport gusts, seeded.
-WindModel bambooWind(uint64_t seed) {
+/// The wind of the bamboo scenes: a breeze of the given mean speed (m/s) with Davenport gusts, seeded.
+WindModel bambooWind(uint64_t seed, double meanSpeed) {
   WindModel w;
   w.direction = {1, 0, 0.35f};
-  w.meanSpeed = 13;
+  w.meanSpeed = meanSpeed;
   w.seed = seed;
   return w;
 }
@@ -335,7 +335,7 @@ Scene bambooScene() {
   addObject(s, "plate", plate, plateMat);
   BambooParams params;
   params.seed = 7;
-  addBamboo(s, "bamboo", params, bambooWind(11), addMaterial(s, bambooCulmMaterial()), addMaterial(s, bambooLeafMaterial()));
+  addBamboo(s, "bamboo", params, bambooWind(11, 13), addMaterial(s, bambooCulmMaterial()), addMaterial(s, bambooLeafMaterial()));
   s.lights = {directionalLight("sun", {0.3f, -1, 0.45f}, 1.0f)};
   staticCamera(s, {0.8f, 3.6f, 7.6f}, {0.2f, 1.7f, 0}, 48);
   s.background = {0.55f, 0.65f, 0.8f};
@@ -375,10 +375,10 @@ Scene pondScene() {
   uint32_t waterId = addMaterial(s, waterMat);
   uint32_t groundMat = addMaterial(s, diffuse("moss-and-gravel", pattern(Texture::Kind::Checker, {0.42f, 0.4f, 0.3f},
                                                                          {0.25f, 0.3f, 0.16f}, 8)));
-  addObject(s, "water", water, waterId).motion.keys = {key(0, {0, -0.08f, 0})};
+  addObject(s, "water", water, waterId).motion.keys = {key(0, {0, -0.01f, 0})};
   addObject(s, "ground", ground, groundMat);
   uint32_t culm = addMaterial(s, bambooCulmMaterial()), leaf = addMaterial(s, bambooLeafMaterial());
-  WindModel wind = bambooWind(23);
+  WindModel wind = bambooWind(23, 9);  // the grove's taller culms bend further
   Rng rng(2718);
   for (int i = 0; i < 16; ++i) {
     BambooParams p;
