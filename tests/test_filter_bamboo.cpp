@@ -4,7 +4,7 @@
 //
 // Margins: the reference's own error is about 24 dB below a 1-spp frame's, far below every
 // difference asserted. Measured while writing this test: in the plate's shadow, regular
-// sampling gains 0.0 dB and Halton jitter ~16 dB; ignoring the deformation costs ~3 dB overall.
+// sampling gains 0.0 dB and Halton jitter ~16 dB; ignoring the deformation costs ~2.2 dB overall.
 #include <filesystem>
 #include <map>
 
@@ -157,6 +157,6 @@ TEST(FilterBamboo, FilterFollowsTheDeformation) {
   RecordProperty("rest_shape_db", fmt::format("{:.2f} (bamboo pixels {:.2f})", rigid, rigidBamboo));
   // At the rest shape the samples land where the bamboo is not, and its shadow is re-shaded in the wrong place.
   EXPECT_GT(deformed, rigid + 1.0) << "with the beams " << deformed << " dB, at the rest shape " << rigid << " dB";
-  // On the bamboo itself the difference is smaller (~0.7 dB): samples that land off it fail the
+  // On the bamboo itself the difference is small (~0.2 dB): samples that land off it fail the
   // filter's depth test and fall back to t0's own sample, so it is recorded, not asserted.
 }

@@ -335,7 +335,7 @@ Scene bambooScene() {
   addObject(s, "plate", plate, plateMat);
   BambooParams params;
   params.seed = 7;
-  addBamboo(s, "bamboo", params, bambooWind(11, 13), addMaterial(s, bambooCulmMaterial()), addMaterial(s, bambooLeafMaterial()));
+  addBamboo(s, "bamboo", params, bambooWind(11, 10), addMaterial(s, bambooCulmMaterial()), addMaterial(s, bambooLeafMaterial()));
   s.lights = {directionalLight("sun", {0.3f, -1, 0.45f}, 1.0f)};
   staticCamera(s, {0.8f, 3.6f, 7.6f}, {0.2f, 1.7f, 0}, 48);
   s.background = {0.55f, 0.65f, 0.8f};
@@ -378,7 +378,7 @@ Scene pondScene() {
   addObject(s, "water", water, waterId).motion.keys = {key(0, {0, -0.01f, 0})};
   addObject(s, "ground", ground, groundMat);
   uint32_t culm = addMaterial(s, bambooCulmMaterial()), leaf = addMaterial(s, bambooLeafMaterial());
-  WindModel wind = bambooWind(23, 9);  // the grove's taller culms bend further
+  WindModel wind = bambooWind(23, 7);  // a lighter breeze: the grove's tall culms bend further
   Rng rng(2718);
   for (int i = 0; i < 16; ++i) {
     BambooParams p;
@@ -388,7 +388,7 @@ Scene pondScene() {
     if (i % 5 == 2) p.base.z = 0.5f * pondZ + 1.0f + 0.6f * rng.uniform();  // a few on the near bank, at the sides
     if (i % 5 == 2) p.base.x = (x < 0 ? -1.f : 1.f) * (0.5f * pondX + 0.8f);
     p.height = 3.8f + 1.8f * rng.uniform();
-    p.culmRadius = 0.028f + 0.012f * rng.uniform();
+    p.culmRadius = p.height * (0.0075f + 0.0015f * rng.uniform());  // taller culms are stouter
     p.culmSides = 16;
     p.culmRings = 64;
     p.branches = 14;
