@@ -91,8 +91,11 @@ class ModalBeamModel {
   /// precomputes the modal response to the wind; throws Error when something is wrong.
   ModalBeamModel(std::vector<BeamSpec> beams, WindModel wind, std::vector<VertexBinding> bindings);
 
+  /// The beams, parents first, as validated (unit axes).
   const std::vector<BeamSpec>& beams() const { return beams_; }
+  /// The wind that drives every beam.
   const WindModel& wind() const { return wind_; }
+  /// Which beam moves which vertices of the object's mesh.
   const std::vector<VertexBinding>& bindings() const { return bindings_; }
 
   /// omega_n of beam b in radians per second.
