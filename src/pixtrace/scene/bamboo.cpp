@@ -85,80 +85,110 @@ Vec3 heading(float azimuth, float elevation) {
   return {std::cos(elevation) * std::cos(azimuth), std::sin(elevation), std::cos(elevation) * std::sin(azimuth)};
 }
 
-}  // namespace
+/// Grows one plant: the culm first, then each branch followed by its leaves (the random
+/// numbers are drawn in that order, so a seed always gives the same plant).
+class BambooGrower {
+ public:
+  BambooGrower(const BambooParams& p, const WindModel& wind) : p_(p), wind_(wind), rng_(hashCombine(p.seed, 0xba3b00)) {
+    auto [branchEI, branchMass] = tubeSection(branchRadius(), 1.0, p.youngsModulus, p.density);
+    branchEI_ = branchEI;
+    branchMass_ = branchMass;
+    double leafArea = 0.7 * p.leafLength * p.leafWidth * p.leavesPerBranch;
+    branchDrag_ = kStemDrag * 2 * branchRadius() + kLeafDrag * leafArea / p.branchLength;
+  }
 
-Bamboo makeBamboo(const BambooParams& p, const WindModel& wind) {
-  Rng rng(hashCombine(p.seed, 0xba3b00));
-  Bamboo out;
-  std::vector<BeamSpec> beams;
-  std::vector<VertexBinding> culmBindings, leafBindings;
+  Bamboo grow() {
+    growCulm();
+    for (int i = 0; i < p_.branches; ++i) growLeaves(growBranch(i));
+    computeVertexNormals(out_.culm);
+    computeVertexNormals(out_.leaves);
+    out_.beamCount = static_cast<uint32_t>(beams_.size());
+    out_.culmDeformer.kind = out_.leafDeformer.kind = Deformer::Kind::ModalBeam;
+    out_.culmDeformer.modalBeams = std::make_shared<ModalBeamModel>(beams_, wind_, culmBindings_);
+    out_.leafDeformer.modalBeams = std::make_shared<ModalBeamModel>(beams_, wind_, leafBindings_);
+    return std::move(out_);
+  }
 
-  float leanAzimuth = 2 * kPi * rng.uniform();
-  BeamSpec culm;
-  culm.root = p.base;
-  culm.axis = heading(leanAzimuth, kPi / 2 - 0.06f * rng.uniform());
-  culm.length = p.height;
-  culm.dampingRatio = p.dampingRatio;
-  float taper = 0.5f / p.height;
-  auto culmRadius = [&](float s) { return p.culmRadius * (1 - taper * s); };
-  // The uniform beam takes the section at mid-height; it also carries its branches' mass and drag.
-  auto [culmEI, culmMass] = tubeSection(culmRadius(0.5f * p.height), p.wallFraction, p.youngsModulus, p.density);
-  float branchRadius = 0.22f * p.culmRadius;
-  auto [branchEI, branchMass] = tubeSection(branchRadius, 1.0, p.youngsModulus, p.density);
-  double leafArea = 0.7 * p.leafLength * p.leafWidth * p.leavesPerBranch;
-  double branchDrag = kStemDrag * 2 * branchRadius + kLeafDrag * leafArea / p.branchLength;
-  double branchLoad = p.branches * p.branchLength / p.height;  // branch length per culm length
-  culm.flexuralRigidity = culmEI;
-  culm.massPerLength = culmMass + branchLoad * (branchMass + p.leafMassPerLength);
-  culm.dragWidth = kStemDrag * 2 * culmRadius(0.5f * p.height) + branchLoad * branchDrag;
-  beams.push_back(culm);
-  VertexBinding trunk = appendTube(out.culm, culm.root, culm.axis, p.height, p.culmSides, p.culmRings, culmRadius);
-  trunk.beam = 0;
-  culmBindings.push_back(trunk);
+ private:
+  float branchRadius() const { return 0.22f * p_.culmRadius; }
+  float culmRadius(float s) const { return p_.culmRadius * (1 - 0.5f * s / p_.height); }
 
-  for (int i = 0; i < p.branches; ++i) {
+  /// The culm: a tapered hollow tube, slightly leaning. As a uniform beam it takes the
+  /// mid-height section and carries its branches' mass and drag (the coupling is one-way).
+  void growCulm() {
+    BeamSpec culm;
+    culm.root = p_.base;
+    float leanAzimuth = 2 * kPi * rng_.uniform();
+    culm.axis = heading(leanAzimuth, kPi / 2 - 0.06f * rng_.uniform());
+    culm.length = p_.height;
+    culm.dampingRatio = p_.dampingRatio;
+    auto [culmEI, culmMass] = tubeSection(culmRadius(0.5f * p_.height), p_.wallFraction, p_.youngsModulus, p_.density);
+    double branchLoad = p_.branches * p_.branchLength / p_.height;  // branch length per culm length
+    culm.flexuralRigidity = culmEI;
+    culm.massPerLength = culmMass + branchLoad * (branchMass_ + p_.leafMassPerLength);
+    culm.dragWidth = kStemDrag * 2 * culmRadius(0.5f * p_.height) + branchLoad * branchDrag_;
+    beams_.push_back(culm);
+    VertexBinding trunk = appendTube(out_.culm, culm.root, culm.axis, p_.height, p_.culmSides, p_.culmRings,
+                                     [this](float s) { return culmRadius(s); });
+    trunk.beam = 0;
+    culmBindings_.push_back(trunk);
+  }
+
+  /// Branch i, clamped to the culm over its upper half, alternating sides as bamboo's nodes do.
+  uint32_t growBranch(int i) {
+    const BeamSpec& culm = beams_[0];
     BeamSpec branch;
     branch.parent = 0;
-    branch.parentS = p.height * (0.45 + 0.5 * (i + 0.5) / p.branches);
+    branch.parentS = p_.height * (0.45 + 0.5 * (i + 0.5) / p_.branches);
     branch.root = culm.root + culm.axis * float(branch.parentS);
-    float azimuth = kPi * i + 0.6f * (rng.uniform() - 0.5f);  // alternate sides, as bamboo's nodes do
-    branch.axis = heading(azimuth + 0.5f * kPi * (rng.uniform() - 0.5f), 0.35f + 0.4f * rng.uniform());
-    branch.length = p.branchLength * (1.1 - 0.5 * double(i) / p.branches);
-    branch.flexuralRigidity = branchEI;
-    branch.massPerLength = branchMass + p.leafMassPerLength;
-    branch.dampingRatio = p.dampingRatio;
-    branch.dragWidth = branchDrag;
-    uint32_t b = static_cast<uint32_t>(beams.size());
-    beams.push_back(branch);
-    float radius0 = branchRadius;
-    float length = static_cast<float>(branch.length);
-    VertexBinding stem = appendTube(out.culm, branch.root, branch.axis, length, p.branchSides, p.branchRings,
+    float azimuth = kPi * i + 0.6f * (rng_.uniform() - 0.5f);
+    branch.axis = heading(azimuth + 0.5f * kPi * (rng_.uniform() - 0.5f), 0.35f + 0.4f * rng_.uniform());
+    branch.length = p_.branchLength * (1.1 - 0.5 * double(i) / p_.branches);
+    branch.flexuralRigidity = branchEI_;
+    branch.massPerLength = branchMass_ + p_.leafMassPerLength;
+    branch.dampingRatio = p_.dampingRatio;
+    branch.dragWidth = branchDrag_;
+    uint32_t b = static_cast<uint32_t>(beams_.size());
+    beams_.push_back(branch);
+    float radius0 = branchRadius(), length = static_cast<float>(branch.length);
+    VertexBinding stem = appendTube(out_.culm, branch.root, branch.axis, length, p_.branchSides, p_.branchRings,
                                     [&](float s) { return radius0 * (1 - 0.6f * s / length); });
     stem.beam = b;
-    culmBindings.push_back(stem);
-    for (int k = 0; k < p.leavesPerBranch; ++k) {
-      double s = branch.length * (0.3 + 0.7 * (k + 0.5) / p.leavesPerBranch);
+    culmBindings_.push_back(stem);
+    return b;
+  }
+
+  /// The leaves of branch b, drooping from its outer 70%, each rigid on the branch's section.
+  void growLeaves(uint32_t b) {
+    const BeamSpec& branch = beams_[b];
+    auto [a, c] = perpendiculars(branch.axis);
+    for (int k = 0; k < p_.leavesPerBranch; ++k) {
+      double s = branch.length * (0.3 + 0.7 * (k + 0.5) / p_.leavesPerBranch);
       Vec3 base = branch.root + branch.axis * float(s);
-      auto [a, c] = perpendiculars(branch.axis);
-      float around = 2 * kPi * rng.uniform();
-      Vec3 out1 = a * std::cos(around) + c * std::sin(around);
-      Vec3 direction = normalize(branch.axis * 0.6f + out1 + Vec3{0, -0.5f, 0});
-      Vec3 side = normalize(cross(direction, out1 + Vec3{0, 0.3f * (rng.uniform() - 0.5f), 0}));
-      float size = 0.8f + 0.4f * rng.uniform();
-      VertexBinding leaf = appendLeaf(out.leaves, base, direction, side, p.leafLength * size, p.leafWidth * size,
-                                      p.leafStations);
+      float around = 2 * kPi * rng_.uniform();
+      Vec3 outward = a * std::cos(around) + c * std::sin(around);
+      Vec3 direction = normalize(branch.axis * 0.6f + outward + Vec3{0, -0.5f, 0});
+      Vec3 side = normalize(cross(direction, outward + Vec3{0, 0.3f * (rng_.uniform() - 0.5f), 0}));
+      float size = 0.8f + 0.4f * rng_.uniform();
+      VertexBinding leaf =
+          appendLeaf(out_.leaves, base, direction, side, p_.leafLength * size, p_.leafWidth * size, p_.leafStations);
       leaf.beam = b;
       leaf.rigidAt = s;
-      leafBindings.push_back(leaf);
+      leafBindings_.push_back(leaf);
     }
   }
-  computeVertexNormals(out.culm);
-  computeVertexNormals(out.leaves);
-  out.beamCount = static_cast<uint32_t>(beams.size());
-  out.culmDeformer.kind = out.leafDeformer.kind = Deformer::Kind::ModalBeam;
-  out.culmDeformer.modalBeams = std::make_shared<ModalBeamModel>(beams, wind, culmBindings);
-  out.leafDeformer.modalBeams = std::make_shared<ModalBeamModel>(beams, wind, leafBindings);
-  return out;
-}
+
+  const BambooParams& p_;
+  const WindModel& wind_;
+  Rng rng_;
+  double branchEI_ = 0, branchMass_ = 0, branchDrag_ = 0;
+  Bamboo out_;
+  std::vector<BeamSpec> beams_;
+  std::vector<VertexBinding> culmBindings_, leafBindings_;
+};
+
+}  // namespace
+
+Bamboo makeBamboo(const BambooParams& params, const WindModel& wind) { return BambooGrower(params, wind).grow(); }
 
 }  // namespace pixtrace
