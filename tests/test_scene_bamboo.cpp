@@ -1,7 +1,7 @@
-// The scenes of the paper's remaining figures: `bamboo` (Fig. 11), `pond` (Fig. 14) and
-// `curved-mirror`. They load, validate and render; the modal-beam deformer survives the
-// JSON round trip and the G-buffer manifest bit for bit, so the filter evaluates the same
-// deformation at t0 that the renderer drew (Section 3.3.1, Eq. 8).
+// The scenes of the paper's remaining figures: `bamboo` (Fig. 11), `pond` (Fig. 14, also
+// `pond-ripples`) and `curved-mirror`. They load, validate and render; the modal-beam
+// deformer survives the JSON round trip and the G-buffer manifest bit for bit, so the filter
+// evaluates the same deformation at t0 that the renderer drew (Section 3.3.1, Eq. 8).
 #include <gtest/gtest.h>
 
 #include "pixtrace/gbuffer/gbuffer_io.h"
@@ -41,7 +41,7 @@ void expectSameDeformation(const Scene& a, const Scene& b, float t) {
 }  // namespace
 
 TEST(FigureScenes, LoadValidateAndRender) {
-  for (const char* name : {"bamboo", "pond", "curved-mirror"}) {
+  for (const char* name : {"bamboo", "pond", "pond-ripples", "curved-mirror"}) {
     Scene s = builtinScene(name);
     EXPECT_NO_THROW(s.validate()) << name;
     std::string dir = test::scratchDir(name);

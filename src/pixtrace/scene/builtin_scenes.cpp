@@ -364,19 +364,10 @@ Mesh groundAroundPond(float size, float pondX, float pondZ) {
   return ground;
 }
 
-Scene pondScene() {
-  Scene s = baseScene("pond", 24, 48);
-  const float pondX = 7, pondZ = 3.4f;
-  uint32_t water = addMesh(s, makePlane(pondX, pondZ, 1, 1), "water");
-  uint32_t ground = addMesh(s, groundAroundPond(24, pondX, pondZ), "ground");
-  Material waterMat = diffuse("water", constant({0.04f, 0.08f, 0.07f}), Vec3(0.3f), 200);
-  waterMat.mirror = 0.7f;
-  waterMat.ambient = 0.02f;
-  uint32_t waterId = addMaterial(s, waterMat);
-  uint32_t groundMat = addMaterial(s, diffuse("moss-and-gravel", pattern(Texture::Kind::Checker, {0.42f, 0.4f, 0.3f},
-                                                                         {0.25f, 0.3f, 0.16f}, 8)));
-  addObject(s, "water", water, waterId).motion.keys = {key(0, {0, -0.01f, 0})};
-  addObject(s, "ground", ground, groundMat);
+constexpr float kPondX = 7, kPondZ = 3.4f;
+
+/// The pond's grove: 16 bamboos on the far bank, a few on the near bank at the sides.
+void addGrove(Scene& s) {
   uint32_t culm = addMaterial(s, bambooCulmMaterial()), leaf = addMaterial(s, bambooLeafMaterial());
   WindModel wind = bambooWind(23, 7);  // a lighter breeze: the grove's tall culms bend further
   Rng rng(2718);
@@ -384,9 +375,9 @@ Scene pondScene() {
     BambooParams p;
     p.seed = 100 + i;
     float x = -5.2f + 10.4f * (i + 0.3f + 0.4f * rng.uniform()) / 16;
-    p.base = {x, 0, -0.5f * pondZ - 0.6f - 2.2f * rng.uniform()};
-    if (i % 5 == 2) p.base.z = 0.5f * pondZ + 1.0f + 0.6f * rng.uniform();  // a few on the near bank, at the sides
-    if (i % 5 == 2) p.base.x = (x < 0 ? -1.f : 1.f) * (0.5f * pondX + 0.8f);
+    p.base = {x, 0, -0.5f * kPondZ - 0.6f - 2.2f * rng.uniform()};
+    if (i % 5 == 2) p.base.z = 0.5f * kPondZ + 1.0f + 0.6f * rng.uniform();
+    if (i % 5 == 2) p.base.x = (x < 0 ? -1.f : 1.f) * (0.5f * kPondX + 0.8f);
     p.height = 3.8f + 1.8f * rng.uniform();
     p.culmRadius = p.height * (0.0075f + 0.0015f * rng.uniform());  // taller culms are stouter
     p.culmSides = 16;
@@ -396,6 +387,32 @@ Scene pondScene() {
     p.leavesPerBranch = 30;
     addBamboo(s, "bamboo-" + std::to_string(i), p, wind, culm, leaf);
   }
+}
+
+/// Figure 14. With `ripples` the water is a 96 x 96 grid under a small travelling wave, so it
+/// is no longer planar (no beam matrix); by default it is one flat quad.
+Scene pondScene(bool ripples) {
+  Scene s = baseScene(ripples ? "pond-ripples" : "pond", 24, 48);
+  uint32_t water = addMesh(s, ripples ? makePlane(kPondX, kPondZ, 96, 1) : makePlane(kPondX, kPondZ, 1, 1), "water");
+  uint32_t ground = addMesh(s, groundAroundPond(24, kPondX, kPondZ), "ground");
+  Material waterMat = diffuse("water", constant({0.04f, 0.08f, 0.07f}), Vec3(0.3f), 200);
+  waterMat.mirror = 0.7f;
+  waterMat.ambient = 0.02f;
+  uint32_t waterId = addMaterial(s, waterMat);
+  uint32_t groundMat = addMaterial(s, diffuse("moss-and-gravel", pattern(Texture::Kind::Checker, {0.42f, 0.4f, 0.3f},
+                                                                         {0.25f, 0.3f, 0.16f}, 8)));
+  Object& pond = addObject(s, "water", water, waterId);
+  pond.motion.keys = {key(0, {0, -0.01f, 0})};
+  if (ripples) {
+    pond.deformer.kind = Deformer::Kind::Wave;
+    pond.deformer.axis = {0, 1, 0};
+    pond.deformer.waveDirection = {0.8f, 0, 0.6f};
+    pond.deformer.amplitude = 0.006f;
+    pond.deformer.wavelength = 0.35f;
+    pond.deformer.speed = 0.5f;
+  }
+  addObject(s, "ground", ground, groundMat);
+  addGrove(s);
   s.lights = {directionalLight("sun", {0.5f, -1, 0.55f}, 1.0f)};
   staticCamera(s, {0.3f, 1.7f, 6.8f}, {0, 1.2f, -1.5f}, 50);
   s.background = {0.6f, 0.7f, 0.85f};
@@ -473,7 +490,9 @@ const std::vector<std::pair<std::string, BuiltinEntry>>& registry() {
         {"bamboo", {"a bamboo swaying in a stochastic wind (modal beams) over a steady plate with its shadow (Fig. 11)",
                     bambooScene}},
         {"pond", {"a bamboo grove beside a mirroring pond, shadows on the ground, over 115K triangles (Fig. 14)",
-                  pondScene}},
+                  [] { return pondScene(false); }}},
+        {"pond-ripples", {"the pond with small travelling ripples on the water (a curved, deforming mirror)",
+                          [] { return pondScene(true); }}},
         {"curved-mirror", {"a moving mirror sphere over a checkered floor (curved reflector, pencil tracing)",
                            curvedMirrorScene}},
     };
