@@ -44,7 +44,7 @@ std::string rendered(const std::string& what) {
 
 std::vector<Image> frames(const std::string& dir) {
   std::vector<Image> out;
-  for (int f = kFirst; f < kFirst + kCount; ++f) out.push_back(readImage(framePath(dir, f)));
+  for (int f = kFirst; f < kFirst + kCount; ++f) out.push_back(readFrameImage(framePath(dir, f)));
   return out;
 }
 
