@@ -10,6 +10,8 @@
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
 
+#include "pixtrace/core/memory.h"
+
 #include "pixtrace/eval/bench.h"
 #include "pixtrace/filter/filter.h"
 #include "pixtrace/scene/scene_io.h"
@@ -42,8 +44,9 @@ void filterThroughput(benchmark::State& state, const char* sceneName, int width,
   int t0 = window / 2;
   filter.execute(t0);  // loads the window once; later iterations measure the filter alone
   uint64_t traced = 0, reshaded = 0;
+  FilteredFrame result;
   for (auto _ : state) {
-    FilteredFrame result = filter.execute(t0);
+    filter.execute(t0, result);
     traced += result.stats.samplesTraced;
     reshaded += result.stats.samplesReshaded;
     benchmark::DoNotOptimize(result.color.rgba.data());
@@ -64,4 +67,11 @@ BENCHMARK_CAPTURE(filterThroughput, checker_720p_T16_noreshade, "checker", 1280,
 BENCHMARK_CAPTURE(filterThroughput, teapot_256_T16_auto, "teapot-shadow", 256, 256, 16, ReshadeMode::Auto)
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  pixtrace::keepFrameBuffersInHeap();  // as the CLI does
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -17,6 +17,13 @@ struct Image {
 
   Image() = default;
   Image(int w, int h) : width(w), height(h), rgba(static_cast<size_t>(w) * h * 4, 0.f) {}
+  /// Makes the image w x h, keeping its storage when the size is the same (contents unspecified then).
+  void resize(int w, int h) {
+    if (w == width && h == height) return;
+    width = w;
+    height = h;
+    rgba.assign(static_cast<size_t>(w) * h * 4, 0.f);
+  }
   Vec3 rgb(int x, int y) const {
     const float* p = &rgba[4 * (static_cast<size_t>(y) * width + x)];
     return {p[0], p[1], p[2]};

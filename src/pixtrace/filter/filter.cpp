@@ -86,6 +86,7 @@ struct PixelTracingFilter::Impl {
   BandBins bins;
   std::array<Image, kTracedSlots> fallback;  ///< t0's own sample per traced slot, where no sample landed.
   std::unique_ptr<RayScene> rays;  ///< Only for --shadows rays: exact shadow rays at t0.
+  std::vector<ShadowMap> spareShadowMaps;  ///< The last output frame's maps, whose storage the next reuses.
 
   const Manifest& manifest() const { return source->manifest(); }
   void resolveSettings();
@@ -98,7 +99,10 @@ struct PixelTracingFilter::Impl {
   /// Slots traced separately: the primary, and the optical paths when they are on.
   uint32_t tracedSlots() const { return opticalPaths() ? std::min<uint32_t>(manifest().slots, kTracedSlots) : 1; }
   void fillFallback(const GBufferFrame& g);
-  Image resolve(const LoadedFrame& target, Image& coverage);
+  /// Blends the flows into t0's colour and coverage (their storage reused).
+  void resolve(const LoadedFrame& target, Image& colour, Image& coverage);
+  Image pathColour, pathCoverage;                        ///< One optical path's image, before blending.
+  std::array<std::vector<float>, kSurfaceClasses> share;  ///< Per pixel: how much shows a mirror or glass.
 };
 
 PixelTracingFilter::PixelTracingFilter(const std::string& directory)
@@ -190,7 +194,8 @@ std::unique_ptr<Relighter> PixelTracingFilter::Impl::makeRelighter(const FrameSt
   if (settings.shadows == ShadowMode::Stored)
     maps = std::make_unique<ShadowMapSet>(t0, source->shadowBuffers(t0.frame, t0.lights, settings.shadowMapSize));
   else
-    maps = std::make_unique<ShadowMapSet>(t0, buildShadowMaps(manifest().scene, t0, settings.shadowMapSize));
+    maps = std::make_unique<ShadowMapSet>(
+        t0, buildShadowMaps(manifest().scene, t0, settings.shadowMapSize, std::move(spareShadowMaps)));
   const ShadowMapSet* set = maps.get();
   return std::make_unique<Relighter>(manifest().scene, t0, positionsT0, settings.reshade,
                                      [set](Vec3 p, Vec3 n) { return set->visibleLights(p, n); });
@@ -249,9 +254,13 @@ void PixelTracingFilter::Impl::fillFallback(const GBufferFrame& g) {
   });
 }
 
-Image PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& coverage) {
+void PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& colour, Image& coverage) {
   const uint32_t slots = tracedSlots();
   fillFallback(target.gbuffer);
+  if (slots == 1) {
+    flows[0].resolve(fallback[0], colour, coverage);
+    return;
+  }
   // The reflected (refracted) image shows through the part of the pixel the mirror
   // (glass) covers at t0: that share comes from the primary flows.
   const Scene& scene = manifest().scene;
@@ -260,19 +269,21 @@ Image PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& covera
     const Material& m = scene.materials[scene.objects[o].material];
     surfaceClass[o] = (m.mirror > 0 ? 1u << kMirrorSlot : 0u) | (m.transmission > 0 ? 1u << kRefractionSlot : 0u);
   }
-  Image colour;
-  std::array<std::vector<float>, kSurfaceClasses> share;
   flows[0].resolve(fallback[0], colour, coverage, &surfaceClass, &share);
   for (uint32_t slot = 1; slot < slots; ++slot) {
-    Image path, pathCoverage;
-    flows[slot].resolve(fallback[slot], path, pathCoverage);
+    flows[slot].resolve(fallback[slot], pathColour, pathCoverage);
     for (size_t i = 0; i < colour.pixelCount(); ++i)
-      for (int c = 0; c < 3; ++c) colour.rgba[4 * i + c] += share[slot][i] * path.rgba[4 * i + c];
+      for (int c = 0; c < 3; ++c) colour.rgba[4 * i + c] += share[slot][i] * pathColour.rgba[4 * i + c];
   }
-  return colour;
 }
 
 FilteredFrame PixelTracingFilter::execute(int t0) {
+  FilteredFrame result;
+  execute(t0, result);
+  return result;
+}
+
+void PixelTracingFilter::execute(int t0, FilteredFrame& result) {
   if (!impl_->committed) throw Error("PixelTracingFilter::execute called before commit()");
   Impl& d = *impl_;
   auto start = std::chrono::steady_clock::now();
@@ -289,7 +300,7 @@ FilteredFrame PixelTracingFilter::execute(int t0) {
   std::unique_ptr<ShadowMapSet> shadowMaps;
   std::unique_ptr<Relighter> relighter = d.makeRelighter(*target->state, positionsT0, shadowMaps);
 
-  FilteredFrame result;
+  result.stats = FilterStats{};
   result.stats.outputFrame = t0;
   result.stats.window = d.settings.window;
   result.stats.firstFrame = range.first;
@@ -300,9 +311,10 @@ FilteredFrame PixelTracingFilter::execute(int t0) {
     for (size_t k = 0; k < frames.size(); ++k)
       d.gatherFrame(*frames[k], static_cast<int>(k), *target, relighter.get(), slot, result.stats);
   }
-  result.color = d.resolve(*target, result.coverage);
+  d.resolve(*target, result.color, result.coverage);
+  relighter.reset();
+  if (shadowMaps) d.spareShadowMaps = shadowMaps->release();
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return result;
 }
 
 }  // namespace pixtrace

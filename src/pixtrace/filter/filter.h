@@ -56,6 +56,8 @@ class PixelTracingFilter {
   const FilterSettings& settings() const;
   /// Filters output frame t0 (a frame number present in the sequence).
   FilteredFrame execute(int t0);
+  /// The same into `out`, reusing its images' storage (no allocation frame after frame).
+  void execute(int t0, FilteredFrame& out);
 
   /// The sequence's manifest.
   const Manifest& manifest() const;

@@ -179,8 +179,8 @@ struct QuadrantBlend {
 void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
                          const std::vector<uint8_t>* surfaceClass,
                          std::array<std::vector<float>, kSurfaceClasses>* classShare) const {
-  colour = Image(width_, height_);
-  coverage = Image(width_, height_);
+  colour.resize(width_, height_);  // every pixel is written below
+  coverage.resize(width_, height_);
   if (classShare)
     for (auto& plane : *classShare) plane.assign(cells_.size(), 0.f);
   tbb::parallel_for(0, height_, [&](int y) {

@@ -25,6 +25,8 @@ class ShadowMapSet {
   ShadowMapSet(const FrameState& t0, std::vector<ShadowMap> maps);
   /// Bit i set when light i's map (3x3 PCF, majority) sees p.
   uint32_t visibleLights(Vec3 p, Vec3 n) const;
+  /// Hands the maps back (for their storage to be reused).
+  std::vector<ShadowMap> release() { return std::move(maps_); }
 
  private:
   const FrameState& t0_;

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <mutex>
 
 #include <nlohmann/json.hpp>
 #include <tbb/parallel_pipeline.h>
@@ -150,6 +151,28 @@ struct RenderedFrame {
 /// The last G-buffer frame output t0's window needs: t0 - T/2 + T - 1, clipped to the sequence.
 int lastFrameNeeded(int t0, int window, int lastFrame) { return std::min(t0 - window / 2 + window - 1, lastFrame); }
 
+using FilteredBatch = std::vector<std::unique_ptr<FilteredFrame>>;
+
+/// Output frames whose images the writer is done with, for the filter to fill again.
+class FilteredFramePool {
+ public:
+  std::unique_ptr<FilteredFrame> take() {
+    std::lock_guard lock(mutex_);
+    if (spare_.empty()) return std::make_unique<FilteredFrame>();
+    std::unique_ptr<FilteredFrame> frame = std::move(spare_.back());
+    spare_.pop_back();
+    return frame;
+  }
+  void give(std::unique_ptr<FilteredFrame> frame) {
+    std::lock_guard lock(mutex_);
+    spare_.push_back(std::move(frame));
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<std::unique_ptr<FilteredFrame>> spare_;
+};
+
 // At most this many frames are in flight between the stages (one rendering, one filtering,
 // one writing): the renderer works ahead of the filter by at most two frames, so the run
 // holds T + 3 G-buffer frames.
@@ -179,6 +202,7 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
   report.height = manifest.height;
   report.window = window;
   size_t nextFrame = 0, nextOutput = 0;
+  FilteredFramePool spareOutputs;
   const std::vector<int>& frames = manifest.frames;
   tbb::parallel_pipeline(
       kTokensInFlight,
@@ -208,30 +232,32 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
             }
             return rendered;
           }) &
-          tbb::make_filter<RenderedFrame*, std::vector<FilteredFrame>*>(
+          tbb::make_filter<RenderedFrame*, FilteredBatch*>(
               tbb::filter_mode::serial_in_order,
               [&](RenderedFrame* rendered) {
                 std::unique_ptr<RenderedFrame> owned(rendered);
                 source->put(owned->frame, std::move(owned->gbuffer), std::move(owned->shadows));
-                auto outputs = std::make_unique<std::vector<FilteredFrame>>();
+                auto outputs = std::make_unique<FilteredBatch>();
                 while (nextOutput < frames.size() &&
                        lastFrameNeeded(frames[nextOutput], window, frames.back()) <= owned->frame) {
-                  outputs->push_back(filter.execute(frames[nextOutput++]));
-                  report.filterSeconds += outputs->back().stats.seconds;
+                  outputs->push_back(spareOutputs.take());
+                  filter.execute(frames[nextOutput++], *outputs->back());
+                  report.filterSeconds += outputs->back()->stats.seconds;
                 }
                 return outputs.release();
               }) &
-          tbb::make_filter<std::vector<FilteredFrame>*, void>(
-              tbb::filter_mode::serial_in_order, [&](std::vector<FilteredFrame>* batch) {
-                std::unique_ptr<std::vector<FilteredFrame>> owned(batch);
+          tbb::make_filter<FilteredBatch*, void>(
+              tbb::filter_mode::serial_in_order, [&](FilteredBatch* batch) {
+                std::unique_ptr<FilteredBatch> owned(batch);
                 auto writeStart = Clock::now();
-                for (const FilteredFrame& result : *owned) {
-                  writeFilteredFrame(settings.outDir, result, manifest.fps);
-                  report.frames.push_back(result.stats);
-                  report.samplesTraced += result.stats.samplesTraced;
-                  report.samplesReshaded += result.stats.samplesReshaded;
+                for (std::unique_ptr<FilteredFrame>& result : *owned) {
+                  writeFilteredFrame(settings.outDir, *result, manifest.fps);
+                  report.frames.push_back(result->stats);
+                  report.samplesTraced += result->stats.samplesTraced;
+                  report.samplesReshaded += result->stats.samplesReshaded;
                   report.framesFiltered++;
                   tickOnce(tick);
+                  spareOutputs.give(std::move(result));
                 }
                 report.writeSeconds += secondsSince(writeStart);
               }));

@@ -44,11 +44,13 @@ int autoShadowMapSize(int width, int height) {
 
 std::string shadowBufferFileName(int frame) { return sequenceFileName(frame, "exr", "shadows"); }
 
-std::vector<ShadowMap> buildShadowMaps(const Scene& scene, const FrameState& state, int size) {
+std::vector<ShadowMap> buildShadowMaps(const Scene& scene, const FrameState& state, int size,
+                                       std::vector<ShadowMap> storage) {
   std::vector<std::vector<Vec3>> positions;
   for (uint32_t o = 0; o < scene.objects.size(); ++o) positions.push_back(scene.objectPositions(o, state.time));
   std::vector<ShadowMap> maps;
-  for (const LightState& light : state.lights) maps.emplace_back(scene, state, positions, light, size);
+  for (size_t l = 0; l < state.lights.size(); ++l)
+    maps.emplace_back(scene, state, positions, state.lights[l], size, l < storage.size() ? &storage[l] : nullptr);
   return maps;
 }
 

@@ -16,8 +16,10 @@ int autoShadowMapSize(int width, int height);
 /// File name of frame f's shadow buffers ("shadows_000012.exr").
 std::string shadowBufferFileName(int frame);
 
-/// Rasterises one depth map per light of `state` from the scene's geometry at that instant.
-std::vector<ShadowMap> buildShadowMaps(const Scene& scene, const FrameState& state, int size);
+/// Rasterises one depth map per light of `state` from the scene's geometry at that instant,
+/// reusing the storage of `storage` (an earlier frame's maps) when given.
+std::vector<ShadowMap> buildShadowMaps(const Scene& scene, const FrameState& state, int size,
+                                       std::vector<ShadowMap> storage = {});
 
 /// Writes the maps of one frame (temporary name, then rename).
 void writeShadowBuffers(const std::string& path, const std::vector<ShadowMap>& maps);

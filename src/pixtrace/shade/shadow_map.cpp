@@ -36,7 +36,7 @@ void atomicMinDepth(float* target, float value) {
 }  // namespace
 
 ShadowMap::ShadowMap(const Scene& scene, const FrameState& t0, const std::vector<std::vector<Vec3>>& objectPositions,
-                     const LightState& light, int size)
+                     const LightState& light, int size, ShadowMap* storage)
     : size_(size), kind_(light.kind), origin_(light.position) {
   std::vector<Vec3> world;
   std::vector<std::array<uint32_t, 3>> tris;
@@ -74,7 +74,10 @@ ShadowMap::ShadowMap(const Scene& scene, const FrameState& t0, const std::vector
       views_.push_back(std::move(v));
     }
   }
-  for (View& v : views_) rasterise(v, world, tris);
+  for (size_t k = 0; k < views_.size(); ++k) {
+    if (storage && k < storage->views_.size()) views_[k].depth = std::move(storage->views_[k].depth);
+    rasterise(views_[k], world, tris);
+  }
 }
 
 ShadowMap::ShadowMap(const LightState& light, int size, std::vector<View> views)

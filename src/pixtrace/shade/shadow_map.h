@@ -23,9 +23,10 @@ class ShadowMap {
     std::vector<float> depth;  ///< size x size distances along the view axis (+inf: nothing).
   };
 
-  /// Rasterises every object of `scene` at state `t0` from light `light`.
+  /// Rasterises every object of `scene` at state `t0` from light `light`. The depth arrays
+  /// of `storage` (a map no longer needed), if given, are reused instead of allocated.
   ShadowMap(const Scene& scene, const FrameState& t0, const std::vector<std::vector<Vec3>>& objectPositions,
-            const LightState& light, int size);
+            const LightState& light, int size, ShadowMap* storage = nullptr);
   /// A map from stored views (their depth arrays must be size x size).
   ShadowMap(const LightState& light, int size, std::vector<View> views);
   /// Fraction of a 3x3 percentage-closer filter around world point p that sees the light.
