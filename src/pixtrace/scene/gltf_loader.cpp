@@ -1,20 +1,23 @@
-// glTF 2.0 import with tinygltf. The node hierarchy is flattened: every mesh primitive becomes
-// one Object whose rigid motion is the node's world transform sampled at the key times of all
-// animation channels acting on the node or its ancestors (exact for one animated level; a
-// sampled approximation when several nested levels animate at once). STEP channels get an
-// extra key just before each step; CUBICSPLINE channels use their key values with linear
-// interpolation (the tangents are ignored). Skins and morph targets are ignored (rest pose).
+// glTF 2.0 import with tinygltf. The node hierarchy becomes Scene::nodes (parents first) and
+// one animation clip becomes Scene::samplers, so Scene::evaluate(t) walks the hierarchy
+// exactly at any t with the samplers' own STEP, LINEAR or CUBICSPLINE interpolation. Every
+// mesh primitive becomes one Object: rigid ones follow their node; morph targets and skins
+// become Deformers (a skinned object's vertices are deformed into world space and its rigid
+// motion is the identity, as the spec ignores the skinned node's own transform). Every input
+// is bounds-checked without wrap-around before it is read; every ignored feature is reported.
 #include "pixtrace/scene/gltf_loader.h"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <functional>
+#include <limits>
 #include <map>
 #include <set>
 
+#include <stb_image.h>
 #include <tiny_gltf.h>
 
 #include "pixtrace/core/error.h"
@@ -25,44 +28,63 @@ namespace pixtrace {
 
 namespace {
 
+/// Largest accessor element count accepted (a guard against absurd allocations).
+constexpr size_t kMaxAccessorCount = size_t{1} << 28;
+/// Marks a primitive that was skipped (not triangles).
+constexpr uint32_t kSkippedMesh = std::numeric_limits<uint32_t>::max();
+/// Largest image side decoded.
+constexpr int kMaxImageSide = 16384;
+
+std::string quoted(const std::string& name) { return name.empty() ? std::string() : " '" + name + "'"; }
+
 class GltfImporter {
  public:
-  GltfImporter(std::string path, const tinygltf::Model& model) : path_(std::move(path)), model_(model) {}
+  GltfImporter(std::string path, const tinygltf::Model& model, const SceneLoadOptions& options)
+      : path_(std::move(path)), model_(model), options_(options) {}
 
   Scene import();
 
  private:
   [[noreturn]] void fail(const std::string& what) const { throw Error(path_, what); }
+  /// One notice line "<file>: <what>", each distinct notice once.
+  void warn(const std::string& what);
 
-  std::vector<float> readFloats(int accessorIndex, int components) const;
-  std::vector<uint32_t> readIndices(int accessorIndex) const;
-  Material convertMaterial(const tinygltf::Material& m) const;
-  Texture convertTexture(int textureIndex, Vec3 factor) const;
-  Mesh convertPrimitive(const tinygltf::Primitive& p, const std::string& name) const;
+  std::vector<float> readFloats(int accessorIndex, int components, const std::string& field) const;
+  std::vector<Vec3> readVec3s(int accessorIndex, const std::string& field) const;
+  Material convertMaterial(const tinygltf::Material& m, size_t index);
+  void warnIgnoredMaterialInputs(const tinygltf::Material& m, const std::string& who);
+  Texture convertTexture(int textureIndex, Vec3 factor, const std::string& who);
+  Mesh convertPrimitive(const tinygltf::Primitive& p, const std::string& name, const std::string& field);
+  std::shared_ptr<const MorphTargets> morphTargets(const tinygltf::Primitive& p, size_t vertices, const std::string& field) const;
+  std::shared_ptr<const SkinBinding> skinBinding(int skin, const tinygltf::Primitive& p, size_t vertices,
+                                                 const std::string& field) const;
 
-  struct NodeTrs {
-    Vec3 translation{0, 0, 0};
-    Quat rotation{};
-    Vec3 scale{1, 1, 1};
-  };
-  Mat4 localMatrix(int node, float t) const;
-  Mat4 worldMatrix(int node, float t) const;
-  std::vector<float> keyTimes(int node) const;
-  RigidAnimation sampledMotion(int node) const;
+  void buildNodes(Scene& scene);
+  void importAnimation(Scene& scene);
+  KeyframeSampler convertSampler(const tinygltf::Animation& a, int animation, int sampler, const std::string& path,
+                                 size_t weightCount) const;
+  void importMeshNode(Scene& scene, int node, uint32_t defaultMaterial);
   void importCamera(Scene& scene, int node) const;
-  void importLight(Scene& scene, int node, int lightIndex) const;
+  void importLight(Scene& scene, int node, int lightIndex);
   void frameSceneBounds(Scene& scene) const;
+  void warnIgnoredFileFeatures();
 
   std::string path_;
   const tinygltf::Model& model_;
-  std::vector<int> parent_;
-  /// Every TRS channel of every animation, with its sampler.
-  struct Channel {
-    const tinygltf::AnimationChannel* channel;
-    const tinygltf::AnimationSampler* sampler;
-  };
-  std::vector<Channel> channels_;
+  const SceneLoadOptions& options_;
+  std::vector<int> parent_;       ///< glTF parent of each glTF node.
+  std::vector<int> sceneNode_;    ///< Scene::nodes index of each glTF node.
+  std::map<int, std::vector<std::pair<uint32_t, uint32_t>>> converted_;  ///< glTF mesh -> (mesh, material).
+  std::set<std::string> warned_;
+  float clipDuration_ = 0;
 };
+
+void GltfImporter::warn(const std::string& what) {
+  if (!warned_.insert(what).second) return;
+  std::string line = path_ + ": " + what;
+  if (options_.warn) options_.warn(line);
+  else std::fprintf(stderr, "%s\n", line.c_str());
+}
 
 size_t componentSize(int componentType) {
   switch (componentType) {
@@ -94,34 +116,57 @@ float componentValue(const unsigned char* p, int type, bool normalized) {
   return 0;
 }
 
-std::vector<float> GltfImporter::readFloats(int accessorIndex, int components) const {
+/// Reads accessor `accessorIndex` as `components` floats per element. `field` names where the
+/// index came from, for errors. Every offset and length is checked by subtraction, so no
+/// sum can wrap around.
+std::vector<float> GltfImporter::readFloats(int accessorIndex, int components, const std::string& field) const {
   if (accessorIndex < 0 || accessorIndex >= static_cast<int>(model_.accessors.size()))
-    fail("accessor " + std::to_string(accessorIndex) + " does not exist");
+    fail(field + ": accessor " + std::to_string(accessorIndex) + " does not exist");
+  std::string where = "accessors[" + std::to_string(accessorIndex) + "]";
   const tinygltf::Accessor& a = model_.accessors[accessorIndex];
-  if (tinygltf::GetNumComponentsInType(a.type) != components)
-    fail("accessor " + std::to_string(accessorIndex) + " has " + std::to_string(tinygltf::GetNumComponentsInType(a.type)) +
-         " components, expected " + std::to_string(components));
-  if (a.sparse.isSparse) fail("accessor " + std::to_string(accessorIndex) + " is sparse (not supported)");
+  int have = tinygltf::GetNumComponentsInType(a.type);
+  if (have != components)
+    fail(where + ".type: has " + std::to_string(have) + " components, " + field + " needs " + std::to_string(components));
+  if (a.sparse.isSparse) fail(where + ".sparse: sparse accessors are not supported");
+  size_t size = componentSize(a.componentType);
+  if (size == 0) fail(where + ".componentType: unknown type " + std::to_string(a.componentType));
+  if (a.count > kMaxAccessorCount) fail(where + ".count: " + std::to_string(a.count) + " is too large");
   std::vector<float> out(a.count * components, 0.f);
   if (a.bufferView < 0) return out;  // all zeros, as the spec says
-  const tinygltf::BufferView& view = model_.bufferViews.at(a.bufferView);
-  const tinygltf::Buffer& buffer = model_.buffers.at(view.buffer);
-  size_t size = componentSize(a.componentType);
-  size_t stride = view.byteStride ? view.byteStride : size * components;
-  size_t start = view.byteOffset + a.byteOffset;
-  if (a.count > 0 && start + stride * (a.count - 1) + size * components > buffer.data.size())
-    fail("accessor " + std::to_string(accessorIndex) + " reads past the end of its buffer");
+  if (a.bufferView >= static_cast<int>(model_.bufferViews.size()))
+    fail(where + ".bufferView: " + std::to_string(a.bufferView) + " does not exist");
+  std::string viewWhere = "bufferViews[" + std::to_string(a.bufferView) + "]";
+  const tinygltf::BufferView& view = model_.bufferViews[a.bufferView];
+  if (view.buffer < 0 || view.buffer >= static_cast<int>(model_.buffers.size()))
+    fail(viewWhere + ".buffer: " + std::to_string(view.buffer) + " does not exist");
+  size_t bufferSize = model_.buffers[view.buffer].data.size();
+  if (view.byteOffset > bufferSize)
+    fail(viewWhere + ".byteOffset: " + std::to_string(view.byteOffset) + " is past the end of its " +
+         std::to_string(bufferSize) + "-byte buffer");
+  if (view.byteLength > bufferSize - view.byteOffset)
+    fail(viewWhere + ".byteLength: " + std::to_string(view.byteLength) + " at offset " + std::to_string(view.byteOffset) +
+         " overruns its " + std::to_string(bufferSize) + "-byte buffer");
+  if (a.byteOffset > view.byteLength)
+    fail(where + ".byteOffset: " + std::to_string(a.byteOffset) + " is past the end of " + viewWhere);
+  size_t element = size * components;
+  size_t stride = view.byteStride ? view.byteStride : element;
+  if (stride < element) fail(viewWhere + ".byteStride: " + std::to_string(stride) + " is smaller than one element");
+  size_t available = view.byteLength - a.byteOffset;
+  if (a.count > 0 && (element > available || (a.count - 1) > (available - element) / stride))
+    fail(where + ".count: " + std::to_string(a.count) + " elements do not fit in " + viewWhere + " (" +
+         std::to_string(view.byteLength) + " bytes)");
+  const unsigned char* base = model_.buffers[view.buffer].data.data() + view.byteOffset + a.byteOffset;
   for (size_t i = 0; i < a.count; ++i)
     for (int c = 0; c < components; ++c)
-      out[i * components + c] = componentValue(&buffer.data[start + i * stride + c * size], a.componentType, a.normalized);
+      out[i * components + c] = componentValue(base + i * stride + c * size, a.componentType, a.normalized);
   return out;
 }
 
-std::vector<uint32_t> GltfImporter::readIndices(int accessorIndex) const {
-  std::vector<float> values = readFloats(accessorIndex, 1);  // exact for indices below 2^24
-  std::vector<uint32_t> out(values.size());
-  for (size_t i = 0; i < values.size(); ++i) out[i] = static_cast<uint32_t>(values[i]);
-  return out;
+std::vector<Vec3> GltfImporter::readVec3s(int accessorIndex, const std::string& field) const {
+  std::vector<float> f = readFloats(accessorIndex, 3, field);
+  std::vector<Vec3> v(f.size() / 3);
+  for (size_t i = 0; i < v.size(); ++i) v[i] = {f[3 * i], f[3 * i + 1], f[3 * i + 2]};
+  return v;
 }
 
 /// An image texture from decoded glTF image data, with the base-colour factor folded into the texels.
@@ -129,6 +174,7 @@ Texture imageTexture(const tinygltf::Image& img, Vec3 factor, const std::string&
   Texture t;
   t.colorA = factor;
   if (img.image.empty() || img.width <= 0 || img.height <= 0 || img.bits != 8 || img.component < 3) return t;
+  if (img.image.size() < static_cast<size_t>(img.width) * img.height * img.component) return t;
   auto rgb = std::make_shared<std::vector<float>>(static_cast<size_t>(img.width) * img.height * 3);
   for (size_t i = 0; i < static_cast<size_t>(img.width) * img.height; ++i)
     for (int c = 0; c < 3; ++c)
@@ -141,24 +187,57 @@ Texture imageTexture(const tinygltf::Image& img, Vec3 factor, const std::string&
   return t;
 }
 
-Texture GltfImporter::convertTexture(int textureIndex, Vec3 factor) const {
+Texture GltfImporter::convertTexture(int textureIndex, Vec3 factor, const std::string& who) {
   Texture t;
   t.colorA = factor;
-  if (textureIndex < 0 || textureIndex >= static_cast<int>(model_.textures.size())) return t;
+  if (textureIndex < 0) return t;
+  if (textureIndex >= static_cast<int>(model_.textures.size()))
+    fail(who + ".baseColorTexture.index: texture " + std::to_string(textureIndex) + " does not exist");
   int source = model_.textures[textureIndex].source;
-  if (source < 0 || source >= static_cast<int>(model_.images.size())) return t;
+  if (source < 0 || source >= static_cast<int>(model_.images.size())) {
+    warn(who + ": base colour texture " + std::to_string(textureIndex) + " has no image it can use (ignored)");
+    return t;
+  }
   // "file.glb#image3" lets a serialised scene (the G-buffer manifest) find the texels again.
   std::string reference = std::filesystem::absolute(path_).lexically_normal().string() + "#image" + std::to_string(source);
-  return imageTexture(model_.images[source], factor, reference);
+  t = imageTexture(model_.images[source], factor, reference);
+  if (t.kind != Texture::Kind::Image)
+    warn(who + ": image " + std::to_string(source) + " is not 8-bit RGB(A) (base colour texture ignored)");
+  return t;
 }
 
-Material GltfImporter::convertMaterial(const tinygltf::Material& m) const {
+void GltfImporter::warnIgnoredMaterialInputs(const tinygltf::Material& m, const std::string& who) {
+  const auto& pbr = m.pbrMetallicRoughness;
+  if (pbr.metallicRoughnessTexture.index >= 0) warn(who + ": metallic-roughness texture ignored (factors used)");
+  if (m.normalTexture.index >= 0) warn(who + ": normal texture ignored");
+  if (m.occlusionTexture.index >= 0) warn(who + ": occlusion texture ignored");
+  if (m.emissiveTexture.index >= 0) warn(who + ": emissive texture ignored (factor used)");
+  if (pbr.baseColorTexture.index >= 0 && pbr.baseColorTexture.texCoord != 0)
+    warn(who + ": base colour texture uses TEXCOORD_" + std::to_string(pbr.baseColorTexture.texCoord) + " (TEXCOORD_0 used)");
+  if (pbr.baseColorTexture.extensions.count("KHR_texture_transform")) warn(who + ": KHR_texture_transform ignored");
+  if (m.alphaMode != "OPAQUE") warn(who + ": alphaMode " + m.alphaMode + " ignored (rendered opaque)");
+  if (pbr.baseColorFactor.size() == 4 && pbr.baseColorFactor[3] < 1) warn(who + ": base colour alpha ignored");
+  for (const auto& [name, value] : m.extensions) {
+    if (name == "KHR_materials_ior") continue;
+    if (name == "KHR_materials_transmission") {
+      if (value.Get("transmissionTexture").IsObject()) warn(who + ": KHR_materials_transmission transmissionTexture ignored");
+      continue;
+    }
+    warn(who + ": " + name + " ignored");
+  }
+}
+
+Material GltfImporter::convertMaterial(const tinygltf::Material& m, size_t index) {
+  std::string who = "materials[" + std::to_string(index) + "]" + quoted(m.name);
+  warnIgnoredMaterialInputs(m, who);
   Material out;
   out.name = m.name;
   const auto& pbr = m.pbrMetallicRoughness;
-  Vec3 base{static_cast<float>(pbr.baseColorFactor[0]), static_cast<float>(pbr.baseColorFactor[1]),
+  Vec3 base{1, 1, 1};
+  if (pbr.baseColorFactor.size() >= 3)
+    base = {static_cast<float>(pbr.baseColorFactor[0]), static_cast<float>(pbr.baseColorFactor[1]),
             static_cast<float>(pbr.baseColorFactor[2])};
-  out.diffuse = convertTexture(pbr.baseColorTexture.index, base);
+  out.diffuse = convertTexture(pbr.baseColorTexture.index, base, who);
   float metallic = static_cast<float>(pbr.metallicFactor), roughness = static_cast<float>(pbr.roughnessFactor);
   // Whitted approximation of metallic-roughness: smooth metals become mirrors, others get a highlight.
   out.mirror = metallic * std::max(0.f, 1.f - 2.f * roughness);
@@ -180,32 +259,39 @@ Material GltfImporter::convertMaterial(const tinygltf::Material& m) const {
   return out;
 }
 
-Mesh GltfImporter::convertPrimitive(const tinygltf::Primitive& p, const std::string& name) const {
+Mesh GltfImporter::convertPrimitive(const tinygltf::Primitive& p, const std::string& name, const std::string& field) {
   Mesh mesh;
   mesh.name = name;
   auto position = p.attributes.find("POSITION");
-  if (position == p.attributes.end()) fail("mesh '" + name + "' has a primitive without POSITION");
-  std::vector<float> pos = readFloats(position->second, 3);
-  for (size_t i = 0; i < pos.size(); i += 3) mesh.positions.push_back({pos[i], pos[i + 1], pos[i + 2]});
-  if (auto it = p.attributes.find("NORMAL"); it != p.attributes.end()) {
-    std::vector<float> n = readFloats(it->second, 3);
-    for (size_t i = 0; i < n.size(); i += 3) mesh.normals.push_back({n[i], n[i + 1], n[i + 2]});
-  }
+  if (position == p.attributes.end()) fail(field + ".attributes: no POSITION");
+  mesh.positions = readVec3s(position->second, field + ".attributes.POSITION");
+  if (auto it = p.attributes.find("NORMAL"); it != p.attributes.end())
+    mesh.normals = readVec3s(it->second, field + ".attributes.NORMAL");
   if (auto it = p.attributes.find("TEXCOORD_0"); it != p.attributes.end()) {
-    std::vector<float> t = readFloats(it->second, 2);
+    std::vector<float> t = readFloats(it->second, 2, field + ".attributes.TEXCOORD_0");
     for (size_t i = 0; i < t.size(); i += 2) mesh.uvs.push_back({t[i], t[i + 1]});
   }
-  std::vector<uint32_t> indices;
+  for (const auto& [attribute, accessor] : p.attributes) {
+    bool used = attribute == "POSITION" || attribute == "NORMAL" || attribute == "TEXCOORD_0" || attribute == "TANGENT" ||
+                attribute.rfind("JOINTS_", 0) == 0 || attribute.rfind("WEIGHTS_", 0) == 0;
+    if (!used) warn(field + ".attributes." + attribute + " ignored");
+  }
+  std::vector<float> indices;
   if (p.indices >= 0) {
-    indices = readIndices(p.indices);
+    indices = readFloats(p.indices, 1, field + ".indices");  // exact for indices below 2^24
   } else {
     indices.resize(mesh.positions.size());
-    for (size_t i = 0; i < indices.size(); ++i) indices[i] = static_cast<uint32_t>(i);
+    for (size_t i = 0; i < indices.size(); ++i) indices[i] = static_cast<float>(i);
   }
   for (size_t i = 0; i + 2 < indices.size(); i += 3) {
-    std::array<uint32_t, 3> tri{indices[i], indices[i + 1], indices[i + 2]};
-    for (uint32_t v : tri)
-      if (v >= mesh.positions.size()) fail("mesh '" + name + "' has an index out of range");
+    std::array<uint32_t, 3> tri{};
+    for (int k = 0; k < 3; ++k) {
+      float v = indices[i + k];
+      if (!(v >= 0 && v < static_cast<float>(mesh.positions.size())))
+        fail(field + ".indices: index " + std::to_string(static_cast<long long>(v)) + " out of range (" +
+             std::to_string(mesh.positions.size()) + " vertices)");
+      tri[k] = static_cast<uint32_t>(v);
+    }
     mesh.triangles.push_back(tri);
   }
   if (mesh.normals.size() != mesh.positions.size()) mesh.normals.clear();
@@ -214,138 +300,302 @@ Mesh GltfImporter::convertPrimitive(const tinygltf::Primitive& p, const std::str
   return mesh;
 }
 
+std::shared_ptr<const MorphTargets> GltfImporter::morphTargets(const tinygltf::Primitive& p, size_t vertices,
+                                                               const std::string& field) const {
+  if (p.targets.empty()) return nullptr;
+  auto targets = std::make_shared<MorphTargets>();
+  for (size_t i = 0; i < p.targets.size(); ++i) {
+    std::string where = field + ".targets[" + std::to_string(i) + "]";
+    auto attribute = [&](const char* name) -> std::vector<Vec3> {
+      auto it = p.targets[i].find(name);
+      if (it == p.targets[i].end()) return {};
+      std::vector<Vec3> d = readVec3s(it->second, where + "." + name);
+      if (d.size() != vertices)
+        fail(where + "." + name + ": " + std::to_string(d.size()) + " deltas for " + std::to_string(vertices) + " vertices");
+      return d;
+    };
+    std::vector<Vec3> positions = attribute("POSITION");
+    if (positions.empty()) positions.assign(vertices, Vec3(0));
+    targets->positionDeltas.push_back(std::move(positions));
+    targets->normalDeltas.push_back(attribute("NORMAL"));
+  }
+  return targets;
+}
+
+std::shared_ptr<const SkinBinding> GltfImporter::skinBinding(int skinIndex, const tinygltf::Primitive& p, size_t vertices,
+                                                             const std::string& field) const {
+  std::string where = "skins[" + std::to_string(skinIndex) + "]";
+  if (skinIndex >= static_cast<int>(model_.skins.size())) fail(field + ".skin: " + std::to_string(skinIndex) + " does not exist");
+  const tinygltf::Skin& gs = model_.skins[skinIndex];
+  auto skin = std::make_shared<SkinBinding>();
+  for (size_t j = 0; j < gs.joints.size(); ++j) {
+    int joint = gs.joints[j];
+    if (joint < 0 || joint >= static_cast<int>(model_.nodes.size()))
+      fail(where + ".joints[" + std::to_string(j) + "]: node " + std::to_string(joint) + " does not exist");
+    skin->jointNodes.push_back(static_cast<uint32_t>(sceneNode_[joint]));
+  }
+  if (gs.joints.empty()) fail(where + ".joints: empty");
+  skin->inverseBindMatrices.assign(gs.joints.size(), Mat4{});
+  if (gs.inverseBindMatrices >= 0) {
+    std::vector<float> m = readFloats(gs.inverseBindMatrices, 16, where + ".inverseBindMatrices");
+    if (m.size() / 16 < gs.joints.size())
+      fail(where + ".inverseBindMatrices: " + std::to_string(m.size() / 16) + " matrices for " +
+           std::to_string(gs.joints.size()) + " joints");
+    for (size_t j = 0; j < gs.joints.size(); ++j)
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) skin->inverseBindMatrices[j](r, c) = m[16 * j + c * 4 + r];  // column-major
+  }
+  int sets = 0;
+  while (p.attributes.count("JOINTS_" + std::to_string(sets)) && p.attributes.count("WEIGHTS_" + std::to_string(sets))) ++sets;
+  if (sets == 0) fail(field + ".attributes: a skinned mesh needs JOINTS_0 and WEIGHTS_0");
+  skin->influences = static_cast<uint32_t>(4 * sets);
+  skin->vertexJoints.assign(vertices * skin->influences, 0);
+  skin->vertexWeights.assign(vertices * skin->influences, 0.f);
+  for (int s = 0; s < sets; ++s) {
+    std::string jn = "JOINTS_" + std::to_string(s), wn = "WEIGHTS_" + std::to_string(s);
+    std::vector<float> joints = readFloats(p.attributes.at(jn), 4, field + ".attributes." + jn);
+    std::vector<float> weights = readFloats(p.attributes.at(wn), 4, field + ".attributes." + wn);
+    if (joints.size() != 4 * vertices || weights.size() != 4 * vertices)
+      fail(field + ".attributes." + jn + ": counts differ from POSITION (" + std::to_string(vertices) + ")");
+    for (size_t v = 0; v < vertices; ++v)
+      for (int k = 0; k < 4; ++k) {
+        size_t i = v * skin->influences + 4 * s + k;
+        float joint = joints[4 * v + k];
+        if (!(joint >= 0 && joint < static_cast<float>(gs.joints.size())))
+          fail(field + ".attributes." + jn + ": joint " + std::to_string(static_cast<long long>(joint)) + " out of range (" +
+               std::to_string(gs.joints.size()) + " joints)");
+        skin->vertexJoints[i] = static_cast<uint32_t>(joint);
+        skin->vertexWeights[i] = std::max(0.f, weights[4 * v + k]);
+      }
+  }
+  for (size_t v = 0; v < vertices; ++v) {  // normalise: the spec requires a sum of 1
+    float* w = &skin->vertexWeights[v * skin->influences];
+    float sum = 0;
+    for (uint32_t k = 0; k < skin->influences; ++k) sum += w[k];
+    if (sum > 0) for (uint32_t k = 0; k < skin->influences; ++k) w[k] /= sum;
+    else w[0] = 1;
+  }
+  return skin;
+}
+
 Vec3 toVec3(const std::vector<double>& v, Vec3 fallback) {
   return v.size() == 3 ? Vec3{static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])} : fallback;
 }
 
-/// Evaluates one animation channel's sampler at time t into `trs`.
-void applyChannel(const std::vector<float>& times, const std::vector<float>& values, int components,
-                  const std::string& interpolation, const std::string& targetPath, float t, Vec3& translation,
-                  Quat& rotation, Vec3& scale) {
-  if (times.empty()) return;
-  bool cubic = interpolation == "CUBICSPLINE";
-  // For CUBICSPLINE each key stores (in-tangent, value, out-tangent); we use the value only.
-  auto value = [&](size_t k, int c) { return values[(cubic ? 3 * k + 1 : k) * components + c]; };
-  size_t k1 = std::upper_bound(times.begin(), times.end(), t) - times.begin();
-  size_t k0 = k1 == 0 ? 0 : k1 - 1;
-  if (k1 >= times.size()) k1 = times.size() - 1;
-  float s = 0;
-  if (k1 != k0 && interpolation != "STEP") s = (t - times[k0]) / std::max(times[k1] - times[k0], 1e-12f);
-  if (t <= times.front()) { k0 = k1 = 0; s = 0; }
-  if (targetPath == "rotation") {
-    Quat a{value(k0, 0), value(k0, 1), value(k0, 2), value(k0, 3)};
-    Quat b{value(k1, 0), value(k1, 1), value(k1, 2), value(k1, 3)};
-    rotation = slerp(a, b, s);
-  } else {
-    Vec3 a{value(k0, 0), value(k0, 1), value(k0, 2)}, b{value(k1, 0), value(k1, 1), value(k1, 2)};
-    (targetPath == "translation" ? translation : scale) = lerp(a, b, s);
-  }
-}
-
-Mat4 GltfImporter::localMatrix(int nodeIndex, float t) const {
-  const tinygltf::Node& node = model_.nodes[nodeIndex];
-  if (node.matrix.size() == 16) {  // column-major in glTF
-    Mat4 m;
-    for (int r = 0; r < 4; ++r)
-      for (int c = 0; c < 4; ++c) m(r, c) = static_cast<float>(node.matrix[c * 4 + r]);
-    return m;
-  }
-  Vec3 translation = toVec3(node.translation, {0, 0, 0}), scale = toVec3(node.scale, {1, 1, 1});
-  Quat rotation{};
-  if (node.rotation.size() == 4)
-    rotation = {static_cast<float>(node.rotation[0]), static_cast<float>(node.rotation[1]),
-                static_cast<float>(node.rotation[2]), static_cast<float>(node.rotation[3])};
-  for (const Channel& c : channels_) {
-    if (c.channel->target_node != nodeIndex) continue;
-    int components = c.channel->target_path == "rotation" ? 4 : 3;
-    applyChannel(readFloats(c.sampler->input, 1), readFloats(c.sampler->output, components), components,
-                 c.sampler->interpolation, c.channel->target_path, t, translation, rotation, scale);
-  }
-  return Mat4::trs(translation, rotation, scale);
-}
-
-Mat4 GltfImporter::worldMatrix(int node, float t) const {
-  Mat4 m = localMatrix(node, t);
-  for (int p = parent_[node]; p >= 0; p = parent_[p]) m = localMatrix(p, t) * m;
-  return m;
-}
-
-std::vector<float> GltfImporter::keyTimes(int node) const {
-  std::set<float> times;
-  std::set<int> chain;
-  for (int n = node; n >= 0; n = parent_[n]) chain.insert(n);
-  for (const Channel& c : channels_) {
-    if (!chain.count(c.channel->target_node)) continue;
-    std::vector<float> input = readFloats(c.sampler->input, 1);
-    for (size_t k = 0; k < input.size(); ++k) {
-      times.insert(input[k]);
-      // A key just before each step keeps a STEP channel constant until the step.
-      if (c.sampler->interpolation == "STEP" && k + 1 < input.size())
-        times.insert(std::max(input[k], input[k + 1] - 1e-4f * std::max(1.f, input[k + 1] - input[k])));
+/// Orders the glTF nodes parents-first into Scene::nodes; a node with two parents or a cycle is an error.
+void GltfImporter::buildNodes(Scene& scene) {
+  size_t count = model_.nodes.size();
+  parent_.assign(count, -1);
+  for (size_t n = 0; n < count; ++n) {
+    const auto& children = model_.nodes[n].children;
+    for (size_t i = 0; i < children.size(); ++i) {
+      int c = children[i];
+      std::string where = "nodes[" + std::to_string(n) + "].children[" + std::to_string(i) + "]";
+      if (c < 0 || c >= static_cast<int>(count)) fail(where + ": node " + std::to_string(c) + " does not exist");
+      if (c == static_cast<int>(n)) fail(where + ": node " + std::to_string(c) + " is its own child (a cycle)");
+      if (parent_[c] >= 0)
+        fail(where + ": node " + std::to_string(c) + " already has parent " + std::to_string(parent_[c]));
+      parent_[c] = static_cast<int>(n);
     }
   }
-  if (times.empty()) times.insert(0.f);
-  return {times.begin(), times.end()};
+  sceneNode_.assign(count, -1);
+  std::vector<int> stack;
+  for (size_t n = count; n-- > 0;)
+    if (parent_[n] < 0) stack.push_back(static_cast<int>(n));
+  while (!stack.empty()) {
+    int n = stack.back();
+    stack.pop_back();
+    const tinygltf::Node& g = model_.nodes[n];
+    sceneNode_[n] = static_cast<int>(scene.nodes.size());
+    SceneNode node;
+    node.name = g.name;
+    node.parent = parent_[n] >= 0 ? sceneNode_[parent_[n]] : -1;
+    if (g.matrix.size() == 16) {  // column-major in glTF
+      node.useMatrix = true;
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) node.matrix(r, c) = static_cast<float>(g.matrix[c * 4 + r]);
+    }
+    node.translation = toVec3(g.translation, {0, 0, 0});
+    node.scale = toVec3(g.scale, {1, 1, 1});
+    if (g.rotation.size() == 4) {
+      Quat q{static_cast<float>(g.rotation[0]), static_cast<float>(g.rotation[1]), static_cast<float>(g.rotation[2]),
+             static_cast<float>(g.rotation[3])};
+      float len = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+      if (!(len > 0)) fail("nodes[" + std::to_string(n) + "].rotation: zero quaternion");
+      node.rotation = {q.x / len, q.y / len, q.z / len, q.w / len};
+    }
+    for (double w : g.weights) node.weights.push_back(static_cast<float>(w));
+    if (node.weights.empty() && g.mesh >= 0 && g.mesh < static_cast<int>(model_.meshes.size()))
+      for (double w : model_.meshes[g.mesh].weights) node.weights.push_back(static_cast<float>(w));
+    scene.nodes.push_back(node);
+    for (auto c = g.children.rbegin(); c != g.children.rend(); ++c) stack.push_back(*c);
+  }
+  for (size_t n = 0; n < count; ++n)
+    if (sceneNode_[n] < 0)
+      fail("nodes[" + std::to_string(n) + "].children: the node hierarchy has a cycle through node " + std::to_string(n));
 }
 
-/// Splits an affine similarity matrix into translation, rotation and (signed) scale.
-TransformKey decompose(const Mat4& m, float time) {
-  TransformKey k;
-  k.time = time;
-  k.translation = {m(0, 3), m(1, 3), m(2, 3)};
-  Vec3 cols[3];
-  for (int c = 0; c < 3; ++c) cols[c] = {m(0, c), m(1, c), m(2, c)};
-  k.scale = {length(cols[0]), length(cols[1]), length(cols[2])};
-  if (dot(cross(cols[0], cols[1]), cols[2]) < 0) k.scale.x = -k.scale.x;  // a mirroring transform
-  float r[3][3];
-  for (int c = 0; c < 3; ++c) {
-    Vec3 axis = k.scale[c] != 0 ? cols[c] / k.scale[c] : Vec3{c == 0 ? 1.f : 0.f, c == 1 ? 1.f : 0.f, c == 2 ? 1.f : 0.f};
-    r[0][c] = axis.x; r[1][c] = axis.y; r[2][c] = axis.z;
-  }
-  float trace = r[0][0] + r[1][1] + r[2][2];
-  Quat q;
-  if (trace > 0) {
-    float s = 0.5f / std::sqrt(trace + 1.f);
-    q = {(r[2][1] - r[1][2]) * s, (r[0][2] - r[2][0]) * s, (r[1][0] - r[0][1]) * s, 0.25f / s};
-  } else if (r[0][0] > r[1][1] && r[0][0] > r[2][2]) {
-    float s = 2.f * std::sqrt(1.f + r[0][0] - r[1][1] - r[2][2]);
-    q = {0.25f * s, (r[0][1] + r[1][0]) / s, (r[0][2] + r[2][0]) / s, (r[2][1] - r[1][2]) / s};
-  } else if (r[1][1] > r[2][2]) {
-    float s = 2.f * std::sqrt(1.f + r[1][1] - r[0][0] - r[2][2]);
-    q = {(r[0][1] + r[1][0]) / s, 0.25f * s, (r[1][2] + r[2][1]) / s, (r[0][2] - r[2][0]) / s};
-  } else {
-    float s = 2.f * std::sqrt(1.f + r[2][2] - r[0][0] - r[1][1]);
-    q = {(r[0][2] + r[2][0]) / s, (r[1][2] + r[2][1]) / s, 0.25f * s, (r[1][0] - r[0][1]) / s};
-  }
-  float n = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
-  k.rotation = {q.x / n, q.y / n, q.z / n, q.w / n};
-  return k;
+KeyframeSampler GltfImporter::convertSampler(const tinygltf::Animation& a, int animation, int samplerIndex,
+                                             const std::string& targetPath, size_t weightCount) const {
+  std::string where = "animations[" + std::to_string(animation) + "].samplers[" + std::to_string(samplerIndex) + "]";
+  const tinygltf::AnimationSampler& gs = a.samplers[samplerIndex];
+  KeyframeSampler s;
+  if (gs.interpolation == "STEP") s.interpolation = KeyframeSampler::Interpolation::Step;
+  else if (gs.interpolation == "CUBICSPLINE") s.interpolation = KeyframeSampler::Interpolation::CubicSpline;
+  else if (gs.interpolation == "LINEAR" || gs.interpolation.empty()) s.interpolation = KeyframeSampler::Interpolation::Linear;
+  else fail(where + ".interpolation: unknown value '" + gs.interpolation + "'");
+  s.times = readFloats(gs.input, 1, where + ".input");
+  for (size_t k = 0; k < s.times.size(); ++k)
+    if (!std::isfinite(s.times[k]) || (k > 0 && !(s.times[k] > s.times[k - 1])))
+      fail(where + ".input: key time " + std::to_string(s.times[k]) + " at key " + std::to_string(k) +
+           " is not finite and increasing");
+  if (s.times.empty()) fail(where + ".input: no keys");
+  s.components = targetPath == "rotation" ? 4 : targetPath == "weights" ? static_cast<int>(weightCount) : 3;
+  if (s.components < 1) fail(where + ": animates the weights of a node without morph targets");
+  size_t elements = s.interpolation == KeyframeSampler::Interpolation::CubicSpline ? 3 : 1;
+  size_t perKey = elements * (targetPath == "weights" ? weightCount : 1);
+  std::vector<float> values = readFloats(gs.output, targetPath == "weights" ? 1 : s.components, where + ".output");
+  size_t expected = s.times.size() * perKey * (targetPath == "weights" ? 1 : static_cast<size_t>(s.components));
+  if (values.size() != expected)
+    fail(where + ".output: " + std::to_string(values.size()) + " values where " + std::to_string(s.times.size()) +
+         " keys need " + std::to_string(expected));
+  for (float v : values)
+    if (!std::isfinite(v)) fail(where + ".output: a value is not finite");
+  s.values = std::move(values);
+  return s;
 }
 
-RigidAnimation GltfImporter::sampledMotion(int node) const {
-  RigidAnimation motion;
-  for (float t : keyTimes(node)) motion.keys.push_back(decompose(worldMatrix(node, t), t));
-  return motion;
+/// Picks the clip named or numbered by options.animation (default: the first) and attaches its
+/// channels to the nodes; other clips do not play.
+void GltfImporter::importAnimation(Scene& scene) {
+  const auto& clips = model_.animations;
+  if (clips.empty()) {
+    if (!options_.animation.empty()) fail("--animation " + options_.animation + ": the file has no animations");
+    return;
+  }
+  int chosen = 0;
+  if (!options_.animation.empty()) {
+    chosen = -1;
+    const std::string& want = options_.animation;
+    for (size_t i = 0; i < clips.size(); ++i)
+      if (clips[i].name == want) chosen = static_cast<int>(i);
+    if (chosen < 0 && !want.empty() && std::all_of(want.begin(), want.end(), ::isdigit) && want.size() < 9)
+      if (int index = std::atoi(want.c_str()); index < static_cast<int>(clips.size())) chosen = index;
+    if (chosen < 0) {
+      std::string names;
+      for (size_t i = 0; i < clips.size(); ++i) names += (i ? ", " : "") + std::to_string(i) + quoted(clips[i].name);
+      fail("--animation " + want + ": no such clip (the file has " + names + ")");
+    }
+  }
+  const tinygltf::Animation& a = clips[chosen];
+  std::map<std::pair<int, std::string>, int> samplerOf;  // (glTF sampler, path) -> Scene::samplers index
+  for (size_t c = 0; c < a.channels.size(); ++c) {
+    const tinygltf::AnimationChannel& ch = a.channels[c];
+    std::string where = "animations[" + std::to_string(chosen) + "].channels[" + std::to_string(c) + "]";
+    if (ch.sampler < 0 || ch.sampler >= static_cast<int>(a.samplers.size()))
+      fail(where + ".sampler: " + std::to_string(ch.sampler) + " does not exist");
+    if (ch.target_node < 0) {
+      warn(where + ": a channel without a target node ignored (KHR_animation_pointer?)");
+      continue;
+    }
+    if (ch.target_node >= static_cast<int>(model_.nodes.size()))
+      fail(where + ".target.node: " + std::to_string(ch.target_node) + " does not exist");
+    SceneNode& node = scene.nodes[sceneNode_[ch.target_node]];
+    int* slot = ch.target_path == "translation" ? &node.translationSampler
+                : ch.target_path == "rotation"  ? &node.rotationSampler
+                : ch.target_path == "scale"     ? &node.scaleSampler
+                : ch.target_path == "weights"   ? &node.weightsSampler : nullptr;
+    if (!slot) {
+      warn(where + ".target.path: '" + ch.target_path + "' ignored");
+      continue;
+    }
+    if (node.useMatrix) {
+      warn(where + ": node " + std::to_string(ch.target_node) + " has a matrix, so its animation is ignored");
+      continue;
+    }
+    size_t weightCount = 0;
+    if (int mesh = model_.nodes[ch.target_node].mesh; mesh >= 0 && mesh < static_cast<int>(model_.meshes.size()))
+      for (const auto& p : model_.meshes[mesh].primitives) weightCount = std::max(weightCount, p.targets.size());
+    auto key = std::make_pair(ch.sampler, ch.target_path);
+    if (!samplerOf.count(key)) {
+      samplerOf[key] = static_cast<int>(scene.samplers.size());
+      scene.samplers.push_back(convertSampler(a, chosen, ch.sampler, ch.target_path, weightCount));
+    }
+    *slot = samplerOf[key];
+    clipDuration_ = std::max(clipDuration_, scene.samplers[*slot].endTime());
+  }
+  if (options_.animation.empty())
+    warn("playing animation 0" + quoted(a.name) + " (" + std::to_string(clipDuration_).substr(0, 5) + " s)" +
+         (clips.size() > 1 ? "; " + std::to_string(clips.size()) + " clips, --animation NAME|INDEX picks another" : ""));
+}
+
+void GltfImporter::importMeshNode(Scene& scene, int node, uint32_t defaultMaterial) {
+  const tinygltf::Node& n = model_.nodes[node];
+  if (n.mesh >= static_cast<int>(model_.meshes.size()))
+    fail("nodes[" + std::to_string(node) + "].mesh: " + std::to_string(n.mesh) + " does not exist");
+  const tinygltf::Mesh& gm = model_.meshes[n.mesh];
+  std::string meshField = "meshes[" + std::to_string(n.mesh) + "]";
+  if (!converted_.count(n.mesh)) {  // converted once, shared by every node that instances it
+    auto& list = converted_[n.mesh];
+    for (size_t p = 0; p < gm.primitives.size(); ++p) {
+      const tinygltf::Primitive& prim = gm.primitives[p];
+      std::string field = meshField + ".primitives[" + std::to_string(p) + "]";
+      if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) {
+        warn(field + ".mode: " + std::to_string(prim.mode) + " (not triangles) skipped");
+        list.push_back({kSkippedMesh, 0});
+        continue;
+      }
+      std::string name = (gm.name.empty() ? "mesh" + std::to_string(n.mesh) : gm.name) + "#" + std::to_string(p);
+      scene.meshes.push_back(convertPrimitive(prim, name, field));
+      uint32_t material = prim.material >= 0 && prim.material < static_cast<int>(model_.materials.size())
+                              ? static_cast<uint32_t>(prim.material) : defaultMaterial;
+      list.push_back({static_cast<uint32_t>(scene.meshes.size() - 1), material});
+    }
+  }
+  const auto& list = converted_[n.mesh];
+  for (size_t p = 0; p < list.size(); ++p) {
+    auto [mesh, material] = list[p];
+    if (mesh == kSkippedMesh) continue;
+    const tinygltf::Primitive& prim = gm.primitives[p];
+    std::string field = meshField + ".primitives[" + std::to_string(p) + "]";
+    size_t vertices = scene.meshes[mesh].positions.size();
+    Object o;
+    o.name = n.name.empty() ? "node" + std::to_string(node) : n.name;
+    o.mesh = mesh;
+    o.material = material;
+    o.node = sceneNode_[node];
+    o.deformer.morph = morphTargets(prim, vertices, field);
+    if (o.deformer.morph) {
+      o.deformer.kind = Deformer::Kind::Morph;
+      o.deformer.weightsNode = sceneNode_[node];
+      scene.nodes[o.deformer.weightsNode].weights.resize(o.deformer.morph->positionDeltas.size(), 0.f);
+    }
+    if (n.skin >= 0) {
+      o.deformer.kind = Deformer::Kind::Skin;
+      o.deformer.skin = skinBinding(n.skin, prim, vertices, field);
+      o.node = -1;  // skinned vertices land in world space; the node's own transform is ignored
+    }
+    scene.objects.push_back(std::move(o));
+  }
 }
 
 void GltfImporter::importCamera(Scene& scene, int node) const {
-  const tinygltf::Camera& cam = model_.cameras.at(model_.nodes[node].camera);
+  int index = model_.nodes[node].camera;
+  if (index >= static_cast<int>(model_.cameras.size()))
+    fail("nodes[" + std::to_string(node) + "].camera: " + std::to_string(index) + " does not exist");
+  const tinygltf::Camera& cam = model_.cameras[index];
   float fov = 45;
   if (cam.type == "perspective" && cam.perspective.yfov > 0) fov = static_cast<float>(cam.perspective.yfov * 180.0 / kPi);
-  for (float t : keyTimes(node)) {
-    Mat4 w = worldMatrix(node, t);
-    Vec3 eye = w.point({0, 0, 0});
-    scene.camera.eye.keys.push_back({t, eye});
-    scene.camera.target.keys.push_back({t, eye + normalize(w.vector({0, 0, -1}))});
-  }
-  scene.camera.up = normalize(worldMatrix(node, 0).vector({0, 1, 0}));
+  scene.camera.node = sceneNode_[node];
   scene.camera.fovYDegrees.keys = {{0.f, fov}};
 }
 
-void GltfImporter::importLight(Scene& scene, int node, int lightIndex) const {
+void GltfImporter::importLight(Scene& scene, int node, int lightIndex) {
   if (lightIndex < 0 || lightIndex >= static_cast<int>(model_.lights.size()))
-    fail("node " + std::to_string(node) + " refers to missing light " + std::to_string(lightIndex));
+    fail("nodes[" + std::to_string(node) + "].extensions.KHR_lights_punctual.light: " + std::to_string(lightIndex) +
+         " does not exist");
   const tinygltf::Light& gl = model_.lights[lightIndex];
+  std::string who = "KHR_lights_punctual.lights[" + std::to_string(lightIndex) + "]" + quoted(gl.name);
   Light l;
   l.name = gl.name;
   if (gl.type == "directional") l.kind = Light::Kind::Directional;
@@ -353,25 +603,22 @@ void GltfImporter::importLight(Scene& scene, int node, int lightIndex) const {
   else l.kind = Light::Kind::Point;
   l.color = toVec3(gl.color, {1, 1, 1});
   l.intensity.keys = {{0.f, static_cast<float>(gl.intensity)}};
+  if (gl.range > 0) warn(who + ": range ignored (no cut-off)");
   if (l.kind == Light::Kind::Spot) {
     l.spotInnerDegrees = static_cast<float>(gl.spot.innerConeAngle * 180.0 / kPi);
     l.spotOuterDegrees = static_cast<float>(gl.spot.outerConeAngle * 180.0 / kPi);
   }
-  for (float t : keyTimes(node)) {
-    Mat4 w = worldMatrix(node, t);
-    l.position.keys.push_back({t, w.point({0, 0, 0})});
-    l.direction.keys.push_back({t, normalize(w.vector({0, 0, -1}))});
-  }
+  l.node = sceneNode_[node];
   scene.lights.push_back(l);
 }
 
-/// Without a camera in the file, looks at the scene's bounds from the front and above.
+/// Without a camera in the file, looks at the scene's bounds at t = 0 from the front and above.
 void GltfImporter::frameSceneBounds(Scene& scene) const {
   Vec3 lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
-  for (size_t o = 0; o < scene.objects.size(); ++o) {
-    Mat4 m = scene.objects[o].motion.objectToWorld(0);
-    for (const Vec3& p : scene.meshes[scene.objects[o].mesh].positions) {
-      Vec3 w = m.point(p);
+  FrameState state = scene.evaluate(0, 1, 1);
+  for (uint32_t o = 0; o < scene.objects.size(); ++o) {
+    for (const Vec3& p : scene.objectPositions(o, 0)) {
+      Vec3 w = state.objectToWorld[o].point(p);
       lo = {std::min(lo.x, w.x), std::min(lo.y, w.y), std::min(lo.z, w.z)};
       hi = {std::max(hi.x, w.x), std::max(hi.y, w.y), std::max(hi.z, w.z)};
     }
@@ -384,63 +631,47 @@ void GltfImporter::frameSceneBounds(Scene& scene) const {
   scene.camera.fovYDegrees.keys = {{0.f, 45.f}};
 }
 
+void GltfImporter::warnIgnoredFileFeatures() {
+  static const std::set<std::string> handled = {"KHR_lights_punctual", "KHR_materials_transmission", "KHR_materials_ior",
+                                                "KHR_mesh_quantization"};
+  for (const std::string& e : model_.extensionsUsed)
+    if (!handled.count(e) && e.rfind("KHR_materials_", 0) != 0 && e != "KHR_texture_transform") warn("extension " + e + " ignored");
+  if (model_.scenes.size() > 1) warn(std::to_string(model_.scenes.size()) + " scenes: only the default scene is rendered");
+  if (model_.cameras.size() > 1) warn(std::to_string(model_.cameras.size()) + " cameras: only the first one found is used");
+  for (size_t c = 0; c < model_.cameras.size(); ++c)
+    if (model_.cameras[c].type == "orthographic") warn("cameras[" + std::to_string(c) + "]: orthographic projection ignored (perspective used)");
+}
+
 Scene GltfImporter::import() {
   Scene scene;
   scene.name = std::filesystem::path(path_).stem().string();
-  scene.fps = 24;
+  scene.fps = options_.fps > 0 ? options_.fps : 24;
+  if (options_.fps < 0 || !std::isfinite(options_.fps)) fail("--fps must be positive");
   scene.maxDepth = 3;
-  parent_.assign(model_.nodes.size(), -1);
-  for (size_t n = 0; n < model_.nodes.size(); ++n)
-    for (int c : model_.nodes[n].children) {
-      if (c < 0 || c >= static_cast<int>(model_.nodes.size())) fail("node " + std::to_string(n) + " has a missing child");
-      parent_[c] = static_cast<int>(n);
-    }
-  for (const tinygltf::Animation& a : model_.animations)
-    for (const tinygltf::AnimationChannel& ch : a.channels) {
-      if (ch.target_path == "weights") continue;  // morph weights: not supported, rest pose
-      if (ch.sampler < 0 || ch.sampler >= static_cast<int>(a.samplers.size()))
-        fail("animation '" + a.name + "' has a channel with a missing sampler");
-      if (ch.target_node < 0 || ch.target_node >= static_cast<int>(model_.nodes.size()))
-        fail("animation '" + a.name + "' targets a missing node");
-      channels_.push_back({&ch, &a.samplers[ch.sampler]});
-    }
-  for (const tinygltf::Material& m : model_.materials) scene.materials.push_back(convertMaterial(m));
+  warnIgnoredFileFeatures();
+  buildNodes(scene);
+  importAnimation(scene);
+  for (size_t m = 0; m < model_.materials.size(); ++m) scene.materials.push_back(convertMaterial(model_.materials[m], m));
   uint32_t defaultMaterial = static_cast<uint32_t>(scene.materials.size());
   scene.materials.push_back(Material{});
   scene.materials.back().name = "default";
 
-  // Meshes are converted once per glTF mesh and shared by every node that instances them.
-  std::map<int, std::vector<std::pair<uint32_t, uint32_t>>> converted;  // glTF mesh -> (mesh, material)
   std::vector<int> roots;
-  int sceneIndex = model_.defaultScene >= 0 ? model_.defaultScene : 0;
-  if (!model_.scenes.empty()) roots = model_.scenes.at(sceneIndex).nodes;
-  else for (size_t n = 0; n < model_.nodes.size(); ++n) if (parent_[n] < 0) roots.push_back(static_cast<int>(n));
+  if (!model_.scenes.empty()) {
+    int sceneIndex = model_.defaultScene >= 0 ? model_.defaultScene : 0;
+    if (sceneIndex >= static_cast<int>(model_.scenes.size())) fail("scene: " + std::to_string(sceneIndex) + " does not exist");
+    roots = model_.scenes[sceneIndex].nodes;
+  } else {
+    for (size_t n = 0; n < model_.nodes.size(); ++n) if (parent_[n] < 0) roots.push_back(static_cast<int>(n));
+  }
   bool haveCamera = false;
-  std::function<void(int)> visit = [&](int node) {
-    const tinygltf::Node& n = model_.nodes.at(node);
-    if (n.mesh >= 0) {
-      if (!converted.count(n.mesh)) {
-        const tinygltf::Mesh& gm = model_.meshes.at(n.mesh);
-        for (size_t p = 0; p < gm.primitives.size(); ++p) {
-          const tinygltf::Primitive& prim = gm.primitives[p];
-          if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) continue;  // points/lines/strips skipped
-          std::string name = (gm.name.empty() ? "mesh" + std::to_string(n.mesh) : gm.name) + "#" + std::to_string(p);
-          scene.meshes.push_back(convertPrimitive(prim, name));
-          uint32_t material = prim.material >= 0 && prim.material < static_cast<int>(model_.materials.size())
-                                  ? static_cast<uint32_t>(prim.material) : defaultMaterial;
-          converted[n.mesh].push_back({static_cast<uint32_t>(scene.meshes.size() - 1), material});
-        }
-      }
-      RigidAnimation motion = sampledMotion(node);
-      for (const auto& [mesh, material] : converted[n.mesh]) {
-        Object o;
-        o.name = n.name.empty() ? "node" + std::to_string(node) : n.name;
-        o.mesh = mesh;
-        o.material = material;
-        o.motion = motion;
-        scene.objects.push_back(o);
-      }
-    }
+  std::vector<int> stack(roots.rbegin(), roots.rend());
+  while (!stack.empty()) {  // the hierarchy is a forest (buildNodes checked), so this ends
+    int node = stack.back();
+    stack.pop_back();
+    if (node < 0 || node >= static_cast<int>(model_.nodes.size())) fail("scenes: node " + std::to_string(node) + " does not exist");
+    const tinygltf::Node& n = model_.nodes[node];
+    if (n.mesh >= 0) importMeshNode(scene, node, defaultMaterial);
     if (n.camera >= 0 && !haveCamera) {
       importCamera(scene, node);
       haveCamera = true;
@@ -449,9 +680,8 @@ Scene GltfImporter::import() {
       const tinygltf::Value& light = it->second.Get("light");
       if (light.IsInt()) importLight(scene, node, light.Get<int>());
     }
-    for (int c : n.children) visit(c);
-  };
-  for (int r : roots) visit(r);
+    for (auto c = n.children.rbegin(); c != n.children.rend(); ++c) stack.push_back(*c);
+  }
   if (scene.objects.empty()) fail("no triangle meshes in the default scene");
   if (!haveCamera) frameSceneBounds(scene);
   if (scene.lights.empty()) {
@@ -459,22 +689,48 @@ Scene GltfImporter::import() {
     Light l;
     l.name = "default";
     l.kind = Light::Kind::Directional;
-    Vec3 eye = scene.camera.eye.at(0), target = scene.camera.target.at(0);
-    l.direction.keys = {{0.f, normalize(target - eye + Vec3{0, -0.5f * length(target - eye), 0})}};
+    CameraState cam = scene.evaluate(0, 1, 1).camera;
+    Vec3 forward = cam.cameraToWorld.vector({0, 0, -1});
+    l.direction.keys = {{0.f, normalize(forward + Vec3{0, -0.5f, 0})}};
     l.intensity.keys = {{0.f, 1.f}};
     scene.lights.push_back(l);
   }
-  float end = 0;
-  for (const Object& o : scene.objects)
-    if (!o.motion.keys.empty()) end = std::max(end, o.motion.keys.back().time);
-  for (const auto& [t, eye] : scene.camera.eye.keys) end = std::max(end, t);
-  scene.frameCount = end > 0 ? static_cast<int>(std::ceil(end * scene.fps)) + 1 : 24;
+  scene.frameCount = clipDuration_ > 0 ? static_cast<int>(std::ceil(clipDuration_ * scene.fps - 1e-3f)) + 1 : 24;
   return scene;
+}
+
+/// Decodes an image for tinygltf after checking its header, so stb only sees PNG or JPEG data
+/// of a sane size (tinygltf's own loader hands stb anything).
+bool loadImageChecked(tinygltf::Image* image, const int index, std::string* err, std::string*, int, int,
+                      const unsigned char* bytes, int size, void*) {
+  std::string where = "images[" + std::to_string(index) + "]";
+  auto refuse = [&](const std::string& why) {
+    if (err) *err += where + ": " + why;
+    return false;
+  };
+  bool png = size >= 8 && std::memcmp(bytes, "\x89PNG\r\n\x1a\n", 8) == 0;
+  bool jpeg = size >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF;
+  if (!png && !jpeg) return refuse("not a PNG or JPEG image");
+  int w = 0, h = 0, n = 0;
+  if (!stbi_info_from_memory(bytes, size, &w, &h, &n)) return refuse(std::string("unreadable header (") + stbi_failure_reason() + ")");
+  if (w <= 0 || h <= 0 || w > kMaxImageSide || h > kMaxImageSide)
+    return refuse("size " + std::to_string(w) + "x" + std::to_string(h) + " out of range");
+  unsigned char* data = stbi_load_from_memory(bytes, size, &w, &h, &n, 4);
+  if (!data) return refuse(std::string("cannot be decoded (") + stbi_failure_reason() + ")");
+  image->width = w;
+  image->height = h;
+  image->component = 4;
+  image->bits = 8;
+  image->pixel_type = TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE;
+  image->image.assign(data, data + static_cast<size_t>(w) * h * 4);
+  stbi_image_free(data);
+  return true;
 }
 
 /// Parses a .gltf/.glb file; throws Error naming it (tinygltf's message on one line).
 tinygltf::Model parseGltf(const std::string& path) {
   tinygltf::TinyGLTF loader;
+  loader.SetImageLoader(loadImageChecked, nullptr);
   tinygltf::Model model;
   std::string err, warn;
   bool binary = std::filesystem::path(path).extension() == ".glb";
@@ -491,9 +747,9 @@ tinygltf::Model parseGltf(const std::string& path) {
 
 }  // namespace
 
-Scene loadGltfScene(const std::string& path) {
+Scene loadGltfScene(const std::string& path, const SceneLoadOptions& options) {
   tinygltf::Model model = parseGltf(path);
-  return GltfImporter(path, model).import();
+  return GltfImporter(path, model, options).import();
 }
 
 bool isGltfImageReference(const std::string& reference) {

@@ -116,38 +116,52 @@ static Mat4 lookAt(Vec3 eye, Vec3 target, Vec3 up) {
   return c;
 }
 
+/// A node's world matrix with its scale removed: a rigid camera or light frame.
+static Mat4 rigidFrame(const Mat4& world) {
+  Mat4 f = world;
+  for (int c = 0; c < 3; ++c) {
+    Vec3 axis = normalize(Vec3{world(0, c), world(1, c), world(2, c)});
+    f(0, c) = axis.x; f(1, c) = axis.y; f(2, c) = axis.z;
+  }
+  return f;
+}
+
 FrameState Scene::evaluate(float t, int width, int height, int frame) const {
   FrameState s;
   s.frame = frame;
   s.time = t;
+  std::vector<Mat4> nodeWorld = nodes.empty() ? std::vector<Mat4>{} : nodeWorldMatrices(t);
   CameraState& c = s.camera;
-  c.eye = camera.eye.at(t, Vec3{0, 1, 5});
-  c.cameraToWorld = lookAt(c.eye, camera.target.at(t, Vec3{0, 0, 0}), camera.up);
+  if (camera.node >= 0) {
+    c.cameraToWorld = rigidFrame(nodeWorld[camera.node]);
+    c.eye = c.cameraToWorld.point({0, 0, 0});
+  } else {
+    c.eye = camera.eye.at(t, Vec3{0, 1, 5});
+    c.cameraToWorld = lookAt(c.eye, camera.target.at(t, Vec3{0, 0, 0}), camera.up);
+  }
   c.worldToCamera = c.cameraToWorld.inverse();
   c.fovYDegrees = camera.fovYDegrees.at(t, 45.f);
   c.width = width;
   c.height = height;
   s.objectToWorld.reserve(objects.size());
-  for (const Object& o : objects) s.objectToWorld.push_back(o.motion.objectToWorld(t));
+  for (const Object& o : objects) s.objectToWorld.push_back(o.node >= 0 ? nodeWorld[o.node] : o.motion.objectToWorld(t));
   for (const Light& l : lights) {
     LightState ls;
     ls.kind = l.kind;
-    ls.position = l.position.at(t, Vec3{0, 5, 0});
-    ls.direction = normalize(l.direction.at(t, Vec3{0, -1, 0}));
+    if (l.node >= 0) {
+      Mat4 frame = rigidFrame(nodeWorld[l.node]);
+      ls.position = frame.point({0, 0, 0});
+      ls.direction = normalize(frame.vector({0, 0, -1}));
+    } else {
+      ls.position = l.position.at(t, Vec3{0, 5, 0});
+      ls.direction = normalize(l.direction.at(t, Vec3{0, -1, 0}));
+    }
     ls.radiance = l.color * l.intensity.at(t, 1.f);
     ls.cosInner = std::cos(l.spotInnerDegrees * kPi / 180.f);
     ls.cosOuter = std::cos(l.spotOuterDegrees * kPi / 180.f);
     s.lights.push_back(ls);
   }
   return s;
-}
-
-std::vector<Vec3> Scene::objectPositions(uint32_t o, float t) const {
-  const Object& obj = objects.at(o);
-  std::vector<Vec3> p = meshes.at(obj.mesh).positions;
-  if (obj.deformer.active())
-    for (Vec3& v : p) v = obj.deformer.apply(v, t);
-  return p;
 }
 
 void Scene::validate() const {
@@ -160,6 +174,7 @@ void Scene::validate() const {
       throw Error("scene '" + name + "': object '" + o.name + "' refers to missing material " +
                   std::to_string(o.material));
   }
+  validateAnimation();
   for (const Mesh& m : meshes) {
     for (const auto& tri : m.triangles)
       for (uint32_t i : tri)
@@ -172,6 +187,63 @@ void Scene::validate() const {
       throw Error("scene '" + name + "': mesh '" + m.name + "' has a normal count different from its vertex count");
     if (!m.uvs.empty() && m.uvs.size() != m.positions.size())
       throw Error("scene '" + name + "': mesh '" + m.name + "' has a uv count different from its vertex count");
+  }
+}
+
+void Scene::validateAnimation() const {
+  auto fail = [&](const std::string& what) { throw Error("scene '" + name + "': " + what); };
+  auto checkNode = [&](int n, const std::string& who) {
+    if (n < -1 || n >= static_cast<int>(nodes.size())) fail(who + " refers to missing node " + std::to_string(n));
+  };
+  auto checkSampler = [&](int s, int components, const std::string& who) {
+    if (s < 0) return;
+    if (s >= static_cast<int>(samplers.size())) fail(who + " refers to missing sampler " + std::to_string(s));
+    if (components > 0 && samplers[s].components != components)
+      fail(who + " needs a sampler of " + std::to_string(components) + " components, sampler " + std::to_string(s) +
+           " has " + std::to_string(samplers[s].components));
+  };
+  for (size_t i = 0; i < samplers.size(); ++i) {
+    const KeyframeSampler& s = samplers[i];
+    size_t perKey = static_cast<size_t>(s.components) * (s.interpolation == KeyframeSampler::Interpolation::CubicSpline ? 3 : 1);
+    if (s.components < 1 || s.values.size() != perKey * s.times.size())
+      fail("sampler " + std::to_string(i) + " has " + std::to_string(s.values.size()) + " values for " +
+           std::to_string(s.times.size()) + " keys of " + std::to_string(s.components) + " components");
+    for (size_t k = 1; k < s.times.size(); ++k)
+      if (!(s.times[k] >= s.times[k - 1])) fail("sampler " + std::to_string(i) + " key times decrease");
+  }
+  for (size_t n = 0; n < nodes.size(); ++n) {
+    const SceneNode& node = nodes[n];
+    std::string who = "node " + std::to_string(n);
+    if (node.parent >= static_cast<int>(n) || node.parent < -1) fail(who + " must come after its parent " + std::to_string(node.parent));
+    checkSampler(node.translationSampler, 3, who);
+    checkSampler(node.rotationSampler, 4, who);
+    checkSampler(node.scaleSampler, 3, who);
+    checkSampler(node.weightsSampler, 0, who);
+  }
+  checkNode(camera.node, "the camera");
+  for (const Light& l : lights) checkNode(l.node, "light '" + l.name + "'");
+  for (const Object& o : objects) {
+    std::string who = "object '" + o.name + "'";
+    checkNode(o.node, who);
+    const Deformer& d = o.deformer;
+    size_t vertices = o.mesh < meshes.size() ? meshes[o.mesh].positions.size() : 0;
+    if (d.morph) {
+      checkNode(d.weightsNode, who + " (morph weights)");
+      for (const auto& t : d.morph->positionDeltas)
+        if (t.size() != vertices) fail(who + " has a morph target whose vertex count differs from its mesh");
+      for (const auto& t : d.morph->normalDeltas)
+        if (!t.empty() && t.size() != vertices) fail(who + " has a morph target whose normal count differs from its mesh");
+    }
+    if (d.kind == Deformer::Kind::Skin) {
+      if (!d.skin) fail(who + " is skinned but has no skin");
+      const SkinBinding& s = *d.skin;
+      if (s.inverseBindMatrices.size() != s.jointNodes.size()) fail(who + " has a skin with one inverse bind matrix per joint missing");
+      for (uint32_t j : s.jointNodes) checkNode(static_cast<int>(j), who + " (skin joint)");
+      if (s.vertexJoints.size() != vertices * s.influences || s.vertexWeights.size() != vertices * s.influences)
+        fail(who + " has skin weights for a different vertex count than its mesh");
+      for (uint32_t j : s.vertexJoints)
+        if (j >= s.jointNodes.size()) fail(who + " has a vertex bound to missing joint " + std::to_string(j));
+    }
   }
 }
 

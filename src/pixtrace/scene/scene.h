@@ -50,19 +50,84 @@ struct RigidAnimation {
   Mat4 objectToWorld(float t) const;
 };
 
-/// A parametric deformation sigma(s, t) of object-space vertices (Section 3.3.1, Eq. 8).
+/// Keyframes of a vector of `components` floats, interpolated as a glTF 2.0 animation sampler.
+struct KeyframeSampler {
+  enum class Interpolation { Step, Linear, CubicSpline };
+  Interpolation interpolation = Interpolation::Linear;
+  int components = 3;          ///< Floats per key value (4 for a rotation, the target count for weights).
+  std::vector<float> times;    ///< Key times in seconds, increasing.
+  /// components floats per key; CUBICSPLINE stores (in-tangent, value, out-tangent) per key.
+  std::vector<float> values;
+
+  /// Writes the `components` floats at time t to `out` (held constant outside the keys).
+  void evaluate(float t, float* out) const;
+  /// The value at time t as a rotation: LINEAR slerps, CUBICSPLINE is normalised after.
+  Quat rotation(float t) const;
+  /// Time of the last key (0 without keys).
+  float endTime() const { return times.empty() ? 0.f : times.back(); }
+};
+
+/// One node of a transform hierarchy (a glTF node): rest TRS or matrix, optional animated
+/// TRS and morph weights. Parents precede their children in Scene::nodes.
+struct SceneNode {
+  std::string name;
+  int parent = -1;                 ///< Index into Scene::nodes, smaller than this node's; -1 for a root.
+  bool useMatrix = false;          ///< The local transform is `matrix` (never animated).
+  Mat4 matrix;
+  Vec3 translation{0, 0, 0};
+  Quat rotation{};
+  Vec3 scale{1, 1, 1};
+  std::vector<float> weights;      ///< Rest morph-target weights.
+  int translationSampler = -1;     ///< Indices into Scene::samplers; -1 keeps the rest value.
+  int rotationSampler = -1;
+  int scaleSampler = -1;
+  int weightsSampler = -1;
+};
+
+/// Morph targets of one mesh: per-target, per-vertex displacements blended by node weights.
+struct MorphTargets {
+  std::vector<std::vector<Vec3>> positionDeltas;  ///< [target][vertex].
+  std::vector<std::vector<Vec3>> normalDeltas;    ///< [target][vertex]; an inner list may be empty.
+};
+
+/// Linear-blend skinning of one mesh: v' = sum_k w_k (world(joint_k) * inverseBind_k) v.
+struct SkinBinding {
+  std::vector<uint32_t> jointNodes;         ///< Scene node of each joint.
+  std::vector<Mat4> inverseBindMatrices;    ///< One per joint.
+  uint32_t influences = 4;                  ///< Influences per vertex (4 per JOINTS_n/WEIGHTS_n set).
+  std::vector<uint32_t> vertexJoints;       ///< [vertex * influences + k]: index into jointNodes.
+  std::vector<float> vertexWeights;         ///< Same layout; each vertex's weights sum to 1.
+};
+
+/// A deformation sigma(s, t) of object-space vertices (Section 3.3.1, Eq. 8). Kinds:
+/// Wave is procedural and pointwise (apply()); Morph blends morph targets by the weights of
+/// `weightsNode`; Skin applies optional morph targets, then linear-blend skinning (its result
+/// is in world space, so a skinned object's rigid motion is the identity). A new kind adds an
+/// enum value, its data, and a case in Scene::objectPositions (and the JSON reader/writer).
 struct Deformer {
-  enum class Kind { None, Wave };
+  enum class Kind { None, Wave, Morph, Skin };
   Kind kind = Kind::None;
   Vec3 axis{0, 1, 0};       ///< Displacement direction.
   Vec3 waveDirection{1, 0, 0};  ///< Direction along which the wave travels.
   float amplitude = 0;
   float wavelength = 1;
   float speed = 0;          ///< Wave phase speed in object units per second.
+  std::shared_ptr<const MorphTargets> morph;  ///< Morph (and Skin with targets): the targets.
+  int weightsNode = -1;     ///< Morph/Skin with targets: the node whose weights blend them.
+  std::shared_ptr<const SkinBinding> skin;    ///< Skin: joints and per-vertex influences.
 
-  /// Displaced object-space position of the rest position p at time t.
+  /// Displaced object-space position of the rest position p at time t (pointwise kinds).
   Vec3 apply(Vec3 p, float t) const;
-  bool active() const { return kind != Kind::None && amplitude != 0; }
+  /// True if the deformation changes the mesh at all.
+  bool active() const {
+    switch (kind) {
+      case Kind::None: return false;
+      case Kind::Wave: return amplitude != 0;
+      case Kind::Morph: return morph && !morph->positionDeltas.empty();
+      case Kind::Skin: return skin != nullptr;
+    }
+    return false;
+  }
 };
 
 /// A surface texture, evaluated analytically (procedural) or by lookup (image).
@@ -101,6 +166,7 @@ struct Object {
   uint32_t material = 0;
   RigidAnimation motion;
   Deformer deformer;
+  int node = -1;  ///< When >= 0, X(t) is the world transform of Scene::nodes[node] (motion unused).
 };
 
 /// A pinhole camera with animated pose and vertical field of view.
@@ -109,6 +175,7 @@ struct Camera {
   Track<Vec3> target;
   Track<float> fovYDegrees;
   Vec3 up{0, 1, 0};
+  int node = -1;  ///< When >= 0, the pose is Scene::nodes[node]'s world transform (looking down -z).
 };
 
 /// A point, spot or directional light with animated position and intensity.
@@ -121,6 +188,7 @@ struct Light {
   Track<float> intensity;
   Vec3 color{1, 1, 1};
   float spotInnerDegrees = 20, spotOuterDegrees = 30;
+  int node = -1;  ///< When >= 0, position and direction (-z) follow Scene::nodes[node].
 };
 
 /// The evaluated camera of one instant, with the projections used by renderer and filter.
@@ -173,6 +241,8 @@ struct Scene {
   std::vector<Object> objects;
   Camera camera;
   std::vector<Light> lights;
+  std::vector<SceneNode> nodes;            ///< A transform hierarchy (glTF), parents first.
+  std::vector<KeyframeSampler> samplers;   ///< The animation of `nodes`.
 
   /// Time of frame f: t = f / fps.
   float frameTime(int frame) const { return static_cast<float>(frame) / fps; }
@@ -180,8 +250,19 @@ struct Scene {
   FrameState evaluate(float t, int width, int height, int frame = 0) const;
   /// Object-space vertex positions of object `o` at time t (deformed if it has a deformer).
   std::vector<Vec3> objectPositions(uint32_t o, float t) const;
+  /// Object-space vertex normals of object `o` at time t (morph NORMAL deltas, skinned normals);
+  /// empty if its mesh has none.
+  std::vector<Vec3> objectNormals(uint32_t o, float t) const;
+  /// World transforms of every node at time t, evaluated exactly through the hierarchy.
+  std::vector<Mat4> nodeWorldMatrices(float t) const;
+  /// Morph-target weights of node n at time t.
+  std::vector<float> nodeWeights(int n, float t) const;
+  /// The last key time of every sampler (0 for a scene without node animation).
+  float animationEndTime() const;
   /// Throws pixtrace::Error if indices are out of range or values are not finite.
   void validate() const;
+  /// The part of validate() about nodes, samplers and deformer data.
+  void validateAnimation() const;
 };
 
 }  // namespace pixtrace

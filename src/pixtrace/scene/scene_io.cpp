@@ -157,6 +157,16 @@ class SceneReader {
   RigidAnimation motion(const json& j, const std::string& where) const;
   TransformKey transformKey(const json& j, const std::string& where) const;
   Deformer deformer(const json& j, const std::string& where) const;
+  std::shared_ptr<const MorphTargets> morphTargets(const json& j, const std::string& where) const;
+  std::shared_ptr<const SkinBinding> skinBinding(const json& j, const std::string& where) const;
+  KeyframeSampler sampler(const json& j, const std::string& where) const;
+  SceneNode node(const json& j, const std::string& where) const;
+  std::vector<Vec3> vec3List(const json& j, const std::string& where) const {
+    std::vector<float> f = numbers(j, where, 3);
+    std::vector<Vec3> v(f.size() / 3);
+    for (size_t i = 0; i < v.size(); ++i) v[i] = {f[3 * i], f[3 * i + 1], f[3 * i + 2]};
+    return v;
+  }
   Camera camera(const json& j, const std::string& where) const;
   Light light(const json& j, const std::string& where) const;
 
@@ -325,24 +335,102 @@ RigidAnimation SceneReader::motion(const json& j, const std::string& where) cons
 }
 
 Deformer SceneReader::deformer(const json& j, const std::string& where) const {
-  checkKeys(j, where, {"kind", "axis", "waveDirection", "amplitude", "wavelength", "speed"});
+  checkKeys(j, where, {"kind", "axis", "waveDirection", "amplitude", "wavelength", "speed", "targets", "weightsNode",
+                       "joints", "inverseBindMatrices", "influences", "vertexJoints", "vertexWeights"});
   Deformer d;
   std::string kind = j.contains("kind") ? string(j["kind"], at(where, "kind")) : "wave";
   if (kind == "none") d.kind = Deformer::Kind::None;
   else if (kind == "wave") d.kind = Deformer::Kind::Wave;
-  else fail(at(where, "kind"), "expected \"none\" or \"wave\"");
+  else if (kind == "morph") d.kind = Deformer::Kind::Morph;
+  else if (kind == "skin") d.kind = Deformer::Kind::Skin;
+  else fail(at(where, "kind"), "expected \"none\", \"wave\", \"morph\" or \"skin\"");
   d.axis = vec3Or(j, "axis", where, d.axis);
   d.waveDirection = vec3Or(j, "waveDirection", where, d.waveDirection);
   d.amplitude = numberOr(j, "amplitude", where, d.amplitude);
   d.wavelength = numberOr(j, "wavelength", where, d.wavelength);
   d.speed = numberOr(j, "speed", where, d.speed);
   if (!(d.wavelength > 0)) fail(at(where, "wavelength"), "must be positive");
+  d.weightsNode = integerOr(j, "weightsNode", where, d.weightsNode);
+  if (j.contains("targets")) d.morph = morphTargets(j["targets"], at(where, "targets"));
+  if (d.kind == Deformer::Kind::Morph && !d.morph) fail(where, "a \"morph\" deformer needs \"targets\"");
+  if (d.kind == Deformer::Kind::Skin) d.skin = skinBinding(j, where);
   return d;
 }
 
+std::shared_ptr<const MorphTargets> SceneReader::morphTargets(const json& j, const std::string& where) const {
+  if (!j.is_array()) fail(where, "expected an array of {\"positions\", \"normals\"}");
+  auto targets = std::make_shared<MorphTargets>();
+  for (size_t i = 0; i < j.size(); ++i) {
+    std::string w = at(where, i);
+    checkKeys(j[i], w, {"positions", "normals"});
+    if (!j[i].contains("positions")) fail(w, "a morph target needs \"positions\"");
+    targets->positionDeltas.push_back(vec3List(j[i]["positions"], at(w, "positions")));
+    targets->normalDeltas.push_back(j[i].contains("normals") ? vec3List(j[i]["normals"], at(w, "normals")) : std::vector<Vec3>{});
+  }
+  return targets;
+}
+
+std::shared_ptr<const SkinBinding> SceneReader::skinBinding(const json& j, const std::string& where) const {
+  for (const char* key : {"joints", "inverseBindMatrices", "vertexJoints", "vertexWeights"})
+    if (!j.contains(key)) fail(where, std::string("a \"skin\" deformer needs \"") + key + "\"");
+  auto skin = std::make_shared<SkinBinding>();
+  skin->influences = static_cast<uint32_t>(std::max(1, integerOr(j, "influences", where, 4)));
+  for (float f : numbers(j["joints"], at(where, "joints"), 1)) skin->jointNodes.push_back(static_cast<uint32_t>(f));
+  std::vector<float> ibm = numbers(j["inverseBindMatrices"], at(where, "inverseBindMatrices"), 16);
+  for (size_t i = 0; i < ibm.size(); i += 16) {
+    Mat4 m;
+    std::copy(ibm.begin() + i, ibm.begin() + i + 16, m.m.begin());
+    skin->inverseBindMatrices.push_back(m);
+  }
+  for (float f : numbers(j["vertexJoints"], at(where, "vertexJoints"), skin->influences))
+    skin->vertexJoints.push_back(static_cast<uint32_t>(f));
+  skin->vertexWeights = numbers(j["vertexWeights"], at(where, "vertexWeights"), skin->influences);
+  return skin;
+}
+
+KeyframeSampler SceneReader::sampler(const json& j, const std::string& where) const {
+  checkKeys(j, where, {"interpolation", "components", "times", "values"});
+  KeyframeSampler s;
+  std::string mode = j.contains("interpolation") ? string(j["interpolation"], at(where, "interpolation")) : "linear";
+  if (mode == "step") s.interpolation = KeyframeSampler::Interpolation::Step;
+  else if (mode == "linear") s.interpolation = KeyframeSampler::Interpolation::Linear;
+  else if (mode == "cubicspline") s.interpolation = KeyframeSampler::Interpolation::CubicSpline;
+  else fail(at(where, "interpolation"), "expected \"step\", \"linear\" or \"cubicspline\"");
+  s.components = integerOr(j, "components", where, 3);
+  if (s.components < 1) fail(at(where, "components"), "must be at least 1");
+  if (!j.contains("times") || !j.contains("values")) fail(where, "a sampler needs \"times\" and \"values\"");
+  s.times = numbers(j["times"], at(where, "times"), 1);
+  s.values = numbers(j["values"], at(where, "values"), static_cast<size_t>(s.components));
+  return s;
+}
+
+SceneNode SceneReader::node(const json& j, const std::string& where) const {
+  checkKeys(j, where, {"name", "parent", "matrix", "translation", "rotation", "scale", "weights", "translationSampler",
+                       "rotationSampler", "scaleSampler", "weightsSampler"});
+  SceneNode n;
+  if (j.contains("name")) n.name = string(j["name"], at(where, "name"));
+  n.parent = integerOr(j, "parent", where, -1);
+  if (j.contains("matrix")) {
+    std::vector<float> m = numbers(j["matrix"], at(where, "matrix"), 16);
+    if (m.size() != 16) fail(at(where, "matrix"), "expected 16 numbers, row-major");
+    n.useMatrix = true;
+    std::copy(m.begin(), m.end(), n.matrix.m.begin());
+  }
+  n.translation = vec3Or(j, "translation", where, n.translation);
+  if (j.contains("rotation")) n.rotation = quat(j["rotation"], at(where, "rotation"));
+  if (j.contains("scale")) n.scale = scale(j["scale"], at(where, "scale"));
+  if (j.contains("weights")) n.weights = numbers(j["weights"], at(where, "weights"), 1);
+  n.translationSampler = integerOr(j, "translationSampler", where, -1);
+  n.rotationSampler = integerOr(j, "rotationSampler", where, -1);
+  n.scaleSampler = integerOr(j, "scaleSampler", where, -1);
+  n.weightsSampler = integerOr(j, "weightsSampler", where, -1);
+  return n;
+}
+
 Camera SceneReader::camera(const json& j, const std::string& where) const {
-  checkKeys(j, where, {"eye", "target", "fovY", "up"});
+  checkKeys(j, where, {"eye", "target", "fovY", "up", "node"});
   Camera c;
+  c.node = integerOr(j, "node", where, -1);
   if (j.contains("eye")) c.eye = vec3Track(j["eye"], at(where, "eye"));
   if (j.contains("target")) c.target = vec3Track(j["target"], at(where, "target"));
   if (j.contains("fovY")) c.fovYDegrees = floatTrack(j["fovY"], at(where, "fovY"));
@@ -354,8 +442,9 @@ Camera SceneReader::camera(const json& j, const std::string& where) const {
 }
 
 Light SceneReader::light(const json& j, const std::string& where) const {
-  checkKeys(j, where, {"name", "kind", "position", "direction", "intensity", "color", "spotInner", "spotOuter"});
+  checkKeys(j, where, {"name", "kind", "position", "direction", "intensity", "color", "spotInner", "spotOuter", "node"});
   Light l;
+  l.node = integerOr(j, "node", where, -1);
   if (j.contains("name")) l.name = string(j["name"], at(where, "name"));
   std::string kind = j.contains("kind") ? string(j["kind"], at(where, "kind")) : "point";
   if (kind == "point") l.kind = Light::Kind::Point;
@@ -417,6 +506,55 @@ json meshToJson(const Mesh& m) {
   return j;
 }
 
+json vec3ListToJson(const std::vector<Vec3>& list) {
+  json flat = json::array();
+  for (const Vec3& v : list) flat.insert(flat.end(), {v.x, v.y, v.z});
+  return flat;
+}
+
+json deformerToJson(const Deformer& d) {
+  static const char* kinds[] = {"none", "wave", "morph", "skin"};
+  json j{{"kind", kinds[static_cast<int>(d.kind)]}, {"axis", toJson(d.axis)}, {"waveDirection", toJson(d.waveDirection)},
+         {"amplitude", d.amplitude}, {"wavelength", d.wavelength}, {"speed", d.speed}};
+  if (d.morph) {
+    json targets = json::array();
+    for (size_t i = 0; i < d.morph->positionDeltas.size(); ++i) {
+      json t{{"positions", vec3ListToJson(d.morph->positionDeltas[i])}};
+      if (i < d.morph->normalDeltas.size() && !d.morph->normalDeltas[i].empty())
+        t["normals"] = vec3ListToJson(d.morph->normalDeltas[i]);
+      targets.push_back(t);
+    }
+    j["targets"] = targets;
+    j["weightsNode"] = d.weightsNode;
+  }
+  if (d.skin) {
+    json ibm = json::array();
+    for (const Mat4& m : d.skin->inverseBindMatrices)
+      for (float e : m.m) ibm.push_back(e);
+    j["joints"] = d.skin->jointNodes;
+    j["inverseBindMatrices"] = ibm;
+    j["influences"] = d.skin->influences;
+    j["vertexJoints"] = d.skin->vertexJoints;
+    j["vertexWeights"] = d.skin->vertexWeights;
+  }
+  return j;
+}
+
+json samplerToJson(const KeyframeSampler& s) {
+  static const char* modes[] = {"step", "linear", "cubicspline"};
+  return {{"interpolation", modes[static_cast<int>(s.interpolation)]}, {"components", s.components},
+          {"times", s.times}, {"values", s.values}};
+}
+
+json nodeToJson(const SceneNode& n) {
+  json j{{"name", n.name}, {"parent", n.parent}, {"translation", toJson(n.translation)},
+         {"rotation", toJson(n.rotation)}, {"scale", toJson(n.scale)}, {"weights", n.weights},
+         {"translationSampler", n.translationSampler}, {"rotationSampler", n.rotationSampler},
+         {"scaleSampler", n.scaleSampler}, {"weightsSampler", n.weightsSampler}};
+  if (n.useMatrix) j["matrix"] = n.matrix.m;
+  return j;
+}
+
 json objectToJson(const Object& o) {
   json keys = json::array();
   for (const TransformKey& k : o.motion.keys)
@@ -424,11 +562,9 @@ json objectToJson(const Object& o) {
                     {"scale", toJson(k.scale)}});
   json motion{{"interpolation", o.motion.interpolation == RigidAnimation::Interpolation::Step ? "step" : "linear"},
               {"keys", keys}, {"spinAxis", toJson(o.motion.spinAxis)}, {"spinRate", o.motion.spinRate}};
-  const Deformer& d = o.deformer;
-  json deformer{{"kind", d.kind == Deformer::Kind::Wave ? "wave" : "none"}, {"axis", toJson(d.axis)},
-                {"waveDirection", toJson(d.waveDirection)}, {"amplitude", d.amplitude},
-                {"wavelength", d.wavelength}, {"speed", d.speed}};
-  return {{"name", o.name}, {"mesh", o.mesh}, {"material", o.material}, {"motion", motion}, {"deformer", deformer}};
+  json j{{"name", o.name}, {"mesh", o.mesh}, {"material", o.material}, {"motion", motion}, {"deformer", deformerToJson(o.deformer)}};
+  if (o.node >= 0) j["node"] = o.node;
+  return j;
 }
 
 json lightToJson(const Light& l) {
@@ -438,6 +574,7 @@ json lightToJson(const Light& l) {
   if (!l.position.keys.empty()) j["position"] = trackToJson(l.position);
   if (!l.direction.keys.empty()) j["direction"] = trackToJson(l.direction);
   if (!l.intensity.keys.empty()) j["intensity"] = trackToJson(l.intensity);
+  if (l.node >= 0) j["node"] = l.node;
   return j;
 }
 
@@ -461,7 +598,7 @@ void validateFrom(const Scene& scene, const std::string& source) {
 Scene sceneFromJson(const json& j, const std::string& baseDir, const std::string& source) {
   SceneReader r(source, baseDir);
   r.checkKeys(j, "", {"name", "fps", "frameCount", "width", "height", "background", "maxDepth", "meshes", "materials",
-                      "objects", "camera", "lights"});
+                      "objects", "camera", "lights", "nodes", "samplers"});
   Scene s;
   if (j.contains("name")) s.name = r.string(j["name"], "name");
   s.fps = r.numberOr(j, "fps", "", s.fps);
@@ -488,7 +625,7 @@ Scene sceneFromJson(const json& j, const std::string& baseDir, const std::string
   for (size_t i = 0; i < list("objects").size(); ++i) {
     const json& oj = j["objects"][i];
     std::string w = SceneReader::at("objects", i);
-    r.checkKeys(oj, w, {"name", "mesh", "material", "motion", "deformer", "translation", "rotation", "axisAngle", "scale"});
+    r.checkKeys(oj, w, {"name", "mesh", "material", "motion", "deformer", "node", "translation", "rotation", "axisAngle", "scale"});
     Object o;
     if (oj.contains("name")) o.name = r.string(oj["name"], SceneReader::at(w, "name"));
     if (!oj.contains("mesh")) r.fail(w, "an object needs \"mesh\"");
@@ -500,10 +637,14 @@ Scene sceneFromJson(const json& j, const std::string& baseDir, const std::string
     if (placed && !o.motion.keys.empty()) r.fail(w, "give a static placement or \"motion\" keys, not both");
     if (placed) o.motion.keys.push_back(r.transformKey(oj, w));
     if (oj.contains("deformer")) o.deformer = r.deformer(oj["deformer"], SceneReader::at(w, "deformer"));
+    o.node = r.integerOr(oj, "node", w, -1);
     s.objects.push_back(std::move(o));
   }
   if (j.contains("camera")) s.camera = r.camera(j["camera"], "camera");
   for (size_t i = 0; i < list("lights").size(); ++i) s.lights.push_back(r.light(j["lights"][i], SceneReader::at("lights", i)));
+  for (size_t i = 0; i < list("nodes").size(); ++i) s.nodes.push_back(r.node(j["nodes"][i], SceneReader::at("nodes", i)));
+  for (size_t i = 0; i < list("samplers").size(); ++i)
+    s.samplers.push_back(r.sampler(j["samplers"][i], SceneReader::at("samplers", i)));
   if (meshesKnown) validateFrom(s, source);
   return s;
 }
@@ -526,6 +667,7 @@ json sceneToJson(const Scene& s, bool includeMeshData) {
   for (const Object& o : s.objects) objects.push_back(objectToJson(o));
   j["objects"] = objects;
   json camera{{"up", toJson(s.camera.up)}};
+  if (s.camera.node >= 0) camera["node"] = s.camera.node;
   if (!s.camera.eye.keys.empty()) camera["eye"] = trackToJson(s.camera.eye);
   if (!s.camera.target.keys.empty()) camera["target"] = trackToJson(s.camera.target);
   if (!s.camera.fovYDegrees.keys.empty()) camera["fovY"] = trackToJson(s.camera.fovYDegrees);
@@ -533,23 +675,30 @@ json sceneToJson(const Scene& s, bool includeMeshData) {
   json lights = json::array();
   for (const Light& l : s.lights) lights.push_back(lightToJson(l));
   j["lights"] = lights;
+  if (!s.nodes.empty()) {
+    json nodes = json::array(), samplers = json::array();
+    for (const SceneNode& n : s.nodes) nodes.push_back(nodeToJson(n));
+    for (const KeyframeSampler& k : s.samplers) samplers.push_back(samplerToJson(k));
+    j["nodes"] = nodes;
+    j["samplers"] = samplers;
+  }
   return j;
 }
 
-Scene loadScene(const std::string& nameOrPath) {
+namespace {
+
+/// Changes the frame rate keeping the scene's duration.
+void applyFps(Scene& s, float fps, const std::string& source) {
+  if (fps == 0) return;
+  if (!(fps > 0) || !std::isfinite(fps)) throw Error(source, "--fps must be positive, got " + std::to_string(fps));
+  float duration = (s.frameCount - 1) / s.fps;
+  s.fps = fps;
+  s.frameCount = std::max(1, static_cast<int>(std::ceil(duration * fps - 1e-3f)) + 1);
+}
+
+Scene loadJsonScene(const std::string& path) {
   namespace fs = std::filesystem;
-  bool looksLikeFile = hasExtension(nameOrPath, {".json", ".gltf", ".glb"}) ||
-                       nameOrPath.find('/') != std::string::npos || fs::is_regular_file(nameOrPath);
-  if (!looksLikeFile) return builtinScene(nameOrPath);
-  if (!fs::exists(nameOrPath)) throw Error(nameOrPath, "scene file not found");
-  if (hasExtension(nameOrPath, {".gltf", ".glb"})) {
-    Scene s = loadGltfScene(nameOrPath);
-    validateFrom(s, nameOrPath);
-    return s;
-  }
-  if (!hasExtension(nameOrPath, {".json"}))
-    throw Error(nameOrPath, "unknown scene file type (expected .json, .gltf or .glb)");
-  std::string text = readTextFile(nameOrPath);
+  std::string text = readTextFile(path);
   json j;
   try {
     j = json::parse(text);
@@ -557,10 +706,35 @@ Scene loadScene(const std::string& nameOrPath) {
     // e.what() is "[json.exception.parse_error.101] parse error at line L, column C: ..."; keep the readable part.
     std::string what = e.what();
     size_t bracket = what.find("] ");
-    throw Error(nameOrPath, "invalid JSON: " + (bracket == std::string::npos ? what : what.substr(bracket + 2)));
+    throw Error(path, "invalid JSON: " + (bracket == std::string::npos ? what : what.substr(bracket + 2)));
   }
-  Scene s = sceneFromJson(j, fs::path(nameOrPath).parent_path().string(), nameOrPath);
-  if (s.name.empty()) s.name = fs::path(nameOrPath).stem().string();
+  Scene s = sceneFromJson(j, fs::path(path).parent_path().string(), path);
+  if (s.name.empty()) s.name = fs::path(path).stem().string();
+  return s;
+}
+
+}  // namespace
+
+Scene loadScene(const std::string& nameOrPath, const SceneLoadOptions& options) {
+  namespace fs = std::filesystem;
+  bool looksLikeFile = hasExtension(nameOrPath, {".json", ".gltf", ".glb"}) ||
+                       nameOrPath.find('/') != std::string::npos || fs::is_regular_file(nameOrPath);
+  Scene s;
+  if (!looksLikeFile) {
+    s = builtinScene(nameOrPath);
+  } else if (!fs::exists(nameOrPath)) {
+    throw Error(nameOrPath, "scene file not found");
+  } else if (hasExtension(nameOrPath, {".gltf", ".glb"})) {
+    s = loadGltfScene(nameOrPath, options);
+    validateFrom(s, nameOrPath);
+  } else if (hasExtension(nameOrPath, {".json"})) {
+    s = loadJsonScene(nameOrPath);
+  } else {
+    throw Error(nameOrPath, "unknown scene file type (expected .json, .gltf or .glb)");
+  }
+  if (!options.animation.empty() && !hasExtension(nameOrPath, {".gltf", ".glb"}))
+    throw Error(nameOrPath, "--animation applies to glTF files only");
+  if (!hasExtension(nameOrPath, {".gltf", ".glb"})) applyFps(s, options.fps, nameOrPath);  // glTF: the loader's job
   return s;
 }
 

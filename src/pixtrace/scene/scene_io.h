@@ -1,6 +1,7 @@
 // The JSON scene format (docs/SCENES.md) and the built-in scenes.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -10,9 +11,19 @@
 
 namespace pixtrace {
 
-/// Loads SCENE as given on the command line: a built-in name, or a path to a .json or
+/// Choices made when loading a scene (the CLI's --animation and --fps).
+struct SceneLoadOptions {
+  /// glTF: the animation clip to play, by name or index; empty plays the first clip.
+  std::string animation;
+  /// Frames per second; 0 keeps the scene's own (24 for glTF). The sequence length follows.
+  float fps = 0;
+  /// Receives one line per notice (ignored glTF features, the clip played); empty prints to stderr.
+  std::function<void(const std::string&)> warn;
+};
+
+/// Loads SCENE as given on the command line: a built-in name, or a path to a .json,
 /// .gltf/.glb file. Throws Error naming the file (or the unknown name) on failure.
-Scene loadScene(const std::string& nameOrPath);
+Scene loadScene(const std::string& nameOrPath, const SceneLoadOptions& options = {});
 
 /// Parses a scene from JSON. Relative file references resolve against baseDir.
 /// `source` names the file in error messages.
