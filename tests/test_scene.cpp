@@ -294,22 +294,22 @@ TEST(Camera, ProjectionRoundTripWorldPixelWorld) {
 }
 
 TEST(Gltf, BoxAnimatedRotatesAndTranslates) {
-  Scene s = loadScene(test::sharedData("gltf/BoxAnimated/BoxAnimated.glb"));
+  Scene s = loadScene(test::sharedData("gltf/BoxAnimated/BoxAnimated.glb"), {.warn = [](const std::string&) {}});
   ASSERT_EQ(s.objects.size(), 2u);
   // Node 2 (the inner box) rotates 180 degrees about x between t = 1.25 and 2.5 s.
+  auto x = [&](size_t o, float t) { return s.evaluate(t, 8, 8).objectToWorld[o]; };
   int inner = -1;
   for (size_t o = 0; o < s.objects.size(); ++o)
-    if (s.objects[o].motion.keys.size() > 1) inner = static_cast<int>(o);
-  ASSERT_GE(inner, 0) << "one object must be animated";
-  const RigidAnimation& m = s.objects[inner].motion;
-  Vec3 up0 = m.objectToWorld(0).vector({0, 1, 0}), up1 = m.objectToWorld(2.5f).vector({0, 1, 0});
+    if (!(x(o, 1.25f) == x(o, 2.5f)) && x(o, 2.5f).vector({0, 1, 0}).y < 0) inner = static_cast<int>(o);
+  ASSERT_GE(inner, 0) << "one object must rotate";
+  Vec3 up0 = x(inner, 0).vector({0, 1, 0}), up1 = x(inner, 2.5f).vector({0, 1, 0});
   EXPECT_NEAR(up0.y, 1, 1e-4);
   EXPECT_NEAR(up1.y, -1, 1e-3);
-  Vec3 upHalf = m.objectToWorld(1.875f).vector({0, 1, 0});
+  Vec3 upHalf = x(inner, 1.875f).vector({0, 1, 0});
   EXPECT_NEAR(std::abs(upHalf.z), 1, 1e-3);
   // Node 0 (its parent) translates up to y = 2.52 and back.
-  float y0 = m.objectToWorld(0).point({0, 0, 0}).y, yMax = 0;
-  for (float t = 0; t < 3.7f; t += 0.1f) yMax = std::max(yMax, m.objectToWorld(t).point({0, 0, 0}).y);
+  float y0 = x(inner, 0).point({0, 0, 0}).y, yMax = 0;
+  for (float t = 0; t < 3.7f; t += 0.1f) yMax = std::max(yMax, x(inner, t).point({0, 0, 0}).y);
   EXPECT_NEAR(y0, 0, 1e-4);
   EXPECT_GT(yMax, 1.0f);
   EXPECT_LE(yMax, 2.52f + 1e-3f);
@@ -318,18 +318,23 @@ TEST(Gltf, BoxAnimatedRotatesAndTranslates) {
 }
 
 TEST(Gltf, CameraAndStepInterpolation) {
-  Scene cams = loadScene(test::sharedData("gltf/Cameras/Cameras.gltf"));
+  Scene cams = loadScene(test::sharedData("gltf/Cameras/Cameras.gltf"), {.warn = [](const std::string&) {}});
   EXPECT_NEAR(cams.camera.fovYDegrees.at(0), 0.7f * 180 / kPi, 1e-3);
-  Vec3 eye = cams.camera.eye.at(0);
+  Vec3 eye = cams.evaluate(0, 8, 8).camera.eye;
   EXPECT_NEAR(eye.x, 0.5f, 1e-5); EXPECT_NEAR(eye.y, 0.5f, 1e-5); EXPECT_NEAR(eye.z, 3, 1e-5);
 
-  Scene interp = loadScene(test::sharedData("gltf/InterpolationTest/InterpolationTest.glb"));
-  // Object 0 ("Cube") has a STEP scale channel: the scale changes only at key times.
-  const RigidAnimation& step = interp.objects[0].motion;
-  ASSERT_GT(step.keys.size(), 2u);
-  float t0 = step.keys[0].time, t1 = step.keys[2].time;  // keys[1] is the extra key before the step
-  Mat4 a = step.objectToWorld(t0 + 0.25f * (t1 - t0)), b = step.objectToWorld(t0 + 0.5f * (t1 - t0));
-  EXPECT_EQ(a, b) << "STEP holds its value between keys";
+  Scene interp = loadScene(test::sharedData("gltf/InterpolationTest/InterpolationTest.glb"),
+                           {.animation = "Step Scale", .warn = [](const std::string&) {}});
+  // Its STEP scale channel changes the scale only at key times.
+  const KeyframeSampler& step = interp.samplers.at(0);
+  ASSERT_EQ(step.interpolation, KeyframeSampler::Interpolation::Step);
+  ASSERT_GT(step.times.size(), 2u);
+  float t0 = step.times[0], t1 = step.times[1];
+  for (size_t o = 0; o < interp.objects.size(); ++o) {
+    Mat4 a = interp.evaluate(t0 + 0.25f * (t1 - t0), 8, 8).objectToWorld[o];
+    Mat4 b = interp.evaluate(t0 + 0.75f * (t1 - t0), 8, 8).objectToWorld[o];
+    EXPECT_EQ(a, b) << "STEP holds its value between keys";
+  }
 }
 
 TEST(Gltf, EmbeddedTextureSurvivesSerialisation) {

@@ -102,7 +102,15 @@ struct SequenceOptions {
   std::string scene, frames, out;
   ImageSize size;
   uint64_t seed = 1;
+  SceneLoadOptions load;
 };
+
+/// --animation and --fps: how the scene is loaded.
+void addSceneLoadOptions(CLI::App* cmd, SceneLoadOptions& o) {
+  cmd->add_option("--animation", o.animation, "glTF: the animation clip to play, NAME or INDEX (default: the first)");
+  cmd->add_option("--fps", o.fps, "Frames per second (default: the scene's; glTF 24); the frame count follows")
+      ->check(CLI::PositiveNumber);
+}
 
 struct RenderOptions : SequenceOptions {
   std::string jitter = "halton";
@@ -122,6 +130,7 @@ void addSequenceOptions(CLI::App* cmd, SequenceOptions& o) {
   cmd->add_option("--height", o.size.height, "Image height in pixels (default: the scene's)")->check(CLI::PositiveNumber);
   cmd->add_option("--seed", o.seed, "Seed of every random choice (jitter, strata)")->capture_default_str();
   cmd->add_option("-o,--out", o.out, "Output directory (created if needed)")->required();
+  addSceneLoadOptions(cmd, o.load);
   addCommonOptions(cmd, o.common);
 }
 
@@ -133,7 +142,7 @@ std::string summaryLine(const char* what, const SequenceSummary& s, const std::s
 void runRender(const RenderOptions& o) {
   ThreadScope threads(o.common);
   JitterMode jitter = parseJitterMode(o.jitter);
-  Scene scene = loadScene(o.scene);
+  Scene scene = loadScene(o.scene, o.load);
   FrameRange range = parseFrameRange(o.frames, {0, scene.frameCount}, scene.frameCount);
   ImageSize size = resolveSize(scene, o.size);
   int shadowMapSize = !o.shadowBuffers ? 0 : o.shadowMapSize > 0 ? o.shadowMapSize : autoShadowMapSize(size.width, size.height);
@@ -146,7 +155,7 @@ void runRender(const RenderOptions& o) {
 void runReference(const ReferenceOptions& o) {
   ThreadScope threads(o.common);
   if (o.spp < 1) throw Error(fmt::format("--spp must be at least 1, got {}", o.spp));
-  Scene scene = loadScene(o.scene);
+  Scene scene = loadScene(o.scene, o.load);
   FrameRange range = parseFrameRange(o.frames, {0, scene.frameCount}, scene.frameCount);
   SequenceSummary s = renderReferenceSequence(scene, range, resolveSize(scene, o.size), o.spp, o.seed, o.out, o.common.quiet);
   fmt::print("{}\n", summaryLine(fmt::format("rendered reference ({} spp):", o.spp).c_str(), s, o.out));

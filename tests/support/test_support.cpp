@@ -1,5 +1,6 @@
 #include "support/test_support.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -31,6 +32,15 @@ CliResult runCli(const std::string& args) {
   int status = pclose(pipe);
   result.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
+}
+
+void expectCleanFailure(const std::string& args, const std::vector<std::string>& needles) {
+  CliResult r = runCli(args);
+  EXPECT_EQ(r.exitCode, 1) << "pixtrace " << args << "\n" << r.output;
+  size_t lines = std::count(r.output.begin(), r.output.end(), '\n');
+  EXPECT_EQ(lines, 1u) << r.output;
+  for (const std::string& needle : needles)
+    EXPECT_NE(r.output.find(needle), std::string::npos) << "expected '" << needle << "' in: " << r.output;
 }
 
 ImageDiff compareImages(const Image& a, const Image& b, double outlierThreshold) {

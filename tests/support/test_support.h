@@ -19,6 +19,9 @@ struct CliResult {
 };
 /// Runs the built pixtrace binary with the given argument string (shell-quoted by the caller).
 CliResult runCli(const std::string& args);
+/// Runs the CLI and expects a clean failure: exit code 1 (no crash), one output line
+/// holding every one of `needles`.
+void expectCleanFailure(const std::string& args, const std::vector<std::string>& needles);
 
 /// Per-pixel comparison summary in linear RGB.
 struct ImageDiff {

@@ -46,8 +46,10 @@ class GltfImporter {
 
  private:
   [[noreturn]] void fail(const std::string& what) const { throw Error(path_, what); }
-  /// One notice line "<file>: <what>", each distinct notice once.
+  /// Queues one notice line "<file>: <what>", each distinct notice once.
   void warn(const std::string& what);
+  /// Sends the queued notices (after a successful import, so a failure stays one line).
+  void flushNotices() const;
 
   std::vector<float> readFloats(int accessorIndex, int components, const std::string& field) const;
   std::vector<Vec3> readVec3s(int accessorIndex, const std::string& field) const;
@@ -76,14 +78,19 @@ class GltfImporter {
   std::vector<int> sceneNode_;    ///< Scene::nodes index of each glTF node.
   std::map<int, std::vector<std::pair<uint32_t, uint32_t>>> converted_;  ///< glTF mesh -> (mesh, material).
   std::set<std::string> warned_;
+  std::vector<std::string> notices_;
   float clipDuration_ = 0;
 };
 
 void GltfImporter::warn(const std::string& what) {
-  if (!warned_.insert(what).second) return;
-  std::string line = path_ + ": " + what;
-  if (options_.warn) options_.warn(line);
-  else std::fprintf(stderr, "%s\n", line.c_str());
+  if (warned_.insert(what).second) notices_.push_back(path_ + ": " + what);
+}
+
+void GltfImporter::flushNotices() const {
+  for (const std::string& line : notices_) {
+    if (options_.warn) options_.warn(line);
+    else std::fprintf(stderr, "%s\n", line.c_str());
+  }
 }
 
 size_t componentSize(int componentType) {
@@ -131,8 +138,7 @@ std::vector<float> GltfImporter::readFloats(int accessorIndex, int components, c
   size_t size = componentSize(a.componentType);
   if (size == 0) fail(where + ".componentType: unknown type " + std::to_string(a.componentType));
   if (a.count > kMaxAccessorCount) fail(where + ".count: " + std::to_string(a.count) + " is too large");
-  std::vector<float> out(a.count * components, 0.f);
-  if (a.bufferView < 0) return out;  // all zeros, as the spec says
+  if (a.bufferView < 0) return std::vector<float>(a.count * components, 0.f);  // all zeros, as the spec says
   if (a.bufferView >= static_cast<int>(model_.bufferViews.size()))
     fail(where + ".bufferView: " + std::to_string(a.bufferView) + " does not exist");
   std::string viewWhere = "bufferViews[" + std::to_string(a.bufferView) + "]";
@@ -155,6 +161,7 @@ std::vector<float> GltfImporter::readFloats(int accessorIndex, int components, c
   if (a.count > 0 && (element > available || (a.count - 1) > (available - element) / stride))
     fail(where + ".count: " + std::to_string(a.count) + " elements do not fit in " + viewWhere + " (" +
          std::to_string(view.byteLength) + " bytes)");
+  std::vector<float> out(a.count * components, 0.f);
   const unsigned char* base = model_.buffers[view.buffer].data.data() + view.byteOffset + a.byteOffset;
   for (size_t i = 0; i < a.count; ++i)
     for (int c = 0; c < components; ++c)
@@ -696,6 +703,7 @@ Scene GltfImporter::import() {
     scene.lights.push_back(l);
   }
   scene.frameCount = clipDuration_ > 0 ? static_cast<int>(std::ceil(clipDuration_ * scene.fps - 1e-3f)) + 1 : 24;
+  flushNotices();
   return scene;
 }
 
