@@ -25,6 +25,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(TinyGLTF REQUIRED)
+find_package(tinyobjloader REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
@@ -35,7 +36,7 @@ target_compile_options(pixtrace PRIVATE -Wall -Wextra)
 target_compile_definitions(pixtrace PUBLIC PIXTRACE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(pixtrace PUBLIC
   embree TBB::tbb OpenEXR::OpenEXR Imath::Imath nlohmann_json::nlohmann_json fmt::fmt
-  TinyGLTF::TinyGLTF PkgConfig::STB)
+  TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader PkgConfig::STB)
 add_subdirectory(src/pixtrace/core)
 add_subdirectory(src/pixtrace/scene)
 add_subdirectory(src/pixtrace/render)

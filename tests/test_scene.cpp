@@ -121,6 +121,54 @@ TEST(MeshGen, BezierFileErrorsNameTheFile) {
   EXPECT_NE(what.find("16 indices"), std::string::npos) << what;
 }
 
+/// A 4x4 grid of control points in the plane z = 0 as one Newell patch file.
+std::string flatPatchFile(const std::string& dir) {
+  std::string text = "1\n1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16\n16\n";
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) text += std::to_string(i) + "," + std::to_string(j) + ",0\n";
+  return writeFile(dir, "flat.patch", text);
+}
+
+TEST(MeshGen, BezierUpAxisDefaultsToZAndYKeepsTheFileAxes) {
+  std::string dir = test::scratchDir("bezier-up");
+  std::string file = flatPatchFile(dir);
+  auto load = [&](const std::string& up) {
+    nlohmann::json j = {{"meshes", {{{"generator", "bezier"}, {"file", file}, {"steps", 2}}}}};
+    if (!up.empty()) j["meshes"][0]["up"] = up;
+    return sceneFromJson(j, dir, "scene.json").meshes[0];
+  };
+  for (Vec3 p : load("").positions) EXPECT_NEAR(p.y, 0, 1e-6);   // the file's z = 0 plane is our y = 0 plane
+  for (Vec3 p : load("z").positions) EXPECT_NEAR(p.y, 0, 1e-6);
+  Mesh asIs = load("y");
+  float maxY = 0;
+  for (Vec3 p : asIs.positions) { EXPECT_NEAR(p.z, 0, 1e-6); maxY = std::max(maxY, p.y); }
+  EXPECT_NEAR(maxY, 3, 1e-5);
+  std::string what = errorOf([&] { load("x"); });
+  EXPECT_NE(what.find("meshes[0].up: expected \"y\" or \"z\", got \"x\""), std::string::npos) << what;
+}
+
+TEST(MeshGen, ObjQuadIsTriangulatedWithItsUvsAndNormals) {
+  std::string dir = test::scratchDir("obj");
+  writeFile(dir, "quad.obj",
+            "v 0 0 0\nv 1 0 0\nv 1 0 -1\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 1 0\n"
+            "f 1/1/1 2/2/1 3/3/1 4/4/1\n");
+  Scene s = sceneFromJson({{"meshes", {{{"file", "quad.obj"}}}}}, dir, "scene.json");
+  const Mesh& m = s.meshes[0];
+  EXPECT_EQ(m.positions.size(), 4u);
+  EXPECT_EQ(m.triangles.size(), 2u);
+  ASSERT_EQ(m.uvs.size(), 4u);
+  for (size_t v = 0; v < 4; ++v) {  // each corner keeps its own uv: (x, -z)
+    EXPECT_EQ(m.uvs[v].x, m.positions[v].x);
+    EXPECT_EQ(m.uvs[v].y, -m.positions[v].z);
+  }
+  ASSERT_EQ(m.normals.size(), 4u);
+  EXPECT_EQ(m.normals[0].y, 1);
+  writeFile(dir, "bad.obj", "v 0 0 0\nv 1 0 0\nf 1 2 7\n");
+  std::string what = errorOf([&] { sceneFromJson({{"meshes", {{{"file", "bad.obj"}}}}}, dir, "scene.json"); });
+  EXPECT_NE(what.find("bad.obj"), std::string::npos) << what;
+  EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+}
+
 TEST(MeshGen, StanfordBunnyPly) {
   // The bunny ships without a licence file, so the project does not copy it: it is read
   // from ../shared/data when that is present.

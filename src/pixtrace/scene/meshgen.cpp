@@ -191,7 +191,7 @@ Mesh makeCylinder(float radius, float height, int segments, bool capped) {
   return mesh;
 }
 
-Mesh loadBezierPatches(const std::string& path, int steps) {
+Mesh loadBezierPatches(const std::string& path, int steps, UpAxis up) {
   std::ifstream in(path);
   if (!in) throw Error(path, "cannot open Bezier patch file");
   std::vector<std::string> lines;
@@ -220,7 +220,8 @@ Mesh loadBezierPatches(const std::string& path, int steps) {
     float x = static_cast<float>(parseNumber(parts[0], path, lineNo));
     float y = static_cast<float>(parseNumber(parts[1], path, lineNo));
     float z = static_cast<float>(parseNumber(parts[2], path, lineNo));
-    control.push_back({x, z, -y});  // Z-up to Y-up (a proper rotation, orientation kept)
+    // Z-up to Y-up is a proper rotation about x, so the patch orientation is kept.
+    control.push_back(up == UpAxis::Z ? Vec3{x, z, -y} : Vec3{x, y, z});
   }
   Mesh mesh;
   mesh.name = std::filesystem::path(path).filename().string();

@@ -26,10 +26,17 @@ Mesh makeCylinder(float radius, float height, int segments, bool capped = true);
 /// The smallest uv sphere with at least `triangles` triangles (for the complexity sweep).
 Mesh makeSphereWithTriangles(float radius, long triangles);
 
+/// Which axis of a mesh file points up (pixtrace is Y-up).
+enum class UpAxis { Y, Z };
+
 /// Tessellates bicubic Bezier patches in Newell's text format ("teapot" file) into
-/// `steps` x `steps` quads per patch, converted from the file's Z-up to pixtrace's Y-up.
-/// Throws Error naming the file if it cannot be read or is malformed.
-Mesh loadBezierPatches(const std::string& path, int steps);
+/// `steps` x `steps` quads per patch; a Z-up file (the teapot's convention, the default) is
+/// rotated to pixtrace's Y-up. Throws Error naming the file if it cannot be read or is malformed.
+Mesh loadBezierPatches(const std::string& path, int steps, UpAxis up = UpAxis::Z);
+
+/// Loads a Wavefront .obj file (tinyobjloader) as one triangulated mesh, Y-up as the format
+/// is by convention; the first material's groups are not kept. Throws Error naming the file.
+Mesh loadObj(const std::string& path);
 
 /// The Newell teapot from data/meshes/newell-teapot/teapot (see data/README.md).
 Mesh makeTeapot(int steps = 8);

@@ -19,6 +19,8 @@ using nlohmann::json;
 
 namespace {
 
+bool hasExtension(const std::string& path, std::initializer_list<const char*> extensions);
+
 // ---------------------------------------------------------------------------------------------
 // Reading. Every accessor takes the JSON path of the value ("objects[2].motion") so that an
 // error says exactly where the problem is: "<file>: objects[2].motion.keys[0].time: expected a number".
@@ -152,6 +154,12 @@ class SceneReader {
   }
 
   Mesh mesh(const json& j, const std::string& where) const;
+  /// The "up" key of a Bezier mesh: "z" (default) or "y".
+  UpAxis upAxis(const json& j, const std::string& where) const {
+    std::string up = j.contains("up") ? string(j["up"], at(where, "up")) : "z";
+    if (up != "z" && up != "y") fail(at(where, "up"), "expected \"y\" or \"z\", got \"" + up + "\"");
+    return up == "z" ? UpAxis::Z : UpAxis::Y;
+  }
   Texture texture(const json& j, const std::string& where) const;
   Material material(const json& j, const std::string& where) const;
   RigidAnimation motion(const json& j, const std::string& where) const;
@@ -177,10 +185,11 @@ class SceneReader {
 
 Mesh SceneReader::mesh(const json& j, const std::string& where) const {
   checkKeys(j, where, {"name", "positions", "normals", "uvs", "triangles", "generator", "file", "size", "divisions",
-                       "uvScale", "halfExtents", "radius", "rings", "segments", "triangleCount", "height", "steps"});
+                       "uvScale", "halfExtents", "radius", "rings", "segments", "triangleCount", "height", "steps", "up"});
   Mesh m;
   if (j.contains("generator")) {
     std::string gen = string(j["generator"], at(where, "generator"));
+    if (gen != "bezier" && j.contains("up")) fail(at(where, "up"), "applies to the \"bezier\" generator only");
     auto num = [&](const char* key, float fallback) { return numberOr(j, key, where, fallback); };
     auto whole = [&](const char* key, int fallback) { return integerOr(j, key, where, fallback); };
     try {
@@ -203,7 +212,7 @@ Mesh SceneReader::mesh(const json& j, const std::string& where) const {
         m = makeTeapot(whole("steps", 8));
       } else if (gen == "bezier") {
         if (!j.contains("file")) fail(where, "generator \"bezier\" needs \"file\"");
-        m = loadBezierPatches(resolve(string(j["file"], at(where, "file"))), whole("steps", 8));
+        m = loadBezierPatches(resolve(string(j["file"], at(where, "file"))), whole("steps", 8), upAxis(j, where));
       } else {
         fail(at(where, "generator"), "unknown generator '" + gen + "' (plane, box, sphere, cylinder, tube, teapot, bezier)");
       }
@@ -213,8 +222,10 @@ Mesh SceneReader::mesh(const json& j, const std::string& where) const {
     }
   } else if (j.contains("file")) {
     std::string file = resolve(string(j["file"], at(where, "file")));
-    if (std::filesystem::path(file).extension() != ".ply") fail(at(where, "file"), "only .ply mesh files are supported");
-    m = loadPly(file);
+    if (j.contains("up")) fail(at(where, "up"), "applies to the \"bezier\" generator only");
+    if (hasExtension(file, {".ply"})) m = loadPly(file);
+    else if (hasExtension(file, {".obj"})) m = loadObj(file);
+    else fail(at(where, "file"), "unknown mesh file type (expected .ply or .obj)");
   } else {
     if (!j.contains("positions") || !j.contains("triangles"))
       fail(where, "a mesh needs \"positions\" and \"triangles\", a \"generator\" or a \"file\"");
