@@ -371,6 +371,45 @@ TEST(GltfAnimation, DeformersAndNodesSurviveSerialisation) {
   }
 }
 
+TEST(GltfAnimation, RenderTakesAnimationAndFps) {
+  std::string path = test::sharedData("gltf/InterpolationTest/InterpolationTest.glb");
+  std::string out = test::scratchDir("cli") + "/seq";
+  auto r = test::runCli("render '" + path + "' --animation 'CubicSpline Rotation' --fps 10 --width 8 --height 8 --quiet --out " + out);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_EQ(r.output.find("playing animation"), std::string::npos) << "a chosen clip needs no notice: " << r.output;
+  json m = json::parse(std::ifstream(out + "/manifest.json"));
+  EXPECT_EQ(m["fps"].get<float>(), 10.f);
+  Scene s = quietLoad(path, {.animation = "CubicSpline Rotation", .fps = 10});
+  EXPECT_EQ(m["frames"].size(), static_cast<size_t>(s.frameCount));
+  test::expectCleanFailure("render checker --animation 2 --frames 0:1 --width 8 --height 8 --quiet --out " + out,
+                           {"--animation applies to glTF files only"});
+  Scene builtin = loadScene("checker", {.fps = 48});
+  Scene normal = loadScene("checker");
+  EXPECT_EQ(builtin.frameCount, static_cast<int>(std::ceil((normal.frameCount - 1) / normal.fps * 48 - 1e-3)) + 1);
+}
+
+TEST(SceneJsonNodes, DocumentedHierarchyExampleEvaluatesExactly) {
+  // The example of docs/SCENES.md: a root turning 90 degrees about z by a cubic spline with zero tangents.
+  json j = json::parse(R"({
+    "meshes": [{"generator": "box"}],
+    "objects": [{"mesh": 0, "node": 1}],
+    "camera": {"node": 1, "fovY": 40},
+    "nodes": [{"name": "root", "parent": -1, "translation": [0, 1, 0], "rotationSampler": 0},
+              {"name": "arm", "parent": 0, "matrix": [1,0,0,0, 0,1,0,1, 0,0,1,0, 0,0,0,1]}],
+    "samplers": [{"interpolation": "cubicspline", "components": 4, "times": [0, 1],
+                  "values": [0,0,0,0, 0,0,0,1, 0,0,0,0,  0,0,0,0, 0,0,0.7071,0.7071, 0,0,0,0]}]})");
+  Scene s = sceneFromJson(j, "", "doc.json");
+  for (float t : {0.f, 0.25f, 0.5f, 1.f}) {
+    double u = t, h = -2 * u * u * u + 3 * u * u;  // Hermite weight of the second key (zero tangents)
+    double qz = h * 0.7071, qw = (1 - h) + h * 0.7071, n = std::hypot(qz, qw), angle = 2 * std::atan2(qz / n, qw / n);
+    // The arm's origin: root translation + R(angle) (0, 1, 0).
+    Vec3 origin = s.evaluate(t, 8, 8).objectToWorld[0].point({0, 0, 0});
+    EXPECT_NEAR(origin.x, -std::sin(angle), 1e-5) << t;
+    EXPECT_NEAR(origin.y, 1 + std::cos(angle), 1e-5) << t;
+    EXPECT_NEAR(s.evaluate(t, 8, 8).camera.eye.x, origin.x, 1e-6);
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Malformed files: one error line naming the file, the field and the value; exit code 1.
 
