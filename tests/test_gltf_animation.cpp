@@ -453,6 +453,25 @@ TEST(GltfAnimation, IgnoredFeaturesAreNamedOncePerFile) {
   EXPECT_EQ(notices.size(), 7u) << all;
 }
 
+TEST(GltfAnimation, SparseAccessorSubstitutesItsElements) {
+  json j = simpleSkin();
+  // A buffer holding one uint16 index (9, padded to 4 bytes) and one VEC3 (7, 8, 9).
+  j["buffers"].push_back({{"uri", "data:application/octet-stream;base64,CQAAAAAA4EAAAABBAAAQQQ=="}, {"byteLength", 16}});
+  int buffer = static_cast<int>(j["buffers"].size()) - 1, views = static_cast<int>(j["bufferViews"].size());
+  j["bufferViews"].push_back({{"buffer", buffer}, {"byteOffset", 0}, {"byteLength", 4}});
+  j["bufferViews"].push_back({{"buffer", buffer}, {"byteOffset", 4}, {"byteLength", 12}});
+  j["accessors"][1]["sparse"] = {{"count", 1},
+                                 {"indices", {{"bufferView", views}, {"componentType", 5123}}},
+                                 {"values", {{"bufferView", views + 1}}}};
+  Scene s = quietLoad(writeGltf(j, "sparse"));
+  const std::vector<Vec3>& p = s.meshes[0].positions;
+  EXPECT_EQ(p[9].x, 7); EXPECT_EQ(p[9].y, 8); EXPECT_EQ(p[9].z, 9);
+  EXPECT_EQ(p[8].x, -0.5f); EXPECT_EQ(p[8].y, 2);  // the others keep their dense values
+  j["accessors"][1]["sparse"]["count"] = 11;       // more substitutions than elements
+  std::string path = writeGltf(j, "sparse-count");
+  test::expectCleanFailure(renderArgs(path), {path + ": ", "accessors[1].sparse.count", "11"});
+}
+
 TEST(GltfHardening, BufferViewOverflowIsCleanFailure) {
   json j = simpleSkin();
   j["bufferViews"][1]["byteOffset"] = uint64_t{18446744073709551600u};  // offset + length would wrap around

@@ -51,6 +51,8 @@ class GltfImporter {
   /// Sends the queued notices (after a successful import, so a failure stays one line).
   void flushNotices() const;
 
+  std::vector<float> readView(int viewIndex, size_t byteOffset, size_t count, int componentType, int components,
+                              bool normalized, const std::string& where) const;
   std::vector<float> readFloats(int accessorIndex, int components, const std::string& field) const;
   std::vector<Vec3> readVec3s(int accessorIndex, const std::string& field) const;
   Material convertMaterial(const tinygltf::Material& m, size_t index);
@@ -123,26 +125,18 @@ float componentValue(const unsigned char* p, int type, bool normalized) {
   return 0;
 }
 
-/// Reads accessor `accessorIndex` as `components` floats per element. `field` names where the
-/// index came from, for errors. Every offset and length is checked by subtraction, so no
-/// sum can wrap around.
-std::vector<float> GltfImporter::readFloats(int accessorIndex, int components, const std::string& field) const {
-  if (accessorIndex < 0 || accessorIndex >= static_cast<int>(model_.accessors.size()))
-    fail(field + ": accessor " + std::to_string(accessorIndex) + " does not exist");
-  std::string where = "accessors[" + std::to_string(accessorIndex) + "]";
-  const tinygltf::Accessor& a = model_.accessors[accessorIndex];
-  int have = tinygltf::GetNumComponentsInType(a.type);
-  if (have != components)
-    fail(where + ".type: has " + std::to_string(have) + " components, " + field + " needs " + std::to_string(components));
-  if (a.sparse.isSparse) fail(where + ".sparse: sparse accessors are not supported");
-  size_t size = componentSize(a.componentType);
-  if (size == 0) fail(where + ".componentType: unknown type " + std::to_string(a.componentType));
-  if (a.count > kMaxAccessorCount) fail(where + ".count: " + std::to_string(a.count) + " is too large");
-  if (a.bufferView < 0) return std::vector<float>(a.count * components, 0.f);  // all zeros, as the spec says
-  if (a.bufferView >= static_cast<int>(model_.bufferViews.size()))
-    fail(where + ".bufferView: " + std::to_string(a.bufferView) + " does not exist");
-  std::string viewWhere = "bufferViews[" + std::to_string(a.bufferView) + "]";
-  const tinygltf::BufferView& view = model_.bufferViews[a.bufferView];
+/// Reads `count` elements of `components` values of `componentType` from bufferView `viewIndex`
+/// at `byteOffset`. `where` names the field for errors. Every offset and length is checked by
+/// subtraction, so no sum can wrap around.
+std::vector<float> GltfImporter::readView(int viewIndex, size_t byteOffset, size_t count, int componentType,
+                                          int components, bool normalized, const std::string& where) const {
+  size_t size = componentSize(componentType);
+  if (size == 0) fail(where + ".componentType: unknown type " + std::to_string(componentType));
+  if (count > kMaxAccessorCount) fail(where + ".count: " + std::to_string(count) + " is too large");
+  if (viewIndex < 0 || viewIndex >= static_cast<int>(model_.bufferViews.size()))
+    fail(where + ".bufferView: " + std::to_string(viewIndex) + " does not exist");
+  std::string viewWhere = "bufferViews[" + std::to_string(viewIndex) + "]";
+  const tinygltf::BufferView& view = model_.bufferViews[viewIndex];
   if (view.buffer < 0 || view.buffer >= static_cast<int>(model_.buffers.size()))
     fail(viewWhere + ".buffer: " + std::to_string(view.buffer) + " does not exist");
   size_t bufferSize = model_.buffers[view.buffer].data.size();
@@ -152,20 +146,53 @@ std::vector<float> GltfImporter::readFloats(int accessorIndex, int components, c
   if (view.byteLength > bufferSize - view.byteOffset)
     fail(viewWhere + ".byteLength: " + std::to_string(view.byteLength) + " at offset " + std::to_string(view.byteOffset) +
          " overruns its " + std::to_string(bufferSize) + "-byte buffer");
-  if (a.byteOffset > view.byteLength)
-    fail(where + ".byteOffset: " + std::to_string(a.byteOffset) + " is past the end of " + viewWhere);
+  if (byteOffset > view.byteLength)
+    fail(where + ".byteOffset: " + std::to_string(byteOffset) + " is past the end of " + viewWhere);
   size_t element = size * components;
   size_t stride = view.byteStride ? view.byteStride : element;
   if (stride < element) fail(viewWhere + ".byteStride: " + std::to_string(stride) + " is smaller than one element");
-  size_t available = view.byteLength - a.byteOffset;
-  if (a.count > 0 && (element > available || (a.count - 1) > (available - element) / stride))
-    fail(where + ".count: " + std::to_string(a.count) + " elements do not fit in " + viewWhere + " (" +
+  size_t available = view.byteLength - byteOffset;
+  if (count > 0 && (element > available || (count - 1) > (available - element) / stride))
+    fail(where + ".count: " + std::to_string(count) + " elements do not fit in " + viewWhere + " (" +
          std::to_string(view.byteLength) + " bytes)");
-  std::vector<float> out(a.count * components, 0.f);
-  const unsigned char* base = model_.buffers[view.buffer].data.data() + view.byteOffset + a.byteOffset;
-  for (size_t i = 0; i < a.count; ++i)
+  std::vector<float> out(count * components, 0.f);
+  const unsigned char* base = model_.buffers[view.buffer].data.data() + view.byteOffset + byteOffset;
+  for (size_t i = 0; i < count; ++i)
     for (int c = 0; c < components; ++c)
-      out[i * components + c] = componentValue(base + i * stride + c * size, a.componentType, a.normalized);
+      out[i * components + c] = componentValue(base + i * stride + c * size, componentType, normalized);
+  return out;
+}
+
+/// Reads accessor `accessorIndex` as `components` floats per element, sparse substitutions
+/// applied. `field` names where the index came from, for errors.
+std::vector<float> GltfImporter::readFloats(int accessorIndex, int components, const std::string& field) const {
+  if (accessorIndex < 0 || accessorIndex >= static_cast<int>(model_.accessors.size()))
+    fail(field + ": accessor " + std::to_string(accessorIndex) + " does not exist");
+  std::string where = "accessors[" + std::to_string(accessorIndex) + "]";
+  const tinygltf::Accessor& a = model_.accessors[accessorIndex];
+  int have = tinygltf::GetNumComponentsInType(a.type);
+  if (have != components)
+    fail(where + ".type: has " + std::to_string(have) + " components, " + field + " needs " + std::to_string(components));
+  if (a.count > kMaxAccessorCount) fail(where + ".count: " + std::to_string(a.count) + " is too large");
+  if (componentSize(a.componentType) == 0) fail(where + ".componentType: unknown type " + std::to_string(a.componentType));
+  std::vector<float> out = a.bufferView < 0  // all zeros, as the spec says
+                               ? std::vector<float>(a.count * components, 0.f)
+                               : readView(a.bufferView, a.byteOffset, a.count, a.componentType, components, a.normalized, where);
+  if (!a.sparse.isSparse) return out;
+  std::string sparse = where + ".sparse";
+  if (a.sparse.count < 0 || static_cast<size_t>(a.sparse.count) > a.count)
+    fail(sparse + ".count: " + std::to_string(a.sparse.count) + " for " + std::to_string(a.count) + " elements");
+  size_t n = static_cast<size_t>(a.sparse.count);
+  std::vector<float> indices = readView(a.sparse.indices.bufferView, static_cast<size_t>(std::max(0, a.sparse.indices.byteOffset)), n,
+                                        a.sparse.indices.componentType, 1, false, sparse + ".indices");
+  std::vector<float> values = readView(a.sparse.values.bufferView, static_cast<size_t>(std::max(0, a.sparse.values.byteOffset)), n,
+                                       a.componentType, components, a.normalized, sparse + ".values");
+  for (size_t i = 0; i < n; ++i) {
+    if (!(indices[i] >= 0 && indices[i] < static_cast<float>(a.count)))
+      fail(sparse + ".indices: index " + std::to_string(static_cast<long long>(indices[i])) + " out of range (" +
+           std::to_string(a.count) + " elements)");
+    std::copy_n(&values[i * components], components, &out[static_cast<size_t>(indices[i]) * components]);
+  }
   return out;
 }
 
