@@ -169,6 +169,19 @@ TEST(MeshGen, ObjQuadIsTriangulatedWithItsUvsAndNormals) {
   EXPECT_EQ(what.find('\n'), std::string::npos) << what;
 }
 
+TEST(MeshGen, ObjFileIsASceneOnItsOwn) {
+  std::string dir = test::scratchDir("obj-scene");
+  std::string path = writeFile(dir, "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  Scene s = loadScene(path);
+  ASSERT_EQ(s.objects.size(), 1u);
+  EXPECT_EQ(s.meshes[0].triangles.size(), 1u);
+  EXPECT_EQ(s.lights.size(), 1u);
+  // The default view looks at the triangle's centre.
+  CameraState cam = s.evaluate(0, 64, 64).camera;
+  Vec3 centre = cam.project({0.5f, 0.5f, 0});
+  EXPECT_NEAR(centre.x, 32, 1e-3); EXPECT_NEAR(centre.y, 32, 1e-3);
+}
+
 TEST(MeshGen, StanfordBunnyPly) {
   // The bunny ships without a licence file, so the project does not copy it: it is read
   // from ../shared/data when that is present.

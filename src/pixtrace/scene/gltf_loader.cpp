@@ -70,7 +70,6 @@ class GltfImporter {
   void importMeshNode(Scene& scene, int node, uint32_t defaultMaterial);
   void importCamera(Scene& scene, int node) const;
   void importLight(Scene& scene, int node, int lightIndex);
-  void frameSceneBounds(Scene& scene) const;
   void warnIgnoredFileFeatures();
 
   std::string path_;
@@ -646,25 +645,6 @@ void GltfImporter::importLight(Scene& scene, int node, int lightIndex) {
   scene.lights.push_back(l);
 }
 
-/// Without a camera in the file, looks at the scene's bounds at t = 0 from the front and above.
-void GltfImporter::frameSceneBounds(Scene& scene) const {
-  Vec3 lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
-  FrameState state = scene.evaluate(0, 1, 1);
-  for (uint32_t o = 0; o < scene.objects.size(); ++o) {
-    for (const Vec3& p : scene.objectPositions(o, 0)) {
-      Vec3 w = state.objectToWorld[o].point(p);
-      lo = {std::min(lo.x, w.x), std::min(lo.y, w.y), std::min(lo.z, w.z)};
-      hi = {std::max(hi.x, w.x), std::max(hi.y, w.y), std::max(hi.z, w.z)};
-    }
-  }
-  if (!(lo.x <= hi.x)) lo = hi = Vec3(0);
-  Vec3 center = (lo + hi) * 0.5f;
-  float radius = std::max(0.5f * length(hi - lo), 1e-3f);
-  scene.camera.eye.keys = {{0.f, center + normalize(Vec3{0.3f, 0.5f, 1.f}) * (radius * 2.8f)}};
-  scene.camera.target.keys = {{0.f, center}};
-  scene.camera.fovYDegrees.keys = {{0.f, 45.f}};
-}
-
 void GltfImporter::warnIgnoredFileFeatures() {
   static const std::set<std::string> handled = {"KHR_lights_punctual", "KHR_materials_transmission", "KHR_materials_ior",
                                                 "KHR_mesh_quantization"};
@@ -717,18 +697,7 @@ Scene GltfImporter::import() {
     for (auto c = n.children.rbegin(); c != n.children.rend(); ++c) stack.push_back(*c);
   }
   if (scene.objects.empty()) fail("no triangle meshes in the default scene");
-  if (!haveCamera) frameSceneBounds(scene);
-  if (scene.lights.empty()) {
-    // A file without lights gets a light from over the camera's shoulder, so it is not black.
-    Light l;
-    l.name = "default";
-    l.kind = Light::Kind::Directional;
-    CameraState cam = scene.evaluate(0, 1, 1).camera;
-    Vec3 forward = cam.cameraToWorld.vector({0, 0, -1});
-    l.direction.keys = {{0.f, normalize(forward + Vec3{0, -0.5f, 0})}};
-    l.intensity.keys = {{0.f, 1.f}};
-    scene.lights.push_back(l);
-  }
+  addDefaultView(scene, !haveCamera);
   scene.frameCount = clipDuration_ > 0 ? static_cast<int>(std::ceil(clipDuration_ * scene.fps - 1e-3f)) + 1 : 24;
   flushNotices();
   return scene;

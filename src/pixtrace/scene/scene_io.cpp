@@ -707,6 +707,19 @@ void applyFps(Scene& s, float fps, const std::string& source) {
   s.frameCount = std::max(1, static_cast<int>(std::ceil(duration * fps - 1e-3f)) + 1);
 }
 
+/// A mesh file as a scene: one object with the default material under a default view.
+Scene meshScene(Mesh mesh, const std::string& path) {
+  Scene s;
+  s.name = std::filesystem::path(path).stem().string();
+  s.meshes.push_back(std::move(mesh));
+  s.materials.push_back(Material{});
+  Object o;
+  o.name = s.name;
+  s.objects.push_back(o);
+  addDefaultView(s, true);
+  return s;
+}
+
 Scene loadJsonScene(const std::string& path) {
   namespace fs = std::filesystem;
   std::string text = readTextFile(path);
@@ -726,9 +739,38 @@ Scene loadJsonScene(const std::string& path) {
 
 }  // namespace
 
+void addDefaultView(Scene& scene, bool frameCamera) {
+  FrameState rest = scene.evaluate(0, 1, 1);
+  if (frameCamera) {
+    Vec3 lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t o = 0; o < scene.objects.size(); ++o)
+      for (const Vec3& p : scene.objectPositions(o, 0)) {
+        Vec3 w = rest.objectToWorld[o].point(p);
+        lo = {std::min(lo.x, w.x), std::min(lo.y, w.y), std::min(lo.z, w.z)};
+        hi = {std::max(hi.x, w.x), std::max(hi.y, w.y), std::max(hi.z, w.z)};
+      }
+    if (!(lo.x <= hi.x)) lo = hi = Vec3(0);
+    Vec3 center = (lo + hi) * 0.5f;
+    float radius = std::max(0.5f * length(hi - lo), 1e-3f);
+    scene.camera = Camera{};
+    scene.camera.eye.keys = {{0.f, center + normalize(Vec3{0.3f, 0.5f, 1.f}) * (radius * 2.8f)}};
+    scene.camera.target.keys = {{0.f, center}};
+    scene.camera.fovYDegrees.keys = {{0.f, 45.f}};
+    rest = scene.evaluate(0, 1, 1);
+  }
+  if (!scene.lights.empty()) return;
+  Light l;
+  l.name = "default";
+  l.kind = Light::Kind::Directional;
+  Vec3 forward = rest.camera.cameraToWorld.vector({0, 0, -1});
+  l.direction.keys = {{0.f, normalize(forward + Vec3{0, -0.5f, 0})}};
+  l.intensity.keys = {{0.f, 1.f}};
+  scene.lights.push_back(l);
+}
+
 Scene loadScene(const std::string& nameOrPath, const SceneLoadOptions& options) {
   namespace fs = std::filesystem;
-  bool looksLikeFile = hasExtension(nameOrPath, {".json", ".gltf", ".glb"}) ||
+  bool looksLikeFile = hasExtension(nameOrPath, {".json", ".gltf", ".glb", ".obj"}) ||
                        nameOrPath.find('/') != std::string::npos || fs::is_regular_file(nameOrPath);
   Scene s;
   if (!looksLikeFile) {
@@ -740,8 +782,11 @@ Scene loadScene(const std::string& nameOrPath, const SceneLoadOptions& options) 
     validateFrom(s, nameOrPath);
   } else if (hasExtension(nameOrPath, {".json"})) {
     s = loadJsonScene(nameOrPath);
+  } else if (hasExtension(nameOrPath, {".obj"})) {
+    s = meshScene(loadObj(nameOrPath), nameOrPath);
+    validateFrom(s, nameOrPath);
   } else {
-    throw Error(nameOrPath, "unknown scene file type (expected .json, .gltf or .glb)");
+    throw Error(nameOrPath, "unknown scene file type (expected .json, .gltf, .glb or .obj)");
   }
   if (!options.animation.empty() && !hasExtension(nameOrPath, {".gltf", ".glb"}))
     throw Error(nameOrPath, "--animation applies to glTF files only");

@@ -22,8 +22,13 @@ struct SceneLoadOptions {
 };
 
 /// Loads SCENE as given on the command line: a built-in name, or a path to a .json,
-/// .gltf/.glb file. Throws Error naming the file (or the unknown name) on failure.
+/// .gltf/.glb or .obj file (an OBJ is one object under a default view and light). Throws Error naming the file (or the unknown name) on failure.
 Scene loadScene(const std::string& nameOrPath, const SceneLoadOptions& options = {});
+
+/// For files that bring no view: when `frameCamera`, points the camera at the scene's bounds
+/// at t = 0 from the front and above; if the scene has no lights, adds a directional light
+/// from over the camera's shoulder, so the scene is not black.
+void addDefaultView(Scene& scene, bool frameCamera);
 
 /// Parses a scene from JSON. Relative file references resolve against baseDir.
 /// `source` names the file in error messages.
