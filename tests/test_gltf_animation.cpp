@@ -472,6 +472,21 @@ TEST(GltfAnimation, SparseAccessorSubstitutesItsElements) {
   test::expectCleanFailure(renderArgs(path), {path + ": ", "accessors[1].sparse.count", "11"});
 }
 
+TEST(GltfAnimation, LightOnAnAnimatedNodeFollowsItExactly) {
+  json j = simpleSkin();
+  // A point light one unit along x from joint 1, which turns about z around (0, 1, 0).
+  j["nodes"].push_back({{"translation", {1, 0, 0}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
+  j["nodes"][2]["children"] = json::array({3});
+  j["extensions"] = {{"KHR_lights_punctual", {{"lights", json::array({{{"type", "point"}, {"intensity", 5}}})}}}};
+  j["extensionsUsed"] = json::array({"KHR_lights_punctual"});
+  Scene s = quietLoad(writeGltf(j, "light"));
+  ASSERT_EQ(s.lights.size(), 1u);
+  Vec3 at0 = s.evaluate(0, 8, 8).lights[0].position, at90 = s.evaluate(1.25f, 8, 8).lights[0].position;
+  EXPECT_NEAR(at0.x, 1, 1e-5); EXPECT_NEAR(at0.y, 1, 1e-5);
+  EXPECT_NEAR(at90.x, 0, 1e-3); EXPECT_NEAR(at90.y, 2, 1e-3);  // the file's 90-degree key is (0, 0, .707, .707)
+  EXPECT_FLOAT_EQ(s.evaluate(0, 8, 8).lights[0].radiance.x, 5);
+}
+
 TEST(GltfHardening, BufferViewOverflowIsCleanFailure) {
   json j = simpleSkin();
   j["bufferViews"][1]["byteOffset"] = uint64_t{18446744073709551600u};  // offset + length would wrap around

@@ -649,6 +649,8 @@ Scene sceneFromJson(const json& j, const std::string& baseDir, const std::string
     if (placed) o.motion.keys.push_back(r.transformKey(oj, w));
     if (oj.contains("deformer")) o.deformer = r.deformer(oj["deformer"], SceneReader::at(w, "deformer"));
     o.node = r.integerOr(oj, "node", w, -1);
+    if (o.node >= 0 && (!o.motion.keys.empty() || o.motion.spinRate != 0))
+      r.fail(w, "give \"node\" or a motion/placement, not both");
     s.objects.push_back(std::move(o));
   }
   if (j.contains("camera")) s.camera = r.camera(j["camera"], "camera");
