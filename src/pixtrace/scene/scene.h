@@ -1,4 +1,5 @@
-// The scene model: meshes, materials, animated objects, camera and lights.
+// The scene model: meshes, materials, animated and deforming objects, a node hierarchy with
+// its keyframe samplers, camera and lights.
 // A Scene is pure data; Scene::evaluate(t) gives the exact state at continuous time t.
 #pragma once
 
@@ -53,7 +54,7 @@ struct RigidAnimation {
 /// Keyframes of a vector of `components` floats, interpolated as a glTF 2.0 animation sampler.
 struct KeyframeSampler {
   enum class Interpolation { Step, Linear, CubicSpline };
-  Interpolation interpolation = Interpolation::Linear;
+  Interpolation interpolation = Interpolation::Linear;  ///< As glTF's STEP, LINEAR, CUBICSPLINE.
   int components = 3;          ///< Floats per key value (4 for a rotation, the target count for weights).
   std::vector<float> times;    ///< Key times in seconds, increasing.
   /// components floats per key; CUBICSPLINE stores (in-tangent, value, out-tangent) per key.
@@ -70,11 +71,11 @@ struct KeyframeSampler {
 /// One node of a transform hierarchy (a glTF node): rest TRS or matrix, optional animated
 /// TRS and morph weights. Parents precede their children in Scene::nodes.
 struct SceneNode {
-  std::string name;
+  std::string name;                ///< The glTF node's name (may be empty).
   int parent = -1;                 ///< Index into Scene::nodes, smaller than this node's; -1 for a root.
   bool useMatrix = false;          ///< The local transform is `matrix` (never animated).
-  Mat4 matrix;
-  Vec3 translation{0, 0, 0};
+  Mat4 matrix;                     ///< Row-major local matrix, when useMatrix.
+  Vec3 translation{0, 0, 0};       ///< Rest local translation, rotation and scale (T R S).
   Quat rotation{};
   Vec3 scale{1, 1, 1};
   std::vector<float> weights;      ///< Rest morph-target weights.
@@ -257,7 +258,7 @@ struct Scene {
   std::vector<Mat4> nodeWorldMatrices(float t) const;
   /// Morph-target weights of node n at time t.
   std::vector<float> nodeWeights(int n, float t) const;
-  /// The last key time of every sampler (0 for a scene without node animation).
+  /// The latest key time over all samplers (0 for a scene without node animation).
   float animationEndTime() const;
   /// Throws pixtrace::Error if indices are out of range or values are not finite.
   void validate() const;
