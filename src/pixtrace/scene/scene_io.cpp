@@ -523,9 +523,18 @@ json vec3ListToJson(const std::vector<Vec3>& list) {
   return flat;
 }
 
+const char* deformerKindName(Deformer::Kind kind) {
+  switch (kind) {
+    case Deformer::Kind::None: return "none";
+    case Deformer::Kind::Wave: return "wave";
+    case Deformer::Kind::Morph: return "morph";
+    case Deformer::Kind::Skin: return "skin";
+  }
+  return "none";
+}
+
 json deformerToJson(const Deformer& d) {
-  static const char* kinds[] = {"none", "wave", "morph", "skin"};
-  json j{{"kind", kinds[static_cast<int>(d.kind)]}, {"axis", toJson(d.axis)}, {"waveDirection", toJson(d.waveDirection)},
+  json j{{"kind", deformerKindName(d.kind)}, {"axis", toJson(d.axis)}, {"waveDirection", toJson(d.waveDirection)},
          {"amplitude", d.amplitude}, {"wavelength", d.wavelength}, {"speed", d.speed}};
   if (d.morph) {
     json targets = json::array();
