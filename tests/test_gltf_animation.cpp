@@ -250,6 +250,22 @@ TEST(GltfSkin, RiggedSimpleMatchesTheSpecFormula) {
   EXPECT_TRUE(moved) << "the animation should bend the cylinder";
 }
 
+TEST(GltfSkin, CesiumManWalksAsTheSpecFormulaSays) {
+  // 19 joints under nested animated levels: checks the hierarchy is evaluated exactly at t.
+  const char* file = "gltf/CesiumMan/CesiumMan.glb";
+  if (!test::haveSharedData(file)) GTEST_SKIP() << "../shared/data has no CesiumMan";
+  Scene s = quietLoad(test::sharedData(file));
+  RawGltf raw(test::sharedData(file));
+  int meshNode = -1;
+  for (size_t n = 0; n < raw.model.nodes.size(); ++n) if (raw.model.nodes[n].skin >= 0) meshNode = static_cast<int>(n);
+  ASSERT_GE(meshNode, 0);
+  float size = modelSize(s, 0);
+  for (float t : {0.1f, 0.77f, 1.43f}) {
+    std::vector<Vec3> p = worldPositions(s, 0, t);
+    for (size_t v = 0; v < p.size(); v += 97) ASSERT_LT(gap(p[v], raw.skinned(meshNode, v, t)), 1e-4 * size) << "vertex " << v << " t " << t;
+  }
+}
+
 TEST(GltfMorph, AnimatedMorphCubeBlendsTargetsByTheSampledWeights) {
   std::string path = test::sharedData("gltf/AnimatedMorphCube/AnimatedMorphCube.glb");
   if (!test::haveSharedData("gltf/AnimatedMorphCube/AnimatedMorphCube.glb")) GTEST_SKIP() << "no AnimatedMorphCube";

@@ -8,6 +8,7 @@
 #include "pixtrace/scene/gltf_loader.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -512,7 +513,7 @@ void GltfImporter::importAnimation(Scene& scene) {
     const std::string& want = options_.animation;
     for (size_t i = 0; i < clips.size(); ++i)
       if (clips[i].name == want) chosen = static_cast<int>(i);
-    if (chosen < 0 && !want.empty() && std::all_of(want.begin(), want.end(), ::isdigit) && want.size() < 9)
+    if (chosen < 0 && !want.empty() && std::all_of(want.begin(), want.end(), [](unsigned char c) { return std::isdigit(c) != 0; }) && want.size() < 9)
       if (int index = std::atoi(want.c_str()); index < static_cast<int>(clips.size())) chosen = index;
     if (chosen < 0) {
       std::string names;
