@@ -462,11 +462,13 @@ TEST(GltfAnimation, IgnoredFeaturesAreNamedOncePerFile) {
     EXPECT_EQ(n.rfind(path + ": ", 0), 0u) << n;
     all += n + "\n";
   }
-  for (const char* expected : {"materials[0] 'skin': normal texture ignored", "materials[0] 'skin': alphaMode BLEND ignored",
-                               "materials[0] 'skin': KHR_materials_volume ignored", "materials[1] 'other': KHR_materials_volume ignored",
-                               "extension EXT_mesh_gpu_instancing ignored", "attributes.TEXCOORD_1 ignored", "playing animation 0"})
+  // One line per feature, naming where it occurs.
+  for (const char* expected : {": normal texture ignored (materials[0] 'skin')\n", ": alphaMode BLEND ignored, rendered opaque (materials[0] 'skin')\n",
+                               ": KHR_materials_volume ignored (materials[0] 'skin', materials[1] 'other')\n",
+                               ": extension EXT_mesh_gpu_instancing ignored\n",
+                               ": attribute TEXCOORD_1 ignored (meshes[0].primitives[0])\n", ": playing animation 0"})
     EXPECT_NE(all.find(expected), std::string::npos) << "missing '" << expected << "' in:\n" << all;
-  EXPECT_EQ(notices.size(), 7u) << all;
+  EXPECT_EQ(notices.size(), 6u) << all;
 }
 
 TEST(GltfAnimation, SparseAccessorSubstitutesItsElements) {

@@ -47,8 +47,9 @@ class GltfImporter {
 
  private:
   [[noreturn]] void fail(const std::string& what) const { throw Error(path_, what); }
-  /// Queues one notice line "<file>: <what>", each distinct notice once.
-  void warn(const std::string& what);
+  /// Queues a notice "<what>" about `where` (a field or an object); each distinct notice
+  /// becomes one line "<file>: <what> (<where>, ...)".
+  void warn(const std::string& what, const std::string& where = "");
   /// Sends the queued notices (after a successful import, so a failure stays one line).
   void flushNotices() const;
 
@@ -79,17 +80,28 @@ class GltfImporter {
   std::vector<int> parent_;       ///< glTF parent of each glTF node.
   std::vector<int> sceneNode_;    ///< Scene::nodes index of each glTF node.
   std::map<int, std::vector<std::pair<uint32_t, uint32_t>>> converted_;  ///< glTF mesh -> (mesh, material).
-  std::set<std::string> warned_;
-  std::vector<std::string> notices_;
+  /// One ignored feature and where it occurs.
+  struct Notice {
+    std::string what;
+    std::vector<std::string> places;
+  };
+  std::vector<Notice> notices_;
   float clipDuration_ = 0;
 };
 
-void GltfImporter::warn(const std::string& what) {
-  if (warned_.insert(what).second) notices_.push_back(path_ + ": " + what);
+void GltfImporter::warn(const std::string& what, const std::string& where) {
+  auto it = std::find_if(notices_.begin(), notices_.end(), [&](const Notice& n) { return n.what == what; });
+  if (it == notices_.end()) it = notices_.insert(notices_.end(), Notice{what, {}});
+  if (!where.empty() && std::find(it->places.begin(), it->places.end(), where) == it->places.end()) it->places.push_back(where);
 }
 
 void GltfImporter::flushNotices() const {
-  for (const std::string& line : notices_) {
+  constexpr size_t kPlacesShown = 4;
+  for (const Notice& n : notices_) {
+    std::string line = path_ + ": " + n.what;
+    for (size_t i = 0; i < n.places.size() && i < kPlacesShown; ++i) line += (i ? ", " : " (") + n.places[i];
+    if (n.places.size() > kPlacesShown) line += " and " + std::to_string(n.places.size() - kPlacesShown) + " more";
+    if (!n.places.empty()) line += ")";
     if (options_.warn) options_.warn(line);
     else std::fprintf(stderr, "%s\n", line.c_str());
   }
@@ -229,35 +241,35 @@ Texture GltfImporter::convertTexture(int textureIndex, Vec3 factor, const std::s
     fail(who + ".baseColorTexture.index: texture " + std::to_string(textureIndex) + " does not exist");
   int source = model_.textures[textureIndex].source;
   if (source < 0 || source >= static_cast<int>(model_.images.size())) {
-    warn(who + ": base colour texture " + std::to_string(textureIndex) + " has no image it can use (ignored)");
+    warn("base colour texture without a usable image ignored", who);
     return t;
   }
   // "file.glb#image3" lets a serialised scene (the G-buffer manifest) find the texels again.
   std::string reference = std::filesystem::absolute(path_).lexically_normal().string() + "#image" + std::to_string(source);
   t = imageTexture(model_.images[source], factor, reference);
   if (t.kind != Texture::Kind::Image)
-    warn(who + ": image " + std::to_string(source) + " is not 8-bit RGB(A) (base colour texture ignored)");
+    warn("base colour image that is not 8-bit RGB(A) ignored", who + " (image " + std::to_string(source) + ")");
   return t;
 }
 
 void GltfImporter::warnIgnoredMaterialInputs(const tinygltf::Material& m, const std::string& who) {
   const auto& pbr = m.pbrMetallicRoughness;
-  if (pbr.metallicRoughnessTexture.index >= 0) warn(who + ": metallic-roughness texture ignored (factors used)");
-  if (m.normalTexture.index >= 0) warn(who + ": normal texture ignored");
-  if (m.occlusionTexture.index >= 0) warn(who + ": occlusion texture ignored");
-  if (m.emissiveTexture.index >= 0) warn(who + ": emissive texture ignored (factor used)");
+  if (pbr.metallicRoughnessTexture.index >= 0) warn("metallic-roughness texture ignored, factors used", who);
+  if (m.normalTexture.index >= 0) warn("normal texture ignored", who);
+  if (m.occlusionTexture.index >= 0) warn("occlusion texture ignored", who);
+  if (m.emissiveTexture.index >= 0) warn("emissive texture ignored, factor used", who);
   if (pbr.baseColorTexture.index >= 0 && pbr.baseColorTexture.texCoord != 0)
-    warn(who + ": base colour texture uses TEXCOORD_" + std::to_string(pbr.baseColorTexture.texCoord) + " (TEXCOORD_0 used)");
-  if (pbr.baseColorTexture.extensions.count("KHR_texture_transform")) warn(who + ": KHR_texture_transform ignored");
-  if (m.alphaMode != "OPAQUE") warn(who + ": alphaMode " + m.alphaMode + " ignored (rendered opaque)");
-  if (pbr.baseColorFactor.size() == 4 && pbr.baseColorFactor[3] < 1) warn(who + ": base colour alpha ignored");
+    warn("base colour texture on TEXCOORD_" + std::to_string(pbr.baseColorTexture.texCoord) + " ignored, TEXCOORD_0 used", who);
+  if (pbr.baseColorTexture.extensions.count("KHR_texture_transform")) warn("KHR_texture_transform ignored", who);
+  if (m.alphaMode != "OPAQUE") warn("alphaMode " + m.alphaMode + " ignored, rendered opaque", who);
+  if (pbr.baseColorFactor.size() == 4 && pbr.baseColorFactor[3] < 1) warn("base colour alpha ignored", who);
   for (const auto& [name, value] : m.extensions) {
     if (name == "KHR_materials_ior") continue;
     if (name == "KHR_materials_transmission") {
-      if (value.Get("transmissionTexture").IsObject()) warn(who + ": KHR_materials_transmission transmissionTexture ignored");
+      if (value.Get("transmissionTexture").IsObject()) warn("KHR_materials_transmission transmissionTexture ignored", who);
       continue;
     }
-    warn(who + ": " + name + " ignored");
+    warn(name + " ignored", who);
   }
 }
 
@@ -308,7 +320,7 @@ Mesh GltfImporter::convertPrimitive(const tinygltf::Primitive& p, const std::str
   for (const auto& [attribute, accessor] : p.attributes) {
     bool used = attribute == "POSITION" || attribute == "NORMAL" || attribute == "TEXCOORD_0" || attribute == "TANGENT" ||
                 attribute.rfind("JOINTS_", 0) == 0 || attribute.rfind("WEIGHTS_", 0) == 0;
-    if (!used) warn(field + ".attributes." + attribute + " ignored");
+    if (!used) warn("attribute " + attribute + " ignored", field);
   }
   std::vector<float> indices;
   if (p.indices >= 0) {
@@ -529,7 +541,7 @@ void GltfImporter::importAnimation(Scene& scene) {
     if (ch.sampler < 0 || ch.sampler >= static_cast<int>(a.samplers.size()))
       fail(where + ".sampler: " + std::to_string(ch.sampler) + " does not exist");
     if (ch.target_node < 0) {
-      warn(where + ": a channel without a target node ignored (KHR_animation_pointer?)");
+      warn("animation channel without a target node ignored (KHR_animation_pointer?)", where);
       continue;
     }
     if (ch.target_node >= static_cast<int>(model_.nodes.size()))
@@ -540,11 +552,11 @@ void GltfImporter::importAnimation(Scene& scene) {
                 : ch.target_path == "scale"     ? &node.scaleSampler
                 : ch.target_path == "weights"   ? &node.weightsSampler : nullptr;
     if (!slot) {
-      warn(where + ".target.path: '" + ch.target_path + "' ignored");
+      warn("animation of '" + ch.target_path + "' ignored", where);
       continue;
     }
     if (node.useMatrix) {
-      warn(where + ": node " + std::to_string(ch.target_node) + " has a matrix, so its animation is ignored");
+      warn("animation of a node given by a matrix ignored", where);
       continue;
     }
     size_t weightCount = 0;
@@ -575,7 +587,7 @@ void GltfImporter::importMeshNode(Scene& scene, int node, uint32_t defaultMateri
       const tinygltf::Primitive& prim = gm.primitives[p];
       std::string field = meshField + ".primitives[" + std::to_string(p) + "]";
       if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) {
-        warn(field + ".mode: " + std::to_string(prim.mode) + " (not triangles) skipped");
+        warn("primitive that is not triangles skipped", field + " (mode " + std::to_string(prim.mode) + ")");
         list.push_back({kSkippedMesh, 0});
         continue;
       }
@@ -637,7 +649,7 @@ void GltfImporter::importLight(Scene& scene, int node, int lightIndex) {
   else l.kind = Light::Kind::Point;
   l.color = toVec3(gl.color, {1, 1, 1});
   l.intensity.keys = {{0.f, static_cast<float>(gl.intensity)}};
-  if (gl.range > 0) warn(who + ": range ignored (no cut-off)");
+  if (gl.range > 0) warn("light range ignored, no cut-off", who);
   if (l.kind == Light::Kind::Spot) {
     l.spotInnerDegrees = static_cast<float>(gl.spot.innerConeAngle * 180.0 / kPi);
     l.spotOuterDegrees = static_cast<float>(gl.spot.outerConeAngle * 180.0 / kPi);
@@ -654,7 +666,7 @@ void GltfImporter::warnIgnoredFileFeatures() {
   if (model_.scenes.size() > 1) warn(std::to_string(model_.scenes.size()) + " scenes: only the default scene is rendered");
   if (model_.cameras.size() > 1) warn(std::to_string(model_.cameras.size()) + " cameras: only the first one found is used");
   for (size_t c = 0; c < model_.cameras.size(); ++c)
-    if (model_.cameras[c].type == "orthographic") warn("cameras[" + std::to_string(c) + "]: orthographic projection ignored (perspective used)");
+    if (model_.cameras[c].type == "orthographic") warn("orthographic projection ignored, perspective used", "cameras[" + std::to_string(c) + "]");
 }
 
 Scene GltfImporter::import() {
