@@ -33,7 +33,7 @@ Mat4 RigidAnimation::objectToWorld(float t) const {
 }
 
 Vec3 Deformer::apply(Vec3 p, float t) const {
-  if (!active()) return p;
+  if (!active() || kind != Kind::Wave) return p;
   Vec3 dir = normalize(waveDirection);
   float phase = 2.f * kPi * (dot(p, dir) - speed * t) / wavelength;
   return p + normalize(axis) * (amplitude * std::sin(phase));
