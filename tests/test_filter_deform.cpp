@@ -44,16 +44,17 @@ TEST(FilterDeform, SkinnedModelIsTracedThroughItsDeformation) {
   // Frames 8..11 (0.33-0.46 s): the upper half of the strip is bending fast.
   ASSERT_EQ(test::runCli(fmt::format("render {} --frames 0:20 --out {}/seq", common, dir)).exitCode, 0);
   ASSERT_EQ(test::runCli(fmt::format("reference {} --frames 8:12 --spp 64 --out {}/ref", common, dir)).exitCode, 0);
+  ASSERT_EQ(test::runCli(fmt::format("reference {} --frames 8:12 --spp 1 --out {}/one", common, dir)).exitCode, 0);
   std::string rest = withoutDeformation(dir + "/seq");
   for (const std::string& seq : {dir + "/seq", rest})
     ASSERT_EQ(test::runCli(fmt::format("filter {} --window 8 --frames 8:12 --quiet --out {}-filtered", seq, seq)).exitCode, 0);
   double deformed = sequencePsnr(dir + "/seq-filtered", dir + "/ref", 8, 12);
   double restPose = sequencePsnr(rest + "-filtered", dir + "/ref", 8, 12);
-  double oneSample = sequencePsnr(dir + "/seq", dir + "/ref", 8, 12);
+  double oneSample = sequencePsnr(dir + "/one", dir + "/ref", 8, 12);
   RecordProperty("psnr_deformed", std::to_string(deformed));
   RecordProperty("psnr_rest_pose", std::to_string(restPose));
   EXPECT_GT(deformed, restPose + 5) << "deformed " << deformed << " dB, rest pose " << restPose << " dB";
-  EXPECT_GT(deformed, oneSample + 3) << "the filter must improve on its 1-spp input (" << oneSample << " dB)";
+  EXPECT_GT(deformed, oneSample + 3) << "the filter must improve on one sample per pixel (" << oneSample << " dB)";
 }
 
 }  // namespace
