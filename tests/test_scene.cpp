@@ -121,6 +121,67 @@ TEST(MeshGen, BezierFileErrorsNameTheFile) {
   EXPECT_NE(what.find("16 indices"), std::string::npos) << what;
 }
 
+/// A 4x4 grid of control points in the plane z = 0 as one Newell patch file.
+std::string flatPatchFile(const std::string& dir) {
+  std::string text = "1\n1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16\n16\n";
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) text += std::to_string(i) + "," + std::to_string(j) + ",0\n";
+  return writeFile(dir, "flat.patch", text);
+}
+
+TEST(MeshGen, BezierUpAxisDefaultsToZAndYKeepsTheFileAxes) {
+  std::string dir = test::scratchDir("bezier-up");
+  std::string file = flatPatchFile(dir);
+  auto load = [&](const std::string& up) {
+    nlohmann::json j = {{"meshes", {{{"generator", "bezier"}, {"file", file}, {"steps", 2}}}}};
+    if (!up.empty()) j["meshes"][0]["up"] = up;
+    return sceneFromJson(j, dir, "scene.json").meshes[0];
+  };
+  for (Vec3 p : load("").positions) EXPECT_NEAR(p.y, 0, 1e-6);   // the file's z = 0 plane is our y = 0 plane
+  for (Vec3 p : load("z").positions) EXPECT_NEAR(p.y, 0, 1e-6);
+  Mesh asIs = load("y");
+  float maxY = 0;
+  for (Vec3 p : asIs.positions) { EXPECT_NEAR(p.z, 0, 1e-6); maxY = std::max(maxY, p.y); }
+  EXPECT_NEAR(maxY, 3, 1e-5);
+  std::string what = errorOf([&] { load("x"); });
+  EXPECT_NE(what.find("meshes[0].up: expected \"y\" or \"z\", got \"x\""), std::string::npos) << what;
+}
+
+TEST(MeshGen, ObjQuadIsTriangulatedWithItsUvsAndNormals) {
+  std::string dir = test::scratchDir("obj");
+  writeFile(dir, "quad.obj",
+            "v 0 0 0\nv 1 0 0\nv 1 0 -1\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 1 0\n"
+            "f 1/1/1 2/2/1 3/3/1 4/4/1\n");
+  Scene s = sceneFromJson({{"meshes", {{{"file", "quad.obj"}}}}}, dir, "scene.json");
+  const Mesh& m = s.meshes[0];
+  EXPECT_EQ(m.positions.size(), 4u);
+  EXPECT_EQ(m.triangles.size(), 2u);
+  ASSERT_EQ(m.uvs.size(), 4u);
+  for (size_t v = 0; v < 4; ++v) {  // each corner keeps its own uv: (x, -z)
+    EXPECT_EQ(m.uvs[v].x, m.positions[v].x);
+    EXPECT_EQ(m.uvs[v].y, -m.positions[v].z);
+  }
+  ASSERT_EQ(m.normals.size(), 4u);
+  EXPECT_EQ(m.normals[0].y, 1);
+  writeFile(dir, "bad.obj", "v 0 0 0\nv 1 0 0\nf 1 2 7\n");
+  std::string what = errorOf([&] { sceneFromJson({{"meshes", {{{"file", "bad.obj"}}}}}, dir, "scene.json"); });
+  EXPECT_NE(what.find("bad.obj"), std::string::npos) << what;
+  EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+}
+
+TEST(MeshGen, ObjFileIsASceneOnItsOwn) {
+  std::string dir = test::scratchDir("obj-scene");
+  std::string path = writeFile(dir, "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  Scene s = loadScene(path);
+  ASSERT_EQ(s.objects.size(), 1u);
+  EXPECT_EQ(s.meshes[0].triangles.size(), 1u);
+  EXPECT_EQ(s.lights.size(), 1u);
+  // The default view looks at the triangle's centre.
+  CameraState cam = s.evaluate(0, 64, 64).camera;
+  Vec3 centre = cam.project({0.5f, 0.5f, 0});
+  EXPECT_NEAR(centre.x, 32, 1e-3); EXPECT_NEAR(centre.y, 32, 1e-3);
+}
+
 TEST(MeshGen, StanfordBunnyPly) {
   // The bunny ships without a licence file, so the project does not copy it: it is read
   // from ../shared/data when that is present.
@@ -294,22 +355,22 @@ TEST(Camera, ProjectionRoundTripWorldPixelWorld) {
 }
 
 TEST(Gltf, BoxAnimatedRotatesAndTranslates) {
-  Scene s = loadScene(test::sharedData("gltf/BoxAnimated/BoxAnimated.glb"));
+  Scene s = loadScene(test::sharedData("gltf/BoxAnimated/BoxAnimated.glb"), {.warn = [](const std::string&) {}});
   ASSERT_EQ(s.objects.size(), 2u);
   // Node 2 (the inner box) rotates 180 degrees about x between t = 1.25 and 2.5 s.
+  auto x = [&](size_t o, float t) { return s.evaluate(t, 8, 8).objectToWorld[o]; };
   int inner = -1;
   for (size_t o = 0; o < s.objects.size(); ++o)
-    if (s.objects[o].motion.keys.size() > 1) inner = static_cast<int>(o);
-  ASSERT_GE(inner, 0) << "one object must be animated";
-  const RigidAnimation& m = s.objects[inner].motion;
-  Vec3 up0 = m.objectToWorld(0).vector({0, 1, 0}), up1 = m.objectToWorld(2.5f).vector({0, 1, 0});
+    if (!(x(o, 1.25f) == x(o, 2.5f)) && x(o, 2.5f).vector({0, 1, 0}).y < 0) inner = static_cast<int>(o);
+  ASSERT_GE(inner, 0) << "one object must rotate";
+  Vec3 up0 = x(inner, 0).vector({0, 1, 0}), up1 = x(inner, 2.5f).vector({0, 1, 0});
   EXPECT_NEAR(up0.y, 1, 1e-4);
   EXPECT_NEAR(up1.y, -1, 1e-3);
-  Vec3 upHalf = m.objectToWorld(1.875f).vector({0, 1, 0});
+  Vec3 upHalf = x(inner, 1.875f).vector({0, 1, 0});
   EXPECT_NEAR(std::abs(upHalf.z), 1, 1e-3);
   // Node 0 (its parent) translates up to y = 2.52 and back.
-  float y0 = m.objectToWorld(0).point({0, 0, 0}).y, yMax = 0;
-  for (float t = 0; t < 3.7f; t += 0.1f) yMax = std::max(yMax, m.objectToWorld(t).point({0, 0, 0}).y);
+  float y0 = x(inner, 0).point({0, 0, 0}).y, yMax = 0;
+  for (float t = 0; t < 3.7f; t += 0.1f) yMax = std::max(yMax, x(inner, t).point({0, 0, 0}).y);
   EXPECT_NEAR(y0, 0, 1e-4);
   EXPECT_GT(yMax, 1.0f);
   EXPECT_LE(yMax, 2.52f + 1e-3f);
@@ -318,18 +379,23 @@ TEST(Gltf, BoxAnimatedRotatesAndTranslates) {
 }
 
 TEST(Gltf, CameraAndStepInterpolation) {
-  Scene cams = loadScene(test::sharedData("gltf/Cameras/Cameras.gltf"));
+  Scene cams = loadScene(test::sharedData("gltf/Cameras/Cameras.gltf"), {.warn = [](const std::string&) {}});
   EXPECT_NEAR(cams.camera.fovYDegrees.at(0), 0.7f * 180 / kPi, 1e-3);
-  Vec3 eye = cams.camera.eye.at(0);
+  Vec3 eye = cams.evaluate(0, 8, 8).camera.eye;
   EXPECT_NEAR(eye.x, 0.5f, 1e-5); EXPECT_NEAR(eye.y, 0.5f, 1e-5); EXPECT_NEAR(eye.z, 3, 1e-5);
 
-  Scene interp = loadScene(test::sharedData("gltf/InterpolationTest/InterpolationTest.glb"));
-  // Object 0 ("Cube") has a STEP scale channel: the scale changes only at key times.
-  const RigidAnimation& step = interp.objects[0].motion;
-  ASSERT_GT(step.keys.size(), 2u);
-  float t0 = step.keys[0].time, t1 = step.keys[2].time;  // keys[1] is the extra key before the step
-  Mat4 a = step.objectToWorld(t0 + 0.25f * (t1 - t0)), b = step.objectToWorld(t0 + 0.5f * (t1 - t0));
-  EXPECT_EQ(a, b) << "STEP holds its value between keys";
+  Scene interp = loadScene(test::sharedData("gltf/InterpolationTest/InterpolationTest.glb"),
+                           {.animation = "Step Scale", .warn = [](const std::string&) {}});
+  // Its STEP scale channel changes the scale only at key times.
+  const KeyframeSampler& step = interp.samplers.at(0);
+  ASSERT_EQ(step.interpolation, KeyframeSampler::Interpolation::Step);
+  ASSERT_GT(step.times.size(), 2u);
+  float t0 = step.times[0], t1 = step.times[1];
+  for (size_t o = 0; o < interp.objects.size(); ++o) {
+    Mat4 a = interp.evaluate(t0 + 0.25f * (t1 - t0), 8, 8).objectToWorld[o];
+    Mat4 b = interp.evaluate(t0 + 0.75f * (t1 - t0), 8, 8).objectToWorld[o];
+    EXPECT_EQ(a, b) << "STEP holds its value between keys";
+  }
 }
 
 TEST(Gltf, EmbeddedTextureSurvivesSerialisation) {

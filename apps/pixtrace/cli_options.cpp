@@ -29,11 +29,14 @@ std::string parseWindow(std::string& text) {
 }  // namespace
 
 void addSceneOptions(CLI::App* cmd, SceneOptions& o) {
-  cmd->add_option("SCENE", o.scene, "Built-in scene name (see `pixtrace scenes`) or a .json/.gltf/.glb file")->required();
+  cmd->add_option("SCENE", o.scene, "Built-in scene name (see `pixtrace scenes`) or a .json/.gltf/.glb/.obj file")->required();
   cmd->add_option("--frames", o.frames, "Frames A:B, half-open (default: all of the scene's frames)");
   cmd->add_option("--width", o.width, "Image width in pixels (default: the scene's)")->check(CLI::Range(1, kMaxImageSide));
   cmd->add_option("--height", o.height, "Image height in pixels (default: the scene's)")->check(CLI::Range(1, kMaxImageSide));
   cmd->add_option("--seed", o.seed, "Seed of every random choice (jitter, strata)")->capture_default_str();
+  cmd->add_option("--animation", o.load.animation, "glTF: the animation clip to play, NAME or INDEX (default: the first)");
+  cmd->add_option("--fps", o.load.fps, "Frames per second (default: the scene's; glTF 24); the frame count follows")
+      ->check(CLI::PositiveNumber);
 }
 
 void addGBufferOptions(CLI::App* cmd, GBufferOptions& o) {
@@ -47,7 +50,7 @@ void addGBufferOptions(CLI::App* cmd, GBufferOptions& o) {
 }
 
 Scene resolveGBufferSettings(const SceneOptions& s, GBufferOptions& g) {
-  Scene scene = loadScene(s.scene);
+  Scene scene = loadScene(s.scene, s.load);
   g.settings.frames = parseFrameRange(s.frames, {0, scene.frameCount}, scene.frameCount);
   g.settings.width = s.width > 0 ? s.width : scene.defaultWidth;
   g.settings.height = s.height > 0 ? s.height : scene.defaultHeight;

@@ -3,6 +3,8 @@
 // settings and name tables, so every command spells them the same way.
 #pragma once
 
+#include "pixtrace/scene/scene_io.h"
+
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -38,8 +40,9 @@ struct SceneOptions {
   std::string scene, frames;
   int width = 0, height = 0;  ///< 0: the scene's default.
   uint64_t seed = 1;
+  SceneLoadOptions load;  ///< --animation, --fps.
 };
-/// Adds SCENE (required), --frames, --width, --height and --seed.
+/// Adds SCENE (required), --frames, --width, --height, --seed, --animation and --fps.
 void addSceneOptions(CLI::App* cmd, SceneOptions& o);
 
 /// The G-buffer options of render and run: jitter, compression, stored shadow buffers.

@@ -68,7 +68,7 @@ void writeReferenceOutputs(const ReferenceOptions& o, double fps) {
 void runReference(const ReferenceOptions& o) {
   ThreadScope threads(o.common);
   if (o.video) requireFfmpeg();  // before rendering, not after
-  Scene scene = loadScene(o.scene.scene);
+  Scene scene = loadScene(o.scene.scene, o.scene.load);
   FrameRange range = parseFrameRange(o.scene.frames, {0, scene.frameCount}, scene.frameCount);
   int width = o.scene.width > 0 ? o.scene.width : scene.defaultWidth;
   int height = o.scene.height > 0 ? o.scene.height : scene.defaultHeight;
