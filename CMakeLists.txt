@@ -29,22 +29,52 @@ find_package(tinyobjloader REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
-# The library: one target, one folder per pipeline stage.
-add_library(pixtrace STATIC)
-target_include_directories(pixtrace PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_compile_options(pixtrace PRIVATE -Wall -Wextra)
-target_compile_definitions(pixtrace PUBLIC PIXTRACE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(pixtrace PUBLIC
-  embree TBB::tbb OpenEXR::OpenEXR Imath::Imath nlohmann_json::nlohmann_json fmt::fmt
-  TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader PkgConfig::STB)
+# The library: one static target per pipeline stage, in the order of the stack; a stage
+# links only the stages below it, and its third-party libraries PRIVATE unless its
+# headers expose them, so the layers are kept by the build, not by convention.
+# pixtrace::pixtrace is all of them.
+include(GNUInstallDirs)
+function(pixtrace_stage name)
+  cmake_parse_arguments(STAGE "" "" "PUBLIC;PRIVATE" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  add_library(pixtrace_${name} STATIC ${sources})
+  add_library(pixtrace::${name} ALIAS pixtrace_${name})
+  set_target_properties(pixtrace_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(pixtrace_${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+                                                     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_compile_options(pixtrace_${name} PRIVATE -Wall -Wextra)
+  target_link_libraries(pixtrace_${name} PUBLIC ${STAGE_PUBLIC} PRIVATE ${STAGE_PRIVATE})
+  set_property(GLOBAL APPEND PROPERTY PIXTRACE_STAGES pixtrace_${name})
+endfunction()
+set(PIXTRACE_STB PkgConfig::STB)
+set(PIXTRACE_TINYGLTF TinyGLTF::TinyGLTF)
+
 add_subdirectory(src/pixtrace/core)
 add_subdirectory(src/pixtrace/scene)
 add_subdirectory(src/pixtrace/shade)
-add_subdirectory(src/pixtrace/render)
 add_subdirectory(src/pixtrace/gbuffer)
+add_subdirectory(src/pixtrace/render)
 add_subdirectory(src/pixtrace/filter)
 add_subdirectory(src/pixtrace/pipeline)
 add_subdirectory(src/pixtrace/eval)
+
+add_library(pixtrace INTERFACE)
+add_library(pixtrace::pixtrace ALIAS pixtrace)
+get_property(PIXTRACE_STAGE_TARGETS GLOBAL PROPERTY PIXTRACE_STAGES)
+target_link_libraries(pixtrace INTERFACE ${PIXTRACE_STAGE_TARGETS})
+
+# `cmake --install`: headers, the stage libraries and pixtraceConfig.cmake, so that another
+# project's find_package(pixtrace CONFIG) gives pixtrace::pixtrace with its dependencies found.
+include(CMakePackageConfigHelpers)
+install(TARGETS pixtrace ${PIXTRACE_STAGE_TARGETS} EXPORT pixtraceTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY src/pixtrace DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+install(EXPORT pixtraceTargets NAMESPACE pixtrace:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pixtrace)
+configure_package_config_file(cmake/pixtraceConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/pixtraceConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pixtrace)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pixtraceConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pixtraceConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/pixtraceConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pixtrace)
 
 add_subdirectory(apps/pixtrace)
 

@@ -27,6 +27,12 @@ case "${1:-}" in
     build build -DPIXTRACE_BUILD_TESTS=ON -DPIXTRACE_BUILD_BENCH=ON
     ./build/bin/pixtrace demo --quiet --out build/demo
     (cd build && ctest --output-on-failure -j "$jobs" --timeout 900)
+    # The installed package, used by a program outside the project (find_package(pixtrace CONFIG)).
+    rm -rf build/package
+    cmake --install build --prefix build/package/install >/dev/null
+    cmake -S tests/package -B build/package/consumer -G Ninja -DCMAKE_PREFIX_PATH="$here/build/package/install" >/dev/null
+    cmake --build build/package/consumer
+    ./build/package/consumer/consumer build/package/work
     # AddressSanitizer + UndefinedBehaviorSanitizer over the unit, format, renderer, filter
     # streaming and CLI bad-input tests. Left to the Release run only: the image-quality
     # comparisons (FilterQuality, Reshade, Fresnel) and the bench drivers, which render

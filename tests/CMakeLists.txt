@@ -2,9 +2,10 @@
 include(GoogleTest)
 file(GLOB PIXTRACE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_library(pixtrace_test_support STATIC support/test_support.cpp)
-target_link_libraries(pixtrace_test_support PUBLIC pixtrace GTest::gtest)
+target_link_libraries(pixtrace_test_support PUBLIC pixtrace GTest::gtest OpenEXR::OpenEXR TBB::tbb fmt::fmt)
 target_include_directories(pixtrace_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(pixtrace_test_support PUBLIC
+  PIXTRACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PIXTRACE_CLI="$<TARGET_FILE:pixtrace_cli>"
   PIXTRACE_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
   PIXTRACE_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output")

@@ -1,3 +1,2 @@
-# Sources of the core stage (every .cpp in this folder).
-file(GLOB STAGE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-target_sources(pixtrace PRIVATE ${STAGE_SOURCES})
+# The core stage: math, images, files, progress (every .cpp in this folder).
+pixtrace_stage(core PRIVATE OpenEXR::OpenEXR Imath::Imath ${PIXTRACE_STB})

@@ -1,3 +1,2 @@
-# Sources of the eval stage (every .cpp in this folder).
-file(GLOB STAGE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-target_sources(pixtrace PRIVATE ${STAGE_SOURCES})
+# The eval stage: metrics, baselines, reports and benchmarks (every .cpp in this folder).
+pixtrace_stage(eval PUBLIC pixtrace_pipeline pixtrace_render PRIVATE TBB::tbb fmt::fmt nlohmann_json::nlohmann_json OpenEXR::OpenEXR ${PIXTRACE_STB})

@@ -1,3 +1,3 @@
-# Sources of the filter stage (every .cpp in this folder).
-file(GLOB STAGE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-target_sources(pixtrace PRIVATE ${STAGE_SOURCES})
+# The filter stage: the pixel-tracing filter (every .cpp in this folder). It needs the ray tracer
+# only for --shadows rays.
+pixtrace_stage(filter PUBLIC pixtrace_gbuffer PRIVATE pixtrace_render TBB::tbb)

@@ -1,3 +1,2 @@
-# Sources of the gbuffer stage (every .cpp in this folder).
-file(GLOB STAGE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-target_sources(pixtrace PRIVATE ${STAGE_SOURCES})
+# The gbuffer stage: the G-buffer format, its I/O and frame sources (every .cpp in this folder).
+pixtrace_stage(gbuffer PUBLIC pixtrace_shade PRIVATE OpenEXR::OpenEXR nlohmann_json::nlohmann_json)

@@ -1,3 +1,2 @@
-# Sources of the pipeline stage (sequences on disk, and the main job in one process) (every .cpp in this folder).
-file(GLOB STAGE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-target_sources(pixtrace PRIVATE ${STAGE_SOURCES})
+# The pipeline stage: sequences on disk and the main job in one process (every .cpp in this folder).
+pixtrace_stage(pipeline PUBLIC pixtrace_filter PRIVATE pixtrace_render TBB::tbb nlohmann_json::nlohmann_json)

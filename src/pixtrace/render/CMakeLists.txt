@@ -1,3 +1,2 @@
-# Sources of the render stage (every .cpp in this folder).
-file(GLOB STAGE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-target_sources(pixtrace PRIVATE ${STAGE_SOURCES})
+# The render stage: the Embree ray tracer (every .cpp in this folder).
+pixtrace_stage(render PUBLIC pixtrace_gbuffer PRIVATE embree TBB::tbb)

@@ -1,3 +1,2 @@
-# Sources of the shade stage (the luminance function, shadow maps and stored shadow buffers) (every .cpp in this folder).
-file(GLOB STAGE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-target_sources(pixtrace PRIVATE ${STAGE_SOURCES})
+# The shade stage: the luminance function, shadow maps, stored shadow buffers (every .cpp in this folder).
+pixtrace_stage(shade PUBLIC pixtrace_scene PRIVATE TBB::tbb OpenEXR::OpenEXR nlohmann_json::nlohmann_json)
