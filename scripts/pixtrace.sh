@@ -8,7 +8,7 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
 jobs="${PIXTRACE_JOBS:-$(nproc)}"
-sanitized='^(GBuffer|SceneJson|BuiltinScenes|Gltf|MeshGen|Camera|Jitter|RayScene|Renderer|Kernel|Flow|FilterStream|CliFilter|CliRender|CliEval|Psnr|Ssim|Flicker|Taa|WindowGuidance|XtSlice)[.]'
+sanitized='^(Hardening|GBuffer|SceneJson|BuiltinScenes|Gltf|MeshGen|Camera|Jitter|RayScene|Renderer|Kernel|Flow|FilterStream|CliFilter|CliRender|CliEval|Psnr|Ssim|Flicker|Taa|WindowGuidance|XtSlice)[.]'
 
 build() {  # build <dir> [cmake args...]
   local dir="$1"; shift

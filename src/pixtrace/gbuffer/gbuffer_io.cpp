@@ -100,13 +100,29 @@ nlohmann::json matricesToJson(const std::vector<OpticalMatrix>& matrices) {
   return list;
 }
 
-std::vector<OpticalMatrix> matricesFromJson(const nlohmann::json& list) {
+std::vector<OpticalMatrix> matricesFromJson(const std::string& path, const std::string& text) {
+  nlohmann::json list = nlohmann::json::parse(text, nullptr, false);
+  if (!list.is_array()) throw Error(path, "pixtrace.matrices: expected a JSON array of matrices");
   std::vector<OpticalMatrix> matrices;
-  for (const auto& item : list) {
+  for (size_t i = 0; i < list.size(); ++i) {
+    const nlohmann::json& item = list[i];
+    std::string where = "pixtrace.matrices[" + std::to_string(i) + "]";
+    if (!item.is_object() || !item.contains("kind") || !item.contains("object") || !item.contains("matrix"))
+      throw Error(path, where + ": expected {\"kind\", \"object\", \"matrix\"}");
     OpticalMatrix m;
-    m.kind = item.at("kind").get<std::string>() == "mirror" ? OpticalMatrix::Kind::Mirror : OpticalMatrix::Kind::System;
-    m.objectId = item.at("object").get<uint32_t>();
-    m.matrix = mat4FromJson(item.at("matrix"));
+    const nlohmann::json& kind = item["kind"];
+    if (kind == "mirror") m.kind = OpticalMatrix::Kind::Mirror;
+    else if (kind == "system") m.kind = OpticalMatrix::Kind::System;
+    else throw Error(path, where + ".kind: " + kind.dump() + " is neither \"mirror\" nor \"system\"");
+    const nlohmann::json& object = item["object"];
+    if (!object.is_number_unsigned() || object.get<uint64_t>() >= kNone)
+      throw Error(path, where + ".object: " + object.dump() + " is not an object index");
+    m.objectId = object.get<uint32_t>();
+    try {
+      m.matrix = mat4FromJson(item["matrix"], where + ".matrix");
+    } catch (const Error& e) {
+      throw Error(path, e.what());
+    }
     matrices.push_back(m);
   }
   return matrices;
@@ -181,9 +197,11 @@ void allocateFromHeader(const std::string& path, const Imf::Header& header, GBuf
   if (dw.max.x < 0 || dw.max.y < 0 || dw.max.x >= kMaxSide || dw.max.y >= kMaxSide)
     throw Error(path, "data window of " + std::to_string(int64_t(dw.max.x) + 1) + "x" + std::to_string(int64_t(dw.max.y) + 1) +
                           " pixels is outside 1..16384 per side");
-  frame.allocate(dw.max.x + 1, dw.max.y + 1, static_cast<uint32_t>(slots->value()), storedSlots);
+  std::vector<OpticalMatrix> matrices;
   if (auto* m = header.findTypedAttribute<Imf::StringAttribute>("pixtrace.matrices"))
-    frame.matrices = matricesFromJson(nlohmann::json::parse(m->value()));
+    matrices = matricesFromJson(path, m->value());
+  frame.allocate(dw.max.x + 1, dw.max.y + 1, static_cast<uint32_t>(slots->value()), storedSlots);
+  frame.matrices = std::move(matrices);
 }
 
 void checkSampleOffsets(const std::string& path, const GBufferFrame& frame) {
@@ -202,6 +220,8 @@ void readGBufferFrame(const std::string& path, GBufferFrame& frame) {
   try {
     Imf::InputFile file(path.c_str());
     const Imf::Header& header = file.header();
+    // Before allocating: a header can claim 16384 x 16384 pixels in a file of a few bytes.
+    if (!file.isComplete()) throw Error(path, "G-buffer frame is truncated (incomplete pixel data)");
     allocateFromHeader(path, header, frame);
     Imf::FrameBuffer fb;
     forEachChannel(frame, [&](const std::string& name, auto& data, bool) {
@@ -212,7 +232,6 @@ void readGBufferFrame(const std::string& path, GBufferFrame& frame) {
       fb.insert(name, sliceOf(data, pixelTypeOf<T>(), frame.width));
     });
     file.setFrameBuffer(fb);
-    if (!file.isComplete()) throw Error(path, "G-buffer frame is truncated (incomplete pixel data)");
     file.readPixels(0, frame.height - 1);
   } catch (const Error&) {
     throw;

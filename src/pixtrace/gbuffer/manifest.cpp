@@ -1,8 +1,11 @@
 // manifest.json and geometry.bin of a G-buffer sequence.
+#include <cfloat>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "pixtrace/core/error.h"
@@ -19,22 +22,82 @@ namespace pixtrace {
 namespace {
 // Version 2: compact frames (only producible slots; no stored point, kind, parent, alpha or pixel colour).
 constexpr int kManifestVersion = 2;
+// Frame numbers name files frame_%06d.exr and give t = frame / fps; far below int overflow.
+constexpr int64_t kMaxFrameNumber = 100'000'000;
+constexpr int kMaxSide = 16384;  // pixels per side, as for frames (docs/FORMAT.md)
+}  // namespace
+
+namespace {
+
+// Strict readers of manifest values. nlohmann's get<> converts silently (a negative number to
+// a huge unsigned one) or with undefined behaviour (1e39 to a float, 1e30 to an integer), so
+// every number is checked here first; each failure names the field and its value.
+std::string shortText(const json& j) {
+  std::string text = j.dump();
+  return text.size() > 40 ? text.substr(0, 37) + "..." : text;
+}
+
+[[noreturn]] void badField(const std::string& where, const std::string& what) { throw Error(where + ": " + what); }
+
+std::string at(const std::string& where, size_t index) { return where + "[" + std::to_string(index) + "]"; }
+
+const json& member(const json& j, const char* key, const std::string& where) {
+  if (!j.is_object()) badField(where, "expected an object, got " + shortText(j));
+  auto it = j.find(key);
+  if (it == j.end()) badField(where.empty() ? key : where + "." + key, "missing");
+  return *it;
+}
+
+const json& array(const json& j, const std::string& where) {
+  if (!j.is_array()) badField(where, "expected an array, got " + shortText(j));
+  return j;
+}
+
+float finiteFloat(const json& j, const std::string& where) {
+  if (!j.is_number()) badField(where, "expected a number, got " + shortText(j));
+  double v = j.get<double>();
+  if (!(std::abs(v) <= FLT_MAX)) badField(where, fmt::format("{:g} is not a finite 32-bit number", v));
+  return static_cast<float>(v);
+}
+
+int64_t integerIn(const json& j, const std::string& where, int64_t low, int64_t high) {
+  if (!j.is_number_integer()) badField(where, "expected an integer, got " + shortText(j));
+  if (j.is_number_unsigned() ? j.get<uint64_t>() > uint64_t(high) : (j.get<int64_t>() < low || j.get<int64_t>() > high))
+    badField(where, fmt::format("{} is outside [{}, {}]", shortText(j), low, high));
+  return j.is_number_unsigned() ? static_cast<int64_t>(j.get<uint64_t>()) : j.get<int64_t>();
+}
+
+uint64_t unsignedInteger(const json& j, const std::string& where) {
+  if (!j.is_number_unsigned()) badField(where, "expected a non-negative integer, got " + shortText(j));
+  return j.get<uint64_t>();
+}
+
+std::string text(const json& j, const std::string& where) {
+  if (!j.is_string()) badField(where, "expected a string, got " + shortText(j));
+  return j.get<std::string>();
+}
+
+bool flag(const json& j, const std::string& where) {
+  if (!j.is_boolean()) badField(where, "expected true or false, got " + shortText(j));
+  return j.get<bool>();
+}
+
 }  // namespace
 
 json mat4ToJson(const Mat4& m) { return json(m.m); }
 
-Mat4 mat4FromJson(const json& j) {
+Mat4 mat4FromJson(const json& j, const std::string& where) {
   Mat4 m;
-  if (!j.is_array() || j.size() != 16) throw Error("a matrix must be an array of 16 numbers");
-  for (int i = 0; i < 16; ++i) m.m[i] = j.at(i).get<float>();
+  if (!j.is_array() || j.size() != 16) badField(where, "a matrix must be an array of 16 numbers, got " + shortText(j));
+  for (int i = 0; i < 16; ++i) m.m[i] = finiteFloat(j[i], at(where, i));
   return m;
 }
 
 json vec3ToJson(Vec3 v) { return json::array({v.x, v.y, v.z}); }
 
-Vec3 vec3FromJson(const json& j) {
-  if (!j.is_array() || j.size() != 3) throw Error("a vector must be an array of 3 numbers");
-  return {j.at(0).get<float>(), j.at(1).get<float>(), j.at(2).get<float>()};
+Vec3 vec3FromJson(const json& j, const std::string& where) {
+  if (!j.is_array() || j.size() != 3) badField(where, "a vector must be an array of 3 numbers, got " + shortText(j));
+  return {finiteFloat(j[0], at(where, 0)), finiteFloat(j[1], at(where, 1)), finiteFloat(j[2], at(where, 2))};
 }
 
 static const char* lightKindName(Light::Kind kind) {
@@ -46,11 +109,11 @@ static const char* lightKindName(Light::Kind kind) {
   return "point";
 }
 
-static Light::Kind lightKindFromName(const std::string& name) {
+static Light::Kind lightKindFromName(const std::string& name, const std::string& where) {
   if (name == "point") return Light::Kind::Point;
   if (name == "spot") return Light::Kind::Spot;
   if (name == "directional") return Light::Kind::Directional;
-  throw Error("unknown light kind '" + name + "'");
+  badField(where, "unknown light kind '" + name + "'");
 }
 
 json frameStateToJson(const FrameState& s) {
@@ -69,26 +132,35 @@ json frameStateToJson(const FrameState& s) {
           {"lights", lights}};
 }
 
-FrameState frameStateFromJson(const json& j, int width, int height) {
+FrameState frameStateFromJson(const json& j, int width, int height, const std::string& where) {
   FrameState s;
-  s.frame = j.at("frame").get<int>();
-  s.time = j.at("time").get<float>();
-  const json& c = j.at("camera");
-  s.camera.eye = vec3FromJson(c.at("eye"));
-  s.camera.cameraToWorld = mat4FromJson(c.at("cameraToWorld"));
+  s.frame = static_cast<int>(integerIn(member(j, "frame", where), where + ".frame", 0, kMaxFrameNumber));
+  s.time = finiteFloat(member(j, "time", where), where + ".time");
+  std::string cw = where + ".camera";
+  const json& c = member(j, "camera", where);
+  s.camera.eye = vec3FromJson(member(c, "eye", cw), cw + ".eye");
+  s.camera.cameraToWorld = mat4FromJson(member(c, "cameraToWorld", cw), cw + ".cameraToWorld");
   s.camera.worldToCamera = s.camera.cameraToWorld.inverse();
-  s.camera.fovYDegrees = c.at("fovYDegrees").get<float>();
+  for (float v : s.camera.worldToCamera.m)
+    if (!std::isfinite(v)) badField(cw + ".cameraToWorld", "is singular (its inverse is not finite)");
+  s.camera.fovYDegrees = finiteFloat(member(c, "fovYDegrees", cw), cw + ".fovYDegrees");
+  if (!(s.camera.fovYDegrees > 0 && s.camera.fovYDegrees < 180))
+    badField(cw + ".fovYDegrees", fmt::format("{:g} is outside (0, 180)", s.camera.fovYDegrees));
   s.camera.width = width;
   s.camera.height = height;
-  for (const json& m : j.at("objectToWorld")) s.objectToWorld.push_back(mat4FromJson(m));
-  for (const json& l : j.at("lights")) {
+  const json& objects = array(member(j, "objectToWorld", where), where + ".objectToWorld");
+  for (size_t i = 0; i < objects.size(); ++i) s.objectToWorld.push_back(mat4FromJson(objects[i], at(where + ".objectToWorld", i)));
+  const json& lights = array(member(j, "lights", where), where + ".lights");
+  for (size_t i = 0; i < lights.size(); ++i) {
+    const json& l = lights[i];
+    std::string lw = at(where + ".lights", i);
     LightState ls;
-    ls.kind = lightKindFromName(l.at("kind").get<std::string>());
-    ls.position = vec3FromJson(l.at("position"));
-    ls.direction = vec3FromJson(l.at("direction"));
-    ls.radiance = vec3FromJson(l.at("radiance"));
-    ls.cosInner = l.at("cosInner").get<float>();
-    ls.cosOuter = l.at("cosOuter").get<float>();
+    ls.kind = lightKindFromName(text(member(l, "kind", lw), lw + ".kind"), lw + ".kind");
+    ls.position = vec3FromJson(member(l, "position", lw), lw + ".position");
+    ls.direction = vec3FromJson(member(l, "direction", lw), lw + ".direction");
+    ls.radiance = vec3FromJson(member(l, "radiance", lw), lw + ".radiance");
+    ls.cosInner = finiteFloat(member(l, "cosInner", lw), lw + ".cosInner");
+    ls.cosOuter = finiteFloat(member(l, "cosOuter", lw), lw + ".cosOuter");
     s.lights.push_back(ls);
   }
   return s;
@@ -102,13 +174,18 @@ void appendBytes(std::string& blob, const std::vector<T>& data) {
   blob.append(reinterpret_cast<const char*>(data.data()), data.size() * sizeof(T));
 }
 
+// Copies `count` items of a mesh's `field` from geometry.bin at `offset`. The count is checked
+// against the bytes left after the offset (by division: offset + count * size could wrap)
+// before anything is allocated.
 template <typename T>
-void takeBytes(const std::string& blob, size_t& offset, std::vector<T>& data, size_t count, const std::string& path) {
-  size_t bytes = count * sizeof(T);
-  if (offset + bytes > blob.size()) throw Error(path, "geometry is truncated");
+void takeBytes(const std::string& blob, uint64_t& offset, std::vector<T>& data, uint64_t count, const std::string& field,
+               const std::string& path) {
+  if (offset > blob.size() || count > (blob.size() - offset) / sizeof(T))
+    throw Error(path, fmt::format("{}: {} items of {} bytes at offset {} run past the end of the file ({} bytes)", field,
+                                  count, sizeof(T), offset, blob.size()));
   data.resize(count);
-  std::memcpy(data.data(), blob.data() + offset, bytes);
-  offset += bytes;
+  if (count > 0) std::memcpy(data.data(), blob.data() + offset, count * sizeof(T));
+  offset += count * sizeof(T);
 }
 
 json writeGeometry(const std::vector<Mesh>& meshes, std::string& blob) {
@@ -126,25 +203,35 @@ json writeGeometry(const std::vector<Mesh>& meshes, std::string& blob) {
 
 std::vector<Mesh> readGeometry(const json& list, const std::string& blob, const std::string& path) {
   std::vector<Mesh> meshes;
-  for (const json& entry : list) {
+  array(list, "geometry.meshes");
+  for (size_t i = 0; i < list.size(); ++i) {
+    const json& entry = list[i];
+    std::string where = at("geometry.meshes", i);
     Mesh m;
-    m.name = entry.at("name").get<std::string>();
-    size_t offset = entry.at("offset").get<size_t>();
-    size_t vertices = entry.at("vertices").get<size_t>();
-    takeBytes(blob, offset, m.positions, vertices, path);
-    if (entry.at("normals").get<bool>()) takeBytes(blob, offset, m.normals, vertices, path);
-    if (entry.at("uvs").get<bool>()) takeBytes(blob, offset, m.uvs, vertices, path);
-    takeBytes(blob, offset, m.triangles, entry.at("triangles").get<size_t>(), path);
+    m.name = text(member(entry, "name", where), where + ".name");
+    uint64_t offset = unsignedInteger(member(entry, "offset", where), where + ".offset");
+    uint64_t vertices = unsignedInteger(member(entry, "vertices", where), where + ".vertices");
+    uint64_t triangles = unsignedInteger(member(entry, "triangles", where), where + ".triangles");
+    if (vertices > kNone) badField(where + ".vertices", fmt::format("{} does not fit a 32-bit vertex index", vertices));
+    takeBytes(blob, offset, m.positions, vertices, where + " positions", path);
+    if (flag(member(entry, "normals", where), where + ".normals")) takeBytes(blob, offset, m.normals, vertices, where + " normals", path);
+    if (flag(member(entry, "uvs", where), where + ".uvs")) takeBytes(blob, offset, m.uvs, vertices, where + " uvs", path);
+    takeBytes(blob, offset, m.triangles, triangles, where + " triangles", path);
+    for (size_t t = 0; t < m.triangles.size(); ++t)
+      for (uint32_t v : m.triangles[t])
+        if (v >= vertices)
+          throw Error(path, fmt::format("{} triangle {}: vertex index {} out of range ({} vertices)", where, t, v, vertices));
     meshes.push_back(std::move(m));
   }
   return meshes;
 }
 
 void checkManifestConsistency(const Manifest& m, const std::string& path) {
-  if (m.width <= 0 || m.height <= 0) throw Error(path, "width and height must be positive");
   if (m.frames.empty()) throw Error(path, "the sequence lists no frames");
   for (size_t i = 1; i < m.frames.size(); ++i)
-    if (m.frames[i] <= m.frames[i - 1]) throw Error(path, "frames must be listed in increasing order");
+    if (m.frames[i] <= m.frames[i - 1])
+      throw Error(path, fmt::format("frames[{}].frame: {} is not above the frame before it ({}); frames must increase", i,
+                                    m.frames[i], m.frames[i - 1]));
   for (const FrameState& s : m.states) {
     if (s.lights.size() != m.scene.lights.size())
       throw Error(path, "frame " + std::to_string(s.frame) + " has " + std::to_string(s.lights.size()) +
@@ -216,31 +303,39 @@ Manifest decodeManifest(const EncodedManifest& encoded, const std::string& dir, 
   std::string geometryPath = (fs::path(dir) / "geometry.bin").string();
   try {
     if (doc.value("format", "") != "pixtrace-gbuffer") throw Error(path, "not a pixtrace G-buffer manifest");
-    int version = doc.value("version", 0);
+    int version = doc.contains("version") && doc["version"].is_number_integer()
+                      ? static_cast<int>(integerIn(doc["version"], "version", 0, 1 << 30))
+                      : 0;
     if (version != kManifestVersion)
       throw Error(path, "G-buffer format version " + std::to_string(version) + ", but this pixtrace reads version " +
                             std::to_string(kManifestVersion) + " (render the sequence again with this version)");
-    m.width = doc.at("width").get<int>();
-    m.height = doc.at("height").get<int>();
-    m.fps = doc.at("fps").get<float>();
-    m.slots = doc.at("slots").get<uint32_t>();
-    if (m.slots < 1 || m.slots > slotCount(8)) throw Error(path, "slots out of range: " + std::to_string(m.slots));
-    m.storedSlots = doc.at("storedSlots").get<std::vector<uint32_t>>();
-    if (m.storedSlots.empty() || m.storedSlots.front() != 0) throw Error(path, "storedSlots must start with slot 0");
-    for (size_t i = 0; i < m.storedSlots.size(); ++i)
-      if (m.storedSlots[i] >= m.slots || (i > 0 && m.storedSlots[i] <= m.storedSlots[i - 1]))
-        throw Error(path, "storedSlots must be ascending slots below " + std::to_string(m.slots));
-    m.jitter = parseNamed(jitterModeNames(), doc.at("jitter").get<std::string>(), "jitter mode");
-    m.seed = doc.at("seed").get<uint64_t>();
-    m.shadowMapSize = doc.value("shadowMapSize", 0);
-    if (m.shadowMapSize < 0 || m.shadowMapSize > 16384) throw Error(path, "shadowMapSize out of range");
-    m.scene = sceneFromJson(doc.at("scene"), dir, path);
+    m.width = static_cast<int>(integerIn(member(doc, "width", ""), "width", 1, kMaxSide));
+    m.height = static_cast<int>(integerIn(member(doc, "height", ""), "height", 1, kMaxSide));
+    m.fps = finiteFloat(member(doc, "fps", ""), "fps");
+    if (!(m.fps > 0 && m.fps <= 1000)) badField("fps", fmt::format("{:g} is outside (0, 1000]", m.fps));
+    m.slots = static_cast<uint32_t>(integerIn(member(doc, "slots", ""), "slots", 1, slotCount(8)));
+    const json& stored = array(member(doc, "storedSlots", ""), "storedSlots");
+    m.storedSlots.clear();
+    for (size_t i = 0; i < stored.size(); ++i) {
+      m.storedSlots.push_back(static_cast<uint32_t>(integerIn(stored[i], at("storedSlots", i), 0, m.slots - 1)));
+      if (i > 0 && m.storedSlots[i] <= m.storedSlots[i - 1])
+        badField(at("storedSlots", i), fmt::format("{} is not above the slot before it (slots must ascend)", m.storedSlots[i]));
+    }
+    if (m.storedSlots.empty() || m.storedSlots.front() != 0) badField("storedSlots", "must start with slot 0");
+    m.jitter = parseNamed(jitterModeNames(), text(member(doc, "jitter", ""), "jitter"), "jitter mode");
+    m.seed = unsignedInteger(member(doc, "seed", ""), "seed");
+    m.shadowMapSize = doc.contains("shadowMapSize") ? static_cast<int>(integerIn(doc["shadowMapSize"], "shadowMapSize", 0, kMaxSide)) : 0;
+    m.scene = sceneFromJson(member(doc, "scene", ""), dir, path);
     const std::string& blob = encoded.geometry;
-    if (blob.size() != doc.at("geometry").at("bytes").get<size_t>())
-      throw Error(geometryPath, "size differs from the manifest (truncated or replaced)");
-    m.scene.meshes = readGeometry(doc.at("geometry").at("meshes"), blob, geometryPath);
-    for (const json& f : doc.at("frames")) {
-      m.states.push_back(frameStateFromJson(f, m.width, m.height));
+    const json& geometry = member(doc, "geometry", "");
+    uint64_t bytes = unsignedInteger(member(geometry, "bytes", "geometry"), "geometry.bytes");
+    if (blob.size() != bytes)
+      throw Error(geometryPath, fmt::format("{} bytes but the manifest's geometry.bytes is {} (truncated or replaced)",
+                                            blob.size(), bytes));
+    m.scene.meshes = readGeometry(member(geometry, "meshes", "geometry"), blob, geometryPath);
+    const json& frames = array(member(doc, "frames", ""), "frames");
+    for (size_t i = 0; i < frames.size(); ++i) {
+      m.states.push_back(frameStateFromJson(frames[i], m.width, m.height, at("frames", i)));
       m.frames.push_back(m.states.back().frame);
     }
   } catch (const Error& e) {

@@ -16,6 +16,10 @@ void checkAgainstManifest(const std::string& path, const GBufferFrame& g, const 
     throw Error(path, "frame is " + std::to_string(g.width) + "x" + std::to_string(g.height) + " but the sequence is " +
                           std::to_string(manifest.width) + "x" + std::to_string(manifest.height));
   const Scene& scene = manifest.scene;
+  for (size_t i = 0; i < g.matrices.size(); ++i)
+    if (g.matrices[i].objectId >= scene.objects.size())
+      throw Error(path, "pixtrace.matrices[" + std::to_string(i) + "].object: " + std::to_string(g.matrices[i].objectId) +
+                            " is not an object of the manifest (" + std::to_string(scene.objects.size()) + " objects)");
   for (uint32_t s = 0; s < g.nodes.size(); ++s) {
     const NodeLayer& layer = g.nodes[s];
     if (!g.hasSlot(s)) continue;
@@ -24,6 +28,10 @@ void checkAgainstManifest(const std::string& path, const GBufferFrame& g, const 
       if (o == kNone) continue;
       if (o >= scene.objects.size() || layer.faceId[i] >= scene.meshes[scene.objects[o].mesh].triangles.size())
         throw Error(path, "pixel " + std::to_string(i) + " refers to an object or face that the manifest lacks");
+      if (!layer.matrixId.empty() && layer.matrixId[i] != kNone && layer.matrixId[i] >= g.matrices.size())
+        throw Error(path, "channel node" + std::to_string(s) + ".matrixId holds " + std::to_string(layer.matrixId[i]) +
+                              " at pixel " + std::to_string(i) + " but the frame has " + std::to_string(g.matrices.size()) +
+                              " matrices");
     }
   }
 }

@@ -62,8 +62,10 @@ struct RayScene::Impl {
     auto* indices = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                                                    3 * sizeof(uint32_t), mesh.triangles.size()));
     if (!vertices || !indices) throwOnDeviceError(device, "buffer allocation", &errors);
-    std::memcpy(vertices, positions.data(), positions.size() * sizeof(Vec3));
-    std::memcpy(indices, mesh.triangles.data(), mesh.triangles.size() * sizeof(mesh.triangles[0]));
+    // An empty mesh has null data pointers, which memcpy must not get even for zero bytes.
+    if (!positions.empty()) std::memcpy(vertices, positions.data(), positions.size() * sizeof(Vec3));
+    if (!mesh.triangles.empty())
+      std::memcpy(indices, mesh.triangles.data(), mesh.triangles.size() * sizeof(mesh.triangles[0]));
     rtcCommitGeometry(g);
     rtcAttachGeometryByID(s, g, 0);
     if (geometryOut) *geometryOut = g;
@@ -131,7 +133,7 @@ void RayScene::setFrame(const FrameState& state) {
     if (im.deformGeometries[o]) {
       im.deformedPositions[o] = scene_.objectPositions(static_cast<uint32_t>(o), state.time);
       void* buffer = rtcGetGeometryBufferData(im.deformGeometries[o], RTC_BUFFER_TYPE_VERTEX, 0);
-      std::memcpy(buffer, im.deformedPositions[o].data(), im.deformedPositions[o].size() * sizeof(Vec3));
+      if (!im.deformedPositions[o].empty()) std::memcpy(buffer, im.deformedPositions[o].data(), im.deformedPositions[o].size() * sizeof(Vec3));
       rtcUpdateGeometryBuffer(im.deformGeometries[o], RTC_BUFFER_TYPE_VERTEX, 0);
       rtcCommitGeometry(im.deformGeometries[o]);
       rtcCommitScene(im.deformScenes[o]);

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "pixtrace/core/error.h"
 #include "pixtrace/scene/modal_beam.h"
 
@@ -40,18 +42,19 @@ Vec3 Deformer::apply(Vec3 p, float t) const {
   return p + normalize(axis) * (amplitude * std::sin(phase));
 }
 
+// 1 for an odd check index floor(x), 0 for an even one, for any finite x (an int cast
+// overflows for large frequencies); the same parity as (int)floor(x) & 1 where that exists.
+static int checkParity(float x) { return std::fabs(std::fmod(static_cast<double>(std::floor(x)), 2.0)) == 1.0; }
+
 Vec3 Texture::evaluate(Vec2 uv) const {
   switch (kind) {
     case Kind::Constant:
       return colorA;
     case Kind::Checker: {
-      int cu = static_cast<int>(std::floor(uv.x * frequency));
-      int cv = static_cast<int>(std::floor(uv.y * frequency));
-      return ((cu + cv) & 1) ? colorB : colorA;
+      return (checkParity(uv.x * frequency) ^ checkParity(uv.y * frequency)) ? colorB : colorA;
     }
     case Kind::Stripes: {
-      int cu = static_cast<int>(std::floor(uv.x * frequency));
-      return (cu & 1) ? colorB : colorA;
+      return checkParity(uv.x * frequency) ? colorB : colorA;
     }
     case Kind::Fresnel: {
       float d = uv.x - center;
@@ -106,6 +109,7 @@ bool LightState::operator==(const LightState& o) const {
 
 static Mat4 lookAt(Vec3 eye, Vec3 target, Vec3 up) {
   Vec3 back = normalize(eye - target);  // camera +z points away from the target
+  if (length(back) == 0) back = {0, 0, 1};  // eye on the target: look down -z rather than divide by zero
   Vec3 right = normalize(cross(up, back));
   if (length(right) == 0) right = {1, 0, 0};
   Vec3 trueUp = cross(back, right);
@@ -152,32 +156,146 @@ std::vector<Vec3> Scene::objectPositions(uint32_t o, float t) const {
   return p;
 }
 
+namespace {
+
+// Checks a scene field by field; every failure names the field and the value it holds.
+class SceneChecker {
+ public:
+  explicit SceneChecker(const Scene& scene) : scene_(scene) {}
+
+  [[noreturn]] void fail(const std::string& where, const std::string& what) const {
+    throw Error("scene '" + scene_.name + "': " + where + ": " + what);
+  }
+  static std::string at(const std::string& where, size_t index) { return where + "[" + std::to_string(index) + "]"; }
+
+  void number(double v, const std::string& where) const {
+    if (!std::isfinite(v) || std::abs(v) > kMaxSceneMagnitude)
+      fail(where, fmt::format("{:g} is not a finite number of magnitude at most {:g}", v, kMaxSceneMagnitude));
+  }
+  void range(double v, double low, double high, const std::string& where) const {
+    if (!(v >= low && v <= high)) fail(where, fmt::format("{:g} is outside [{:g}, {:g}]", v, low, high));
+  }
+  void vec(Vec3 v, const std::string& where) const {
+    number(v.x, where + ".x");
+    number(v.y, where + ".y");
+    number(v.z, where + ".z");
+  }
+  template <typename T, typename Check>
+  void track(const Track<T>& t, const std::string& where, Check check) const {
+    for (size_t i = 0; i < t.keys.size(); ++i) {
+      number(t.keys[i].first, at(where, i) + ".time");
+      check(t.keys[i].second, at(where, i) + ".value");
+    }
+  }
+  void vecTrack(const Track<Vec3>& t, const std::string& where) const {
+    track(t, where, [&](Vec3 v, const std::string& w) { vec(v, w); });
+  }
+  void floatTrack(const Track<float>& t, const std::string& where) const {
+    track(t, where, [&](float v, const std::string& w) { number(v, w); });
+  }
+
+  void texture(const Texture& t, const std::string& where) const {
+    vec(t.colorA, where + ".colorA");
+    vec(t.colorB, where + ".colorB");
+    number(t.frequency, where + ".frequency");
+    number(t.center, where + ".center");
+    if (t.imageRgb && t.imageRgb->size() != 3 * size_t(std::max(t.imageWidth, 0)) * size_t(std::max(t.imageHeight, 0)))
+      fail(where + ".image", fmt::format("{} texels for a {}x{} image", t.imageRgb->size() / 3, t.imageWidth, t.imageHeight));
+  }
+  void material(const Material& m, const std::string& where) const {
+    texture(m.diffuse, where + ".diffuse");
+    vec(m.specular, where + ".specular");
+    vec(m.emission, where + ".emission");
+    number(m.shininess, where + ".shininess");
+    number(m.ior, where + ".ior");
+    number(m.ambient, where + ".ambient");
+    range(m.mirror, 0, 1, where + ".mirror");
+    range(m.transmission, 0, 1, where + ".transmission");
+  }
+  void object(const Object& o, const std::string& where) const {
+    for (size_t k = 0; k < o.motion.keys.size(); ++k) {
+      const TransformKey& key = o.motion.keys[k];
+      std::string w = at(where + ".motion.keys", k);
+      number(key.time, w + ".time");
+      vec(key.translation, w + ".translation");
+      vec(key.scale, w + ".scale");
+      for (float q : {key.rotation.x, key.rotation.y, key.rotation.z, key.rotation.w}) number(q, w + ".rotation");
+    }
+    vec(o.motion.spinAxis, where + ".motion.spinAxis");
+    number(o.motion.spinRate, where + ".motion.spinRate");
+    const Deformer& d = o.deformer;
+    vec(d.axis, where + ".deformer.axis");
+    vec(d.waveDirection, where + ".deformer.waveDirection");
+    number(d.amplitude, where + ".deformer.amplitude");
+    number(d.speed, where + ".deformer.speed");
+    number(d.wavelength, where + ".deformer.wavelength");
+    if (d.kind == Deformer::Kind::Wave && d.active() && !(d.wavelength > 0))
+      fail(where + ".deformer.wavelength", fmt::format("{:g} must be positive", d.wavelength));
+  }
+  void mesh(const Mesh& m, const std::string& where) const {
+    for (size_t i = 0; i < m.positions.size(); ++i) vec(m.positions[i], at(where + ".positions", i));
+    for (size_t i = 0; i < m.normals.size(); ++i)
+      for (float c : {m.normals[i].x, m.normals[i].y, m.normals[i].z})
+        if (!std::isfinite(c)) fail(at(where + ".normals", i), fmt::format("{:g} is not finite", c));
+    for (size_t i = 0; i < m.uvs.size(); ++i) {
+      number(m.uvs[i].x, at(where + ".uvs", i) + ".u");
+      number(m.uvs[i].y, at(where + ".uvs", i) + ".v");
+    }
+    if (!m.normals.empty() && m.normals.size() != m.positions.size())
+      fail(where + ".normals", fmt::format("{} normals for {} vertices", m.normals.size(), m.positions.size()));
+    if (!m.uvs.empty() && m.uvs.size() != m.positions.size())
+      fail(where + ".uvs", fmt::format("{} uvs for {} vertices", m.uvs.size(), m.positions.size()));
+    for (size_t t = 0; t < m.triangles.size(); ++t)
+      for (uint32_t i : m.triangles[t])
+        if (i >= m.positions.size())
+          fail(at(where + ".triangles", t), fmt::format("vertex index {} out of range ({} vertices)", i, m.positions.size()));
+  }
+
+ private:
+  const Scene& scene_;
+};
+
+}  // namespace
+
 void Scene::validate() const {
-  if (!(fps > 0) || !std::isfinite(fps)) throw Error("scene '" + name + "': fps must be positive");
-  if (lights.size() > 32) throw Error("scene '" + name + "': at most 32 lights (one shadow bit each)");
-  for (const Object& o : objects) {
-    if (o.mesh >= meshes.size())
-      throw Error("scene '" + name + "': object '" + o.name + "' refers to missing mesh " + std::to_string(o.mesh));
+  SceneChecker check(*this);
+  if (!(fps > 0 && fps <= 1000)) check.fail("fps", fmt::format("{:g} is outside (0, 1000]", fps));
+  check.range(defaultWidth, 1, 16384, "width");
+  check.range(defaultHeight, 1, 16384, "height");
+  check.range(maxDepth, 1, 8, "maxDepth");
+  check.vec(background, "background");
+  if (lights.size() > 32) check.fail("lights", fmt::format("{} lights, at most 32 (one shadow bit each)", lights.size()));
+  for (size_t i = 0; i < meshes.size(); ++i) check.mesh(meshes[i], "meshes[" + std::to_string(i) + "] '" + meshes[i].name + "'");
+  for (size_t i = 0; i < materials.size(); ++i) check.material(materials[i], SceneChecker::at("materials", i));
+  for (size_t i = 0; i < objects.size(); ++i) {
+    const Object& o = objects[i];
+    std::string where = SceneChecker::at("objects", i);
+    if (o.mesh >= meshes.size()) check.fail(where + ".mesh", fmt::format("mesh {} is missing ({} meshes)", o.mesh, meshes.size()));
     if (o.material >= materials.size())
-      throw Error("scene '" + name + "': object '" + o.name + "' refers to missing material " +
-                  std::to_string(o.material));
+      check.fail(where + ".material", fmt::format("material {} is missing ({} materials)", o.material, materials.size()));
+    check.object(o, where);
     if (o.deformer.kind == Deformer::Kind::ModalBeam && o.deformer.active())
       for (const VertexBinding& v : o.deformer.modalBeams->bindings())
         if (size_t(v.first) + v.count > meshes[o.mesh].positions.size())
-          throw Error("scene '" + name + "': object '" + o.name + "' binds vertices its mesh does not have");
+          check.fail(where + ".deformer.modalBeams.bindings",
+                     fmt::format("binds vertices {}..{} but mesh '{}' has {}", v.first, size_t(v.first) + v.count,
+                                 meshes[o.mesh].name, meshes[o.mesh].positions.size()));
   }
-  for (const Mesh& m : meshes) {
-    for (const auto& tri : m.triangles)
-      for (uint32_t i : tri)
-        if (i >= m.positions.size())
-          throw Error("scene '" + name + "': mesh '" + m.name + "' has a triangle index out of range");
-    for (const Vec3& p : m.positions)
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-        throw Error("scene '" + name + "': mesh '" + m.name + "' has a non-finite vertex");
-    if (!m.normals.empty() && m.normals.size() != m.positions.size())
-      throw Error("scene '" + name + "': mesh '" + m.name + "' has a normal count different from its vertex count");
-    if (!m.uvs.empty() && m.uvs.size() != m.positions.size())
-      throw Error("scene '" + name + "': mesh '" + m.name + "' has a uv count different from its vertex count");
+  check.vecTrack(camera.eye, "camera.eye");
+  check.vecTrack(camera.target, "camera.target");
+  check.floatTrack(camera.fovYDegrees, "camera.fovY");
+  for (const auto& [t, fov] : camera.fovYDegrees.keys)
+    if (!(fov > 0 && fov < 180)) check.fail("camera.fovY", fmt::format("{:g} degrees is outside (0, 180)", fov));
+  check.vec(camera.up, "camera.up");
+  for (size_t i = 0; i < lights.size(); ++i) {
+    const Light& l = lights[i];
+    std::string where = SceneChecker::at("lights", i);
+    check.vecTrack(l.position, where + ".position");
+    check.vecTrack(l.direction, where + ".direction");
+    check.floatTrack(l.intensity, where + ".intensity");
+    check.vec(l.color, where + ".color");
+    check.number(l.spotInnerDegrees, where + ".spotInner");
+    check.number(l.spotOuterDegrees, where + ".spotOuter");
   }
 }
 

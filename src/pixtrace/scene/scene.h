@@ -12,6 +12,10 @@
 
 namespace pixtrace {
 
+/// Largest magnitude of any scene number (coordinates, scales, intensities, frequencies):
+/// products of them stay finite and every ray stays inside the range Embree accepts.
+constexpr double kMaxSceneMagnitude = 1e6;
+
 /// A triangle mesh in object space. Normals and uvs are per vertex (may be empty).
 struct Mesh {
   std::string name;
@@ -183,7 +187,8 @@ struct Scene {
   FrameState evaluate(float t, int width, int height, int frame = 0) const;
   /// Object-space vertex positions of object `o` at time t (deformed if it has a deformer).
   std::vector<Vec3> objectPositions(uint32_t o, float t) const;
-  /// Throws pixtrace::Error if indices are out of range or values are not finite.
+  /// Throws pixtrace::Error naming the field and its value if an index is out of range or a
+  /// value is not finite or outside its range (magnitudes up to kMaxSceneMagnitude).
   void validate() const;
 };
 

@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <initializer_list>
 
+#include <fmt/format.h>
+
 #include "pixtrace/core/error.h"
 #include "pixtrace/core/files.h"
 #include "pixtrace/core/image.h"
@@ -52,11 +54,22 @@ class SceneReader {
     if (!j.is_number()) fail(where, "expected a number");
     double v = j.get<double>();
     if (!std::isfinite(v)) fail(where, "expected a finite number");
+    if (std::abs(v) > kMaxSceneMagnitude)
+      fail(where, fmt::format("{:g} exceeds the largest scene magnitude {:g}", v, kMaxSceneMagnitude));
     return static_cast<float>(v);
   }
   int integer(const json& j, const std::string& where) const {
     if (!j.is_number_integer()) fail(where, "expected an integer");
+    bool fits = j.is_number_unsigned() ? j.get<uint64_t>() <= uint64_t(INT32_MAX)
+                                       : j.get<int64_t>() >= INT32_MIN && j.get<int64_t>() <= INT32_MAX;
+    if (!fits) fail(where, j.dump() + " does not fit a 32-bit integer");
     return j.get<int>();
+  }
+  /// An integer in [low, high]: the generator parameters, whose size bounds the memory a mesh takes.
+  int integerIn(const json& parent, const char* key, const std::string& where, int fallback, int low, int high) const {
+    int v = integerOr(parent, key, where, fallback);
+    if (v < low || v > high) fail(at(where, key), fmt::format("{} is outside [{}, {}]", v, low, high));
+    return v;
   }
   std::string string(const json& j, const std::string& where) const {
     if (!j.is_string()) fail(where, "expected a string");
@@ -175,7 +188,10 @@ Mesh SceneReader::mesh(const json& j, const std::string& where) const {
   if (j.contains("generator")) {
     std::string gen = string(j["generator"], at(where, "generator"));
     auto num = [&](const char* key, float fallback) { return numberOr(j, key, where, fallback); };
-    auto whole = [&](const char* key, int fallback) { return integerOr(j, key, where, fallback); };
+    // Upper limits keep a generated mesh to a few million triangles (a few hundred MB at most).
+    auto whole = [&](const char* key, int fallback, int low, int high) {
+      return integerIn(j, key, where, fallback, low, high);
+    };
     try {
       if (gen == "plane") {
         Vec3 size = j.contains("size") ? Vec3(0) : Vec3(1, 0, 1);
@@ -184,19 +200,20 @@ Mesh SceneReader::mesh(const json& j, const std::string& where) const {
           if (!s.is_array() || s.size() != 2) fail(at(where, "size"), "expected [width, depth]");
           size = {number(s[0], at(where, "size[0]")), 0, number(s[1], at(where, "size[1]"))};
         }
-        m = makePlane(size.x, size.z, whole("divisions", 1), num("uvScale", 1));
+        m = makePlane(size.x, size.z, whole("divisions", 1, 1, 1024), num("uvScale", 1));
       } else if (gen == "box") {
         m = makeBox(vec3Or(j, "halfExtents", where, Vec3(0.5f)));
       } else if (gen == "sphere") {
-        m = j.contains("triangleCount") ? makeSphereWithTriangles(num("radius", 1), whole("triangleCount", 0))
-                                        : makeUvSphere(num("radius", 1), whole("rings", 16), whole("segments", 32));
+        m = j.contains("triangleCount") ? makeSphereWithTriangles(num("radius", 1), whole("triangleCount", 0, 0, 4'000'000))
+                                        : makeUvSphere(num("radius", 1), whole("rings", 16, 0, 1024),
+                                                        whole("segments", 32, 0, 2048));
       } else if (gen == "cylinder" || gen == "tube") {
-        m = makeCylinder(num("radius", 0.5f), num("height", 1), whole("segments", 32), gen == "cylinder");
+        m = makeCylinder(num("radius", 0.5f), num("height", 1), whole("segments", 32, 0, 65536), gen == "cylinder");
       } else if (gen == "teapot") {
-        m = makeTeapot(whole("steps", 8));
+        m = makeTeapot(whole("steps", 8, 1, 64));
       } else if (gen == "bezier") {
         if (!j.contains("file")) fail(where, "generator \"bezier\" needs \"file\"");
-        m = loadBezierPatches(resolve(string(j["file"], at(where, "file"))), whole("steps", 8));
+        m = loadBezierPatches(resolve(string(j["file"], at(where, "file"))), whole("steps", 8, 1, 64));
       } else {
         fail(at(where, "generator"), "unknown generator '" + gen + "' (plane, box, sphere, cylinder, tube, teapot, bezier)");
       }
@@ -352,6 +369,8 @@ Deformer SceneReader::deformer(const json& j, const std::string& where) const {
 double SceneReader::real(const json& j, const char* key, const std::string& where) const {
   if (!j.contains(key)) fail(where, std::string("needs \"") + key + "\"");
   if (!j[key].is_number() || !std::isfinite(j[key].get<double>())) fail(at(where, key), "expected a finite number");
+  if (std::abs(j[key].get<double>()) > 1e12)  // far beyond any physical beam or wind, still far from overflow
+    fail(at(where, key), fmt::format("{:g} exceeds the largest magnitude 1e12", j[key].get<double>()));
   return j[key].get<double>();  // double, so that the manifest reproduces the renderer's beams exactly
 }
 
@@ -369,7 +388,7 @@ std::shared_ptr<const ModalBeamModel> SceneReader::modalBeams(const json& j, con
                             {"crossWindRatio", &wind.crossWindRatio}, {"airDensity", &wind.airDensity},
                             {"minFrequency", &wind.minFrequency}, {"maxFrequency", &wind.maxFrequency}})
     if (wj.contains(key)) *value = real(wj, key, ww);
-  wind.components = integerOr(wj, "components", ww, wind.components);
+  wind.components = integerIn(wj, "components", ww, wind.components, 1, 4096);  // one sinusoid pair each
   if (wj.contains("seed")) {
     if (!wj["seed"].is_number_unsigned()) fail(at(ww, "seed"), "expected a non-negative integer");
     wind.seed = wj["seed"].get<uint64_t>();
@@ -558,10 +577,11 @@ Scene sceneFromJson(const json& j, const std::string& baseDir, const std::string
   s.defaultHeight = r.integerOr(j, "height", "", s.defaultHeight);
   s.background = r.vec3Or(j, "background", "", s.background);
   s.maxDepth = r.integerOr(j, "maxDepth", "", s.maxDepth);
-  if (!(s.fps > 0)) r.fail("fps", "must be positive");
-  if (s.frameCount < 1) r.fail("frameCount", "must be at least 1");
-  if (s.defaultWidth < 1 || s.defaultHeight < 1) r.fail("width", "image size must be positive");
-  if (s.maxDepth < 1 || s.maxDepth > 8) r.fail("maxDepth", "must be in [1, 8]");
+  if (!(s.fps > 0 && s.fps <= 1000)) r.fail("fps", fmt::format("{:g} is outside (0, 1000]", s.fps));
+  if (s.frameCount < 1 || s.frameCount > 1'000'000) r.fail("frameCount", fmt::format("{} is outside [1, 1000000]", s.frameCount));
+  if (s.defaultWidth < 1 || s.defaultWidth > 16384) r.fail("width", fmt::format("{} is outside [1, 16384]", s.defaultWidth));
+  if (s.defaultHeight < 1 || s.defaultHeight > 16384) r.fail("height", fmt::format("{} is outside [1, 16384]", s.defaultHeight));
+  if (s.maxDepth < 1 || s.maxDepth > 8) r.fail("maxDepth", fmt::format("{} is outside [1, 8]", s.maxDepth));
   auto list = [&](const char* key) -> const json& {
     static const json empty = json::array();
     if (!j.contains(key)) return empty;
