@@ -2,7 +2,8 @@
 # One entry point for a newcomer and for CI:
 #   scripts/pixtrace.sh demo   install what is missing, build, run `pixtrace demo`
 #   scripts/pixtrace.sh test   the same, then the whole test suite (Release build), then a
-#                              sanitizer build of the unit and bad-input subset
+#                              sanitizer build of the unit and bad-input subset, then
+#                              20 s of libFuzzer on each reader (scripts/fuzz.sh)
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -34,6 +35,9 @@ case "${1:-}" in
     build build-asan -DPIXTRACE_SANITIZE=ON -DPIXTRACE_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
     (cd build-asan && ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure \
         -j "$jobs" --timeout 900 -R "${PIXTRACE_SANITIZE_TESTS:-$sanitized}")
+    # libFuzzer over the four readers of untrusted input: a clang build (a few minutes) and
+    # 20 s per target; any crash, sanitizer report or stray exception fails the run.
+    bash scripts/fuzz.sh "${PIXTRACE_FUZZ_SECONDS:-20}"
     ;;
   *)
     echo "usage: $0 demo|test" >&2

@@ -165,8 +165,9 @@ TEST(Hardening, NonFiniteCameraMatrixEntryIsAnError) {
 }
 
 TEST(Hardening, SingularCameraMatrixIsAnError) {
-  expectErrorNaming([] { decodeEdited([](json& d) { d["frames"][1]["camera"]["cameraToWorld"] = std::vector<float>(16, 0.f); }); },
-                    {"frames[1].camera.cameraToWorld", "singular"});
+  expectErrorNaming(
+      [] { decodeEdited([](json& d) { d["frames"][1]["camera"]["cameraToWorld"] = std::vector<float>(16, 0.f); }); },
+      {"frames[1].camera.cameraToWorld", "singular"});
 }
 
 TEST(Hardening, NullInAnObjectTransformIsAnError) {
@@ -180,7 +181,7 @@ TEST(Hardening, LightPositionBeyondFloatRangeIsAnError) {
 }
 
 TEST(Hardening, FrameNumberBeyondTheLimitIsAnError) {
-  expectErrorNaming([] { decodeEdited([](json& d) { d["frames"][1]["frame"] = 1e10; }); }, {"frames[1].frame", "1e+10"});
+  expectErrorNaming([] { decodeEdited([](json& d) { d["frames"][1]["frame"] = 1e10; }); }, {"frames[1].frame", "10000000000"});
 }
 
 TEST(Hardening, FramesOutOfOrderAreAnError) {
@@ -314,6 +315,7 @@ TEST(Hardening, NonFiniteMatrixInAFrameHeaderIsAnError) {
   GBufferFrame frame;
   frame.allocate(2, 2, 1, {0});
   OpticalMatrix m;
+  m.objectId = 0;
   m.matrix.m[4] = INFINITY;  // written as JSON null
   frame.matrices.push_back(m);
   writeGBufferFrame(frameFilePath(dir, 0), frame);

@@ -115,7 +115,7 @@ std::vector<OpticalMatrix> matricesFromJson(const std::string& path, const std::
     else if (kind == "system") m.kind = OpticalMatrix::Kind::System;
     else throw Error(path, where + ".kind: " + kind.dump() + " is neither \"mirror\" nor \"system\"");
     const nlohmann::json& object = item["object"];
-    if (!object.is_number_unsigned() || object.get<uint64_t>() >= kNone)
+    if (!object.is_number_unsigned() || object.get<uint64_t>() > kNone)
       throw Error(path, where + ".object: " + object.dump() + " is not an object index");
     m.objectId = object.get<uint32_t>();
     try {

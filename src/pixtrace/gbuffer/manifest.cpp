@@ -1,4 +1,5 @@
 // manifest.json and geometry.bin of a G-buffer sequence.
+#include <algorithm>
 #include <cfloat>
 #include <cmath>
 #include <cstring>
@@ -62,7 +63,9 @@ float finiteFloat(const json& j, const std::string& where) {
 
 int64_t integerIn(const json& j, const std::string& where, int64_t low, int64_t high) {
   if (!j.is_number_integer()) badField(where, "expected an integer, got " + shortText(j));
-  if (j.is_number_unsigned() ? j.get<uint64_t>() > uint64_t(high) : (j.get<int64_t>() < low || j.get<int64_t>() > high))
+  bool inside = j.is_number_unsigned() ? j.get<uint64_t>() <= uint64_t(high) && int64_t(j.get<uint64_t>()) >= low
+                                       : j.get<int64_t>() >= low && j.get<int64_t>() <= high;
+  if (!inside)
     badField(where, fmt::format("{} is outside [{}, {}]", shortText(j), low, high));
   return j.is_number_unsigned() ? static_cast<int64_t>(j.get<uint64_t>()) : j.get<int64_t>();
 }
@@ -141,8 +144,14 @@ FrameState frameStateFromJson(const json& j, int width, int height, const std::s
   s.camera.eye = vec3FromJson(member(c, "eye", cw), cw + ".eye");
   s.camera.cameraToWorld = mat4FromJson(member(c, "cameraToWorld", cw), cw + ".cameraToWorld");
   s.camera.worldToCamera = s.camera.cameraToWorld.inverse();
-  for (float v : s.camera.worldToCamera.m)
-    if (!std::isfinite(v)) badField(cw + ".cameraToWorld", "is singular (its inverse is not finite)");
+  // The camera is rigid (docs/FORMAT.md): its inverse must undo it, or raster positions are meaningless.
+  // The translation column's rounding grows with the camera's distance from the origin.
+  Mat4 identity = s.camera.worldToCamera * s.camera.cameraToWorld;
+  float scale = 1;
+  for (float v : s.camera.cameraToWorld.m) scale = std::max(scale, std::abs(v));
+  for (int i = 0; i < 16; ++i)
+    if (!(std::abs(identity.m[i] - (i % 5 == 0 ? 1.f : 0.f)) < 1e-3f * (i % 4 == 3 ? scale : 1.f)))
+      badField(cw + ".cameraToWorld", "is singular or not rigid (its inverse does not undo it)");
   s.camera.fovYDegrees = finiteFloat(member(c, "fovYDegrees", cw), cw + ".fovYDegrees");
   if (!(s.camera.fovYDegrees > 0 && s.camera.fovYDegrees < 180))
     badField(cw + ".fovYDegrees", fmt::format("{:g} is outside (0, 180)", s.camera.fovYDegrees));

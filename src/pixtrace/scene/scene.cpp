@@ -1,5 +1,6 @@
 #include "pixtrace/scene/scene.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>

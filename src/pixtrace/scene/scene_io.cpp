@@ -149,6 +149,13 @@ class SceneReader {
     return std::filesystem::absolute(p).lexically_normal().string();
   }
 
+  /// A mesh file reference, resolved; a device or directory (/dev/zero, a FIFO) would never end.
+  std::string regularFile(const json& j, const std::string& where) const {
+    std::string file = resolve(string(j, where));
+    if (!std::filesystem::is_regular_file(file)) fail(where, "'" + file + "' is not a regular file");
+    return file;
+  }
+
   /// An index into `names`, given as an integer or as one of the names.
   uint32_t reference(const json& j, const std::string& where, const std::vector<std::string>& names,
                      bool namesKnown, const char* what) const {
@@ -213,7 +220,7 @@ Mesh SceneReader::mesh(const json& j, const std::string& where) const {
         m = makeTeapot(whole("steps", 8, 1, 64));
       } else if (gen == "bezier") {
         if (!j.contains("file")) fail(where, "generator \"bezier\" needs \"file\"");
-        m = loadBezierPatches(resolve(string(j["file"], at(where, "file"))), whole("steps", 8, 1, 64));
+        m = loadBezierPatches(regularFile(j["file"], at(where, "file")), whole("steps", 8, 1, 64));
       } else {
         fail(at(where, "generator"), "unknown generator '" + gen + "' (plane, box, sphere, cylinder, tube, teapot, bezier)");
       }
@@ -222,7 +229,7 @@ Mesh SceneReader::mesh(const json& j, const std::string& where) const {
       fail(where, e.what());
     }
   } else if (j.contains("file")) {
-    std::string file = resolve(string(j["file"], at(where, "file")));
+    std::string file = regularFile(j["file"], at(where, "file"));
     if (std::filesystem::path(file).extension() != ".ply") fail(at(where, "file"), "only .ply mesh files are supported");
     m = loadPly(file);
   } else {
