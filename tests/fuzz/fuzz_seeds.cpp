@@ -56,8 +56,15 @@ int main(int argc, char** argv) {
   try {
     for (const char* name : {"checker", "mirror", "glass", "wave-flag"}) sequenceSeeds(name, corpus, scratch);
     for (const BuiltinSceneInfo& info : builtinScenes()) {
-      if (info.name.rfind("complexity", 0) == 0 || info.name.rfind("pond", 0) == 0) continue;  // large meshes
-      writeSeed(corpus / "fuzz_scene_json" / (info.name + ".json"), sceneToJson(builtinScene(info.name)).dump());
+      if (info.name.rfind("complexity", 0) == 0) continue;  // the same scene as complexity-1k
+      Scene scene = builtinScene(info.name);
+      // Whole, where the meshes are small; and with every mesh a generated box, so that the
+      // materials, motions, deformers and lights of the large scenes are seeds too.
+      writeSeed(corpus / "fuzz_scene_json" / (info.name + ".json"), sceneToJson(scene).dump());
+      nlohmann::json light = sceneToJson(scene, false);
+      light["meshes"] = nlohmann::json::array();
+      for (const Mesh& m : scene.meshes) light["meshes"].push_back({{"name", m.name}, {"generator", "box"}});
+      writeSeed(corpus / "fuzz_scene_json" / (info.name + "-boxes.json"), light.dump());
     }
     for (const auto& entry : fs::recursive_directory_iterator(fs::path(dataDirectory()) / "gltf"))
       if (entry.path().extension() == ".glb" || entry.path().extension() == ".gltf")

@@ -217,6 +217,10 @@ void checkSampleOffsets(const std::string& path, const GBufferFrame& frame) {
 
 void readGBufferFrame(const std::string& path, GBufferFrame& frame) {
   if (!std::filesystem::exists(path)) throw Error(path, "G-buffer frame is missing");
+  // OpenEXR sizes its line-offset tables from the header before any check of ours can run;
+  // its own limit makes a header claiming 2^30 lines fail there instead of allocating for it.
+  static const bool limited = (Imf::Header::setMaxImageSize(kMaxSide, kMaxSide), Imf::Header::setMaxTileSize(kMaxSide, kMaxSide), true);
+  (void)limited;
   try {
     Imf::InputFile file(path.c_str());
     const Imf::Header& header = file.header();
