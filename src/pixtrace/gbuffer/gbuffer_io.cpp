@@ -1,8 +1,11 @@
 #include "pixtrace/gbuffer/gbuffer_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
@@ -204,6 +207,44 @@ void allocateFromHeader(const std::string& path, const Imf::Header& header, GBuf
   frame.matrices = std::move(matrices);
 }
 
+// OpenEXR allocates every header attribute at the size the file claims before reading it, so
+// a file of a few bytes can make it allocate 2 GB; each claimed size is checked against the
+// bytes the file has first. Anything else malformed is left to OpenEXR to report.
+void checkHeaderAttributeSizes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  uint64_t fileSize = std::filesystem::file_size(path);
+  char start[8];
+  if (!in.read(start, 8) || std::memcmp(start, "\x76\x2f\x31\x01", 4) != 0) return;
+  auto readName = [&](std::string& name) {
+    name.clear();
+    for (char c; in.get(c) && c != '\0';)
+      if (name.size() < 256) name += c;
+    return bool(in);
+  };
+  bool multiPart = (static_cast<unsigned char>(start[5]) & 0x10) != 0;  // version flag 0x1000: a list of headers
+  std::string name, type;
+  bool headerEmpty = true;
+  for (int attribute = 0; attribute < 100000; ++attribute) {
+    if (!readName(name)) return;
+    if (name.empty()) {  // the end of one header; the end of the list after an empty one
+      if (!multiPart || headerEmpty) return;
+      headerEmpty = true;
+      continue;
+    }
+    headerEmpty = false;
+    if (!readName(type)) return;
+    unsigned char sizeBytes[4];
+    if (!in.read(reinterpret_cast<char*>(sizeBytes), 4)) return;
+    int32_t size = int32_t(uint32_t(sizeBytes[0]) | uint32_t(sizeBytes[1]) << 8 | uint32_t(sizeBytes[2]) << 16 |
+                           uint32_t(sizeBytes[3]) << 24);
+    uint64_t left = fileSize - std::min<uint64_t>(fileSize, static_cast<uint64_t>(in.tellg()));
+    if (size < 0 || static_cast<uint64_t>(size) > left)
+      throw Error(path, "header attribute " + name + " claims " + std::to_string(size) + " bytes but the file has " +
+                            std::to_string(left) + " left (truncated or corrupt)");
+    in.seekg(size, std::ios::cur);
+  }
+}
+
 void checkSampleOffsets(const std::string& path, const GBufferFrame& frame) {
   for (const auto* channel : {&frame.sampleX, &frame.sampleY})
     for (size_t i = 0; i < channel->size(); ++i)
@@ -221,6 +262,7 @@ void readGBufferFrame(const std::string& path, GBufferFrame& frame) {
   // its own limit makes a header claiming 2^30 lines fail there instead of allocating for it.
   static const bool limited = (Imf::Header::setMaxImageSize(kMaxSide, kMaxSide), Imf::Header::setMaxTileSize(kMaxSide, kMaxSide), true);
   (void)limited;
+  checkHeaderAttributeSizes(path);
   try {
     Imf::InputFile file(path.c_str());
     const Imf::Header& header = file.header();
