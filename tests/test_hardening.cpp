@@ -3,7 +3,10 @@
 // its value, never a crash, an unbounded allocation or undefined behaviour. The cases marked
 // "fuzz:" are inputs the fuzz targets of tests/fuzz found (docs/RESULTS.md, "Fuzzing").
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <initializer_list>
 
@@ -320,4 +323,34 @@ TEST(Hardening, NonFiniteMatrixInAFrameHeaderIsAnError) {
   frame.matrices.push_back(m);
   writeGBufferFrame(frameFilePath(dir, 0), frame);
   expectErrorNaming([&] { readGBufferFrame(frameFilePath(dir, 0)); }, {"frame_000000.exr", "pixtrace.matrices[0].matrix[4]", "null"});
+}
+
+TEST(Hardening, HeaderAttributeLargerThanTheFileIsRefusedBeforeOpenExrAllocatesIt) {
+  // fuzz: OpenEXR allocated each attribute at its claimed size (up to 2 GB) before reading it.
+  std::string dir = test::scratchDir("hardening_attribute");
+  GBufferFrame frame;
+  frame.allocate(2, 2, 1, {0});
+  std::string path = frameFilePath(dir, 0);
+  writeGBufferFrame(path, frame);
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  size_t type = bytes.find(std::string("chlist") + '\0');
+  ASSERT_NE(type, std::string::npos);
+  const char huge[4] = {'\xff', '\xff', '\xff', '\x7f'};
+  bytes.replace(type + 7, 4, huge, 4);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  expectErrorNaming([&] { readGBufferFrame(path); }, {"frame_000000.exr", "attribute channels", "2147483647"});
+}
+
+TEST(Hardening, GltfRegressionInputIsACleanError) {
+  // fuzz: tinygltf throws std::out_of_range from LoadASCIIFromFile on this input, which
+  // gltf_loader.cpp lets escape (its fix belongs to the glTF loader, not to this change).
+  std::string input = std::string(PIXTRACE_SOURCE_DIR) + "/tests/fuzz/regressions/gltf_tinygltf_out_of_range.glb";
+  if (!std::getenv("PIXTRACE_TEST_GLTF_REGRESSIONS")) GTEST_SKIP() << "set PIXTRACE_TEST_GLTF_REGRESSIONS=1 once gltf_loader.cpp catches it";
+  std::string path = test::scratchDir("hardening_gltf") + "/input.gltf";
+  std::filesystem::copy_file(input, path);
+  expectErrorNaming([&] { loadScene(path); }, {"input.gltf"});
 }
