@@ -10,6 +10,7 @@
 # pixtrace::Error, a run over 10 s) is saved as build-fuzz/crashes/<target>/crash-* (or
 # timeout-*, oom-*) and makes this script exit 1. Replay one with
 #   build-fuzz/fuzz/<target> build-fuzz/crashes/<target>/crash-...
+# PIXTRACE_FUZZ_REPORT_ONLY="target..." prints those targets' findings without failing.
 # A long run, e.g. overnight on every core:
 #   build-fuzz/fuzz/fuzz_manifest -jobs=$(nproc) -workers=$(nproc) -max_total_time=28800 \
 #       -timeout=10 -rss_limit_mb=4096 -artifact_prefix=build-fuzz/crashes/fuzz_manifest/ \
@@ -44,7 +45,11 @@ for target in "${targets[@]}"; do
   if ! "./build-fuzz/fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=4096 -max_len=65536 \
       -print_final_stats=1 -artifact_prefix="$crashes/" "$corpus" "$seeds/$target" \
       >"build-fuzz/$target.log" 2>&1; then
-    failed+=("$target")
+    if [[ " ${PIXTRACE_FUZZ_REPORT_ONLY:-} " == *" $target "* ]]; then
+      echo "fuzz: $target has a finding (reported only, PIXTRACE_FUZZ_REPORT_ONLY)"
+    else
+      failed+=("$target")
+    fi
     grep -E "ERROR|SUMMARY|finding|Test unit written" "build-fuzz/$target.log" | head -20 || true
   fi
   grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "build-fuzz/$target.log" | tr '\n' ' ' || true

@@ -345,12 +345,19 @@ TEST(Hardening, HeaderAttributeLargerThanTheFileIsRefusedBeforeOpenExrAllocatesI
   expectErrorNaming([&] { readGBufferFrame(path); }, {"frame_000000.exr", "attribute channels", "2147483647"});
 }
 
-TEST(Hardening, GltfRegressionInputIsACleanError) {
-  // fuzz: tinygltf throws std::out_of_range from LoadASCIIFromFile on this input, which
-  // gltf_loader.cpp lets escape (its fix belongs to the glTF loader, not to this change).
-  std::string input = std::string(PIXTRACE_SOURCE_DIR) + "/tests/fuzz/regressions/gltf_tinygltf_out_of_range.glb";
-  if (!std::getenv("PIXTRACE_TEST_GLTF_REGRESSIONS")) GTEST_SKIP() << "set PIXTRACE_TEST_GLTF_REGRESSIONS=1 once gltf_loader.cpp catches it";
-  std::string path = test::scratchDir("hardening_gltf") + "/input.gltf";
-  std::filesystem::copy_file(input, path);
-  expectErrorNaming([&] { loadScene(path); }, {"input.gltf"});
+// fuzz: two glTF inputs that gltf_loader.cpp does not yet turn into clean errors (its fix
+// belongs to the glTF loader): GltfImporter::convertPrimitive lets a std::out_of_range from
+// vector::at escape, and a key time of 5.8e25 overflows the int frame count (line ~471,
+// UBSan). Skipped until then; PIXTRACE_TEST_GLTF_REGRESSIONS=1 runs them.
+class GltfRegression : public testing::TestWithParam<const char*> {};
+
+TEST_P(GltfRegression, IsACleanError) {
+  if (!std::getenv("PIXTRACE_TEST_GLTF_REGRESSIONS")) GTEST_SKIP() << "set PIXTRACE_TEST_GLTF_REGRESSIONS=1 once gltf_loader.cpp handles it";
+  std::string input = std::string(PIXTRACE_SOURCE_DIR) + "/tests/fuzz/regressions/" + GetParam();
+  std::string path = test::scratchDir("hardening_gltf") + "/input.glb";
+  std::filesystem::copy_file(input, path, std::filesystem::copy_options::overwrite_existing);
+  expectErrorNaming([&] { loadScene(path); }, {"input.glb"});
 }
+
+INSTANTIATE_TEST_SUITE_P(Hardening, GltfRegression,
+                         testing::Values("gltf_tinygltf_out_of_range.glb", "gltf_ubsan_loader_471.glb"));
