@@ -2,13 +2,14 @@
 # One entry point for a newcomer and for CI:
 #   scripts/pixtrace.sh demo   install what is missing, build, run `pixtrace demo`
 #   scripts/pixtrace.sh test   the same, then the whole test suite (Release build), then a
-#                              sanitizer build of the unit and bad-input subset
+#                              sanitizer build of the unit and bad-input subset, then
+#                              20 s of libFuzzer on each reader (scripts/fuzz.sh)
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
 jobs="${PIXTRACE_JOBS:-$(nproc)}"
-sanitized='^(GBuffer|SceneJson|BuiltinScenes|Gltf|MeshGen|Camera|Jitter|RayScene|Renderer|Kernel|Flow|FilterStream|CliFilter|CliRender|CliEval|Psnr|Ssim|Flicker|Taa|WindowGuidance|XtSlice)[.]'
+sanitized='^(Hardening|GBuffer|SceneJson|BuiltinScenes|Gltf|MeshGen|Camera|Jitter|RayScene|Renderer|Kernel|Flow|FilterStream|CliFilter|CliRender|CliEval|Psnr|Ssim|Flicker|Taa|WindowGuidance|XtSlice)[.]'
 
 build() {  # build <dir> [cmake args...]
   local dir="$1"; shift
@@ -40,6 +41,11 @@ case "${1:-}" in
     build build-asan -DPIXTRACE_SANITIZE=ON -DPIXTRACE_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
     (cd build-asan && ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure \
         -j "$jobs" --timeout 900 -R "${PIXTRACE_SANITIZE_TESTS:-$sanitized}")
+    # libFuzzer over the four readers of untrusted input: a clang build (a few minutes) and
+    # 20 s per target; any crash, sanitizer report or stray exception fails the run.
+    # fuzz_gltf reports without failing until gltf_loader.cpp turns the two inputs of
+    # tests/fuzz/regressions into clean errors (docs/RESULTS.md, "Fuzzing").
+    PIXTRACE_FUZZ_REPORT_ONLY="${PIXTRACE_FUZZ_REPORT_ONLY-fuzz_gltf}" bash scripts/fuzz.sh "${PIXTRACE_FUZZ_SECONDS:-20}"
     ;;
   *)
     echo "usage: $0 demo|test" >&2

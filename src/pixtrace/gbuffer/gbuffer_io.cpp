@@ -1,8 +1,11 @@
 #include "pixtrace/gbuffer/gbuffer_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
@@ -100,13 +103,29 @@ nlohmann::json matricesToJson(const std::vector<OpticalMatrix>& matrices) {
   return list;
 }
 
-std::vector<OpticalMatrix> matricesFromJson(const nlohmann::json& list) {
+std::vector<OpticalMatrix> matricesFromJson(const std::string& path, const std::string& text) {
+  nlohmann::json list = nlohmann::json::parse(text, nullptr, false);
+  if (!list.is_array()) throw Error(path, "pixtrace.matrices: expected a JSON array of matrices");
   std::vector<OpticalMatrix> matrices;
-  for (const auto& item : list) {
+  for (size_t i = 0; i < list.size(); ++i) {
+    const nlohmann::json& item = list[i];
+    std::string where = "pixtrace.matrices[" + std::to_string(i) + "]";
+    if (!item.is_object() || !item.contains("kind") || !item.contains("object") || !item.contains("matrix"))
+      throw Error(path, where + ": expected {\"kind\", \"object\", \"matrix\"}");
     OpticalMatrix m;
-    m.kind = item.at("kind").get<std::string>() == "mirror" ? OpticalMatrix::Kind::Mirror : OpticalMatrix::Kind::System;
-    m.objectId = item.at("object").get<uint32_t>();
-    m.matrix = mat4FromJson(item.at("matrix"));
+    const nlohmann::json& kind = item["kind"];
+    if (kind == "mirror") m.kind = OpticalMatrix::Kind::Mirror;
+    else if (kind == "system") m.kind = OpticalMatrix::Kind::System;
+    else throw Error(path, where + ".kind: " + kind.dump() + " is neither \"mirror\" nor \"system\"");
+    const nlohmann::json& object = item["object"];
+    if (!object.is_number_unsigned() || object.get<uint64_t>() > kNone)
+      throw Error(path, where + ".object: " + object.dump() + " is not an object index");
+    m.objectId = object.get<uint32_t>();
+    try {
+      m.matrix = mat4FromJson(item["matrix"], where + ".matrix");
+    } catch (const Error& e) {
+      throw Error(path, e.what());
+    }
     matrices.push_back(m);
   }
   return matrices;
@@ -181,9 +200,49 @@ void allocateFromHeader(const std::string& path, const Imf::Header& header, GBuf
   if (dw.max.x < 0 || dw.max.y < 0 || dw.max.x >= kMaxSide || dw.max.y >= kMaxSide)
     throw Error(path, "data window of " + std::to_string(int64_t(dw.max.x) + 1) + "x" + std::to_string(int64_t(dw.max.y) + 1) +
                           " pixels is outside 1..16384 per side");
-  frame.allocate(dw.max.x + 1, dw.max.y + 1, static_cast<uint32_t>(slots->value()), storedSlots);
+  std::vector<OpticalMatrix> matrices;
   if (auto* m = header.findTypedAttribute<Imf::StringAttribute>("pixtrace.matrices"))
-    frame.matrices = matricesFromJson(nlohmann::json::parse(m->value()));
+    matrices = matricesFromJson(path, m->value());
+  frame.allocate(dw.max.x + 1, dw.max.y + 1, static_cast<uint32_t>(slots->value()), storedSlots);
+  frame.matrices = std::move(matrices);
+}
+
+// OpenEXR allocates every header attribute at the size the file claims before reading it, so
+// a file of a few bytes can make it allocate 2 GB; each claimed size is checked against the
+// bytes the file has first. Anything else malformed is left to OpenEXR to report.
+void checkHeaderAttributeSizes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  uint64_t fileSize = std::filesystem::file_size(path);
+  char start[8];
+  if (!in.read(start, 8) || std::memcmp(start, "\x76\x2f\x31\x01", 4) != 0) return;
+  auto readName = [&](std::string& name) {
+    name.clear();
+    for (char c; in.get(c) && c != '\0';)
+      if (name.size() < 256) name += c;
+    return bool(in);
+  };
+  bool multiPart = (static_cast<unsigned char>(start[5]) & 0x10) != 0;  // version flag 0x1000: a list of headers
+  std::string name, type;
+  bool headerEmpty = true;
+  for (int attribute = 0; attribute < 100000; ++attribute) {
+    if (!readName(name)) return;
+    if (name.empty()) {  // the end of one header; the end of the list after an empty one
+      if (!multiPart || headerEmpty) return;
+      headerEmpty = true;
+      continue;
+    }
+    headerEmpty = false;
+    if (!readName(type)) return;
+    unsigned char sizeBytes[4];
+    if (!in.read(reinterpret_cast<char*>(sizeBytes), 4)) return;
+    int32_t size = int32_t(uint32_t(sizeBytes[0]) | uint32_t(sizeBytes[1]) << 8 | uint32_t(sizeBytes[2]) << 16 |
+                           uint32_t(sizeBytes[3]) << 24);
+    uint64_t left = fileSize - std::min<uint64_t>(fileSize, static_cast<uint64_t>(in.tellg()));
+    if (size < 0 || static_cast<uint64_t>(size) > left)
+      throw Error(path, "header attribute " + name + " claims " + std::to_string(size) + " bytes but the file has " +
+                            std::to_string(left) + " left (truncated or corrupt)");
+    in.seekg(size, std::ios::cur);
+  }
 }
 
 void checkSampleOffsets(const std::string& path, const GBufferFrame& frame) {
@@ -199,9 +258,16 @@ void checkSampleOffsets(const std::string& path, const GBufferFrame& frame) {
 
 void readGBufferFrame(const std::string& path, GBufferFrame& frame) {
   if (!std::filesystem::exists(path)) throw Error(path, "G-buffer frame is missing");
+  // OpenEXR sizes its line-offset tables from the header before any check of ours can run;
+  // its own limit makes a header claiming 2^30 lines fail there instead of allocating for it.
+  static const bool limited = (Imf::Header::setMaxImageSize(kMaxSide, kMaxSide), Imf::Header::setMaxTileSize(kMaxSide, kMaxSide), true);
+  (void)limited;
+  checkHeaderAttributeSizes(path);
   try {
     Imf::InputFile file(path.c_str());
     const Imf::Header& header = file.header();
+    // Before allocating: a header can claim 16384 x 16384 pixels in a file of a few bytes.
+    if (!file.isComplete()) throw Error(path, "G-buffer frame is truncated (incomplete pixel data)");
     allocateFromHeader(path, header, frame);
     Imf::FrameBuffer fb;
     forEachChannel(frame, [&](const std::string& name, auto& data, bool) {
@@ -212,7 +278,6 @@ void readGBufferFrame(const std::string& path, GBufferFrame& frame) {
       fb.insert(name, sliceOf(data, pixelTypeOf<T>(), frame.width));
     });
     file.setFrameBuffer(fb);
-    if (!file.isComplete()) throw Error(path, "G-buffer frame is truncated (incomplete pixel data)");
     file.readPixels(0, frame.height - 1);
   } catch (const Error&) {
     throw;

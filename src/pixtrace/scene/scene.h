@@ -13,6 +13,10 @@
 
 namespace pixtrace {
 
+/// Largest magnitude of any scene number (coordinates, scales, intensities, frequencies):
+/// products of them stay finite and every ray stays inside the range Embree accepts.
+constexpr double kMaxSceneMagnitude = 1e6;
+
 /// A triangle mesh in object space. Normals and uvs are per vertex (may be empty).
 struct Mesh {
   std::string name;
@@ -264,7 +268,8 @@ struct Scene {
   std::vector<float> nodeWeights(int n, float t) const;
   /// The latest key time over all samplers (0 for a scene without node animation).
   float animationEndTime() const;
-  /// Throws pixtrace::Error if indices are out of range or values are not finite.
+  /// Throws pixtrace::Error naming the field and its value if an index is out of range or a
+  /// value is not finite or outside its range (magnitudes up to kMaxSceneMagnitude).
   void validate() const;
   /// The part of validate() about nodes, samplers and deformer data.
   void validateAnimation() const;
