@@ -345,14 +345,12 @@ TEST(Hardening, HeaderAttributeLargerThanTheFileIsRefusedBeforeOpenExrAllocatesI
   expectErrorNaming([&] { readGBufferFrame(path); }, {"frame_000000.exr", "attribute channels", "2147483647"});
 }
 
-// fuzz: two glTF inputs that gltf_loader.cpp does not yet turn into clean errors (its fix
-// belongs to the glTF loader): GltfImporter::convertPrimitive lets a std::out_of_range from
-// vector::at escape, and a key time of 5.8e25 overflows the int frame count (line ~471,
-// UBSan). Skipped until then; PIXTRACE_TEST_GLTF_REGRESSIONS=1 runs them.
+// fuzz: two glTF inputs that crashed the loader: GltfImporter::convertPrimitive let a
+// std::out_of_range from vector::at escape, and a key time of 5.8e25 overflowed the int frame
+// count (UBSan). Both are clean one-line errors now.
 class GltfRegression : public testing::TestWithParam<const char*> {};
 
 TEST_P(GltfRegression, IsACleanError) {
-  if (!std::getenv("PIXTRACE_TEST_GLTF_REGRESSIONS")) GTEST_SKIP() << "set PIXTRACE_TEST_GLTF_REGRESSIONS=1 once gltf_loader.cpp handles it";
   std::string input = std::string(PIXTRACE_SOURCE_DIR) + "/tests/fuzz/regressions/" + GetParam();
   std::string path = test::scratchDir("hardening_gltf") + "/input.glb";
   std::filesystem::copy_file(input, path, std::filesystem::copy_options::overwrite_existing);

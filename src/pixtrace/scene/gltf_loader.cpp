@@ -711,7 +711,13 @@ Scene GltfImporter::import() {
   }
   if (scene.objects.empty()) fail("no triangle meshes in the default scene");
   addDefaultView(scene, !haveCamera);
-  scene.frameCount = clipDuration_ > 0 ? static_cast<int>(std::ceil(clipDuration_ * scene.fps - 1e-3f)) + 1 : 24;
+  // A clip longer than a day of frames is a damaged file (fuzz_gltf: key times of 1e25 s), not a shot.
+  constexpr double kMaxFrames = 24.0 * 3600 * 24;
+  double frames = clipDuration_ > 0 ? std::ceil(double(clipDuration_) * scene.fps - 1e-3) + 1 : 24;
+  if (!(frames <= kMaxFrames))
+    throw Error(path_, "the animation lasts " + std::to_string(clipDuration_) + " s, over " +
+                           std::to_string(static_cast<long>(kMaxFrames)) + " frames");
+  scene.frameCount = static_cast<int>(frames);
   flushNotices();
   return scene;
 }
@@ -766,7 +772,14 @@ tinygltf::Model parseGltf(const std::string& path) {
 
 Scene loadGltfScene(const std::string& path, const SceneLoadOptions& options) {
   tinygltf::Model model = parseGltf(path);
-  return GltfImporter(path, model, options).import();
+  try {
+    return GltfImporter(path, model, options).import();
+  } catch (const Error&) {
+    throw;
+  } catch (const std::out_of_range& e) {
+    // An index the checks above did not cover (found by fuzz_gltf): still one clean line.
+    throw Error(path, std::string("refers to something the file does not have (") + e.what() + ")");
+  }
 }
 
 bool isGltfImageReference(const std::string& reference) {
