@@ -18,7 +18,7 @@ const std::vector<NamedValue<GBufferCompression>>& gbufferCompressionNames();
 
 /// Writes one frame as a multi-channel EXR (written to a temporary name, then renamed).
 void writeGBufferFrame(const std::string& path, const GBufferFrame& frame,
-                       GBufferCompression compression = GBufferCompression::Zip);
+                       GBufferCompression compression = GBufferCompression::Rle);
 /// Reads one frame into `frame`, reusing its storage; throws as the other overload.
 void readGBufferFrame(const std::string& path, GBufferFrame& frame);
 /// Reads one frame; throws Error naming the file if it is missing, truncated, corrupt,

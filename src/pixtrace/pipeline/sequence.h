@@ -34,7 +34,7 @@ struct GBufferRenderSettings {
   JitterMode jitter = JitterMode::Halton;
   uint64_t seed = 1;                 ///< Seed of every random choice (jitter).
   int shadowMapSize = 0;             ///< > 0: also store each frame's shadow buffers at this size.
-  GBufferCompression compression = GBufferCompression::Zips;  ///< EXR codec of stored frames.
+  GBufferCompression compression = GBufferCompression::Rle;  ///< EXR codec of stored frames (the fastest to write; docs/RESULTS.md).
 };
 
 /// Called after each unit of work (a frame), for progress reporting.
