@@ -212,9 +212,8 @@ GBufferFrame readCheckedFrame(const std::string& dir, int frame, const Manifest&
 // out, each atomically.
 void writeFrame(const std::string& out, int frame, const Image& image, const std::vector<ExrAttribute>& attributes,
                 double fps) {
-  std::string stem = (fs::path(out) / fmt::format("frame_{:06d}", frame)).string();
-  writeExr(stem + ".exr", image, attributes, fps);
-  writePng(stem + ".png", image);
+  writeExr(sequenceFilePath(out, frame, "exr"), image, attributes, fps);
+  writePng(sequenceFilePath(out, frame, "png"), image);
 }
 
 nlohmann::json taaJson(const TaaArgs& args, const Manifest& manifest, const std::vector<int>& frames,

@@ -60,10 +60,18 @@ void ensureDistinctDirectories(const std::string& in, const std::string& out) {
   if (endA == a.end()) throw Error(out, "output directory must not be the input directory " + in + " or inside it");
 }
 
+namespace {
+constexpr const char* kFrameNumberFormat = "%06d";  // the one spelling of a frame number in a file name
+}  // namespace
+
 std::string sequenceFileName(int frame, const std::string& extension, const std::string& stem) {
   char number[16];
-  std::snprintf(number, sizeof number, "%06d", frame);
+  std::snprintf(number, sizeof number, kFrameNumberFormat, frame);
   return stem + "_" + number + "." + extension;
+}
+
+std::string sequenceFilePattern(const std::string& dir, const std::string& extension, const std::string& stem) {
+  return (fs::path(dir) / (stem + "_" + kFrameNumberFormat + "." + extension)).string();
 }
 
 std::string sequenceFilePath(const std::string& dir, int frame, const std::string& extension, const std::string& stem) {

@@ -26,6 +26,9 @@ std::string sequenceFilePath(const std::string& dir, int frame, const std::strin
 /// The file name alone: <stem>_<frame, 6 digits>.<extension>.
 std::string sequenceFileName(int frame, const std::string& extension, const std::string& stem = "frame");
 
+/// The same pattern in printf form, "dir/frame_%06d.png", for tools that number files themselves (ffmpeg).
+std::string sequenceFilePattern(const std::string& dir, const std::string& extension, const std::string& stem = "frame");
+
 /// Reads a whole text file; throws Error naming the file if it cannot be read.
 std::string readTextFile(const std::string& path);
 

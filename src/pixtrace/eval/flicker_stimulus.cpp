@@ -72,9 +72,8 @@ void writeFlickerStimulus(const FlickerStimulusSettings& settings, const std::st
   FlickerPatterns patterns = makeFlickerPatterns(settings.size, settings.seed);
   for (int n = 0; n < settings.frames; ++n) {
     Image frame = flickerStimulusFrame(patterns, flickerModulation(settings, n));
-    std::string stem = (fs::path(dir) / fmt::format("frame_{:06d}", n)).string();
-    writePng(stem + ".png", frame);
-    writeExr(stem + ".exr", frame, {{"pixtrace.stimulus", "flicker"}, {"pixtrace.frame", n}}, settings.fps);
+    writePng(sequenceFilePath(dir, n, "png"), frame);
+    writeExr(sequenceFilePath(dir, n, "exr"), frame, {{"pixtrace.stimulus", "flicker"}, {"pixtrace.frame", n}}, settings.fps);
     if (onFrame) onFrame();
   }
   writeFileAtomically((fs::path(dir) / "stimulus.json").string(), stimulusDescription(settings));

@@ -380,11 +380,8 @@ std::vector<int> listFrameNumbers(const std::string& dir) {
 }
 
 std::string frameImagePath(const std::string& dir, int frame) {
-  char name[32];
-  std::snprintf(name, sizeof name, "frame_%06d", frame);
-  fs::path exr = fs::path(dir) / (std::string(name) + ".exr");
-  if (fs::exists(exr)) return exr.string();
-  return (fs::path(dir) / (std::string(name) + ".png")).string();
+  std::string exr = sequenceFilePath(dir, frame, "exr");
+  return fs::exists(exr) ? exr : sequenceFilePath(dir, frame, "png");
 }
 
 SequenceMetrics compareImageFiles(const std::string& outPath, const std::string& refPath,

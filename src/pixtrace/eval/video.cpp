@@ -33,8 +33,8 @@ PngSequence readPngSequence(const std::string& dir) {
   if (frames.empty()) throw Error(dir, "no frame_NNNNNN.png files to make a video of");
   int first = *frames.begin(), last = *frames.rbegin();
   for (int f = first; f <= last; ++f)
-    if (!frames.count(f)) throw Error(dir, fmt::format("frame_{:06d}.png is missing (video frames must be consecutive)", f));
-  std::string firstPath = (fs::path(dir) / fmt::format("frame_{:06d}.png", first)).string();
+    if (!frames.count(f)) throw Error(dir, sequenceFileName(f, "png") + " is missing (video frames must be consecutive)");
+  std::string firstPath = sequenceFilePath(dir, first, "png");
   int width = 0, height = 0, channels = 0;
   if (!stbi_info(firstPath.c_str(), &width, &height, &channels)) throw Error(firstPath, "is not a readable PNG");
   return {dir, first, last - first + 1, height};
@@ -42,7 +42,7 @@ PngSequence readPngSequence(const std::string& dir) {
 
 std::vector<std::string> inputArguments(const PngSequence& sequence, double fps) {
   return {"-framerate", fmt::format("{}", fps), "-start_number", std::to_string(sequence.first),
-          "-i", (fs::path(sequence.dir) / "frame_%06d.png").string()};
+          "-i", sequenceFilePattern(sequence.dir, "png")};
 }
 
 // Runs ffmpeg with the inputs and the video filter chain `filter` that ends in stream [v].

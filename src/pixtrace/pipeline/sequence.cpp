@@ -97,9 +97,8 @@ SequenceSummary renderGBufferSequence(const Scene& scene, const GBufferRenderSet
 SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange frames, int width, int height, int spp,
                                         uint64_t seed, const std::string& dir, const ProgressTick& tick) {
   auto wallStart = Clock::now();
-  if (spp < 1) throw Error("--spp must be at least 1, got " + std::to_string(spp));
   ensureWritableDirectory(dir);
-  Renderer renderer(scene);
+  Renderer renderer(scene);  // renderReference validates spp, the one place that does
   SequenceSummary summary{0, width, height};
   for (int f = frames.begin; f < frames.end; ++f) {
     RenderStats stats;
