@@ -47,7 +47,7 @@ GBufferFrame randomFrame(int w, int h, uint32_t slots, uint64_t seed, std::vecto
 
 template <typename T>
 bool bitIdentical(const std::vector<T>& a, const std::vector<T>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 
 }  // namespace

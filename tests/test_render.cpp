@@ -268,7 +268,8 @@ TEST(Jitter, HaltonIsStratifiedOverFramesAndDecorrelatedOverPixels) {
 
 bool sameFrame(const GBufferFrame& a, const GBufferFrame& b) {
   auto same = [](const auto& x, const auto& y) {
-    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
+    // Unstored slots are empty vectors: memcmp must not see their null data pointers.
+    return x.size() == y.size() && (x.empty() || std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0);
   };
   if (!same(a.r, b.r) || !same(a.g, b.g) || !same(a.b, b.b) || !same(a.sampleX, b.sampleX)) return false;
   if (a.nodes.size() != b.nodes.size() || a.matrices.size() != b.matrices.size()) return false;
