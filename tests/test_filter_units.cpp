@@ -90,6 +90,24 @@ TEST(Flow, FrontFlowCoverageBlendsAnEdgePixel) {
   EXPECT_NEAR(colour.rgb(2, 0).z, 1.f, 1e-6f);
 }
 
+TEST(Flow, ResetForgetsTheLastFramesFlowsWithoutClearingTheCells) {
+  // Cells are emptied lazily (an epoch stamp): a second output frame must see only its own
+  // samples, not a surface the first frame left in the same pixel.
+  FlowBuffer flows;
+  flows.reset(2, 1, 1, 4, 0.03f);
+  flows.splatBox(0.5f, 0.5f, 1.f, 1, 2.f, {1, 0, 0}, 0);
+  Image colour, coverage;
+  flows.resolve(blank(2, 1), colour, coverage);
+  ASSERT_NEAR(colour.rgb(0, 0).x, 1.f, 1e-6f);
+  flows.reset(2, 1, 1, 4, 0.03f);
+  flows.splatBox(0.5f, 0.5f, 1.f, 2, 5.f, {0, 1, 0}, 0);
+  flows.resolve(blank(2, 1), colour, coverage);
+  EXPECT_NEAR(colour.rgb(0, 0).x, 0.f, 1e-6f) << "the first frame's red surface is gone";
+  EXPECT_NEAR(colour.rgb(0, 0).y, 1.f, 1e-6f);
+  EXPECT_EQ(coverage.rgb(0, 0).y, 1.f) << "one flow in the pixel";
+  EXPECT_EQ(coverage.rgb(1, 0).y, 0.f) << "the untouched pixel holds no flow";
+}
+
 TEST(Flow, QuadrantsWeighAClumpOfSamplesLikeOneStratum) {
   // One surface: three samples of value 1 clumped in the top-left quadrant and one sample
   // of value 0 in each other quadrant. A plain mean gives 3/6 = 0.5; post-stratified, the

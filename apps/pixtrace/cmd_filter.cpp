@@ -26,12 +26,6 @@ struct FilterCommandOptions {
   bool video = false;
 };
 
-nlohmann::json statsToJson(const FilterStats& s) {
-  return {{"frame", s.outputFrame},   {"windowFirst", s.firstFrame},      {"windowLast", s.lastFrame},
-          {"traced", s.samplesTraced}, {"splatted", s.samplesSplatted},    {"reshaded", s.samplesReshaded},
-          {"offscreen", s.samplesOffscreen}, {"hidden", s.samplesHidden}, {"seconds", s.seconds}};
-}
-
 // What ran, with every automatic choice resolved.
 nlohmann::json settingsToJson(const FilterSettings& s) {
   return {{"window", s.window},
@@ -75,7 +69,7 @@ void runFilter(const FilterCommandOptions& o) {
   for (int t0 : outputs) {
     FilteredFrame result = filter.execute(t0);
     writeFilteredFrame(o.output, result, manifest.fps);
-    log["frames"].push_back(statsToJson(result.stats));
+    log["frames"].push_back(filterStatsJson(result.stats));
     total.samplesTraced += result.stats.samplesTraced;
     total.samplesReshaded += result.stats.samplesReshaded;
     total.seconds += result.stats.seconds;

@@ -267,12 +267,16 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
   return report;
 }
 
+nlohmann::json filterStatsJson(const FilterStats& s) {
+  return {{"frame", s.outputFrame},   {"window", s.window},          {"windowFirst", s.firstFrame},
+          {"windowLast", s.lastFrame}, {"traced", s.samplesTraced},   {"splatted", s.samplesSplatted},
+          {"reshaded", s.samplesReshaded}, {"offscreen", s.samplesOffscreen}, {"hidden", s.samplesHidden},
+          {"seconds", s.seconds}};
+}
+
 std::string runReportJson(const RunReport& r, const RunSettings& settings, const Scene& scene) {
   nlohmann::json frames = nlohmann::json::array();
-  for (const FilterStats& s : r.frames)
-    frames.push_back({{"frame", s.outputFrame}, {"windowFirst", s.firstFrame}, {"windowLast", s.lastFrame},
-                      {"traced", s.samplesTraced}, {"splatted", s.samplesSplatted}, {"reshaded", s.samplesReshaded},
-                      {"offscreen", s.samplesOffscreen}, {"hidden", s.samplesHidden}, {"seconds", s.seconds}});
+  for (const FilterStats& s : r.frames) frames.push_back(filterStatsJson(s));
   const FilterSettings& f = settings.filter;
   nlohmann::json doc = {
       {"scene", scene.name},

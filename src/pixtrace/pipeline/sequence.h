@@ -12,6 +12,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "pixtrace/core/image.h"
 #include "pixtrace/filter/filter.h"
 #include "pixtrace/gbuffer/gbuffer.h"
@@ -97,6 +99,9 @@ struct RunReport {
 /// Renders and filters in one process (overlapping the two) and writes the outputs. The
 /// result is bit-identical to renderGBufferSequence then the filter over that directory.
 RunReport runPipeline(const Scene& scene, const RunSettings& settings, const ProgressTick& tick = {});
+
+/// One output frame's counters as the JSON object filter.json and run.json list.
+nlohmann::json filterStatsJson(const FilterStats& stats);
 
 /// The run's report as JSON text (run.json).
 std::string runReportJson(const RunReport& report, const RunSettings& settings, const Scene& scene);
