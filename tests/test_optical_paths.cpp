@@ -78,3 +78,12 @@ TEST(OpticalPaths, PencilTracingSharpensTheRefractedImage) {
   // Measured about +2.5 dB; 1 dB margin.
   EXPECT_GT(pencil, previous + 1.5) << "glass region: previous " << previous << " pencil " << pencil;
 }
+
+TEST(OpticalPaths, PencilTracingSharpensTheCurvedMirrorImage) {
+  // A moving mirror sphere has no beam matrix: its reflection node is pencil-traced
+  // (Eq. 10-11) instead of riding with the sphere's surface.
+  Rendered r = render("curved-mirror");
+  double previous = regionPsnr(r, false, true), pencil = regionPsnr(r, true, true);
+  RecordProperty("curved_mirror_region_db", fmt::format("{:.2f} -> {:.2f}", previous, pencil));
+  EXPECT_GT(pencil, previous + 1.0) << "curved mirror region: previous " << previous << " pencil " << pencil;
+}

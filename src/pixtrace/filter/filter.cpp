@@ -80,7 +80,7 @@ struct PixelTracingFilter::Impl {
   bool committed = false;
   std::unique_ptr<FrameWindow> window;
   TraceGeometry geometry;
-  /// Per traced slot: 0 primary, kMirrorSlot beam-traced reflections, kRefractionSlot pencil-traced refractions.
+  /// Per traced slot: 0 primary, kMirrorSlot reflections (beam- or pencil-traced), kRefractionSlot pencil-traced refractions.
   std::array<FlowBuffer, kTracedSlots> flows;
   TracedSamples traced;
   BandBins bins;
@@ -267,7 +267,9 @@ void PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& colour,
   std::vector<uint8_t> surfaceClass(scene.objects.size(), 0);
   for (size_t o = 0; o < surfaceClass.size(); ++o) {
     const Material& m = scene.materials[scene.objects[o].material];
-    surfaceClass[o] = (m.mirror > 0 ? 1u << kMirrorSlot : 0u) | (m.transmission > 0 ? 1u << kRefractionSlot : 0u);
+    // Glass reflects too (Fresnel, total internal reflection): its reflections are pencil-traced like a curved mirror's.
+    surfaceClass[o] = (m.mirror > 0 || m.transmission > 0 ? 1u << kMirrorSlot : 0u) |
+                      (m.transmission > 0 ? 1u << kRefractionSlot : 0u);
   }
   flows[0].resolve(fallback[0], colour, coverage, &surfaceClass, &share);
   for (uint32_t slot = 1; slot < slots; ++slot) {

@@ -114,7 +114,7 @@ std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) {
   mirroredDepth(g, *loaded->state, loaded->positions, depthScratch_);
   neighbourhoodMax(depthScratch_, g.width, g.height, loaded->depthMax3x3[1]);
   for (uint32_t slot = 0; slot < 2; ++slot) shadowUniformity(g, slot, loaded->shadowUniform3x3[slot]);
-  loaded->pencil = g.hasSlot(kRefractionSlot) ? PencilMap(g, *loaded->state, loaded->positions) : PencilMap();
+  loaded->pencil = g.hasSlot(kMirrorSlot) ? PencilMap(g, *loaded->state, loaded->positions) : PencilMap();
   return loaded;
 }
 

@@ -30,7 +30,7 @@ struct LoadedFrame {
   /// Per traced slot: 1 where every node of the pixel's own object in its 3x3 neighbourhood
   /// has the pixel's shadow bits (no shadow boundary there at this frame).
   std::array<std::vector<uint8_t>, 2> shadowUniform3x3;
-  /// Where this frame's refracted rays reach (for pencil tracing into this frame).
+  /// Where this frame's curved reflections and refractions reach (for pencil tracing into this frame).
   PencilMap pencil;
 };
 

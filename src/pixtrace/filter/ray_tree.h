@@ -1,6 +1,7 @@
 // The ray-tree vocabulary of the filter (Section 3.4, Figure 7): which slots are traced on
-// their own (the primary hit, its planar-mirror reflection by beam tracing, its refraction
-// chain by pencil tracing), which pixels take each path, and the colour a subtree adds.
+// their own (the primary hit; its reflection, by beam tracing off a planar mirror or by
+// pencil tracing off a curved one; its refraction chain by pencil tracing), which pixels
+// take each path, and the colour a subtree adds.
 #pragma once
 
 #include <cstdint>
@@ -17,15 +18,27 @@ constexpr uint32_t kRefractionSlot = 2;
 /// Slots traced separately at most: primary, mirror, refraction.
 constexpr uint32_t kTracedSlots = 3;
 
+/// The optical paths pencil tracing follows (Eq. 10-11).
+enum class PencilPath : uint8_t {
+  Reflection,  ///< Off a curved or deforming mirror (or glass): the primary hit's reflection node without a beam matrix.
+  Refraction,  ///< Through glass: the deepest surface node of the primary hit's refraction chain.
+};
+
 /// True when pixel i's reflection node is traced through its mirror's beam matrix.
 bool isBeamTraced(const GBufferFrame& frame, size_t i);
 /// The deepest slot along pixel i's refraction chain that hit a surface, or kNone.
 uint32_t refractionLeaf(const GBufferFrame& frame, size_t i);
+/// The node pencil tracing follows for pixel i along `path` (a slot that hit a surface), or kNone.
+uint32_t pencilLeaf(const GBufferFrame& frame, size_t i, PencilPath path);
 /// True when pixel i's refraction chain is pencil-traced (it reaches a surface).
 inline bool isPencilTraced(const GBufferFrame& frame, size_t i) { return refractionLeaf(frame, i) != kNone; }
+/// True when pixel i's reflection is pencil-traced: a mirror without a beam matrix reflects onto a surface.
+inline bool isCurveTraced(const GBufferFrame& frame, size_t i) {
+  return pencilLeaf(frame, i, PencilPath::Reflection) != kNone;
+}
 /// True when pixel i's subtree at `slot` (kMirrorSlot or kRefractionSlot) is traced on its own.
 inline bool isTracedSeparately(const GBufferFrame& frame, size_t i, uint32_t slot) {
-  return slot == kMirrorSlot ? isBeamTraced(frame, i) : isPencilTraced(frame, i);
+  return slot == kMirrorSlot ? isBeamTraced(frame, i) || isCurveTraced(frame, i) : isPencilTraced(frame, i);
 }
 /// Colour the subtree rooted at `slot` adds to pixel i (sum of weight x local radiance).
 Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot);

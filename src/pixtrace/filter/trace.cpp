@@ -1,5 +1,6 @@
 #include "pixtrace/filter/trace.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -40,10 +41,9 @@ NodeTracer::NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source,
   float f0 = target.state->camera.focalPixels(), ft = source.state->camera.focalPixels();
   focalRatio2_ = (f0 * f0) / (ft * ft);
   const size_t objects = geometry.scene->objects.size();
-  if (slot != kMirrorSlot) {  // primary and refracted nodes start from the object's own motion
-    for (uint32_t o = 0; o < objects; ++o) routes_.push_back(makeRoute(o, Mat4{}, Mat4{}, kNone));
-    return;
-  }
+  // Primary and pencil-traced nodes start from the object's own motion.
+  for (uint32_t o = 0; o < objects; ++o) routes_.push_back(makeRoute(o, Mat4{}, Mat4{}, kNone));
+  if (slot != kMirrorSlot) return;
   // A mirror's beam matrix at t0 follows its rigid motion: M(t0) = Xm(t0) Xm(t)^-1 M(t) Xm(t) Xm(t0)^-1.
   for (const OpticalMatrix& m : source.gbuffer.matrices) {
     mirrorRoutes_.emplace_back();
@@ -107,17 +107,17 @@ Vec3 NodeTracer::nodeColour(size_t i) const {
   const GBufferFrame& g = source_.gbuffer;
   if (slot_ != 0) return subtreeColour(g, i, slot_);
   Vec3 colour{g.r[i], g.g[i], g.b[i]};
-  if (opticalPaths_ && isBeamTraced(g, i)) colour = colour - subtreeColour(g, i, kMirrorSlot);
+  if (opticalPaths_ && isTracedSeparately(g, i, kMirrorSlot)) colour = colour - subtreeColour(g, i, kMirrorSlot);
   if (opticalPaths_ && isPencilTraced(g, i)) colour = colour - subtreeColour(g, i, kRefractionSlot);
   return colour;
 }
 
-TraceOutcome NodeTracer::traceRefracted(size_t i, TracedSamples& out) const {
+TraceOutcome NodeTracer::tracePencil(size_t i, PencilPath path, TracedSamples& out) const {
   const GBufferFrame& g = source_.gbuffer;
-  uint32_t leaf = refractionLeaf(g, i);
+  uint32_t leaf = pencilLeaf(g, i, path);
   if (leaf == kNone) return TraceOutcome::Absent;
   const NodeLayer& node = g.nodes[leaf];
-  uint32_t object = node.objectId[i], glass = g.nodes[0].objectId[i];
+  uint32_t object = node.objectId[i], surface = g.nodes[0].objectId[i];
   const ObjectRoute& route = routes_[object];
   Vec3 point = source_.positions.point(object, node.faceId[i], node.u[i], node.v[i]);
   if (route.positionsT0) {
@@ -127,13 +127,17 @@ TraceOutcome NodeTracer::traceRefracted(size_t i, TracedSamples& out) const {
   Vec3 world = target_.state->objectToWorld[object].point(point);
   // Temporal coherence: the search starts where the sample was in its own frame.
   float startX = static_cast<float>(i % g.width) + g.sampleX[i], startY = static_cast<float>(i / g.width) + g.sampleY[i];
-  float x, y;
-  if (!target_.pencil.project(world, glass, object, startX, startY, x, y)) return TraceOutcome::Hidden;
-  Vec3 colour = subtreeColour(g, i, kRefractionSlot);
-  out.x[i] = x;
-  out.y[i] = y;
-  out.depth[i] = length(world - target_.state->camera.eye);  // orders flows of the refracted image
-  out.weight[i] = 1.f;  // the paraxial area ratio is not estimated: refracted images are not re-weighted
+  PencilHit hit;
+  if (!target_.pencil.project(path, world, surface, object, startX, startY, hit)) return TraceOutcome::Hidden;
+  // Density (Eq. 2): the pencil's image area at t0 over its area at t, from the two frames'
+  // local maps (world area per square pixel is the inverse of that image area).
+  float areaT = source_.pencil.pixelArea(path, i);
+  float density = areaT > 0 && hit.pixelArea > 0 ? areaT / hit.pixelArea : 1.f;
+  Vec3 colour = subtreeColour(g, i, path == PencilPath::Reflection ? kMirrorSlot : kRefractionSlot);
+  out.x[i] = hit.x;
+  out.y[i] = hit.y;
+  out.depth[i] = length(world - target_.state->camera.eye);  // orders flows of the reflected or refracted image
+  out.weight[i] = std::clamp(std::isfinite(density) ? density : 1.f, kMinDensity, kMaxDensity);
   out.object[i] = object;
   out.r[i] = colour.x; out.g[i] = colour.y; out.b[i] = colour.z;
   return TraceOutcome::Landed;
@@ -141,9 +145,9 @@ TraceOutcome NodeTracer::traceRefracted(size_t i, TracedSamples& out) const {
 
 TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshaded) const {
   const GBufferFrame& g = source_.gbuffer;
-  if (slot_ == kRefractionSlot) return traceRefracted(i, out);
+  if (slot_ == kRefractionSlot) return tracePencil(i, PencilPath::Refraction, out);
   const NodeLayer& node = g.nodes[slot_];
-  if (slot_ != 0 && !isBeamTraced(g, i)) return TraceOutcome::Absent;  // only the mirror slot gets here
+  if (slot_ != 0 && !isBeamTraced(g, i)) return tracePencil(i, PencilPath::Reflection, out);  // the mirror slot
   const int width = target_.gbuffer.width, height = target_.gbuffer.height;
   uint32_t object = node.objectId[i];
   Vec3 colour = nodeColour(i);

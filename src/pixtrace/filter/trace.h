@@ -5,8 +5,9 @@
 //   -> S(t0) raster.
 // Rigid and deformed nodes differ only in where the surface point comes from (stored
 // point vs sigma(s, t0), Eq. 8); primary and mirrored nodes only in O (Eq. 9). So all of
-// them share ObjectRoute and traceSample; nothing is written per case. Refracted nodes end
-// the chain with pencil tracing (Eq. 10-11, pencil.h) in place of S(t0) O(t0).
+// them share ObjectRoute and traceSample; nothing is written per case. Refracted nodes and
+// reflections off curved mirrors end the chain with pencil tracing (Eq. 10-11, pencil.h) in
+// place of S(t0) O(t0); their density term is the pencil's area ratio.
 #pragma once
 
 #include <array>
@@ -62,8 +63,9 @@ struct TraceGeometry {
 class NodeTracer {
  public:
   /// slot 0: primary nodes, whose colour includes their reflections and refractions unless
-  /// `opticalPaths` (then the mirrored subtree is traced separately as slot kMirrorSlot by
-  /// beam tracing, and the refracted one as slot kRefractionSlot by pencil tracing).
+  /// `opticalPaths` (then the reflected subtree is traced separately as slot kMirrorSlot, by
+  /// beam tracing off planar mirrors and pencil tracing off curved ones, and the refracted
+  /// one as slot kRefractionSlot by pencil tracing).
   NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
              const Relighter* relighter, uint32_t slot, bool opticalPaths);
   /// Traces source pixels [begin, end) into out (indexed by source pixel) and counts what happened.
@@ -71,7 +73,7 @@ class NodeTracer {
 
  private:
   TraceOutcome traceSample(size_t i, TracedSamples& out, bool& reshaded) const;
-  TraceOutcome traceRefracted(size_t i, TracedSamples& out) const;
+  TraceOutcome tracePencil(size_t i, PencilPath path, TracedSamples& out) const;
   ObjectRoute makeRoute(uint32_t object, const Mat4& opticalT, const Mat4& opticalT0, uint32_t mirror) const;
   const ObjectRoute* routeFor(size_t i, uint32_t object) const;
   bool mirrorVisibleAt(uint32_t mirror, size_t landing) const;
@@ -83,8 +85,8 @@ class NodeTracer {
   const Relighter* relighter_;
   uint32_t slot_;
   bool opticalPaths_;
-  std::vector<ObjectRoute> routes_;                  ///< Slot 0: one per object.
-  std::vector<std::vector<ObjectRoute>> mirrorRoutes_;  ///< Slot 1: per source-frame matrix, per object.
+  std::vector<ObjectRoute> routes_;                  ///< One per object, under its own motion.
+  std::vector<std::vector<ObjectRoute>> mirrorRoutes_;  ///< Slot 1, beam-traced: per source-frame matrix, per object.
   float focalRatio2_ = 1;
 };
 
