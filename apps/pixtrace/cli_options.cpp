@@ -1,8 +1,12 @@
 #include "cli_options.h"
 
+#include <optional>
+
 #include <fmt/format.h>
 
 #include "pixtrace/core/error.h"
+#include "pixtrace/core/memory.h"
+#include "pixtrace/filter/memory_estimate.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
 #include "pixtrace/scene/scene_io.h"
 #include "pixtrace/shade/shadow_buffers.h"
@@ -81,6 +85,16 @@ void addFilterOptions(CLI::App* cmd, FilterOptions& o) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-optical-paths,--no-reflections", o.noOpticalPaths, settings_help::kNoOpticalPaths);
+  o.maxMemoryBytes = *parseMemorySize(kDefaultMemoryLimit);
+  cmd->add_option_function<std::string>(
+         "--max-memory",
+         [&o](const std::string& text) {
+           std::optional<size_t> bytes = parseMemorySize(text);
+           if (!bytes) throw CLI::ValidationError("--max-memory: expected auto, none or a size like 8G or 512M, got '" + text + "'");
+           o.maxMemoryBytes = *bytes;
+         },
+         kMaxMemoryHelp)
+      ->default_str(kDefaultMemoryLimit);
 }
 
 FilterSettings filterSettingsOf(const FilterOptions& o) {

@@ -60,8 +60,10 @@ Scene resolveGBufferSettings(const SceneOptions& scene, GBufferOptions& gbuffer)
 struct FilterOptions {
   FilterSettings settings;
   bool noOpticalPaths = false;
+  size_t maxMemoryBytes = 0;  ///< --max-memory, resolved (0: no limit).
 };
-/// Adds -T/--window, --kernel, --reshade, --shadows, --shadow-map-size, --flow-depth-tolerance, --no-optical-paths.
+/// Adds -T/--window, --kernel, --reshade, --shadows, --shadow-map-size, --flow-depth-tolerance, --no-optical-paths,
+/// --max-memory.
 void addFilterOptions(CLI::App* cmd, FilterOptions& o);
 /// The settings the options give.
 FilterSettings filterSettingsOf(const FilterOptions& o);

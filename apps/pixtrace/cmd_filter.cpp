@@ -11,6 +11,7 @@
 #include "pixtrace/core/progress.h"
 #include "pixtrace/eval/video.h"
 #include "pixtrace/filter/filter.h"
+#include "pixtrace/filter/memory_estimate.h"
 #include "pixtrace/pipeline/sequence.h"
 
 namespace fs = std::filesystem;
@@ -50,11 +51,13 @@ void runFilter(const FilterCommandOptions& o) {
   PixelTracingFilter filter(o.input);
   const Manifest& manifest = filter.manifest();
   ensureDistinctDirectories(o.input, o.output);
-  ensureWritableDirectory(o.output);
-  if (o.video) requireFfmpeg();  // before the work, not after it
   filter.setSettings(filterSettingsOf(o.filter));
   filter.commit();
   const FilterSettings& settings = filter.settings();
+  // Every refusal before the output directory is made.
+  enforceMemoryLimit(estimateFilterMemory(manifest, settings), o.filter.maxMemoryBytes, o.input);
+  if (o.video) requireFfmpeg();  // before the work, not after it
+  ensureWritableDirectory(o.output);
   std::vector<int> outputs = outputFramesIn(manifest, outputRange(o, manifest));
   int sequenceLength = manifest.frames.back() - manifest.frames.front() + 1;
   if (settings.window > sequenceLength && !o.common.quiet)

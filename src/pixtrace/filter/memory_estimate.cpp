@@ -1,0 +1,72 @@
+#include "pixtrace/filter/memory_estimate.h"
+
+#include <algorithm>
+
+#include <fmt/format.h>
+
+#include "pixtrace/core/error.h"
+#include "pixtrace/filter/flows.h"
+#include "pixtrace/filter/ray_tree.h"
+
+namespace pixtrace {
+
+namespace {
+
+// Per pixel, as GBufferFrame and LoadedFrame hold them (see gbuffer.h, frame_window.h, pencil.h).
+constexpr size_t kTopLevelBytes = 5 * sizeof(float);   // derived RGB, sample offsets
+constexpr size_t kNodeBytes = 11 * sizeof(float);      // r g b z u v weight, object face shadow matrix ids
+constexpr size_t kDerivedBytes = 2 * sizeof(float) + 2;  // depthMax3x3, shadowUniform3x3 (two traced slots)
+constexpr size_t kPencilBytes = 2 * sizeof(float) + sizeof(Vec3) + 2 * sizeof(uint32_t);  // one path's map
+// Traced samples (x y depth weight r g b object), bins, fallback RGBA per slot, output colour and coverage.
+constexpr size_t kTracedBytes = 8 * sizeof(float) + sizeof(uint32_t);
+constexpr size_t kImageBytes = 4 * sizeof(float);
+
+size_t meshBytesPerFrame(const Scene& scene) {
+  size_t bytes = 0;  // deforming objects: positions and face normals at every resident frame
+  for (const Object& o : scene.objects)
+    if (o.deformer.active())
+      bytes += scene.meshes[o.mesh].positions.size() * sizeof(Vec3) + scene.meshes[o.mesh].triangles.size() * sizeof(Vec3);
+  return bytes;
+}
+
+size_t shadowMapBytes(const Manifest& m, const FilterSettings& s) {
+  if (s.reshade == ReshadeMode::Never || s.shadows == ShadowMode::Rays) return 0;
+  size_t views = 0;
+  for (const Light& light : m.scene.lights) views += light.kind == Light::Kind::Point ? 6 : 1;
+  size_t texels = static_cast<size_t>(std::max(s.shadowMapSize, 0)) * std::max(s.shadowMapSize, 0);
+  return views * texels * sizeof(float);
+}
+
+}  // namespace
+
+std::string MemoryEstimate::describe() const {
+  auto mb = [](size_t bytes) { return bytes / 1e6; };
+  return fmt::format("about {:.0f} MB ({} G-buffer frames x {:.1f} MB + flow buffers {:.0f} MB + shadow maps {:.0f} MB "
+                     "+ work {:.0f} MB)",
+                     mb(total()), frames, mb(frameBytes), mb(flowBytes), mb(shadowMapBytes), mb(workBytes));
+}
+
+MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, int framesAhead) {
+  const size_t pixels = static_cast<size_t>(m.width) * static_cast<size_t>(m.height);
+  const bool optical = s.opticalPaths && m.slots > kMirrorSlot;
+  const size_t tracedSlots = optical ? std::min<size_t>(m.slots, kTracedSlots) : 1;
+  MemoryEstimate e;
+  size_t perPixel = kTopLevelBytes + m.storedSlots.size() * kNodeBytes + kDerivedBytes;
+  if (m.storedSlots.size() > 1) perPixel += 2 * sizeof(float) + kPencilBytes;  // sample positions + one path
+  e.frameBytes = pixels * perPixel + meshBytesPerFrame(m.scene);
+  int window = s.window > 0 ? s.window : autoWindow(m.fps);
+  e.frames = std::min(window, static_cast<int>(m.frames.size())) + std::max(framesAhead, 0);
+  e.flowBytes = pixels * sizeof(FlowCell) * tracedSlots;
+  e.shadowMapBytes = shadowMapBytes(m, s);
+  e.workBytes = pixels * (kTracedBytes + sizeof(uint32_t) + tracedSlots * kImageBytes + 2 * kImageBytes);
+  return e;
+}
+
+void enforceMemoryLimit(const MemoryEstimate& estimate, size_t limitBytes, const std::string& name) {
+  if (limitBytes == 0 || estimate.total() <= limitBytes) return;
+  throw Error(name, fmt::format("the filter needs {}, more than the memory limit of {:.0f} MB: lower --window or "
+                                "the image size, or raise --max-memory",
+                                estimate.describe(), limitBytes / 1e6));
+}
+
+}  // namespace pixtrace
