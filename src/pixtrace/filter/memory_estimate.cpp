@@ -64,9 +64,10 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
 
 void enforceMemoryLimit(const MemoryEstimate& estimate, size_t limitBytes, const std::string& name) {
   if (limitBytes == 0 || estimate.total() <= limitBytes) return;
-  throw Error(name, fmt::format("the filter needs {}, more than the memory limit of {:.0f} MB: lower --window or "
+  std::string limit = limitBytes < 1000000 ? fmt::format("{:.0f} KB", limitBytes / 1e3) : fmt::format("{:.0f} MB", limitBytes / 1e6);
+  throw Error(name, fmt::format("the filter needs {}, more than the memory limit of {}: lower --window or "
                                 "the image size, or raise --max-memory",
-                                estimate.describe(), limitBytes / 1e6));
+                                estimate.describe(), limit));
 }
 
 }  // namespace pixtrace
