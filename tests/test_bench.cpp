@@ -2,6 +2,7 @@
 // speed-up follow from synthetic numbers, and the sweep yields one row per triangle count.
 // Timings are never asserted: they depend on the machine and its load.
 #include <algorithm>
+#include <filesystem>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -136,6 +137,15 @@ TEST(BenchSpeedup, EveryMethodIsMeasuredOnEveryScene) {
   for (const QualityCostPoint& p : result.points) EXPECT_GT(p.psnr, 5) << p.method;
   EXPECT_EQ(lines(speedupMarkdown(result.rows)).size(), 3u);
   EXPECT_EQ(lines(speedupCsv(result.rows)).size(), 2u);
+  // End to end: the run's and supersampling's wall times (at 12x12 the run's marginal cost
+  // may round to 0, so only its sign is checked), and no timing output left behind.
+  const SpeedupRow& row = result.rows[0];
+  EXPECT_GT(row.supersamplingWallSecondsPerFrame, 0);
+  EXPECT_GE(row.runSecondsPerFrame, 0);
+  if (row.runSecondsPerFrame > 0)
+    EXPECT_DOUBLE_EQ(row.endToEndSpeedUp, row.supersamplingWallSecondsPerFrame / row.runSecondsPerFrame);
+  for (const auto& entry : std::filesystem::directory_iterator(options.workDir + "/checker"))
+    EXPECT_EQ(entry.path().filename().string().find("run-"), std::string::npos) << entry.path();
 }
 
 TEST(BenchComplexity, OneRowPerTriangleCount) {

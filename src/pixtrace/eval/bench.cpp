@@ -260,6 +260,41 @@ class SpeedupScene {
 
   double gbufferSecondsPerFrame() const { return gbufferSeconds_; }
 
+  // What the user waits for per output frame of a long `pixtrace run`: the wall time of a run
+  // over T + 2n frames minus one over T + n (the faster of two), per frame: the window's fill
+  // and the start-up cancel out.
+  double runSecondsPerFrame(int window) {
+    const int n = std::max(options_.frames, 8);
+    auto wall = [&](int frames) {
+      RunSettings run;
+      run.render.frames = FrameRange{0, frames};
+      run.render.width = run.render.height = options_.size;
+      run.render.seed = options_.seed;
+      run.filter = fullMethodSettings(window);
+      run.outDir = path(fmt::format("run-{}", frames));
+      auto start = std::chrono::steady_clock::now();
+      runPipeline(scene_, run);
+      double seconds = secondsSince(start);
+      fs::remove_all(run.outDir);
+      return seconds;
+    };
+    double first = wall(window + n);  // also warms the allocator and the thread pool
+    double longer = wall(window + 2 * n);
+    double shorter = std::min(first, wall(window + n));
+    return std::max(longer - shorter, 0.0) / n;
+  }
+
+  // Wall seconds per frame of `pixtrace reference` at spp over the output frames, writes included.
+  double supersamplingWallSecondsPerFrame(int spp) {
+    std::string dir = path(fmt::format("ss-wall-{}", spp));
+    auto start = std::chrono::steady_clock::now();
+    renderReferenceSequence(scene_, FrameRange{outputs_.front(), outputs_.back() + 1}, options_.size, options_.size,
+                            spp, options_.seed + kSupersamplingSeedOffset + spp, dir);
+    double seconds = secondsSince(start);
+    fs::remove_all(dir);
+    return seconds / (outputs_.back() + 1 - outputs_.front());
+  }
+
  private:
   std::string path(const std::string& name) const { return (fs::path(dir_) / name).string(); }
   std::string referenceDir() const { return path(fmt::format("reference-{}", options_.referenceSpp)); }
@@ -346,7 +381,12 @@ SpeedupResult runSpeedup(const SpeedupOptions& options, const BenchProgress& pro
   for (const std::string& name : options.scenes) {
     SpeedupScene experiment(options, name, progress);
     std::vector<QualityCostPoint> points = experiment.run();
-    result.rows.push_back(speedupRow(name, points, options.window, experiment.gbufferSecondsPerFrame()));
+    SpeedupRow row = speedupRow(name, points, options.window, experiment.gbufferSecondsPerFrame());
+    row.runSecondsPerFrame = experiment.runSecondsPerFrame(options.window);
+    int spp = static_cast<int>(row.equalQuality.value_or(row.largestSupersampling).parameter);
+    row.supersamplingWallSecondsPerFrame = experiment.supersamplingWallSecondsPerFrame(spp);
+    row.endToEndSpeedUp = row.runSecondsPerFrame > 0 ? row.supersamplingWallSecondsPerFrame / row.runSecondsPerFrame : 0;
+    result.rows.push_back(row);
     result.points.insert(result.points.end(), points.begin(), points.end());
   }
   return result;
@@ -378,24 +418,29 @@ SpeedupRow speedupRow(const std::string& scene, const std::vector<QualityCostPoi
 
 std::string speedupMarkdown(const std::vector<SpeedupRow>& rows) {
   std::string md = "| scene | filter PSNR (dB) | 1-spp G-buffer (s/frame) | filter (s/frame) | N_eq | SS at N_eq: PSNR (dB) | "
-                   "SS at N_eq (s/frame) | speed-up |\n|---|---:|---:|---:|---:|---:|---:|---:|\n";
+                   "SS at N_eq (s/frame) | speed-up | `run`, wall (s/frame) | SS at N_eq, wall (s/frame) | "
+                   "end-to-end speed-up |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const SpeedupRow& r : rows) {
     const QualityCostPoint& ss = r.equalQuality.value_or(r.largestSupersampling);
     std::string bound = r.equalQuality ? "" : "> ";
-    md += fmt::format("| {} | {:.2f} | {} | {} | {}{} | {:.2f} | {}{} | {}{:.2f} |\n", r.scene, r.filterPsnr,
-                      formatSeconds(r.gbufferSecondsPerFrame), formatSeconds(r.filterSecondsPerFrame), bound,
-                      ss.parameter, ss.psnr, bound, formatSeconds(ss.secondsPerFrame), bound, r.speedUp);
+    md += fmt::format("| {} | {:.2f} | {} | {} | {}{} | {:.2f} | {}{} | {}{:.2f} | {} | {}{} | {}{:.2f} |\n", r.scene,
+                      r.filterPsnr, formatSeconds(r.gbufferSecondsPerFrame), formatSeconds(r.filterSecondsPerFrame),
+                      bound, ss.parameter, ss.psnr, bound, formatSeconds(ss.secondsPerFrame), bound, r.speedUp,
+                      formatSeconds(r.runSecondsPerFrame), bound, formatSeconds(r.supersamplingWallSecondsPerFrame),
+                      bound, r.endToEndSpeedUp);
   }
   return md;
 }
 
 std::string speedupCsv(const std::vector<SpeedupRow>& rows) {
-  std::string csv = "scene,filter_psnr,gbuffer_s,filter_s,n_eq,ss_at_n_eq_s,ss_at_n_eq_psnr,speed_up,lower_bound\n";
+  std::string csv = "scene,filter_psnr,gbuffer_s,filter_s,n_eq,ss_at_n_eq_s,ss_at_n_eq_psnr,speed_up,lower_bound,"
+                    "run_wall_s,ss_at_n_eq_wall_s,end_to_end_speed_up\n";
   for (const SpeedupRow& r : rows) {
     const QualityCostPoint& ss = r.equalQuality.value_or(r.largestSupersampling);
-    csv += fmt::format("{},{:.6g},{:.6g},{:.6g},{},{:.6g},{:.6g},{:.6g},{}\n", r.scene, r.filterPsnr,
-                       r.gbufferSecondsPerFrame, r.filterSecondsPerFrame, ss.parameter, ss.secondsPerFrame, ss.psnr,
-                       r.speedUp, r.equalQuality ? 0 : 1);
+    csv += fmt::format("{},{:.6g},{:.6g},{:.6g},{},{:.6g},{:.6g},{:.6g},{},{:.6g},{:.6g},{:.6g}\n", r.scene,
+                       r.filterPsnr, r.gbufferSecondsPerFrame, r.filterSecondsPerFrame, ss.parameter, ss.secondsPerFrame,
+                       ss.psnr, r.speedUp, r.equalQuality ? 0 : 1, r.runSecondsPerFrame,
+                       r.supersamplingWallSecondsPerFrame, r.endToEndSpeedUp);
   }
   return csv;
 }

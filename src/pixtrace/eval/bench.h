@@ -118,6 +118,13 @@ struct SpeedupRow {
   /// time(SS at N_eq) / (1-spp G-buffer + filter); with no N_eq, the same ratio for the largest
   /// N, which is then a lower bound.
   double speedUp = 0;
+  /// End to end, as the user waits: wall seconds per output frame of `pixtrace run` in steady
+  /// state (render, filter and write overlapped; the marginal cost of a longer run).
+  double runSecondsPerFrame = 0;
+  /// Wall seconds per frame of rendering and writing supersampling at N_eq (or the largest N).
+  double supersamplingWallSecondsPerFrame = 0;
+  /// supersamplingWallSecondsPerFrame / runSecondsPerFrame (a lower bound without N_eq).
+  double endToEndSpeedUp = 0;
 };
 
 /// Everything runSpeedup measured.
