@@ -43,9 +43,7 @@ case "${1:-}" in
         -j "$jobs" --timeout 900 -R "${PIXTRACE_SANITIZE_TESTS:-$sanitized}")
     # libFuzzer over the four readers of untrusted input: a clang build (a few minutes) and
     # 20 s per target; any crash, sanitizer report or stray exception fails the run.
-    # fuzz_gltf reports without failing until gltf_loader.cpp turns the two inputs of
-    # tests/fuzz/regressions into clean errors (docs/RESULTS.md, "Fuzzing").
-    PIXTRACE_FUZZ_REPORT_ONLY="${PIXTRACE_FUZZ_REPORT_ONLY-fuzz_gltf}" bash scripts/fuzz.sh "${PIXTRACE_FUZZ_SECONDS:-20}"
+    bash scripts/fuzz.sh "${PIXTRACE_FUZZ_SECONDS:-20}"
     ;;
   *)
     echo "usage: $0 demo|test" >&2
