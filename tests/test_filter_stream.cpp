@@ -41,17 +41,34 @@ TEST(FilterStream, MemoryIsBoundedByTheWindowNotTheSequence) {
   EXPECT_LE(filter.peakFramesResident(), 4);
 }
 
-TEST(FilterStream, WindowShrinksAtTheEndsAndSaysSo) {
+TEST(FilterStream, WindowSlidesInwardAtTheEndsAndSaysSo) {
   std::string dir = renderSequence("checker", "0:12", 16, "halton");
   PixelTracingFilter filter(dir);
   configured(filter, 8);
   FilteredFrame first = filter.execute(0);
   EXPECT_EQ(first.stats.firstFrame, 0);
-  EXPECT_EQ(first.stats.lastFrame, 3);  // [t0 - T/2, t0 - T/2 + T - 1] = [-4, 3], clipped
+  EXPECT_EQ(first.stats.lastFrame, 7);  // [t0 - T/2, t0 - T/2 + T - 1] = [-4, 3], slid to [0, 7]
   FilteredFrame middle = filter.execute(6);
   EXPECT_EQ(middle.stats.firstFrame, 2);
   EXPECT_EQ(middle.stats.lastFrame, 9);
   FilteredFrame last = filter.execute(11);
+  EXPECT_EQ(last.stats.firstFrame, 4);
+  EXPECT_EQ(last.stats.lastFrame, 11);
+}
+
+TEST(FilterStream, ClippedWindowShrinksAtTheEndsAndSaysSo) {
+  std::string dir = renderSequence("checker", "0:12", 16, "halton");
+  PixelTracingFilter filter(dir);
+  FilterSettings settings;
+  settings.window = 8;
+  settings.windowEnds = WindowEnds::Clip;
+  filter.setSettings(settings);
+  filter.commit();
+  FilteredFrame first = filter.execute(0);
+  EXPECT_EQ(first.stats.firstFrame, 0);
+  EXPECT_EQ(first.stats.lastFrame, 3);  // [-4, 3], clipped
+  FilteredFrame last = filter.execute(11);
+  EXPECT_EQ(last.stats.firstFrame, 7);
   EXPECT_EQ(last.stats.lastFrame, 11);
 }
 

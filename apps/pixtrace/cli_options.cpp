@@ -71,6 +71,10 @@ void addFilterOptions(CLI::App* cmd, FilterOptions& o) {
          },
          settings_help::kWindow)
       ->default_str(std::to_string(defaults.window));
+  addChoice(cmd, "--window-ends", o.settings.windowEnds, windowEndsNames(), settings_help::kWindowEnds, "window ends");
+  addChoice(cmd, "--temporal-weight", o.settings.temporalWeight, temporalWeightNames(), settings_help::kTemporalWeight,
+            "temporal weight");
+  addChoice(cmd, "--strata", o.settings.strata, subpixelStrataNames(), settings_help::kStrata, "strata");
   addChoice(cmd, "--kernel", o.settings.kernel, filterKernelNames(), settings_help::kKernel, "kernel");
   addChoice(cmd, "--reshade", o.settings.reshade, reshadeModeNames(), settings_help::kReshade, "reshade mode");
   addChoice(cmd, "--shadows", o.settings.shadows, shadowModeNames(), settings_help::kShadows, "shadow mode");

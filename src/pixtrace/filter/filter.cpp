@@ -99,6 +99,9 @@ struct PixelTracingFilter::Impl {
   /// Slots traced separately: the primary, and the optical paths when they are on.
   uint32_t tracedSlots() const { return opticalPaths() ? std::min<uint32_t>(manifest().slots, kTracedSlots) : 1; }
   void fillFallback(const GBufferFrame& g);
+  /// Fills frameWeights with the temporal weight of each of `frames` in `range`.
+  void weighFrames(const std::vector<const LoadedFrame*>& frames, WindowRange range);
+  std::vector<float> frameWeights;  ///< Per gathered frame of the current output frame.
   /// Blends the flows into t0's colour and coverage (their storage reused).
   void resolve(const LoadedFrame& target, Image& colour, Image& coverage);
   Image pathColour, pathCoverage;                        ///< One optical path's image, before blending.
@@ -163,6 +166,11 @@ size_t PixelTracingFilter::flowBufferBytes() const {
   size_t bytes = 0;
   for (const FlowBuffer& f : impl_->flows) bytes += f.bytes();
   return bytes;
+}
+
+WindowRange PixelTracingFilter::windowFor(int t0) const {
+  const Manifest& m = impl_->manifest();
+  return windowAround(t0, settings().window, m.frames.front(), m.frames.back(), impl_->settings.windowEnds);
 }
 
 int PixelTracingFilter::peakFramesResident() const { return impl_->window ? impl_->window->peakResident() : 0; }
@@ -235,7 +243,16 @@ void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameI
   });
 }
 
-// Where no sample landed, t0's own sample stands in, split like the traced nodes.
+void PixelTracingFilter::Impl::weighFrames(const std::vector<const LoadedFrame*>& frames, WindowRange range) {
+  // Centred on the window, not on t0: a slid end window keeps the weights of a full one.
+  const float centre = 0.5f * static_cast<float>(range.first + range.last);
+  frameWeights.resize(frames.size());
+  for (size_t k = 0; k < frames.size(); ++k)
+    frameWeights[k] = temporalWeightAt(settings.temporalWeight, static_cast<float>(frames[k]->frame) - centre, range.count());
+}
+
+// Where no sample landed, t0's own sample stands in, split like the traced nodes; its
+// alpha is whether it hit a surface.
 void PixelTracingFilter::Impl::fillFallback(const GBufferFrame& g) {
   const uint32_t slots = tracedSlots();
   for (uint32_t slot = 0; slot < slots; ++slot)
@@ -249,7 +266,7 @@ void PixelTracingFilter::Impl::fillFallback(const GBufferFrame& g) {
         fallback[slot].set(x, y, path);
         primary = primary - path;
       }
-      fallback[0].set(x, y, primary);
+      fallback[0].set(x, y, primary, g.nodes[0].objectId[i] == kNone ? 0.f : 1.f);
     }
   });
 }
@@ -289,8 +306,9 @@ void PixelTracingFilter::execute(int t0, FilteredFrame& result) {
   auto start = std::chrono::steady_clock::now();
   if (d.manifest().indexOf(t0) < 0)
     throw Error(d.source->name(), "output frame " + std::to_string(t0) + " is not in the sequence");
-  WindowRange range = d.window->rangeFor(t0, d.settings.window);
+  WindowRange range = d.window->rangeFor(t0, d.settings.window, d.settings.windowEnds);
   std::vector<const LoadedFrame*> frames = d.window->acquire(range);
+  d.weighFrames(frames, range);
   const LoadedFrame* target = nullptr;
   for (const LoadedFrame* f : frames)
     if (f->frame == t0) target = f;
@@ -307,7 +325,7 @@ void PixelTracingFilter::execute(int t0, FilteredFrame& result) {
   result.stats.lastFrame = range.last;
   for (uint32_t slot = 0; slot < d.tracedSlots(); ++slot) {
     d.flows[slot].reset(target->gbuffer.width, target->gbuffer.height, static_cast<int>(frames.size()),
-                        d.settings.maxFlows, d.settings.flowDepthTolerance);
+                        d.settings.maxFlows, d.settings.flowDepthTolerance, d.frameWeights, d.settings.strata);
     for (size_t k = 0; k < frames.size(); ++k)
       d.gatherFrame(*frames[k], static_cast<int>(k), *target, relighter.get(), slot, result.stats);
   }

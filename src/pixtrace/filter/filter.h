@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "pixtrace/core/image.h"
+#include "pixtrace/filter/frame_window.h"
 #include "pixtrace/filter/settings.h"
 #include "pixtrace/gbuffer/gbuffer.h"
 #include "pixtrace/gbuffer/source.h"
@@ -20,7 +21,7 @@ namespace pixtrace {
 struct FilterStats {
   int outputFrame = 0;                ///< t0.
   int window = 0;                     ///< T, as resolved (auto gives one second of frames).
-  int firstFrame = 0, lastFrame = 0;  ///< Frames actually gathered (the window, clipped).
+  int firstFrame = 0, lastFrame = 0;  ///< Frames actually gathered (the window, slid or clipped at the ends).
   uint64_t samplesTraced = 0;         ///< Ray-tree nodes traced to t0.
   uint64_t samplesSplatted = 0;       ///< Nodes that landed on screen and visible.
   uint64_t samplesReshaded = 0;       ///< Nodes re-shaded with t0's lighting.
@@ -31,7 +32,7 @@ struct FilterStats {
 
 /// The result of one output frame.
 struct FilteredFrame {
-  Image color;     ///< Anti-aliased frame t0, linear RGB.
+  Image color;     ///< Anti-aliased frame t0, linear RGB; alpha = surface (not background) coverage.
   Image coverage;  ///< AOV: R = total kernel weight / frames gathered, G = number of flows, B = front-flow coverage.
   FilterStats stats;
 };
@@ -59,6 +60,8 @@ class PixelTracingFilter {
   /// The same into `out`, reusing its images' storage (no allocation frame after frame).
   void execute(int t0, FilteredFrame& out);
 
+  /// The frames output t0 gathers under the committed settings (what execute(t0) will read).
+  WindowRange windowFor(int t0) const;
   /// The sequence's manifest.
   const Manifest& manifest() const;
   /// Bytes of the flow buffers (the accumulation memory besides the window's frames).

@@ -7,6 +7,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include "pixtrace/filter/trace.h"
+
 namespace pixtrace {
 
 namespace {
@@ -61,10 +63,13 @@ KernelFootprint kernelFootprint(FilterKernel kernel, float x, float y) {
   return f;
 }
 
-void FlowBuffer::reset(int width, int height, int frames, int maxFlows, float depthTolerance) {
+void FlowBuffer::reset(int width, int height, int frames, int maxFlows, float depthTolerance,
+                       const std::vector<float>& frameWeights, SubpixelStrata strata) {
   width_ = width;
   height_ = height;
+  fine_ = strata == SubpixelStrata::Fine;
   frames_ = std::max(frames, 1);
+  setFrameWeights(frameWeights);
   maxFlows_ = std::clamp(maxFlows, 1, kMaxFlows);
   depthTolerance_ = depthTolerance;
   size_t cells = static_cast<size_t>(width) * height;
@@ -72,10 +77,15 @@ void FlowBuffer::reset(int width, int height, int frames, int maxFlows, float de
     cells_.assign(cells, FlowCell{});
     epoch_ = 1;
   }
+  // Only the 4x4 mode pays for its sums; a flow clears its own when it is created.
+  if (fine_ && fineSums_.size() != cells * kMaxFlows * kFineStrata * 4) fineSums_.assign(cells * kMaxFlows * kFineStrata * 4, 0.f);
+  if (!fine_) std::vector<float>().swap(fineSums_);
 }
 
-void FlowBuffer::add(FlowCell& cell, int quadrant, uint32_t object, float depth, float w, Vec3 colour,
-                     uint64_t frameBit) const {
+void FlowBuffer::add(size_t cellIndex, int stratum, uint32_t object, float depth, float w, Vec3 colour,
+                     uint64_t frameBit) {
+  FlowCell& cell = cells_[cellIndex];
+  const int quadrant = quadrantOfStratum(stratum);
   if (cell.epoch != epoch_) {
     cell.epoch = epoch_;
     cell.count = 0;
@@ -92,6 +102,7 @@ void FlowBuffer::add(FlowCell& cell, int quadrant, uint32_t object, float depth,
       fresh.depth = depth;
       fresh.seen = 0;
       for (int q = 0; q < kQuadrants; ++q) fresh.weight[q] = fresh.r[q] = fresh.g[q] = fresh.b[q] = 0;
+      if (fine_) std::fill_n(fineSums(cellIndex, k), kFineStrata * 4, 0.f);
       ++cell.count;
     } else {
       // Full: join the flow nearest in depth, so the pixel still gets the colour.
@@ -109,31 +120,54 @@ void FlowBuffer::add(FlowCell& cell, int quadrant, uint32_t object, float depth,
   flow.r[quadrant] += w * colour.x;
   flow.g[quadrant] += w * colour.y;
   flow.b[quadrant] += w * colour.z;
+  if (fine_) {
+    float* sums = fineSums(cellIndex, k) + 4 * stratum;
+    sums[0] += w;
+    sums[1] += w * colour.x;
+    sums[2] += w * colour.y;
+    sums[3] += w * colour.z;
+  }
 }
 
 namespace {
-// Quadrant of pixel (px, py) that the sample at raster (x, y) falls in, or faces (for
-// kernels wider than a pixel): the sign of its offset from the pixel centre on each axis.
-int quadrantOf(float x, float y, int px, int py) {
-  return (x >= px + 0.5f ? 1 : 0) + (y >= py + 0.5f ? 2 : 0);
-}
+// Column (row) of the 4x4 stratum of pixel column (row) p that raster coordinate v falls in,
+// or faces (for kernels wider than a pixel): the nearest column inside the pixel.
+int stratumColumn(float v, int p) { return std::clamp(static_cast<int>((v - static_cast<float>(p)) * 4.f), 0, 3); }
+// The 4x4 stratum (0..15, row-major) of pixel (px, py) that the sample at (x, y) falls in or faces.
+int stratumOf(float x, float y, int px, int py) { return stratumColumn(x, px) + 4 * stratumColumn(y, py); }
 }  // namespace
 
-uint64_t FlowBuffer::frameBit(int frameIndex) const {
+uint64_t FlowBuffer::frameBit(int frameIndex) const { return uint64_t(1) << bitOf(frameIndex); }
+
+int FlowBuffer::bitOf(int frameIndex) const {
   // Windows longer than 64 frames share bits between consecutive frames.
-  return uint64_t(1) << (static_cast<int64_t>(frameIndex) * 64 / std::max(frames_, 64));
+  return static_cast<int>(static_cast<int64_t>(frameIndex) * 64 / std::max(frames_, 64));
+}
+
+void FlowBuffer::setFrameWeights(const std::vector<float>& weights) {
+  // Normalised to a mean of 1 so the coverage AOV keeps its unit (weight per gathered frame).
+  frameWeight_.assign(frames_, 1.f);
+  if (weights.size() == static_cast<size_t>(frames_)) {
+    double sum = 0;
+    for (float w : weights) sum += w;
+    if (sum > 0)
+      for (int k = 0; k < frames_; ++k) frameWeight_[k] = static_cast<float>(weights[k] * frames_ / sum);
+  }
+  bitWeight_.fill(0.f);
+  for (int k = 0; k < frames_; ++k) bitWeight_[bitOf(k)] += frameWeight_[k];
 }
 
 void FlowBuffer::splatBox(float x, float y, float density, uint32_t object, float depth, Vec3 colour, int frameIndex) {
   int px = static_cast<int>(x), py = static_cast<int>(y);  // x, y >= 0: the tracer dropped off-screen samples
   if (px >= width_ || py >= height_) return;
-  add(cells_[static_cast<size_t>(py) * width_ + px], quadrantOf(x, y, px, py), object, depth, density, colour,
-      frameBit(frameIndex));
+  add(static_cast<size_t>(py) * width_ + px, stratumOf(x, y, px, py), object, depth,
+      density * frameWeight_[frameIndex], colour, frameBit(frameIndex));
 }
 
 void FlowBuffer::splat(const KernelFootprint& f, float density, uint32_t object, float depth, Vec3 colour,
                        int frameIndex, int rowBegin, int rowEnd) {
   uint64_t bit = frameBit(frameIndex);
+  density *= frameWeight_[frameIndex];
   for (int j = 0; j < f.size; ++j) {
     int y = f.y0 + j;
     if (y < rowBegin || y >= rowEnd || y < 0 || y >= height_) continue;
@@ -142,7 +176,7 @@ void FlowBuffer::splat(const KernelFootprint& f, float density, uint32_t object,
       if (x < 0 || x >= width_) continue;
       float w = f.wx[i] * f.wy[j] * density;
       if (w <= 0) continue;
-      add(cells_[static_cast<size_t>(y) * width_ + x], quadrantOf(f.x, f.y, x, y), object, depth, w, colour, bit);
+      add(static_cast<size_t>(y) * width_ + x, stratumOf(f.x, f.y, x, y), object, depth, w, colour, bit);
     }
   }
 }
@@ -162,17 +196,86 @@ float FlowBuffer::framesSeen(int x, int y, uint32_t object, float depth) const {
             f.object == object && (f.depth == depth || std::abs(f.depth - depth) <= 3 * depthTolerance_ * depth))
           seen |= f.seen;
     }
-  return static_cast<float>(std::popcount(seen)) * std::max(frames_, 64) / 64.f;
+  // Each frame counts with its temporal weight, so a weighted window keeps the coverage
+  // (flow weight over this) unbiased: a surface seen in every frame covers exactly 1.
+  float weight = 0;
+  for (; seen; seen &= seen - 1) weight += bitWeight_[std::countr_zero(seen)];
+  return weight;
 }
 
 namespace {
 
-/// Front-to-back blend of one quadrant's flows (already in depth order).
-struct QuadrantBlend {
+/// What one post-stratification cell shows once its flows are blended, normalised by the
+/// part of the cell they cover (an uncovered rest is a sampling deficit, not a hole).
+struct StratumShade {
   Vec3 colour{0, 0, 0};
-  float covered = 0, front = 0;
+  float front = 0;    ///< Coverage of the front flow.
+  float surface = 0;  ///< Share that is a surface, not background (the alpha).
   std::array<float, kSurfaceClasses> share{};
+  int filled = 0;     ///< Cells averaged into this (0: nothing landed).
+
+  /// Adds a filled cell's shade to a running mean.
+  void include(const StratumShade& cell) {
+    if (!cell.filled) return;
+    colour += cell.colour;
+    front += cell.front;
+    surface += cell.surface;
+    for (int c = 0; c < kSurfaceClasses; ++c) share[c] += cell.share[c];
+    ++filled;
+  }
+  /// The mean of the included cells, as one filled cell.
+  StratumShade mean() const {
+    StratumShade m;
+    if (!filled) return m;
+    float inv = 1.f / static_cast<float>(filled);
+    m.colour = colour * inv;
+    m.front = front * inv;
+    m.surface = surface * inv;
+    for (int c = 0; c < kSurfaceClasses; ++c) m.share[c] = share[c] * inv;
+    m.filled = 1;
+    return m;
+  }
 };
+
+/// The flows of one cell in depth order, each with the weight a fully covered cell collects.
+struct CellFlows {
+  const FlowCell* cell;
+  uint32_t count;
+  uint32_t order[kMaxFlows];
+  float expected[kMaxFlows];  ///< Per flow: the weight a fully covered pixel collects.
+  const std::vector<uint8_t>* surfaceClass;
+};
+
+/// Front-to-back blend of one cell's flows. `sums(k)` gives flow k's weight, r, g, b in the
+/// cell; `cellsPerPixel` scales the expected weight down to the cell's area.
+template <class Sums>
+StratumShade blendStratum(const CellFlows& flows, float cellsPerPixel, Sums sums) {
+  StratumShade out;
+  Vec3 colour{0, 0, 0};
+  float covered = 0;
+  bool first = true;
+  for (uint32_t n = 0; n < flows.count; ++n) {
+    uint32_t k = flows.order[n];
+    std::array<float, 4> s = sums(k);
+    if (s[0] <= 0) continue;
+    float alpha = std::min(1.f, s[0] * cellsPerPixel / flows.expected[k]);
+    float share = (1 - covered) * alpha;
+    colour += Vec3{s[1], s[2], s[3]} * (share / s[0]);
+    uint32_t object = flows.cell->flows[k].object;
+    if (flows.surfaceClass && object < flows.surfaceClass->size())
+      for (int c = 0; c < kSurfaceClasses; ++c)
+        if ((*flows.surfaceClass)[object] & (1u << c)) out.share[c] += share;
+    if (first) out.front = alpha, first = false;
+    if (object != kBackgroundObject) out.surface += share;
+    covered += share;
+  }
+  if (covered <= 0) return out;
+  out.colour = colour / covered;
+  out.surface /= covered;
+  for (int c = 0; c < kSurfaceClasses; ++c) out.share[c] /= covered;
+  out.filled = 1;
+  return out;
+}
 
 }  // namespace
 
@@ -185,52 +288,47 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
     for (auto& plane : *classShare) plane.assign(cells_.size(), 0.f);
   tbb::parallel_for(0, height_, [&](int y) {
     for (int x = 0; x < width_; ++x) {
-      const FlowCell& cell = cells_[static_cast<size_t>(y) * width_ + x];
-      const uint32_t count = liveCount(cell);
-      uint32_t order[kMaxFlows];
-      float expected[kMaxFlows];
+      const size_t i = static_cast<size_t>(y) * width_ + x;
+      const FlowCell& cell = cells_[i];
+      CellFlows flows{&cell, liveCount(cell), {}, {}, surfaceClass};
       float total = 0;
-      for (uint32_t k = 0; k < count; ++k) {
-        order[k] = k;
-        // A full quadrant collects a quarter of a frame's unit weight in every frame the surface was seen.
-        expected[k] = std::max(framesSeen(x, y, cell.flows[k].object, cell.flows[k].depth), 1.f) / kQuadrants;
+      for (uint32_t k = 0; k < flows.count; ++k) {
+        flows.order[k] = k;
+        float seen = framesSeen(x, y, cell.flows[k].object, cell.flows[k].depth);
+        flows.expected[k] = seen > 0 ? seen : 1.f;  // one unit per frame seen, at that frame's weight
         for (int q = 0; q < kQuadrants; ++q) total += cell.flows[k].weight[q];
       }
       // Insertion sort by depth: at most kMaxFlows entries.
-      for (uint32_t n = 1; n < count && n < kMaxFlows; ++n)
-        for (uint32_t m = n; m > 0 && cell.flows[order[m]].depth < cell.flows[order[m - 1]].depth; --m) std::swap(order[m], order[m - 1]);
-      Vec3 sum{0, 0, 0};
-      std::array<float, kSurfaceClasses> classes{};
-      float front = 0;
-      int filled = 0;
+      for (uint32_t n = 1; n < flows.count && n < kMaxFlows; ++n)
+        for (uint32_t m = n; m > 0 && cell.flows[flows.order[m]].depth < cell.flows[flows.order[m - 1]].depth; --m)
+          std::swap(flows.order[m], flows.order[m - 1]);
+      StratumShade pixel;
       for (int q = 0; q < kQuadrants; ++q) {
-        QuadrantBlend blend;
-        bool first = true;
-        for (uint32_t n = 0; n < count; ++n) {
-          uint32_t k = order[n];
-          float w = cell.flows[k].weight[q];
-          if (w <= 0) continue;
-          float alpha = std::min(1.f, w / expected[k]);
-          float share = (1 - blend.covered) * alpha;
-          blend.colour += Vec3{cell.flows[k].r[q], cell.flows[k].g[q], cell.flows[k].b[q]} * (share / w);
-          if (surfaceClass && cell.flows[k].object < surfaceClass->size())
-            for (int c = 0; c < kSurfaceClasses; ++c)
-              if ((*surfaceClass)[cell.flows[k].object] & (1u << c)) blend.share[c] += share;
-          if (first) blend.front = alpha, first = false;
-          blend.covered += share;
+        if (!fine_) {
+          pixel.include(blendStratum(flows, kQuadrants, [&](uint32_t k) {
+            const Flow& f = cell.flows[k];
+            return std::array<float, 4>{f.weight[q], f.r[q], f.g[q], f.b[q]};
+          }));
+          continue;
         }
-        if (blend.covered <= 0) continue;
-        // Renormalise what the flows left uncovered (a sampling deficit, not a hole).
-        sum += blend.colour / blend.covered;
-        for (int c = 0; c < kSurfaceClasses; ++c) classes[c] += blend.share[c] / blend.covered;
-        front += blend.front;
-        ++filled;
+        StratumShade quadrant;
+        for (int s = 0; s < kFineStrata; ++s) {
+          if (quadrantOfStratum(s) != q) continue;
+          quadrant.include(blendStratum(flows, kFineStrata, [&](uint32_t k) {
+            const float* sums = fineSums(i, k) + 4 * s;
+            return std::array<float, 4>{sums[0], sums[1], sums[2], sums[3]};
+          }));
+        }
+        pixel.include(quadrant.mean());
       }
-      size_t i = static_cast<size_t>(y) * width_ + x;
-      colour.set(x, y, filled ? sum / static_cast<float>(filled) : fallback.rgb(x, y), 1.f);
-      if (classShare && filled)
-        for (int c = 0; c < kSurfaceClasses; ++c) (*classShare)[c][i] = classes[c] / filled;
-      coverage.set(x, y, {total / frames_, static_cast<float>(count), filled ? front / filled : 0.f}, 1.f);
+      StratumShade mean = pixel.mean();
+      if (mean.filled)
+        colour.set(x, y, mean.colour, mean.surface);
+      else
+        colour.set(x, y, fallback.rgb(x, y), fallback.rgba[4 * i + 3]);
+      if (classShare && mean.filled)
+        for (int c = 0; c < kSurfaceClasses; ++c) (*classShare)[c][i] = mean.share[c];
+      coverage.set(x, y, {total / frames_, static_cast<float>(flows.count), mean.front}, 1.f);
     }
   });
 }

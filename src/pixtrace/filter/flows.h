@@ -5,7 +5,10 @@
 // Samples arrive at random sub-pixel positions (they were traced from other frames), so
 // each pixel is post-stratified into 2x2 quadrants: flows are normalised and blended per
 // quadrant and the quadrants averaged. That weighs a clump of samples in one corner no
-// more than a lone sample in another, as stratified supersampling does.
+// more than a lone sample in another, as stratified supersampling does. The 4x4 mode
+// (SubpixelStrata::Fine, issue 11) post-stratifies into 16 cells instead; a cell no sample
+// reached takes the mean of its quadrant's filled cells, and an empty quadrant the mean of
+// the filled quadrants.
 #pragma once
 
 #include <array>
@@ -24,6 +27,10 @@ constexpr int kMaxFlows = 4;
 constexpr int kSurfaceClasses = 3;
 /// Post-stratification cells per pixel (2x2 quadrants).
 constexpr int kQuadrants = 4;
+/// Post-stratification cells per pixel in the 4x4 mode.
+constexpr int kFineStrata = 16;
+/// The quadrant (0..3) that 4x4 stratum s (row-major) lies in.
+constexpr int quadrantOfStratum(int s) { return ((s & 3) >> 1) + 2 * (s >> 3); }
 
 /// One flow of a pixel: a surface (object at about one depth) and what its samples summed to.
 /// 80 bytes, so a splat into a pixel's first flow touches the cell's first two cache lines.
@@ -73,9 +80,11 @@ inline std::pair<int, int> kernelRows(FilterKernel kernel, float y) {
 /// The accumulation buffer of one output frame.
 class FlowBuffer {
  public:
-  /// Empties the buffer for a window of `frames` gathered frames. Cells are not cleared
-  /// here but on first touch (an epoch stamp), so a frame pays only for the cells it uses.
-  void reset(int width, int height, int frames, int maxFlows, float depthTolerance);
+  /// Empties the buffer for a window of `frames` gathered frames whose samples weigh
+  /// `frameWeights[k]` (empty: 1 each; any positive scale). Cells are not cleared here but
+  /// on first touch (an epoch stamp), so a frame pays only for the cells it uses.
+  void reset(int width, int height, int frames, int maxFlows, float depthTolerance,
+             const std::vector<float>& frameWeights = {}, SubpixelStrata strata = SubpixelStrata::Quadrants);
   /// Adds a sample of gathered frame `frameIndex` (0-based in the window) to every pixel of
   /// its footprint whose row lies in [rowBegin, rowEnd).
   void splat(const KernelFootprint& footprint, float density, uint32_t object, float depth, Vec3 colour,
@@ -86,19 +95,33 @@ class FlowBuffer {
   /// over the weight a fully covered pixel collects in the frames where that surface was
   /// seen at or next to the pixel (one unit per frame): frames in which it was off screen
   /// or occluded are not held against it. Pixels with no samples take `fallback`'s colour.
-  /// Writes the colour and the coverage AOV.
+  /// Writes the colour, its alpha (the share of the pixel covered by surfaces rather than
+  /// background: 0 on background, 1 inside objects, fractional at silhouettes; `fallback`'s
+  /// alpha where no sample landed) and the coverage AOV.
   /// If `surfaceClass` is given (a bit mask per object: bit c = class c), `classShare[c]`
   /// receives per pixel the blend weight of the flows of class-c objects: how much of the
   /// pixel shows a mirror (class 1) or glass (class 2). An object may be in both.
   /// Bytes the cells occupy.
-  size_t bytes() const { return cells_.size() * sizeof(FlowCell); }
+  size_t bytes() const { return cells_.size() * sizeof(FlowCell) + fineSums_.size() * sizeof(float); }
   void resolve(const Image& fallback, Image& colour, Image& coverage,
                const std::vector<uint8_t>* surfaceClass = nullptr,
                std::array<std::vector<float>, kSurfaceClasses>* classShare = nullptr) const;
 
  private:
   uint64_t frameBit(int frameIndex) const;
-  void add(FlowCell& cell, int quadrant, uint32_t object, float depth, float w, Vec3 colour, uint64_t frameBit) const;
+  /// The bit of Flow::seen that gathered frame `frameIndex` sets.
+  int bitOf(int frameIndex) const;
+  /// Stores the frames' weights (normalised) and each seen-bit's share of them.
+  void setFrameWeights(const std::vector<float>& weights);
+  /// Adds weight w of a sample in 4x4 stratum `stratum` to the matching flow of cell `cellIndex`.
+  void add(size_t cellIndex, int stratum, uint32_t object, float depth, float w, Vec3 colour, uint64_t frameBit);
+  /// The 4x4 mode's sums of flow k of a cell: per stratum weight, r, g, b.
+  float* fineSums(size_t cellIndex, uint32_t k) { return &fineSums_[(cellIndex * kMaxFlows + k) * kFineStrata * 4]; }
+  const float* fineSums(size_t cellIndex, uint32_t k) const {
+    return &fineSums_[(cellIndex * kMaxFlows + k) * kFineStrata * 4];
+  }
+  /// Weight a fully covered pixel collects from the frames in which the surface was seen
+  /// near (x, y): the sum of those frames' weights.
   float framesSeen(int x, int y, uint32_t object, float depth) const;
   /// Flows the cell holds in the current frame (0 for a cell last used by an older frame).
   uint32_t liveCount(const FlowCell& cell) const { return cell.epoch == epoch_ ? cell.count : 0; }
@@ -107,6 +130,10 @@ class FlowBuffer {
   float depthTolerance_ = 0.03f;
   uint32_t epoch_ = 0;
   std::vector<FlowCell> cells_;
+  bool fine_ = false;             ///< 4x4 post-stratification (SubpixelStrata::Fine).
+  std::vector<float> fineSums_;   ///< Its per-stratum sums, kFineStrata x 4 floats per flow slot.
+  std::vector<float> frameWeight_;   ///< Per gathered frame, normalised to sum to frames_.
+  std::array<float, 64> bitWeight_{};  ///< Per bit of Flow::seen: the weight of the frames sharing it.
 };
 
 }  // namespace pixtrace

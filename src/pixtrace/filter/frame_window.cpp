@@ -1,5 +1,6 @@
 #include "pixtrace/filter/frame_window.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -21,11 +22,21 @@ std::vector<Vec3> faceNormals(const Mesh& mesh, const std::vector<Vec3>& positio
 
 FrameWindow::FrameWindow(GBufferSource& source) : source_(source), manifest_(source.manifest()) {}
 
-WindowRange FrameWindow::rangeFor(int t0, int windowFrames) const {
-  WindowRange r;
-  r.first = std::max(t0 - windowFrames / 2, manifest_.frames.front());
-  r.last = std::min(t0 - windowFrames / 2 + windowFrames - 1, manifest_.frames.back());
+WindowRange windowAround(int t0, int windowFrames, int sequenceFirst, int sequenceLast, WindowEnds ends) {
+  WindowRange r{t0 - windowFrames / 2, t0 - windowFrames / 2 + windowFrames - 1};
+  if (ends == WindowEnds::Slide) {
+    // Shift by what sticks out at one end; the shift cannot push it out at the other end
+    // unless the sequence is shorter than T, which the clamp below then handles.
+    if (r.first < sequenceFirst) r = {sequenceFirst, r.last + (sequenceFirst - r.first)};
+    if (r.last > sequenceLast) r = {r.first - (r.last - sequenceLast), sequenceLast};
+  }
+  r.first = std::max(r.first, sequenceFirst);
+  r.last = std::min(r.last, sequenceLast);
   return r;
+}
+
+WindowRange FrameWindow::rangeFor(int t0, int windowFrames, WindowEnds ends) const {
+  return windowAround(t0, windowFrames, manifest_.frames.front(), manifest_.frames.back(), ends);
 }
 
 namespace {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "pixtrace/filter/pencil.h"
+#include "pixtrace/filter/settings.h"
 #include "pixtrace/gbuffer/gbuffer.h"
 #include "pixtrace/gbuffer/source.h"
 #include "pixtrace/scene/frame_positions.h"
@@ -34,19 +35,23 @@ struct LoadedFrame {
   PencilMap pencil;
 };
 
-/// The frames [first, last] of one output frame's window, clipped to the sequence.
+/// The frames [first, last] of one output frame's window, inside the sequence.
 struct WindowRange {
   int first = 0, last = 0;
   int count() const { return last - first + 1; }
 };
+
+/// The window of T frames around t0, [t0 - T/2, t0 - T/2 + T - 1], kept inside the
+/// sequence's frame numbers [sequenceFirst, sequenceLast]: slid inward (Slide) or cut (Clip).
+WindowRange windowAround(int t0, int windowFrames, int sequenceFirst, int sequenceLast, WindowEnds ends);
 
 /// Holds the frames of the current window; loading is strictly sequential.
 class FrameWindow {
  public:
   /// Reads frames from `source`, whose manifest must outlive the window.
   explicit FrameWindow(GBufferSource& source);
-  /// The window of T frames around t0 ([t0 - T/2, t0 - T/2 + T - 1]) clipped to the sequence.
-  WindowRange rangeFor(int t0, int windowFrames) const;
+  /// The window of T frames around t0 in this sequence (windowAround).
+  WindowRange rangeFor(int t0, int windowFrames, WindowEnds ends) const;
   /// Makes exactly the frames of `range` resident (evicting others) and returns them in order.
   std::vector<const LoadedFrame*> acquire(WindowRange range);
   /// The largest number of frames held at once.

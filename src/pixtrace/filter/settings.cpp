@@ -4,6 +4,8 @@
 #include <cmath>
 #include <string>
 
+#include "pixtrace/core/math.h"
+
 namespace pixtrace {
 
 namespace {
@@ -32,6 +34,48 @@ const std::vector<NamedValue<ReshadeMode>>& reshadeModeNames() {
       {"always", ReshadeMode::Always, "every sample"},
       {"never", ReshadeMode::Never, "keep each sample's own shading"}};
   return names;
+}
+
+const std::vector<NamedValue<WindowEnds>>& windowEndsNames() {
+  static const std::vector<NamedValue<WindowEnds>> names = {
+      {"slide", WindowEnds::Slide, "shift the window inward: every output frame gathers T frames"},
+      {"clip", WindowEnds::Clip, "cut the window at the sequence's ends"}};
+  return names;
+}
+
+const std::vector<NamedValue<TemporalWeight>>& temporalWeightNames() {
+  static const std::vector<NamedValue<TemporalWeight>> names = {
+      {"box", TemporalWeight::Box, "every frame weight 1"},
+      {"tent", TemporalWeight::Tent, "1 - |d| / (T/2 + 1/2)"},
+      {"hann", TemporalWeight::Hann, "cos^2(pi d / (T + 1))"},
+      {"gaussian", TemporalWeight::Gaussian, "sigma T/4"}};
+  return names;
+}
+
+const std::vector<NamedValue<SubpixelStrata>>& subpixelStrataNames() {
+  static const std::vector<NamedValue<SubpixelStrata>> names = {
+      {"2x2", SubpixelStrata::Quadrants, "quadrants"},
+      {"4x4", SubpixelStrata::Fine, "16 cells, empty ones from their quadrant (4x the flow memory)"}};
+  return names;
+}
+
+float temporalWeightAt(TemporalWeight weight, float offset, int frames) {
+  // Half-width half a frame beyond the outermost frame, so the end frames keep a weight.
+  const float half = 0.5f * static_cast<float>(frames) + 0.5f;
+  const float d = std::min(std::abs(offset), half);
+  switch (weight) {
+    case TemporalWeight::Box: return 1.f;
+    case TemporalWeight::Tent: return 1.f - d / half;
+    case TemporalWeight::Hann: {
+      float c = std::cos(static_cast<float>(kPi) * 0.5f * d / half);
+      return c * c;
+    }
+    case TemporalWeight::Gaussian: {
+      float sigma = std::max(0.25f * static_cast<float>(frames), 0.5f);
+      return std::exp(-0.5f * d * d / (sigma * sigma));
+    }
+  }
+  return 1.f;
 }
 
 const std::vector<NamedValue<ShadowMode>>& shadowModeNames() {

@@ -20,6 +20,19 @@ enum class ReshadeMode { Never, Auto, Always };
 /// kShadowMapTriangleLimit scene triangles and exact rays above: rasterising a map costs
 /// in proportion to the triangles, a ray only in their logarithm.
 enum class ShadowMode { Auto, ShadowMap, Rays, Stored };
+/// What the window does within T/2 of either end of the sequence (Section 3.5). Slide
+/// shifts it inward so the output frame still gathers T frames (asymmetric around t0);
+/// Clip cuts it at the end, so end frames gather as few as T/2 + 1 frames.
+enum class WindowEnds { Slide, Clip };
+/// The weight of each gathered frame over the window. Every sample is traced to t0, so
+/// the weight does not blur motion: it sets how gradually a frame's samples enter and
+/// leave the estimate from one output frame to the next (flicker) against how many
+/// samples effectively count (noise). Centred on the window's centre.
+enum class TemporalWeight { Box, Tent, Hann, Gaussian };
+/// How each pixel's samples are post-stratified before their flows are blended (Section
+/// 3.4's averaging): Quadrants = 2x2 cells; Fine = 4x4 cells, empty cells filled from
+/// their quadrant (4x the accumulation memory).
+enum class SubpixelStrata { Quadrants, Fine };
 /// Scenes up to this many triangles get rasterised depth maps under ShadowMode::Auto.
 constexpr size_t kShadowMapTriangleLimit = 250000;
 
@@ -27,14 +40,24 @@ constexpr size_t kShadowMapTriangleLimit = 250000;
 const std::vector<NamedValue<FilterKernel>>& filterKernelNames();
 /// Names of the re-shading modes.
 const std::vector<NamedValue<ReshadeMode>>& reshadeModeNames();
+/// Names of the window-end behaviours.
+const std::vector<NamedValue<WindowEnds>>& windowEndsNames();
+/// Names of the temporal weights.
+const std::vector<NamedValue<TemporalWeight>>& temporalWeightNames();
+/// Names of the sub-pixel strata.
+const std::vector<NamedValue<SubpixelStrata>>& subpixelStrataNames();
 /// Names of the shadow modes.
 const std::vector<NamedValue<ShadowMode>>& shadowModeNames();
 
 /// Every parameter of the filter. The defaults here are the CLI's defaults.
 struct FilterSettings {
-  /// T in frames: output t0 gathers [t0 - T/2, t0 - T/2 + T - 1], clipped to the sequence.
-  /// 0 = auto: one second of frames at the sequence's frame rate.
+  /// T in frames: output t0 gathers [t0 - T/2, t0 - T/2 + T - 1], slid inward (or clipped,
+  /// see windowEnds) at the ends of the sequence. 0 = auto: one second of frames at the
+  /// sequence's frame rate.
   int window = 16;
+  WindowEnds windowEnds = WindowEnds::Slide;  ///< Slide the window inward at the sequence's ends, or clip it.
+  TemporalWeight temporalWeight = TemporalWeight::Box;  ///< Weight of each gathered frame.
+  SubpixelStrata strata = SubpixelStrata::Quadrants;    ///< Post-stratification of each pixel's samples.
   FilterKernel kernel = FilterKernel::Box;    ///< The anti-aliasing kernel w.
   ReshadeMode reshade = ReshadeMode::Auto;    ///< When samples are re-shaded with t0's lights.
   ShadowMode shadows = ShadowMode::Auto;      ///< How shadowing at t0 is found when re-shading.
@@ -46,12 +69,19 @@ struct FilterSettings {
   float flowDepthTolerance = 0.03f;           ///< Relative depth gap that separates two flows of one object.
 };
 
+/// Weight of a frame `offset` frames from the window's centre in a window of `frames`
+/// frames (a half-integer offset for an even window); the box gives 1 everywhere.
+float temporalWeightAt(TemporalWeight weight, float offset, int frames);
+
 /// The window the auto setting gives at `fps`: one second of frames, at least 1.
 int autoWindow(float fps);
 
 /// Help texts of the settings, next to their defaults above, for the CLI.
 namespace settings_help {
 inline constexpr const char* kWindow = "Window T in frames, or 'auto' (one second of frames)";
+inline constexpr const char* kWindowEnds = "Window within T/2 of the sequence's ends";
+inline constexpr const char* kTemporalWeight = "Weight of each gathered frame over the window";
+inline constexpr const char* kStrata = "Post-stratification of each pixel's samples";
 inline constexpr const char* kKernel = "Anti-aliasing kernel w";
 inline constexpr const char* kReshade = "Re-shade gathered samples with t0's lights";
 inline constexpr const char* kShadows = "Shadowing at t0 when re-shading";

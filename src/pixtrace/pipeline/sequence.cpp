@@ -147,9 +147,6 @@ struct RenderedFrame {
   std::vector<ShadowMap> shadows;
 };
 
-/// The last G-buffer frame output t0's window needs: t0 - T/2 + T - 1, clipped to the sequence.
-int lastFrameNeeded(int t0, int window, int lastFrame) { return std::min(t0 - window / 2 + window - 1, lastFrame); }
-
 using FilteredBatch = std::vector<std::unique_ptr<FilteredFrame>>;
 
 /// Output frames whose images the writer is done with, for the filter to fill again.
@@ -238,7 +235,7 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
                 source->put(owned->frame, std::move(owned->gbuffer), std::move(owned->shadows));
                 auto outputs = std::make_unique<FilteredBatch>();
                 while (nextOutput < frames.size() &&
-                       lastFrameNeeded(frames[nextOutput], window, frames.back()) <= owned->frame) {
+                       filter.windowFor(frames[nextOutput]).last <= owned->frame) {
                   outputs->push_back(spareOutputs.take());
                   filter.execute(frames[nextOutput++], *outputs->back());
                   report.filterSeconds += outputs->back()->stats.seconds;

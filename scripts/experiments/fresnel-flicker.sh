@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Flicker of the filter's variants on the Fresnel pattern (Figure 8; issue 11), against the
+# band-limited analytic truth, frames 12-35 at 24 fps, beside 64-spp supersampling.
+#   scripts/experiments/fresnel-flicker.sh [T] [-- FILTER-VARIANT ...]
+# A variant is a quoted list of `pixtrace filter` options ("" = the defaults).
+set -euo pipefail
+T="${1:-48}"; shift || true
+variants=("$@"); [ ${#variants[@]} -gt 0 ] || variants=("")
+P="${PIXTRACE:-build/bin/pixtrace}"
+work="${WORK:-build/experiments/fresnel-flicker}"
+size=(--width 128 --height 64)
+mkdir -p "$work"
+[ -f "$work/gb/manifest.json" ] || "$P" render fresnel "${size[@]}" --quiet --out "$work/gb" >/dev/null
+[ -d "$work/truthbl" ] || "$P" fresnel-truth "$work/gb" --band-limited --out "$work/truthbl" >/dev/null
+[ -f "$work/ss64/reference.json" ] || "$P" reference fresnel --frames 0:48 "${size[@]}" --spp 64 --quiet --out "$work/ss64" >/dev/null
+row() {  # row NAME DIR
+  "$P" eval "$2" "$work/truthbl" --frames 12:36 --json "$work/eval.json" >/dev/null
+  python3 - "$1" "$work/eval.json" <<'EOF'
+import json, sys
+o = json.load(open(sys.argv[2]))['overall']
+print('| %s | %.2f | %.3f | %.1e |' % (sys.argv[1], o['psnr'], o['flickerMeanAbsChange'], o['flickerBandEnergy']))
+EOF
+}
+echo "| fresnel 128x64, frames 12-35 | PSNR dB | mean abs. frame-to-frame error change | 3-8 Hz error energy |"
+echo "|---|---:|---:|---:|"
+row "SS 64 spp" "$work/ss64"
+for v in "${variants[@]}"; do
+  name="${v:-default}"; out="$work/filter-T$T-$(echo "$name" | tr -c 'a-zA-Z0-9' '_')"
+  read -r -a args <<<"$v"
+  "$P" filter "$work/gb" --window "$T" --frames 12:36 "${args[@]}" --quiet --out "$out" >/dev/null
+  row "filter T=$T $name" "$out"
+done

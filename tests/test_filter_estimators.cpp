@@ -1,0 +1,167 @@
+// The filter's estimators beyond the paper's box window (issue 11): the window slid inward
+// at the sequence's ends, temporal weights that keep the coverage estimate unbiased, and
+// the alpha of filtered frames (issue 12: surface coverage, not 1 everywhere).
+#include <filesystem>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include "pixtrace/core/image.h"
+#include "pixtrace/eval/metrics.h"
+#include "pixtrace/filter/filter.h"
+#include "pixtrace/filter/flows.h"
+#include "pixtrace/filter/frame_window.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
+#include "support/test_support.h"
+
+using namespace pixtrace;
+
+namespace {
+
+constexpr int kSize = 64;
+
+std::string renderGBuffer(const std::string& scene, const std::string& frames) {
+  std::string dir = test::scratchDir("estimators-" + scene + "-gbuffer");
+  test::CliResult r = test::runCli(fmt::format("render {} --frames {} --width {} --height {} --jitter halton --seed 3 "
+                                               "--quiet --out {}", scene, frames, kSize, kSize, dir));
+  EXPECT_EQ(r.exitCode, 0) << r.output;
+  return dir;
+}
+
+std::string renderReference(const std::string& scene, const std::string& frames, int spp, const std::string& name) {
+  std::string dir = test::scratchDir("estimators-" + scene + "-" + name);
+  test::CliResult r = test::runCli(fmt::format("reference {} --frames {} --width {} --height {} --spp {} --seed 11 "
+                                               "--quiet --out {}", scene, frames, kSize, kSize, spp, dir));
+  EXPECT_EQ(r.exitCode, 0) << r.output;
+  return dir;
+}
+
+PixelTracingFilter& configured(PixelTracingFilter& filter, FilterSettings settings) {
+  filter.setSettings(settings);
+  filter.commit();
+  return filter;
+}
+
+double psnrOver(PixelTracingFilter& filter, const std::string& reference, const std::vector<int>& frames) {
+  double mse = 0;
+  for (int f : frames) mse += meanSquaredErrorSrgb(filter.execute(f).color, readImage(frameFilePath(reference, f)), {});
+  return psnrFromMse(mse / static_cast<double>(frames.size()));
+}
+
+}  // namespace
+
+TEST(FilterWindowEnds, SlidingKeepsTFramesInsideTheSequence) {
+  EXPECT_EQ(windowAround(0, 8, 0, 11, WindowEnds::Slide).first, 0);
+  EXPECT_EQ(windowAround(0, 8, 0, 11, WindowEnds::Slide).last, 7);
+  EXPECT_EQ(windowAround(2, 8, 0, 11, WindowEnds::Slide).count(), 8);
+  EXPECT_EQ(windowAround(10, 8, 0, 11, WindowEnds::Slide).first, 4);
+  EXPECT_EQ(windowAround(6, 8, 0, 11, WindowEnds::Slide).first, 2);  // inside: the centred window
+  EXPECT_EQ(windowAround(6, 8, 0, 11, WindowEnds::Clip).first, 2);
+  EXPECT_EQ(windowAround(0, 8, 0, 11, WindowEnds::Clip).last, 3);
+  // A sequence shorter than T: the whole sequence.
+  WindowRange all = windowAround(1, 16, 0, 4, WindowEnds::Slide);
+  EXPECT_EQ(all.first, 0);
+  EXPECT_EQ(all.last, 4);
+}
+
+// Frames 0-1 and 30-31 lie within T/2 = 8 of the ends of 0:32; frames 15-16 are mid-sequence.
+// Measured while writing this test (64x64 checker, T=16): with the window slid, ends and
+// middle differ by about 0.2 dB; clipped, the ends are about 2 dB lower. 0.5 dB is the
+// issue's bar; the clipped run must miss it, or the test would not see sliding switched off.
+TEST(FilterWindowEnds, EndFramesScoreWithinHalfADecibelOfMidFrames) {
+  std::string gbuffer = renderGBuffer("checker", "0:32");
+  std::string ends = renderReference("checker", "0:2", 1024, "ref-start");
+  std::string endsLast = renderReference("checker", "30:32", 1024, "ref-end");
+  std::string middle = renderReference("checker", "15:17", 1024, "ref-middle");
+  auto score = [&](WindowEnds mode) {
+    FilterSettings settings;
+    settings.window = 16;
+    settings.windowEnds = mode;
+    PixelTracingFilter filter(gbuffer);
+    configured(filter, settings);
+    double start = psnrOver(filter, ends, {0, 1});
+    double mid = psnrOver(filter, middle, {15, 16});
+    double end = psnrOver(filter, endsLast, {30, 31});
+    return std::array<double, 3>{start, mid, end};
+  };
+  auto slid = score(WindowEnds::Slide);
+  auto clipped = score(WindowEnds::Clip);
+  RecordProperty("slide", fmt::format("{:.2f} {:.2f} {:.2f}", slid[0], slid[1], slid[2]));
+  RecordProperty("clip", fmt::format("{:.2f} {:.2f} {:.2f}", clipped[0], clipped[1], clipped[2]));
+  EXPECT_GE(slid[0], slid[1] - 0.5) << "first frames " << slid[0] << " dB, middle " << slid[1] << " dB";
+  EXPECT_GE(slid[2], slid[1] - 0.5) << "last frames " << slid[2] << " dB, middle " << slid[1] << " dB";
+  EXPECT_LT(std::min(clipped[0], clipped[2]), clipped[1] - 0.5) << "clipping should cost at the ends";
+}
+
+// A front surface seen only in the lightly weighted first frame of a window still covers
+// the pixel fully: its expected weight counts that frame with its own weight, not as 1.
+TEST(FilterTemporalWeight, WeightedWindowKeepsTheCoverageUnbiased) {
+  FlowBuffer buffer;
+  buffer.reset(1, 1, 3, kMaxFlows, 0.03f, {0.2f, 1.f, 1.8f});
+  const Vec3 front{1, 0, 0}, back{0, 0, 1};
+  const float quadrantX[4] = {0.25f, 0.75f, 0.25f, 0.75f}, quadrantY[4] = {0.25f, 0.25f, 0.75f, 0.75f};
+  for (int q = 0; q < 4; ++q) buffer.splatBox(quadrantX[q], quadrantY[q], 0.25f, 1, 1.f, front, 0);
+  for (int frame = 1; frame < 3; ++frame)
+    for (int q = 0; q < 4; ++q) buffer.splatBox(quadrantX[q], quadrantY[q], 0.25f, 2, 5.f, back, frame);
+  Image fallback(1, 1), colour, coverage;
+  buffer.resolve(fallback, colour, coverage);
+  Vec3 c = colour.rgb(0, 0);
+  EXPECT_NEAR(c.x, 1.f, 1e-4) << "the front surface must cover the pixel (blue " << c.z << " shows through)";
+  EXPECT_NEAR(c.z, 0.f, 1e-4);
+}
+
+// Every weight gives the same image on a sequence whose frames all agree (a static scene
+// without jitter): the weights only decide how the samples are averaged.
+TEST(FilterTemporalWeight, WeightsLeaveAgreeingFramesUnchanged) {
+  std::string dir = test::scratchDir("estimators-steady-none");
+  test::CliResult r = test::runCli(fmt::format(
+      "render steady --frames 0:9 --width 32 --height 32 --jitter none --quiet --out {}", dir));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  Image oneSample = readFrameImage(frameFilePath(dir, 4));
+  for (TemporalWeight w : {TemporalWeight::Tent, TemporalWeight::Hann, TemporalWeight::Gaussian}) {
+    FilterSettings settings;
+    settings.window = 8;
+    settings.temporalWeight = w;
+    PixelTracingFilter filter(dir);
+    configured(filter, settings);
+    EXPECT_TRUE(test::imagesClose(filter.execute(4).color, oneSample, 1e-5, 1e-4, 0.0, "weighted_static"))
+        << nameOf(temporalWeightNames(), w);
+  }
+}
+
+// Issue 12, item 4: alpha is the surface coverage. The checker's ground plane ends below
+// the top of the image, where the rays miss: background there, the plane and the boxes
+// elsewhere, and the horizon between them.
+TEST(FilterAlpha, BackgroundIsTransparentSurfacesOpaqueEdgesFractional) {
+  std::string gbuffer = renderGBuffer("checker", "0:32");
+  PixelTracingFilter filter(gbuffer);
+  FilterSettings settings;
+  configured(filter, settings);
+  const int t0 = 16;
+  FilteredFrame out = filter.execute(t0);
+  GBufferFrame g = readGBufferFrame(frameFilePath(gbuffer, t0));
+  Image oneSample = readFrameImage(frameFilePath(gbuffer, t0));
+  int background = 0, surface = 0, fractional = 0, backgroundRgbKept = 0;
+  for (int y = 1; y + 1 < g.height; ++y)
+    for (int x = 1; x + 1 < g.width; ++x) {
+      int misses = 0;
+      for (int d = 0; d < 9; ++d) misses += g.nodes[0].objectId[(y + d / 3 - 1) * g.width + x + d % 3 - 1] == kNone;
+      float alpha = out.color.rgba[4 * (static_cast<size_t>(y) * g.width + x) + 3];
+      if (misses == 9) {
+        ++background;
+        EXPECT_EQ(alpha, 0.f) << "background pixel " << x << "," << y;
+        // Not premultiplied: the background keeps its colour.
+        Vec3 d = out.color.rgb(x, y) - oneSample.rgb(x, y);
+        backgroundRgbKept += std::abs(d.x) + std::abs(d.y) + std::abs(d.z) < 1e-4f;
+      } else if (misses == 0) {
+        ++surface;
+        EXPECT_NEAR(alpha, 1.f, 1e-5) << "surface pixel " << x << "," << y;
+      } else {
+        fractional += alpha > 0.02f && alpha < 0.98f;
+      }
+    }
+  ASSERT_GT(background, 20) << "the test needs background pixels";
+  ASSERT_GT(surface, 1000);
+  EXPECT_EQ(backgroundRgbKept, background) << "background RGB changed";
+  EXPECT_GT(fractional, 10) << "silhouette pixels should be partly covered";
+}
