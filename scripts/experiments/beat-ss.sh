@@ -25,13 +25,13 @@ for f in 16 17 18 19; do
 done
 
 psnr() {  # psnr OUT REF FRAMES -> PSNR of the mean MSE
-  "$P" eval "$1" "$2" --frames "$3" --json "$work/eval.json" >/dev/null
+  "$P" eval "$1" "$2" --frames "$3" --json "$work/eval.json" 2>/dev/null >/dev/null
   python3 -c "import json;print('%.2f' % json.load(open('$work/eval.json'))['overall']['psnr'])"
 }
 band() {  # band OUT -> PSNR of the mean MSE over the silhouette band of frames 16-19
   local mses=()
   for f in 16 17 18 19; do
-    "$P" eval "$1" "$work/ref-16-20" --frames "$f:$((f + 1))" --mask "$work/mask-$f.png" --json "$work/eval.json" >/dev/null
+    "$P" eval "$1" "$work/ref-16-20" --frames "$f:$((f + 1))" --mask "$work/mask-$f.png" --json "$work/eval.json" 2>/dev/null >/dev/null
     mses+=("$(python3 -c "import json;print(json.load(open('$work/eval.json'))['overall']['meanMse'])")")
   done
   python3 -c "import math,sys;m=sum(map(float,sys.argv[1:]))/4;print('%.2f' % (10*math.log10(1/m)))" "${mses[@]}"
@@ -53,5 +53,12 @@ done
 for N in 8 16 32; do
   d="$work/ss-$N"
   [ -f "$d/reference.json" ] || "$P" reference "$scene" --frames "$mid" --spp "$N" "${common[@]}" --out "$d" >/dev/null
-  echo "| SS $N spp | $(psnr "$d" "$work/ref-16-20" "$mid") | | | $(band "$d") | |"
+  s8=; e8=
+  if [ "$N" = 8 ]; then  # the end frames' own difficulty, to compare the filter's ends with
+    for r in "$starts" "$ends"; do
+      [ -f "$d-${r/:/-}/reference.json" ] || "$P" reference "$scene" --frames "$r" --spp 8 "${common[@]}" --out "$d-${r/:/-}" >/dev/null
+    done
+    s8=$(psnr "$d-0-2" "$work/ref-0-2" "$starts"); e8=$(psnr "$d-38-40" "$work/ref-38-40" "$ends")
+  fi
+  echo "| SS $N spp | $(psnr "$d" "$work/ref-16-20" "$mid") | $s8 | $e8 | $(band "$d") | |"
 done
