@@ -325,7 +325,8 @@ void PixelTracingFilter::execute(int t0, FilteredFrame& result) {
   result.stats.lastFrame = range.last;
   for (uint32_t slot = 0; slot < d.tracedSlots(); ++slot) {
     d.flows[slot].reset(target->gbuffer.width, target->gbuffer.height, static_cast<int>(frames.size()),
-                        d.settings.maxFlows, d.settings.flowDepthTolerance, d.frameWeights, d.settings.strata);
+                        d.settings.maxFlows, d.settings.flowDepthTolerance, d.frameWeights, d.settings.strata,
+                        d.settings.flowCoverage);
     for (size_t k = 0; k < frames.size(); ++k)
       d.gatherFrame(*frames[k], static_cast<int>(k), *target, relighter.get(), slot, result.stats);
   }

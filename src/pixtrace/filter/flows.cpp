@@ -64,8 +64,9 @@ KernelFootprint kernelFootprint(FilterKernel kernel, float x, float y) {
 }
 
 void FlowBuffer::reset(int width, int height, int frames, int maxFlows, float depthTolerance,
-                       const std::vector<float>& frameWeights, SubpixelStrata strata) {
+                       const std::vector<float>& frameWeights, SubpixelStrata strata, FlowCoverage coverage) {
   width_ = width;
+  flowCoverage_ = coverage;
   height_ = height;
   fine_ = strata == SubpixelStrata::Fine;
   frames_ = std::max(frames, 1);
@@ -244,6 +245,7 @@ struct CellFlows {
   uint32_t order[kMaxFlows];
   float expected[kMaxFlows];  ///< Per flow: the weight a fully covered pixel collects.
   const std::vector<uint8_t>* surfaceClass;
+  FlowCoverage coverage;      ///< How the flows share the cell.
 };
 
 /// Front-to-back blend of one cell's flows. `sums(k)` gives flow k's weight, r, g, b in the
@@ -254,11 +256,17 @@ StratumShade blendStratum(const CellFlows& flows, float cellsPerPixel, Sums sums
   Vec3 colour{0, 0, 0};
   float covered = 0;
   bool first = true;
+  std::array<std::array<float, 4>, kMaxFlows> cell;
+  uint32_t back = flows.count;  // the rearmost flow with samples here
+  for (uint32_t n = 0; n < flows.count; ++n)
+    if ((cell[n] = sums(flows.order[n]))[0] > 0) back = n;
   for (uint32_t n = 0; n < flows.count; ++n) {
     uint32_t k = flows.order[n];
-    std::array<float, 4> s = sums(k);
+    const std::array<float, 4>& s = cell[n];
     if (s[0] <= 0) continue;
     float alpha = std::min(1.f, s[0] * cellsPerPixel / flows.expected[k]);
+    if (n == back && flows.coverage == FlowCoverage::BackFills) alpha = 1.f;
+    if (flows.coverage == FlowCoverage::Nearest) alpha = 1.f;  // the first flow with samples takes it all
     float share = (1 - covered) * alpha;
     colour += Vec3{s[1], s[2], s[3]} * (share / s[0]);
     uint32_t object = flows.cell->flows[k].object;
@@ -290,7 +298,7 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
     for (int x = 0; x < width_; ++x) {
       const size_t i = static_cast<size_t>(y) * width_ + x;
       const FlowCell& cell = cells_[i];
-      CellFlows flows{&cell, liveCount(cell), {}, {}, surfaceClass};
+      CellFlows flows{&cell, liveCount(cell), {}, {}, surfaceClass, flowCoverage_};
       float total = 0;
       for (uint32_t k = 0; k < flows.count; ++k) {
         flows.order[k] = k;

@@ -84,7 +84,8 @@ class FlowBuffer {
   /// `frameWeights[k]` (empty: 1 each; any positive scale). Cells are not cleared here but
   /// on first touch (an epoch stamp), so a frame pays only for the cells it uses.
   void reset(int width, int height, int frames, int maxFlows, float depthTolerance,
-             const std::vector<float>& frameWeights = {}, SubpixelStrata strata = SubpixelStrata::Quadrants);
+             const std::vector<float>& frameWeights = {}, SubpixelStrata strata = SubpixelStrata::Quadrants,
+             FlowCoverage coverage = FlowCoverage::Estimated);
   /// Adds a sample of gathered frame `frameIndex` (0-based in the window) to every pixel of
   /// its footprint whose row lies in [rowBegin, rowEnd).
   void splat(const KernelFootprint& footprint, float density, uint32_t object, float depth, Vec3 colour,
@@ -130,6 +131,7 @@ class FlowBuffer {
   float depthTolerance_ = 0.03f;
   uint32_t epoch_ = 0;
   std::vector<FlowCell> cells_;
+  FlowCoverage flowCoverage_ = FlowCoverage::Estimated;  ///< How the flows of a stratum share it.
   bool fine_ = false;             ///< 4x4 post-stratification (SubpixelStrata::Fine).
   std::vector<float> fineSums_;   ///< Its per-stratum sums, kFineStrata x 4 floats per flow slot.
   std::vector<float> frameWeight_;   ///< Per gathered frame, normalised to sum to frames_.

@@ -59,6 +59,14 @@ const std::vector<NamedValue<SubpixelStrata>>& subpixelStrataNames() {
   return names;
 }
 
+const std::vector<NamedValue<FlowCoverage>>& flowCoverageNames() {
+  static const std::vector<NamedValue<FlowCoverage>> names = {
+      {"estimated", FlowCoverage::Estimated, "coverage from weight, front to back, rest in proportion"},
+      {"back-fills", FlowCoverage::BackFills, "the same, the rearmost flow takes the rest"},
+      {"nearest", FlowCoverage::Nearest, "the nearest flow with samples takes the stratum"}};
+  return names;
+}
+
 float temporalWeightAt(TemporalWeight weight, float offset, int frames) {
   // Half-width half a frame beyond the outermost frame, so the end frames keep a weight.
   const float half = 0.5f * static_cast<float>(frames) + 0.5f;

@@ -33,6 +33,13 @@ enum class TemporalWeight { Box, Tent, Hann, Gaussian };
 /// 3.4's averaging): Quadrants = 2x2 cells; Fine = 4x4 cells, empty cells filled from
 /// their quadrant (4x the accumulation memory).
 enum class SubpixelStrata { Quadrants, Fine };
+/// How the flows of one post-stratification cell share it. Estimated: each flow covers its
+/// weight over the weight a fully covered cell collects (SHINYA93), blended front to back,
+/// and what they leave uncovered is shared in proportion. BackFills: the same, but the
+/// rearmost flow with samples there takes the uncovered rest (an opaque back). Nearest:
+/// the nearest flow with samples in the cell takes all of it (a sub-pixel z-buffer: back
+/// samples that leak past silhouettes never show where a front sample landed).
+enum class FlowCoverage { Estimated, BackFills, Nearest };
 /// Scenes up to this many triangles get rasterised depth maps under ShadowMode::Auto.
 constexpr size_t kShadowMapTriangleLimit = 250000;
 
@@ -46,6 +53,8 @@ const std::vector<NamedValue<WindowEnds>>& windowEndsNames();
 const std::vector<NamedValue<TemporalWeight>>& temporalWeightNames();
 /// Names of the sub-pixel strata.
 const std::vector<NamedValue<SubpixelStrata>>& subpixelStrataNames();
+/// Names of the flow-coverage rules.
+const std::vector<NamedValue<FlowCoverage>>& flowCoverageNames();
 /// Names of the shadow modes.
 const std::vector<NamedValue<ShadowMode>>& shadowModeNames();
 
@@ -58,6 +67,7 @@ struct FilterSettings {
   WindowEnds windowEnds = WindowEnds::Slide;  ///< Slide the window inward at the sequence's ends, or clip it.
   TemporalWeight temporalWeight = TemporalWeight::Box;  ///< Weight of each gathered frame.
   SubpixelStrata strata = SubpixelStrata::Quadrants;    ///< Post-stratification of each pixel's samples.
+  FlowCoverage flowCoverage = FlowCoverage::Estimated;  ///< How the flows of a stratum share it.
   FilterKernel kernel = FilterKernel::Box;    ///< The anti-aliasing kernel w.
   ReshadeMode reshade = ReshadeMode::Auto;    ///< When samples are re-shaded with t0's lights.
   ShadowMode shadows = ShadowMode::Auto;      ///< How shadowing at t0 is found when re-shading.
@@ -82,6 +92,7 @@ inline constexpr const char* kWindow = "Window T in frames, or 'auto' (one secon
 inline constexpr const char* kWindowEnds = "Window within T/2 of the sequence's ends";
 inline constexpr const char* kTemporalWeight = "Weight of each gathered frame over the window";
 inline constexpr const char* kStrata = "Post-stratification of each pixel's samples";
+inline constexpr const char* kFlowCoverage = "How the flows (surfaces) in one sub-pixel stratum share it";
 inline constexpr const char* kKernel = "Anti-aliasing kernel w";
 inline constexpr const char* kReshade = "Re-shade gathered samples with t0's lights";
 inline constexpr const char* kShadows = "Shadowing at t0 when re-shading";
