@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include "pixtrace/core/files.h"
 #include "pixtrace/core/image.h"
 #include "pixtrace/eval/metrics.h"
 #include "pixtrace/filter/filter.h"
@@ -182,4 +183,23 @@ TEST(FilterAlpha, BackgroundIsTransparentSurfacesOpaqueEdgesFractional) {
   ASSERT_GT(surface, 1000);
   EXPECT_EQ(backgroundRgbKept, background) << "background RGB changed";
   EXPECT_GT(fractional, 10) << "silhouette pixels should be partly covered";
+}
+
+// The alpha survives the written EXR (`pixtrace filter` writes through writeFilteredFrame).
+TEST(FilterAlpha, WrittenFilteredFrameKeepsItsAlpha) {
+  std::string gbuffer = renderGBuffer("checker", "12:20");
+  std::string out = test::scratchDir("estimators-alpha-out");
+  test::CliResult r = test::runCli(fmt::format("filter {} --frames 16:17 --quiet --out {}", gbuffer, out));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  Image written = readImage(sequenceFilePath(out, 16, "exr"));
+  PixelTracingFilter filter(gbuffer);
+  configured(filter, FilterSettings{});
+  Image direct = filter.execute(16).color;
+  ASSERT_EQ(written.rgba.size(), direct.rgba.size());
+  int transparent = 0;
+  for (size_t i = 0; i < direct.pixelCount(); ++i) {
+    EXPECT_EQ(written.rgba[4 * i + 3], direct.rgba[4 * i + 3]) << "pixel " << i;
+    transparent += written.rgba[4 * i + 3] == 0.f;
+  }
+  EXPECT_GT(transparent, 20) << "the frame shows background";
 }
