@@ -203,3 +203,42 @@ TEST(FilterAlpha, WrittenFilteredFrameKeepsItsAlpha) {
   }
   EXPECT_GT(transparent, 20) << "the frame shows background";
 }
+
+namespace {
+// Resolves a one-pixel buffer into its colour.
+Vec3 resolvedColour(const FlowBuffer& buffer) {
+  Image fallback(1, 1), colour, coverage;
+  buffer.resolve(fallback, colour, coverage);
+  return colour.rgb(0, 0);
+}
+}  // namespace
+
+// Three red samples clumped in one 4x4 cell and one blue sample in another cell of the same
+// quadrant: 2x2 strata average the samples (3/4 red), 4x4 strata average the cells (1/2).
+TEST(FilterStrata, FineStrataWeighAClumpLikeOneCell) {
+  auto red = [](SubpixelStrata strata) {
+    FlowBuffer buffer;
+    buffer.reset(1, 1, 4, kMaxFlows, 0.03f, {}, strata);
+    for (int k = 0; k < 3; ++k) buffer.splatBox(0.05f + 0.05f * k, 0.1f, 0.25f, 1, 1.f, {1, 0, 0}, k);
+    buffer.splatBox(0.4f, 0.1f, 0.25f, 1, 1.f, {0, 0, 1}, 3);
+    return resolvedColour(buffer).x;
+  };
+  EXPECT_NEAR(red(SubpixelStrata::Quadrants), 0.75f, 1e-5);
+  EXPECT_NEAR(red(SubpixelStrata::Fine), 0.5f, 1e-5);
+}
+
+// A front flow A estimated to cover a quarter of the quadrant, over a back flow B also at a
+// quarter: estimated shares what they leave in proportion, back-fills gives it to B,
+// nearest gives the whole quadrant to A.
+TEST(FilterFlowCoverage, EachRuleSharesTheCellAsDocumented) {
+  auto redShare = [](FlowCoverage rule) {
+    FlowBuffer buffer;
+    buffer.reset(1, 1, 4, kMaxFlows, 0.03f, {}, SubpixelStrata::Quadrants, rule);
+    buffer.splatBox(0.2f, 0.2f, 0.0625f, 1, 1.f, {1, 0, 0}, 0);  // A, near
+    buffer.splatBox(0.3f, 0.3f, 0.0625f, 2, 5.f, {0, 0, 1}, 0);  // B, far
+    return resolvedColour(buffer).x;
+  };
+  EXPECT_NEAR(redShare(FlowCoverage::Estimated), 0.25f / (0.25f + 0.75f * 0.25f), 1e-5);
+  EXPECT_NEAR(redShare(FlowCoverage::BackFills), 0.25f, 1e-5);
+  EXPECT_NEAR(redShare(FlowCoverage::Nearest), 1.f, 1e-5);
+}

@@ -81,8 +81,9 @@ inline std::pair<int, int> kernelRows(FilterKernel kernel, float y) {
 class FlowBuffer {
  public:
   /// Empties the buffer for a window of `frames` gathered frames whose samples weigh
-  /// `frameWeights[k]` (empty: 1 each; any positive scale). Cells are not cleared here but
-  /// on first touch (an epoch stamp), so a frame pays only for the cells it uses.
+  /// `frameWeights[k]` (empty: 1 each; any positive scale), post-stratified by `strata`
+  /// and blended by `coverage` (settings.h). Cells are not cleared here but on first
+  /// touch (an epoch stamp), so a frame pays only for the cells it uses.
   void reset(int width, int height, int frames, int maxFlows, float depthTolerance,
              const std::vector<float>& frameWeights = {}, SubpixelStrata strata = SubpixelStrata::Quadrants,
              FlowCoverage coverage = FlowCoverage::Estimated);
@@ -102,11 +103,11 @@ class FlowBuffer {
   /// If `surfaceClass` is given (a bit mask per object: bit c = class c), `classShare[c]`
   /// receives per pixel the blend weight of the flows of class-c objects: how much of the
   /// pixel shows a mirror (class 1) or glass (class 2). An object may be in both.
-  /// Bytes the cells occupy.
-  size_t bytes() const { return cells_.size() * sizeof(FlowCell) + fineSums_.size() * sizeof(float); }
   void resolve(const Image& fallback, Image& colour, Image& coverage,
                const std::vector<uint8_t>* surfaceClass = nullptr,
                std::array<std::vector<float>, kSurfaceClasses>* classShare = nullptr) const;
+  /// Bytes the cells (and the 4x4 mode's sums) occupy.
+  size_t bytes() const { return cells_.size() * sizeof(FlowCell) + fineSums_.size() * sizeof(float); }
 
  private:
   uint64_t frameBit(int frameIndex) const;
