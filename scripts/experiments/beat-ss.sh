@@ -6,7 +6,8 @@
 # Prints one Markdown row per variant: PSNR over the mid frames 16-19, over the end frames
 # 0-1 and 38-39 of a 40-frame sequence, and over the silhouette band of the mid frames;
 # then the same for supersampling at 8, 16 and 32 spp. The reference is 1024 spp with a
-# seed of its own (1001); the G-buffer is rendered with Halton jitter, seed 3.
+# seed of its own (1001); the G-buffer is rendered with Halton jitter, seed 3. The filter
+# runs at its default window (T = 16) unless a variant sets --window.
 set -euo pipefail
 scene="$1"; size="${2:-128}"; shift 2 || shift $#
 variants=("$@"); [ ${#variants[@]} -gt 0 ] || variants=("")
@@ -47,7 +48,7 @@ for v in "${variants[@]}"; do
   secs=$(python3 -c "print('%.3f' % (($(date +%s.%N) - $start) / 4))")
   "$P" filter "$work/gbuffer" --frames "$starts" "${args[@]}" --quiet --out "$out-start" >/dev/null
   "$P" filter "$work/gbuffer" --frames "$ends" "${args[@]}" --quiet --out "$out-end" >/dev/null
-  echo "| filter T=16 $name | $(psnr "$out-mid" "$work/ref-16-20" "$mid") | $(psnr "$out-start" "$work/ref-0-2" "$starts") |" \
+  echo "| filter $name | $(psnr "$out-mid" "$work/ref-16-20" "$mid") | $(psnr "$out-start" "$work/ref-0-2" "$starts") |" \
        "$(psnr "$out-end" "$work/ref-38-40" "$ends") | $(band "$out-mid") | $secs |"
 done
 for N in 8 16 32; do
