@@ -56,7 +56,8 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   e.frameBytes = pixels * perPixel + meshBytesPerFrame(m.scene);
   int window = s.window > 0 ? s.window : autoWindow(m.fps);
   e.frames = std::min(window, static_cast<int>(m.frames.size())) + std::max(framesAhead, 0);
-  e.flowBytes = pixels * sizeof(FlowCell) * tracedSlots;
+  size_t fineBytes = s.strata == SubpixelStrata::Fine ? kMaxFlows * kFineStrata * 4 * sizeof(float) : 0;
+  e.flowBytes = pixels * (sizeof(FlowCell) + fineBytes) * tracedSlots;
   e.shadowMapBytes = shadowMapBytes(m, s);
   e.workBytes = pixels * (kTracedBytes + sizeof(uint32_t) + tracedSlots * kImageBytes + 2 * kImageBytes);
   return e;
