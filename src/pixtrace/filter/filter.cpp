@@ -20,9 +20,9 @@ namespace pixtrace {
 
 namespace {
 
-// Rows per band of the deterministic parallel splat: each band is written by one task,
-// and samples reach it in source order, so results do not depend on the thread count.
-constexpr int kBandRows = 8;
+// The deterministic parallel splat works in bands of kFlowBandRows rows (flows.h): each band
+// is written by one task, and samples reach it in source order, so results do not depend on
+// the thread count.
 // Source pixels per tracing/binning chunk.
 constexpr size_t kChunkPixels = 16384;
 
@@ -35,13 +35,13 @@ struct BandBins {
 
 // Fills `bins` (reusing its storage) with the landed samples of `traced` grouped by band.
 void binByBand(const TracedSamples& traced, size_t count, FilterKernel kernel, int height, BandBins& bins) {
-  int bands = (height + kBandRows - 1) / kBandRows;
+  int bands = (height + kFlowBandRows - 1) / kFlowBandRows;
   size_t chunks = (count + kChunkPixels - 1) / kChunkPixels;
   std::vector<uint32_t>& histogram = bins.histogram;
   histogram.assign(chunks * bands, 0);
   auto bandsOf = [&](size_t i) {
     auto [first, last] = kernelRows(kernel, traced.y[i]);
-    return std::pair{std::clamp(first / kBandRows, 0, bands - 1), std::clamp(last / kBandRows, 0, bands - 1)};
+    return std::pair{std::clamp(first / kFlowBandRows, 0, bands - 1), std::clamp(last / kFlowBandRows, 0, bands - 1)};
   };
   tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
     for (size_t i = c * kChunkPixels; i < std::min(count, (c + 1) * kChunkPixels); ++i) {
@@ -230,7 +230,7 @@ void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameI
   int bands = static_cast<int>(bins.offsets.size()) - 1;
   FlowBuffer& buffer = flows[slot];
   tbb::parallel_for(0, bands, [&](int b) {
-    int rowBegin = b * kBandRows, rowEnd = rowBegin + kBandRows;
+    int rowBegin = b * kFlowBandRows, rowEnd = rowBegin + kFlowBandRows;
     for (uint32_t e = bins.offsets[b]; e < bins.offsets[b + 1]; ++e) {
       uint32_t i = bins.samples[e];
       Vec3 colour{traced.r[i], traced.g[i], traced.b[i]};

@@ -78,6 +78,8 @@ void FlowBuffer::reset(int width, int height, int frames, int maxFlows, float de
     cells_.assign(cells, FlowCell{});
     epoch_ = 1;
   }
+  overflow_.resize((static_cast<size_t>(height) + kFlowBandRows - 1) / kFlowBandRows);
+  for (auto& pool : overflow_) pool.clear();  // keeps the capacity for the next frame
   // Only the 4x4 mode pays for its sums; a flow clears its own when it is created.
   if (fine_ && fineSums_.size() != cells * kMaxFlows * kFineStrata * 4) fineSums_.assign(cells * kMaxFlows * kFineStrata * 4, 0.f);
   if (!fine_) std::vector<float>().swap(fineSums_);
@@ -93,12 +95,17 @@ void FlowBuffer::add(size_t cellIndex, int stratum, uint32_t object, float depth
   }
   uint32_t k = 0;
   for (; k < cell.count; ++k) {
-    const Flow& f = cell.flows[k];
+    const Flow& f = flowAt(cellIndex, k);
     if (f.object == object && (std::abs(depth - f.depth) <= depthTolerance_ * f.depth || depth == f.depth)) break;
   }
   if (k == cell.count) {
     if (cell.count < static_cast<uint32_t>(maxFlows_)) {
-      Flow& fresh = cell.flows[k];
+      if (k == 1) {  // a second surface: the cell takes a block of its band's pool
+        std::vector<FlowOverflow>& pool = overflow_[bandOf(cellIndex)];
+        cell.overflow = static_cast<uint32_t>(pool.size());
+        pool.emplace_back();
+      }
+      Flow& fresh = flowAt(cellIndex, k);
       fresh.object = object;
       fresh.depth = depth;
       fresh.seen = 0;
@@ -109,13 +116,13 @@ void FlowBuffer::add(size_t cellIndex, int stratum, uint32_t object, float depth
       // Full: join the flow nearest in depth, so the pixel still gets the colour.
       float best = INFINITY;
       for (uint32_t j = 0; j < cell.count; ++j) {
-        float gap = std::abs(depth - cell.flows[j].depth);
+        float gap = std::abs(depth - flowAt(cellIndex, j).depth);
         if (gap < best || std::isnan(gap)) { best = gap; k = j; }
       }
       if (k == cell.count) k = cell.count - 1;
     }
   }
-  Flow& flow = cell.flows[k];
+  Flow& flow = flowAt(cellIndex, k);
   flow.seen |= frameBit;
   flow.weight[quadrant] += w;
   flow.r[quadrant] += w * colour.x;
@@ -191,9 +198,9 @@ float FlowBuffer::framesSeen(int x, int y, uint32_t object, float depth) const {
     for (int dx = -1; dx <= 1; ++dx) {
       int xx = x + dx, yy = y + dy;
       if (xx < 0 || yy < 0 || xx >= width_ || yy >= height_) continue;
-      const FlowCell& c = cells_[static_cast<size_t>(yy) * width_ + xx];
-      for (uint32_t k = 0, count = liveCount(c); k < count; ++k)
-        if (const Flow& f = c.flows[k];
+      const size_t c = static_cast<size_t>(yy) * width_ + xx;
+      for (uint32_t k = 0, count = liveCount(cells_[c]); k < count; ++k)
+        if (const Flow& f = flowAt(c, k);
             f.object == object && (f.depth == depth || std::abs(f.depth - depth) <= 3 * depthTolerance_ * depth))
           seen |= f.seen;
     }
@@ -240,7 +247,7 @@ struct StratumShade {
 
 /// The flows of one cell in depth order, each with the weight a fully covered cell collects.
 struct CellFlows {
-  const FlowCell* cell;
+  std::array<const Flow*, kMaxFlows> flow;
   uint32_t count;
   uint32_t order[kMaxFlows];
   float expected[kMaxFlows];  ///< Per flow: the weight a fully covered pixel collects.
@@ -269,7 +276,7 @@ StratumShade blendStratum(const CellFlows& flows, float cellsPerPixel, Sums sums
     if (flows.coverage == FlowCoverage::Nearest) alpha = 1.f;  // the first flow with samples takes it all
     float share = (1 - covered) * alpha;
     colour += Vec3{s[1], s[2], s[3]} * (share / s[0]);
-    uint32_t object = flows.cell->flows[k].object;
+    uint32_t object = flows.flow[k]->object;
     if (flows.surfaceClass && object < flows.surfaceClass->size())
       for (int c = 0; c < kSurfaceClasses; ++c)
         if ((*flows.surfaceClass)[object] & (1u << c)) out.share[c] += share;
@@ -298,23 +305,24 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
     for (int x = 0; x < width_; ++x) {
       const size_t i = static_cast<size_t>(y) * width_ + x;
       const FlowCell& cell = cells_[i];
-      CellFlows flows{&cell, liveCount(cell), {}, {}, surfaceClass, flowCoverage_};
+      CellFlows flows{{}, liveCount(cell), {}, {}, surfaceClass, flowCoverage_};
       float total = 0;
       for (uint32_t k = 0; k < flows.count; ++k) {
+        flows.flow[k] = &flowAt(i, k);
         flows.order[k] = k;
-        float seen = framesSeen(x, y, cell.flows[k].object, cell.flows[k].depth);
+        float seen = framesSeen(x, y, flows.flow[k]->object, flows.flow[k]->depth);
         flows.expected[k] = seen > 0 ? seen : 1.f;  // one unit per frame seen, at that frame's weight
-        for (int q = 0; q < kQuadrants; ++q) total += cell.flows[k].weight[q];
+        for (int q = 0; q < kQuadrants; ++q) total += flows.flow[k]->weight[q];
       }
       // Insertion sort by depth: at most kMaxFlows entries.
       for (uint32_t n = 1; n < flows.count && n < kMaxFlows; ++n)
-        for (uint32_t m = n; m > 0 && cell.flows[flows.order[m]].depth < cell.flows[flows.order[m - 1]].depth; --m)
+        for (uint32_t m = n; m > 0 && flows.flow[flows.order[m]]->depth < flows.flow[flows.order[m - 1]]->depth; --m)
           std::swap(flows.order[m], flows.order[m - 1]);
       StratumShade pixel;
       for (int q = 0; q < kQuadrants; ++q) {
         if (!fine_) {
           pixel.include(blendStratum(flows, kQuadrants, [&](uint32_t k) {
-            const Flow& f = cell.flows[k];
+            const Flow& f = *flows.flow[k];
             return std::array<float, 4>{f.weight[q], f.r[q], f.g[q], f.b[q]};
           }));
           continue;

@@ -33,7 +33,6 @@ constexpr int kFineStrata = 16;
 constexpr int quadrantOfStratum(int s) { return ((s & 3) >> 1) + 2 * (s >> 3); }
 
 /// One flow of a pixel: a surface (object at about one depth) and what its samples summed to.
-/// 80 bytes, so a splat into a pixel's first flow touches the cell's first two cache lines.
 struct Flow {
   uint32_t object;
   float depth;                 ///< Depth of the flow's first sample: its key.
@@ -42,12 +41,23 @@ struct Flow {
   float r[kQuadrants], g[kQuadrants], b[kQuadrants];
 };
 
-/// The flows of one pixel, kept together so a splat touches few cache lines.
+/// Rows of the output image whose cells one parallel splat task owns (filter.cpp bins
+/// samples by these bands); each band keeps its own pool of overflow flows.
+constexpr int kFlowBandRows = 8;
+
+/// The flows of one pixel. Most pixels show one surface, so the first flow is inline and
+/// a cell is 96 bytes (a quarter of holding kMaxFlows inline: a window sweeps the whole
+/// buffer once per gathered frame, so its size is the filter's memory traffic); a second
+/// surface takes a block of kMaxFlows - 1 flows from its band's pool.
 struct FlowCell {
   uint32_t count;
-  uint32_t epoch;  ///< The output frame the cell belongs to: cells of older frames count as empty.
-  Flow flows[kMaxFlows];
+  uint32_t epoch;     ///< The output frame the cell belongs to: cells of older frames count as empty.
+  uint32_t overflow;  ///< Index of the cell's extra flows in its band's pool (count > 1).
+  uint32_t unused;
+  Flow first;
 };
+/// The extra flows of one cell.
+using FlowOverflow = std::array<Flow, kMaxFlows - 1>;
 
 /// The kernel footprint of a sample: the pixels it touches and their weights w(x0 - x).
 struct KernelFootprint {
@@ -107,7 +117,11 @@ class FlowBuffer {
                const std::vector<uint8_t>* surfaceClass = nullptr,
                std::array<std::vector<float>, kSurfaceClasses>* classShare = nullptr) const;
   /// Bytes the cells (and the 4x4 mode's sums) occupy.
-  size_t bytes() const { return cells_.size() * sizeof(FlowCell) + fineSums_.size() * sizeof(float); }
+  size_t bytes() const {
+    size_t bytes = cells_.size() * sizeof(FlowCell) + fineSums_.size() * sizeof(float);
+    for (const auto& pool : overflow_) bytes += pool.capacity() * sizeof(FlowOverflow);
+    return bytes;
+  }
 
  private:
   uint64_t frameBit(int frameIndex) const;
@@ -127,11 +141,22 @@ class FlowBuffer {
   float framesSeen(int x, int y, uint32_t object, float depth) const;
   /// Flows the cell holds in the current frame (0 for a cell last used by an older frame).
   uint32_t liveCount(const FlowCell& cell) const { return cell.epoch == epoch_ ? cell.count : 0; }
+  /// Flow k of cell `cellIndex` (k < its count).
+  Flow& flowAt(size_t cellIndex, uint32_t k) {
+    FlowCell& cell = cells_[cellIndex];
+    return k == 0 ? cell.first : overflow_[bandOf(cellIndex)][cell.overflow][k - 1];
+  }
+  const Flow& flowAt(size_t cellIndex, uint32_t k) const {
+    const FlowCell& cell = cells_[cellIndex];
+    return k == 0 ? cell.first : overflow_[bandOf(cellIndex)][cell.overflow][k - 1];
+  }
+  size_t bandOf(size_t cellIndex) const { return cellIndex / width_ / kFlowBandRows; }
 
   int width_ = 0, height_ = 0, frames_ = 1, maxFlows_ = kMaxFlows;
   float depthTolerance_ = 0.03f;
   uint32_t epoch_ = 0;
   std::vector<FlowCell> cells_;
+  std::vector<std::vector<FlowOverflow>> overflow_;  ///< Per band of kFlowBandRows rows.
   FlowCoverage flowCoverage_ = FlowCoverage::Estimated;  ///< How the flows of a stratum share it.
   bool fine_ = false;             ///< 4x4 post-stratification (SubpixelStrata::Fine).
   std::vector<float> fineSums_;   ///< Its per-stratum sums, kFineStrata x 4 floats per flow slot.

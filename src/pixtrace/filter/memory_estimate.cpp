@@ -57,7 +57,10 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   int window = s.window > 0 ? s.window : autoWindow(m.fps);
   e.frames = std::min(window, static_cast<int>(m.frames.size())) + std::max(framesAhead, 0);
   size_t fineBytes = s.strata == SubpixelStrata::Fine ? kMaxFlows * kFineStrata * 4 * sizeof(float) : 0;
-  e.flowBytes = pixels * (sizeof(FlowCell) + fineBytes) * tracedSlots;
+  // Cells with a second surface take a block of the overflow pool: edges and what shows
+  // through them, measured at 2-20% of the pixels; a quarter keeps the estimate an upper bound.
+  size_t overflowBytes = sizeof(FlowOverflow) / 4;
+  e.flowBytes = pixels * (sizeof(FlowCell) + overflowBytes + fineBytes) * tracedSlots;
   e.shadowMapBytes = shadowMapBytes(m, s);
   e.workBytes = pixels * (kTracedBytes + sizeof(uint32_t) + tracedSlots * kImageBytes + 2 * kImageBytes);
   return e;
