@@ -16,3 +16,8 @@ foreach(src ${PIXTRACE_TEST_SOURCES})
   add_dependencies(${name} pixtrace_cli)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endforeach()
+
+# `pixtrace farm` on a real single-node Slurm cluster the script starts itself (label farm);
+# exit 77 = skipped (no slurm-wlm/munge, not root, or the daemons cannot start here).
+add_test(NAME FarmSlurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/farm/slurm_test.sh $<TARGET_FILE:pixtrace_cli>)
+set_tests_properties(FarmSlurm PROPERTIES LABELS farm SKIP_RETURN_CODE 77 TIMEOUT 240 RUN_SERIAL TRUE)

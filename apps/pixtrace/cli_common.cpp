@@ -1,14 +1,24 @@
 #include "cli_common.h"
 
+#include <cstdio>
+
 #include <tbb/global_control.h>
 
 #include "pixtrace/core/error.h"
+#include "pixtrace/core/files.h"
 
 namespace pixtrace::cli {
 
 void addCommonOptions(CLI::App* command, CommonOptions& options) {
   command->add_flag("-q,--quiet", options.quiet, "Print nothing but errors and the final summary");
   command->add_option("--threads", options.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+}
+
+void addForceFlag(CLI::App* command, bool& force) { command->add_flag("--force", force, sequence_help::kForce); }
+
+void writeJsonSummary(const std::string& path, const std::string& json) {
+  if (path == "-") std::fputs(json.c_str(), stdout);
+  else writeFileAtomically(path, json);
 }
 
 ThreadScope::ThreadScope(const CommonOptions& options) {

@@ -16,6 +16,10 @@ struct CommonOptions {
 };
 /// Adds --quiet and --threads to a command.
 void addCommonOptions(CLI::App* command, CommonOptions& options);
+/// Adds --force (redo frames whose records say they are complete) to a resumable command.
+void addForceFlag(CLI::App* command, bool& force);
+/// Writes a --json summary: to stdout when path is "-", else atomically to the file.
+void writeJsonSummary(const std::string& path, const std::string& json);
 /// Applies the thread limit for the lifetime of the returned object.
 struct ThreadScope {
   explicit ThreadScope(const CommonOptions& options);
@@ -38,5 +42,6 @@ void registerMaskCommand(CLI::App& app);     ///< mask (cmd_mask.cpp)
 void registerMontageCommand(CLI::App& app);  ///< montage (cmd_montage.cpp)
 void registerRunCommand(CLI::App& app);      ///< run (cmd_run.cpp)
 void registerReportCommand(CLI::App& app);   ///< report (cmd_report.cpp)
+void registerFarmCommand(CLI::App& app);     ///< farm (cmd_farm.cpp)
 
 }  // namespace pixtrace::cli

@@ -23,7 +23,7 @@ struct FilterCommandOptions {
   CommonOptions common;
   FilterOptions filter;
   std::string input, output, frames, json;
-  bool video = false;
+  bool video = false, force = false;
 };
 
 // What ran, with every automatic choice resolved.
@@ -65,17 +65,16 @@ void runFilter(const FilterCommandOptions& o) {
   log["input"] = o.input;
   log["frames"] = nlohmann::json::array();
   ProgressReporter progress(static_cast<long>(outputs.size()), "filter", o.common.quiet);
-  FilterStats total;
-  for (int t0 : outputs) {
-    FilteredFrame result = filter.execute(t0);
-    writeFilteredFrame(o.output, result, manifest.fps);
-    log["frames"].push_back(filterStatsJson(result.stats));
-    total.samplesTraced += result.stats.samplesTraced;
-    total.samplesReshaded += result.stats.samplesReshaded;
-    total.seconds += result.stats.seconds;
-    progress.update();
-  }
+  FilterPass pass = filterSequenceFrames(filter, o.input, outputs, o.output, o.force, [&] { progress.update(); });
   progress.done();
+  FilterStats total;
+  for (const FilterStats& stats : pass.filtered) {
+    log["frames"].push_back(filterStatsJson(stats));
+    total.samplesTraced += stats.samplesTraced;
+    total.samplesReshaded += stats.samplesReshaded;
+    total.seconds += stats.seconds;
+  }
+  log["framesSkipped"] = pass.framesSkipped;
   log["peakFramesResident"] = filter.peakFramesResident();
   if (o.video) {
     log["video"] = (fs::path(o.output) / "video.mp4").string();
@@ -83,8 +82,9 @@ void runFilter(const FilterCommandOptions& o) {
   }
   writeFileAtomically((fs::path(o.output) / "filter.json").string(), log.dump(1) + "\n");
   if (!o.json.empty()) writeFileAtomically(o.json, log.dump(1) + "\n");
+  if (pass.framesSkipped) fmt::print("filter: {} output frames already complete, skipped\n", pass.framesSkipped);
   fmt::print("filtered {} frames of {} (T={}) in {:.2f} s: {:.1f} M traced samples/s, {:.1f}% re-shaded -> {}\n",
-             outputs.size(), o.input, settings.window, total.seconds,
+             pass.filtered.size(), o.input, settings.window, total.seconds,
              total.seconds > 0 ? total.samplesTraced / total.seconds / 1e6 : 0.0,
              total.samplesTraced ? 100.0 * total.samplesReshaded / total.samplesTraced : 0.0, o.output);
 }
@@ -98,6 +98,7 @@ void registerFilterCommands(CLI::App& app) {
   cmd->add_option("-o,--out", options->output, "Output directory for frame_*.exr/png and coverage_*.exr")->required();
   cmd->add_option("--frames", options->frames, "Output frames A:B (half-open); default: the whole sequence");
   addFilterOptions(cmd, options->filter);
+  addForceFlag(cmd, options->force);
   cmd->add_flag("--video", options->video, "Also write OUT/video.mp4 (H.264, the sequence's fps; needs ffmpeg)");
   cmd->add_option("--json", options->json, "Also write the run's log (filter.json) here");
   addCommonOptions(cmd, options->common);

@@ -23,7 +23,7 @@ struct RenderOptions {
   CommonOptions common;
   SceneOptions scene;
   GBufferOptions gbuffer;
-  std::string out;
+  std::string out, sequence, json;
 };
 
 struct ReferenceOptions {
@@ -43,11 +43,16 @@ std::string summaryLine(const std::string& what, const SequenceSummary& s, const
 void runRender(RenderOptions& o) {
   ThreadScope threads(o.common);
   Scene scene = resolveGBufferSettings(o.scene, o.gbuffer);
+  if (!o.sequence.empty()) o.gbuffer.settings.sequence = parseFrameRange(o.sequence, {}, scene.frameCount);
   ProgressReporter progress(o.gbuffer.settings.frames.count(), "render", o.common.quiet);
   SequenceSummary s = renderGBufferSequence(scene, o.gbuffer.settings, o.out, [&] { progress.update(); });
   progress.done();
-  fmt::print("{}\n", summaryLine(fmt::format("rendered G-buffer ({} jitter):", nameOf(jitterModeNames(), o.gbuffer.settings.jitter)),
-                                 s, o.out));
+  if (!o.json.empty()) writeJsonSummary(o.json, sequenceSummaryJson(s, o.out));
+  if (o.json == "-") return;
+  fmt::print("{}{}\n",
+             summaryLine(fmt::format("rendered G-buffer ({} jitter):", nameOf(jitterModeNames(), o.gbuffer.settings.jitter)),
+                         s, o.out),
+             s.framesSkipped ? fmt::format(" ({} frames already complete, skipped)", s.framesSkipped) : "");
 }
 
 // The description of a reference run (reference.json plus where its video went).
@@ -92,6 +97,9 @@ void registerSceneCommands(CLI::App& app) {
   addSceneOptions(r, render->scene);
   addGBufferOptions(r, render->gbuffer);
   r->add_option("-o,--out", render->out, "Output directory (created if needed)")->required();
+  r->add_option("--sequence", render->sequence, sequence_help::kSequence);
+  addForceFlag(r, render->gbuffer.settings.force);
+  r->add_option("--json", render->json, sequence_help::kJson);
   addCommonOptions(r, render->common);
   r->callback([render] { runRender(*render); });
 

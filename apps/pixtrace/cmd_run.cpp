@@ -16,7 +16,7 @@ struct RunOptions {
   SceneOptions scene;
   GBufferOptions gbuffer;
   FilterOptions filter;
-  std::string out, keepGBuffer;
+  std::string out, keepGBuffer, json;
 };
 
 void runRun(RunOptions& o) {
@@ -26,6 +26,9 @@ void runRun(RunOptions& o) {
   ProgressReporter progress(settings.render.frames.count(), "run", o.common.quiet);
   RunReport r = runPipeline(scene, settings, [&] { progress.update(); });
   progress.done();
+  if (!o.json.empty()) writeJsonSummary(o.json, runReportJson(r, settings, scene));
+  if (o.json == "-") return;
+  if (r.framesSkipped) fmt::print("run: {} output frames already complete, skipped\n", r.framesSkipped);
   fmt::print("run {} frames of '{}' at {}x{} (T={}) in {:.2f} s: {:.3f} s per output frame "
              "(render {:.2f} s, filter {:.2f} s, write {:.2f} s; {} G-buffer frames resident) -> {}\n",
              r.framesFiltered, scene.name, r.width, r.height, r.window, r.wallSeconds,
@@ -46,6 +49,8 @@ void registerRunCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--keep-gbuffer", options->keepGBuffer,
                   "Also write the G-buffer sequence here (what `pixtrace filter` reads)");
+  addForceFlag(cmd, options->gbuffer.settings.force);
+  cmd->add_option("--json", options->json, sequence_help::kJson);
   addCommonOptions(cmd, options->common);
   cmd->callback([options] { runRun(*options); });
 }

@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   pixtrace::cli::registerMaskCommand(app);
   pixtrace::cli::registerMontageCommand(app);
   pixtrace::cli::registerReportCommand(app);
+  pixtrace::cli::registerFarmCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -4,12 +4,15 @@
 #include <filesystem>
 #include <mutex>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <tbb/parallel_pipeline.h>
 
 #include "pixtrace/core/error.h"
 #include "pixtrace/core/files.h"
+#include "pixtrace/core/interrupt.h"
 #include "pixtrace/gbuffer/source.h"
+#include "pixtrace/pipeline/frame_records.h"
 #include "pixtrace/render/renderer.h"
 #include "pixtrace/shade/shadow_buffers.h"
 
@@ -27,12 +30,78 @@ void tickOnce(const ProgressTick& tick) {
   if (tick) tick();
 }
 
-// An older sequence's manifest would make a half-rewritten directory look complete.
-void prepareSequenceDirectory(const std::string& dir) {
-  ensureWritableDirectory(dir);
-  std::error_code ignored;
-  fs::remove(fs::path(dir) / "manifest.json", ignored);
+bool isWholeSequence(const GBufferRenderSettings& s) {
+  return s.sequence.count() == 0 || (s.sequence.begin == s.frames.begin && s.sequence.end == s.frames.end);
 }
+
+std::string readIfPresent(const fs::path& path) {
+  std::error_code ec;
+  return fs::is_regular_file(path, ec) ? readTextFile(path.string()) : std::string();
+}
+
+// The identity of a sequence: its manifest's two files.
+std::string manifestHashOf(const EncodedManifest& encoded) {
+  return contentHash(encoded.json + "\n" + contentHash(encoded.geometry));
+}
+
+// Every shard writes the same bytes, so whichever rename lands last changes nothing. A
+// different manifest belongs to another sequence: its recorded frames are forgotten first.
+void writeManifestUnlessIdentical(const std::string& dir, const EncodedManifest& encoded) {
+  fs::path json = fs::path(dir) / "manifest.json", geometry = fs::path(dir) / "geometry.bin";
+  if (readIfPresent(json) == encoded.json && readIfPresent(geometry) == encoded.geometry) return;
+  forgetFramesRecordedUnder(dir, manifestHashOf(encoded));
+  writeFileAtomically(geometry.string(), encoded.geometry);
+  writeFileAtomically(json.string(), encoded.json);
+}
+
+std::vector<std::string> gbufferFrameFiles(int frame, bool shadows) {
+  std::vector<std::string> files{fs::path(frameFilePath(".", frame)).filename().string()};
+  if (shadows) files.push_back(shadowBufferFileName(frame));
+  return files;
+}
+
+std::vector<std::string> filteredFrameFiles(int frame) {
+  return {sequenceFileName(frame, "exr"), sequenceFileName(frame, "png"), sequenceFileName(frame, "exr", "coverage")};
+}
+
+// Every file a stage writes for `frames`, with their records, for removing temporaries.
+std::vector<std::string> ownedFiles(const std::vector<int>& frames, bool shadows, bool filtered) {
+  std::vector<std::string> files;
+  for (int f : frames) {
+    std::vector<std::string> own = filtered ? filteredFrameFiles(f) : gbufferFrameFiles(f, shadows);
+    files.insert(files.end(), own.begin(), own.end());
+    files.push_back(fs::path(frameRecordPath(".", f)).filename().string());
+  }
+  return files;
+}
+
+// The directory is this process's alone (no shard beside it): every temporary is an orphan.
+void removeTemporaries(const std::string& dir, const std::vector<std::string>& owned, bool wholeDirectory) {
+  if (wholeDirectory) removeAllOrphanedTemporaries(dir);
+  else removeOrphanedTemporaries(dir, owned);
+}
+
+std::string gbufferFrameKey(const std::string& manifestHash, const GBufferRenderSettings& s, int frame) {
+  return contentHash(fmt::format("gbuffer 1; manifest {}; frame {}; compression {}; shadow buffers {}", manifestHash,
+                                 frame, nameOf(gbufferCompressionNames(), s.compression), s.shadowMapSize));
+}
+
+// Every field of the filter's settings, as resolved: what the output frames depend on.
+std::string filterSettingsKey(const FilterSettings& s) {
+  return fmt::format("window {}; kernel {}; reshade {}; shadows {}; shadow map {}; optical paths {}; flows {}; "
+                     "flow depth tolerance {:a}",
+                     s.window, nameOf(filterKernelNames(), s.kernel), nameOf(reshadeModeNames(), s.reshade),
+                     nameOf(shadowModeNames(), s.shadows), s.shadowMapSize, s.opticalPaths, s.maxFlows,
+                     s.flowDepthTolerance);
+}
+
+}  // namespace
+
+std::pair<int, int> windowFrames(int t0, int window, int sequenceFirst, int sequenceLast) {
+  return {std::max(t0 - window / 2, sequenceFirst), std::min(t0 - window / 2 + window - 1, sequenceLast)};
+}
+
+namespace {
 
 void writeShadowBuffersOf(const std::string& dir, int frame, const std::vector<ShadowMap>& maps) {
   writeShadowBuffers((fs::path(dir) / shadowBufferFileName(frame)).string(), maps);
@@ -48,6 +117,10 @@ Manifest makeManifest(const Scene& scene, const GBufferRenderSettings& settings)
   if (settings.width < 1 || settings.height < 1)
     throw Error("image size must be positive, got " + std::to_string(settings.width) + "x" + std::to_string(settings.height));
   if (settings.frames.count() < 1) throw Error("the frame range is empty");
+  const FrameRange listed = settings.sequence.count() > 0 ? settings.sequence : settings.frames;
+  if (settings.frames.begin < listed.begin || settings.frames.end > listed.end)
+    throw Error(fmt::format("frames {}:{} are not inside the sequence {}:{}", settings.frames.begin, settings.frames.end,
+                            listed.begin, listed.end));
   Manifest manifest;
   manifest.width = settings.width;
   manifest.height = settings.height;
@@ -58,7 +131,7 @@ Manifest makeManifest(const Scene& scene, const GBufferRenderSettings& settings)
   manifest.seed = settings.seed;
   manifest.scene = scene;
   manifest.shadowMapSize = settings.shadowMapSize;
-  for (int f = settings.frames.begin; f < settings.frames.end; ++f) {
+  for (int f = listed.begin; f < listed.end; ++f) {
     manifest.frames.push_back(f);
     manifest.states.push_back(scene.evaluate(scene.frameTime(f), settings.width, settings.height, f));
   }
@@ -70,26 +143,41 @@ SequenceSummary renderGBufferSequence(const Scene& scene, const GBufferRenderSet
   auto wallStart = Clock::now();
   // Rendered from the manifest as stored, like `pixtrace run`, so the two give the same bits.
   const Manifest manifest = normalisedManifest(makeManifest(scene, settings));
-  prepareSequenceDirectory(dir);
+  const EncodedManifest encoded = encodeManifest(manifest);
+  const std::string sequenceId = manifestHashOf(encoded);
+  const bool shadows = settings.shadowMapSize > 0;
+  std::vector<int> frames;
+  for (int f = settings.frames.begin; f < settings.frames.end; ++f) frames.push_back(f);
+  ensureWritableDirectory(dir);
+  removeTemporaries(dir, ownedFiles(frames, shadows, false), isWholeSequence(settings));
+  writeManifestUnlessIdentical(dir, encoded);
+  InterruptGuard interrupts;
   Renderer renderer(manifest.scene);
-  SequenceSummary summary{0, settings.width, settings.height};
+  SequenceSummary summary{0, 0, settings.width, settings.height};
   GBufferFrame frame;  // reused: its node channels are allocated once
-  for (size_t k = 0; k < manifest.frames.size(); ++k) {
-    const FrameState& state = manifest.states[k];
+  for (int f : frames) {
+    throwIfInterrupted(dir);
+    const std::string key = gbufferFrameKey(sequenceId, settings, f);
+    const std::vector<std::string> files = gbufferFrameFiles(f, shadows);
+    if (!settings.force && frameIsComplete(dir, f, key)) {
+      summary.framesSkipped++;
+      tickOnce(tick);
+      continue;
+    }
+    forgetFrame(dir, f, files);
+    const FrameState& state = manifest.states[manifest.indexOf(f)];
     RenderStats stats;
     renderer.renderGBuffer(state, settings.jitter, settings.seed, frame, &stats);
     auto writeStart = Clock::now();
-    writeGBufferFrame(frameFilePath(dir, state.frame), frame, settings.compression);
-    if (settings.shadowMapSize > 0)
-      writeShadowBuffersOf(dir, state.frame, buildShadowMaps(manifest.scene, state, settings.shadowMapSize));
+    writeGBufferFrame(frameFilePath(dir, f), frame, settings.compression);
+    if (shadows) writeShadowBuffersOf(dir, f, buildShadowMaps(manifest.scene, state, settings.shadowMapSize));
+    writeFrameRecord(dir, f, key, sequenceId, files);  // last: the frame is complete
     summary.writeSeconds += secondsSince(writeStart);
     summary.frames++;
     summary.rays += stats.rays;
     summary.renderSeconds += stats.seconds;
     tickOnce(tick);
   }
-  // The manifest comes last: a directory with a manifest is a complete sequence.
-  writeManifest(dir, manifest);
   summary.wallSeconds = secondsSince(wallStart);
   return summary;
 }
@@ -99,7 +187,7 @@ SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange frames, i
   auto wallStart = Clock::now();
   ensureWritableDirectory(dir);
   Renderer renderer(scene);  // renderReference validates spp, the one place that does
-  SequenceSummary summary{0, width, height};
+  SequenceSummary summary{0, 0, width, height};
   for (int f = frames.begin; f < frames.end; ++f) {
     RenderStats stats;
     Image image = renderer.renderReference(renderer.frameState(f, width, height), spp, seed, &stats);
@@ -133,6 +221,54 @@ std::vector<int> outputFramesIn(const Manifest& manifest, FrameRange frames) {
   for (int f : manifest.frames)
     if (f >= frames.begin && f < frames.end) outputs.push_back(f);
   return outputs;
+}
+
+namespace {
+
+std::string sequenceIdOf(const std::string& dir) {
+  return manifestHashOf({readTextFile((fs::path(dir) / "manifest.json").string()),
+                         readTextFile((fs::path(dir) / "geometry.bin").string())});
+}
+
+// An output frame depends on the settings, the sequence and exactly the input frames its window reads.
+std::string filteredFrameKey(const std::string& inputDir, const Manifest& manifest, const std::string& sequenceId,
+                             const FilterSettings& settings, int t0) {
+  auto [first, last] = windowFrames(t0, settings.window, manifest.frames.front(), manifest.frames.back());
+  std::string inputs;
+  for (int f = first; f <= last; ++f)
+    inputs += "; " + inputFrameIdentity(inputDir, f, gbufferFrameFiles(f, manifest.shadowMapSize > 0));
+  return contentHash(fmt::format("filtered 1; sequence {}; {}; frame {}{}", sequenceId, filterSettingsKey(settings),
+                                 t0, inputs));
+}
+
+}  // namespace
+
+FilterPass filterSequenceFrames(PixelTracingFilter& filter, const std::string& inputDir,
+                                const std::vector<int>& outputs, const std::string& outDir, bool force,
+                                const ProgressTick& tick) {
+  const Manifest& manifest = filter.manifest();
+  const std::string sequenceId = sequenceIdOf(inputDir);
+  const bool wholeSequence = outputs.size() == manifest.frames.size();
+  removeTemporaries(outDir, ownedFiles(outputs, false, true), wholeSequence);
+  InterruptGuard interrupts;
+  FilterPass pass;
+  FilteredFrame result;  // reused: its images are allocated once
+  for (int t0 : outputs) {
+    throwIfInterrupted(outDir);
+    const std::string key = filteredFrameKey(inputDir, manifest, sequenceId, filter.settings(), t0);
+    if (!force && frameIsComplete(outDir, t0, key)) {
+      pass.framesSkipped++;
+      tickOnce(tick);
+      continue;
+    }
+    forgetFrame(outDir, t0, filteredFrameFiles(t0));
+    filter.execute(t0, result);
+    writeFilteredFrame(outDir, result, manifest.fps);
+    writeFrameRecord(outDir, t0, key, sequenceId, filteredFrameFiles(t0));
+    pass.filtered.push_back(result.stats);
+    tickOnce(tick);
+  }
+  return pass;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -179,15 +315,63 @@ constexpr size_t kTokensInFlight = 3;
 
 }  // namespace
 
+namespace {
+
+/// What a resumed run still has to do: the outputs not complete, and the frames to render for them.
+struct RunPlan {
+  std::vector<int> outputs;         ///< Output frames to filter and write, in order.
+  std::vector<char> render, keep;   ///< Per manifest frame: render it; also store it in the kept G-buffer.
+};
+
+std::string runFrameKey(const std::string& sequenceId, const RunSettings& settings, const FilterSettings& resolved, int f) {
+  return contentHash(fmt::format("run 1; sequence {}; shadow buffers {}; {}; frame {}", sequenceId,
+                                 settings.render.shadowMapSize, filterSettingsKey(resolved), f));
+}
+
+RunPlan planRun(const Manifest& manifest, const std::string& sequenceId, const RunSettings& settings,
+                const FilterSettings& resolved) {
+  const std::vector<int>& frames = manifest.frames;
+  const bool force = settings.render.force;
+  RunPlan plan{{}, std::vector<char>(frames.size(), 0), std::vector<char>(frames.size(), 0)};
+  for (size_t k = 0; k < frames.size(); ++k) {
+    int f = frames[k];
+    if (force || !frameIsComplete(settings.outDir, f, runFrameKey(sequenceId, settings, resolved, f))) {
+      plan.outputs.push_back(f);
+      auto [first, last] = windowFrames(f, resolved.window, frames.front(), frames.back());
+      for (int g = first; g <= last; ++g) plan.render[manifest.indexOf(g)] = 1;
+    }
+    if (!settings.keepGBufferDir.empty() &&
+        (force || !frameIsComplete(settings.keepGBufferDir, f, gbufferFrameKey(sequenceId, settings.render, f))))
+      plan.keep[k] = plan.render[k] = 1;
+  }
+  return plan;
+}
+
+void keepGBufferFrame(const RunSettings& settings, const std::string& sequenceId, const RenderedFrame& rendered) {
+  const std::string& dir = settings.keepGBufferDir;
+  const std::vector<std::string> files = gbufferFrameFiles(rendered.frame, !rendered.shadows.empty());
+  forgetFrame(dir, rendered.frame, files);
+  writeGBufferFrame(frameFilePath(dir, rendered.frame), rendered.gbuffer, settings.render.compression);
+  if (!rendered.shadows.empty()) writeShadowBuffersOf(dir, rendered.frame, rendered.shadows);
+  writeFrameRecord(dir, rendered.frame, gbufferFrameKey(sequenceId, settings.render, rendered.frame), sequenceId, files);
+}
+
+}  // namespace
+
 RunReport runPipeline(const Scene& scene, const RunSettings& settings, const ProgressTick& tick) {
   auto wallStart = Clock::now();
   ensureWritableDirectory(settings.outDir);
   const bool keep = !settings.keepGBufferDir.empty();
-  if (keep) {
-    ensureDistinctDirectories(settings.keepGBufferDir, settings.outDir);
-    prepareSequenceDirectory(settings.keepGBufferDir);
-  }
+  if (keep) ensureDistinctDirectories(settings.keepGBufferDir, settings.outDir);
   const Manifest manifest = normalisedManifest(makeManifest(scene, settings.render));
+  const EncodedManifest encoded = encodeManifest(manifest);
+  const std::string sequenceId = manifestHashOf(encoded);
+  if (keep) {
+    ensureWritableDirectory(settings.keepGBufferDir);
+    removeAllOrphanedTemporaries(settings.keepGBufferDir);
+    writeManifestUnlessIdentical(settings.keepGBufferDir, encoded);
+  }
+  removeAllOrphanedTemporaries(settings.outDir);
   auto source = std::make_shared<MemorySource>(manifest);
   PixelTracingFilter filter(source);
   filter.setSettings(settings.filter);
@@ -195,11 +379,15 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
   const int window = filter.settings().window;
   const Scene& sequenceScene = source->manifest().scene;
   Renderer renderer(sequenceScene);
+  const RunPlan plan = planRun(manifest, sequenceId, settings, filter.settings());
+  InterruptGuard interrupts;
 
   RunReport report;
   report.width = manifest.width;
   report.height = manifest.height;
   report.window = window;
+  report.framesSkipped = static_cast<int>(manifest.frames.size() - plan.outputs.size());
+  for (int i = 0; i < report.framesSkipped; ++i) tickOnce(tick);
   size_t nextFrame = 0, nextOutput = 0;
   FilteredFramePool spareOutputs;
   const std::vector<int>& frames = manifest.frames;
@@ -208,7 +396,8 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
       tbb::make_filter<void, RenderedFrame*>(
           tbb::filter_mode::serial_in_order,
           [&](tbb::flow_control& control) -> RenderedFrame* {
-            if (nextFrame == frames.size()) {
+            while (nextFrame < frames.size() && !plan.render[nextFrame]) nextFrame++;
+            if (nextFrame == frames.size() || pendingInterrupt()) {
               control.stop();
               return nullptr;
             }
@@ -221,12 +410,9 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
             report.renderSeconds += stats.seconds;
             report.rays += stats.rays;
             report.framesRendered++;
-            if (keep) {
+            if (plan.keep[k]) {
               auto writeStart = Clock::now();
-              writeGBufferFrame(frameFilePath(settings.keepGBufferDir, rendered->frame), rendered->gbuffer,
-                                settings.render.compression);
-              if (!rendered->shadows.empty())
-                writeShadowBuffersOf(settings.keepGBufferDir, rendered->frame, rendered->shadows);
+              keepGBufferFrame(settings, sequenceId, *rendered);
               report.writeSeconds += secondsSince(writeStart);
             }
             return rendered;
@@ -237,10 +423,10 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
                 std::unique_ptr<RenderedFrame> owned(rendered);
                 source->put(owned->frame, std::move(owned->gbuffer), std::move(owned->shadows));
                 auto outputs = std::make_unique<FilteredBatch>();
-                while (nextOutput < frames.size() &&
-                       lastFrameNeeded(frames[nextOutput], window, frames.back()) <= owned->frame) {
+                while (nextOutput < plan.outputs.size() &&
+                       lastFrameNeeded(plan.outputs[nextOutput], window, frames.back()) <= owned->frame) {
                   outputs->push_back(spareOutputs.take());
-                  filter.execute(frames[nextOutput++], *outputs->back());
+                  filter.execute(plan.outputs[nextOutput++], *outputs->back());
                   report.filterSeconds += outputs->back()->stats.seconds;
                 }
                 return outputs.release();
@@ -250,7 +436,11 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
                 std::unique_ptr<FilteredBatch> owned(batch);
                 auto writeStart = Clock::now();
                 for (std::unique_ptr<FilteredFrame>& result : *owned) {
+                  const int f = result->stats.outputFrame;
+                  forgetFrame(settings.outDir, f, filteredFrameFiles(f));
                   writeFilteredFrame(settings.outDir, *result, manifest.fps);
+                  writeFrameRecord(settings.outDir, f, runFrameKey(sequenceId, settings, filter.settings(), f),
+                                   sequenceId, filteredFrameFiles(f));
                   report.frames.push_back(result->stats);
                   report.samplesTraced += result->stats.samplesTraced;
                   report.samplesReshaded += result->stats.samplesReshaded;
@@ -260,11 +450,24 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
                 }
                 report.writeSeconds += secondsSince(writeStart);
               }));
-  if (keep) writeManifest(settings.keepGBufferDir, manifest);
+  throwIfInterrupted(settings.outDir);
   report.peakFramesResident = filter.peakFramesResident();
   report.wallSeconds = secondsSince(wallStart);
   writeFileAtomically((fs::path(settings.outDir) / "run.json").string(), runReportJson(report, settings, scene));
   return report;
+}
+
+std::string sequenceSummaryJson(const SequenceSummary& s, const std::string& dir) {
+  nlohmann::json doc{{"out", dir},
+                     {"width", s.width},
+                     {"height", s.height},
+                     {"framesRendered", s.frames},
+                     {"framesSkipped", s.framesSkipped},
+                     {"rays", s.rays},
+                     {"seconds", {{"render", s.renderSeconds}, {"write", s.writeSeconds}, {"wall", s.wallSeconds}}},
+                     {"secondsPerFrame", s.secondsPerFrame()},
+                     {"raysPerSecond", s.raysPerSecond()}};
+  return doc.dump(1) + "\n";
 }
 
 nlohmann::json filterStatsJson(const FilterStats& s) {
@@ -296,6 +499,7 @@ std::string runReportJson(const RunReport& r, const RunSettings& settings, const
       {"samplesTraced", r.samplesTraced},
       {"samplesReshaded", r.samplesReshaded},
       {"peakFramesResident", r.peakFramesResident},
+      {"framesSkipped", r.framesSkipped},
       {"keptGBuffer", settings.keepGBufferDir},
       {"outputFrames", frames}};
   return doc.dump(1) + "\n";

@@ -4,6 +4,9 @@
 // tests all write through it. `runPipeline` is `pixtrace run`: render the 1-spp G-buffer
 // into an in-memory window and filter each output frame as soon as its window is complete
 // (Section 3.5), rendering ahead while filtering.
+// Resume (issue 13) and farm shards (issue 14): render, filter and run skip frames whose
+// per-frame record (frame_records.h) says they are complete for the same settings; the
+// manifest describes the whole sequence and is written first, identically by every shard.
 #pragma once
 
 #include <cstdint>
@@ -37,6 +40,10 @@ struct GBufferRenderSettings {
   uint64_t seed = 1;                 ///< Seed of every random choice (jitter).
   int shadowMapSize = 0;             ///< > 0: also store each frame's shadow buffers at this size.
   GBufferCompression compression = GBufferCompression::Rle;  ///< EXR codec of stored frames (the fastest to write; docs/RESULTS.md).
+  /// The whole sequence the manifest lists when `frames` is one shard of it (farm jobs);
+  /// empty (count 0) = `frames`. Every shard of a sequence writes the same manifest.
+  FrameRange sequence;
+  bool force = false;                ///< Redo frames whose records say they are complete.
 };
 
 /// Called after each unit of work (a frame), for progress reporting.
@@ -44,7 +51,8 @@ using ProgressTick = std::function<void()>;
 
 /// What rendering a sequence did, for summaries and cost tables.
 struct SequenceSummary {
-  int frames = 0;
+  int frames = 0;            ///< Frames rendered now.
+  int framesSkipped = 0;     ///< Frames already complete (their records matched), not redone.
   int width = 0, height = 0;
   uint64_t rays = 0;
   double renderSeconds = 0;  ///< Ray tracing only.
@@ -57,10 +65,14 @@ struct SequenceSummary {
 };
 
 /// The manifest of a sequence before any frame exists: size, settings, every frame's exact
-/// state and the scene. Written last, so a directory with a manifest is complete.
+/// state (of settings.sequence when given, else settings.frames) and the scene. Which of
+/// its frames are complete is for their records to say (frame_records.h).
 Manifest makeManifest(const Scene& scene, const GBufferRenderSettings& settings);
 
-/// Renders the G-buffer sequence into dir: frame EXRs (and shadow buffers), then the manifest.
+/// Renders the G-buffer sequence into dir: the manifest (unless identical bytes are there),
+/// then each frame of settings.frames not already complete: frame EXR (and shadow buffers),
+/// then its record. Several processes may render disjoint shards into one dir at once.
+/// SIGINT/SIGTERM stop it after the frame in hand with Error (see core/interrupt.h).
 SequenceSummary renderGBufferSequence(const Scene& scene, const GBufferRenderSettings& settings,
                                       const std::string& dir, const ProgressTick& tick = {});
 
@@ -74,6 +86,24 @@ void writeFilteredFrame(const std::string& dir, const FilteredFrame& result, dou
 /// The output frames a filter run produces over `frames` of a sequence: every listed frame in the range.
 std::vector<int> outputFramesIn(const Manifest& manifest, FrameRange frames);
 
+/// What one filter pass over a directory did.
+struct FilterPass {
+  std::vector<FilterStats> filtered;  ///< The frames filtered now, in order.
+  int framesSkipped = 0;              ///< Outputs already complete for these settings and inputs.
+};
+
+/// Filters `outputs` of the committed filter's sequence in inputDir into outDir, skipping
+/// (unless force) those whose record matches the settings, the manifest and the records of
+/// the input frames their window reads; writes each frame's record after its files. Filter
+/// shards over disjoint outputs may share outDir. SIGINT/SIGTERM stop it between frames.
+FilterPass filterSequenceFrames(PixelTracingFilter& filter, const std::string& inputDir,
+                                const std::vector<int>& outputs, const std::string& outDir, bool force,
+                                const ProgressTick& tick = {});
+
+/// The G-buffer frames [first, last] output t0's window reads: T frames around t0 clipped to
+/// the sequence [sequenceFirst, sequenceLast] (as the filter's FrameWindow does).
+std::pair<int, int> windowFrames(int t0, int window, int sequenceFirst, int sequenceLast);
+
 /// What `pixtrace run` does: render, filter and write in one process.
 struct RunSettings {
   GBufferRenderSettings render;  ///< The G-buffer (its frames are also the output frames).
@@ -85,6 +115,7 @@ struct RunSettings {
 /// Per-stage times of one run, and what it held in memory.
 struct RunReport {
   int framesRendered = 0, framesFiltered = 0;
+  int framesSkipped = 0;         ///< Output frames already complete (records matched), not redone.
   int width = 0, height = 0;
   int window = 0;                ///< T as resolved.
   double renderSeconds = 0;      ///< Ray tracing the 1-spp G-buffer.
@@ -98,10 +129,22 @@ struct RunReport {
 
 /// Renders and filters in one process (overlapping the two) and writes the outputs. The
 /// result is bit-identical to renderGBufferSequence then the filter over that directory.
+/// Resumes: only the frames the incomplete outputs' windows need are rendered.
 RunReport runPipeline(const Scene& scene, const RunSettings& settings, const ProgressTick& tick = {});
 
 /// One output frame's counters as the JSON object filter.json and run.json list.
 nlohmann::json filterStatsJson(const FilterStats& stats);
+
+/// A render's summary as JSON text (`pixtrace render --json`).
+std::string sequenceSummaryJson(const SequenceSummary& summary, const std::string& dir);
+
+/// Help texts of the resume and shard options, next to the settings they set, for the CLI.
+namespace sequence_help {
+inline constexpr const char* kForce = "Redo every frame, even those whose record says they are complete";
+inline constexpr const char* kSequence =
+    "The whole sequence A:B when --frames is one shard of it (farm jobs; every shard writes the same manifest)";
+inline constexpr const char* kJson = "Also write a machine-readable summary here ('-' = stdout, instead of the line)";
+}  // namespace sequence_help
 
 /// The run's report as JSON text (run.json).
 std::string runReportJson(const RunReport& report, const RunSettings& settings, const Scene& scene);

@@ -1,0 +1,335 @@
+// Farm shards, resume and interruption (issues 13 and 14): shards rendered and filtered as
+// separate processes give the same bytes as one process; reruns skip exactly the frames whose
+// records match; --force redoes; kill -9 at random points then a rerun gives the same bytes and
+// never leaves a frame that looks complete and is not; SIGTERM stops cleanly with one line.
+#include <csignal>
+#include <fcntl.h>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <random>
+#include <set>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "pixtrace/core/files.h"
+#include "pixtrace/filter/filter.h"
+#include "pixtrace/pipeline/farm.h"
+#include "pixtrace/pipeline/frame_records.h"
+#include "pixtrace/pipeline/sequence.h"
+#include "pixtrace/scene/scene_io.h"
+#include "support/test_support.h"
+
+extern char** environ;
+namespace fs = std::filesystem;
+
+namespace pixtrace {
+namespace {
+
+constexpr int kFrames = 8, kWindow = 4;
+
+std::string fileBytes(const std::string& path) {
+  std::ifstream file(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()};
+}
+
+// Every final file of a sequence or output directory (not logs, not summaries with timings).
+std::set<std::string> finalFiles(const std::string& dir) {
+  std::set<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    std::string n = e.path().filename().string();
+    if (n.rfind("frame_", 0) == 0 || n.rfind("coverage_", 0) == 0 || n.rfind("shadows_", 0) == 0 ||
+        n.rfind("record_", 0) == 0 || n == "manifest.json" || n == "geometry.bin")
+      names.insert(n);
+  }
+  return names;
+}
+
+void expectSameFiles(const std::string& expected, const std::string& actual) {
+  std::set<std::string> names = finalFiles(expected);
+  ASSERT_FALSE(names.empty()) << expected;
+  EXPECT_EQ(names, finalFiles(actual)) << actual;
+  for (const std::string& n : names) EXPECT_TRUE(fileBytes(expected + "/" + n) == fileBytes(actual + "/" + n)) << actual << "/" << n;
+}
+
+GBufferRenderSettings smallSequence() {
+  GBufferRenderSettings s;
+  s.frames = {0, kFrames};
+  s.width = 32;
+  s.height = 24;
+  s.seed = 5;
+  return s;
+}
+
+FilterSettings smallFilter() {
+  FilterSettings f;
+  f.window = kWindow;
+  return f;
+}
+
+void filterInto(const std::string& gbuffer, const std::string& out, FrameRange outputs, bool force = false) {
+  PixelTracingFilter filter(gbuffer);
+  filter.setSettings(smallFilter());
+  filter.commit();
+  filterSequenceFrames(filter, gbuffer, outputFramesIn(filter.manifest(), outputs), out, force);
+}
+
+// The reference: one render and one filter over the whole sequence.
+std::string singleProcess(const std::string& base, const Scene& scene) {
+  renderGBufferSequence(scene, smallSequence(), base + "/gbuffer");
+  ensureWritableDirectory(base + "/out");
+  filterInto(base + "/gbuffer", base + "/out", {0, kFrames});
+  return base;
+}
+
+TEST(Farm, ShardedRenderAndFilterAreByteIdenticalToOneProcess) {
+  std::string dir = test::scratchDir("farm_shards");
+  Scene scene = builtinScene("checker");
+  singleProcess(dir + "/single", scene);
+  for (int shard : {1, 3, 5}) {
+    std::string base = dir + "/shard" + std::to_string(shard);
+    ensureWritableDirectory(base + "/out");
+    // The shards run in reverse order: a filter shard needs only its neighbours' frames.
+    for (int begin = kFrames - (kFrames - 1) % shard - 1; begin >= 0; begin -= shard) {
+      GBufferRenderSettings s = smallSequence();
+      s.sequence = s.frames;
+      s.frames = {begin, std::min(begin + shard, kFrames)};
+      renderGBufferSequence(scene, s, base + "/gbuffer");
+    }
+    for (int begin = 0; begin < kFrames; begin += shard) filterInto(base + "/gbuffer", base + "/out", {begin, std::min(begin + shard, kFrames)});
+    expectSameFiles(dir + "/single/gbuffer", base + "/gbuffer");
+    expectSameFiles(dir + "/single/out", base + "/out");
+  }
+}
+
+TEST(Farm, FilterShardsWaitOnlyForTheRenderShardsTheirWindowsRead) {
+  FarmJob job;
+  job.frames = {0, 12};
+  job.window = 4;  // outputs t0 read t0-2 .. t0+1
+  job.renderShard = job.filterShard = 4;
+  FarmPlan plan = planFarm(job);
+  ASSERT_EQ(plan.renderShards.size(), 3u);
+  ASSERT_EQ(plan.filterShards.size(), 3u);
+  EXPECT_EQ(plan.filterShards[0].renderTasks, (std::vector<int>{0, 1}));     // frames 0..4
+  EXPECT_EQ(plan.filterShards[1].renderTasks, (std::vector<int>{0, 1, 2}));  // frames 2..8
+  EXPECT_EQ(plan.filterShards[2].renderTasks, (std::vector<int>{1, 2}));     // frames 6..11
+  EXPECT_FALSE(plan.oneToOne);
+  job.window = 1;
+  EXPECT_TRUE(planFarm(job).oneToOne);
+  job.window = 4;
+  job.jobDir = "/shared/job";
+  auto commands = submissionCommands(job, plan, "77");
+  ASSERT_EQ(commands.size(), 4u);
+  EXPECT_EQ(commands[2][3], "--dependency=afterok:77_0:77_1:77_2");
+  EXPECT_EQ(commands[3][2], "--array=2");
+}
+
+TEST(Farm, TheScriptsRunAsPlainProcessesAndGiveTheSameBytes) {
+  std::string dir = test::scratchDir("farm_scripts");
+  Scene scene = builtinScene("checker");
+  singleProcess(dir + "/single", scene);
+  FarmJob job;
+  job.pixtrace = PIXTRACE_CLI;
+  job.scene = "checker";
+  job.frames = {0, kFrames};
+  job.width = 32;
+  job.height = 24;
+  job.seed = 5;
+  job.window = kWindow;
+  job.renderShard = 3;
+  job.filterShard = 2;
+  job.jobDir = dir + "/job";
+  FarmPlan plan = planFarm(job);
+  writeFarmScripts(job, plan);
+  for (size_t i = 0; i < plan.renderShards.size(); ++i)
+    ASSERT_EQ(std::system(("bash " + job.jobDir + "/render.sbatch " + std::to_string(i) + " >/dev/null").c_str()), 0);
+  for (size_t k = 0; k < plan.filterShards.size(); ++k)
+    ASSERT_EQ(std::system(("bash " + job.jobDir + "/filter.sbatch " + std::to_string(k) + " >/dev/null").c_str()), 0);
+  expectSameFiles(dir + "/single/gbuffer", farmGBufferDir(job));
+  expectSameFiles(dir + "/single/out", farmOutputDir(job));
+}
+
+TEST(Farm, ARerunSkipsCompleteFramesAndRedoesOnlyWhatIsMissingOrStale) {
+  std::string dir = test::scratchDir("farm_resume");
+  Scene scene = builtinScene("checker");
+  GBufferRenderSettings s = smallSequence();
+  EXPECT_EQ(renderGBufferSequence(scene, s, dir).frames, kFrames);
+  SequenceSummary again = renderGBufferSequence(scene, s, dir);
+  EXPECT_EQ(again.frames, 0);
+  EXPECT_EQ(again.framesSkipped, kFrames);
+  // A frame whose file changed after its record (a truncated copy, say) is not complete.
+  std::string frame3 = frameFilePath(dir, 3);
+  std::string bytes = fileBytes(frame3);
+  std::ofstream(frame3, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+  fs::remove(frameFilePath(dir, 5));
+  again = renderGBufferSequence(scene, s, dir);
+  EXPECT_EQ(again.frames, 2);
+  EXPECT_EQ(fileBytes(frame3), bytes);
+  s.force = true;
+  EXPECT_EQ(renderGBufferSequence(scene, s, dir).frames, kFrames);
+  // Other settings: every frame is redone.
+  s.force = false;
+  s.seed = 6;
+  EXPECT_EQ(renderGBufferSequence(scene, s, dir).frames, kFrames);
+}
+
+TEST(Farm, FilteredFramesAreRedoneWhenTheirInputFramesChange) {
+  std::string dir = test::scratchDir("farm_filter_resume");
+  Scene scene = builtinScene("checker");
+  singleProcess(dir, scene);
+  PixelTracingFilter filter(dir + "/gbuffer");
+  filter.setSettings(smallFilter());
+  filter.commit();
+  std::vector<int> all = outputFramesIn(filter.manifest(), {0, kFrames});
+  EXPECT_EQ(filterSequenceFrames(filter, dir + "/gbuffer", all, dir + "/out", false).framesSkipped, kFrames);
+  // Without its record, frame 7 is known by its bytes: another identity for the outputs that read it.
+  fs::remove(frameRecordPath(dir + "/gbuffer", 7));
+  FilterPass pass = filterSequenceFrames(filter, dir + "/gbuffer", all, dir + "/out", false);
+  ASSERT_EQ(pass.filtered.size(), 2u);  // outputs 6, 7 read frame 7 (window t0-2 .. t0+1)
+  EXPECT_EQ(pass.filtered[0].outputFrame, 6);
+}
+
+TEST(Farm, RunResumesAndMatchesRenderThenFilter) {
+  std::string dir = test::scratchDir("farm_run_resume");
+  Scene scene = builtinScene("checker");
+  singleProcess(dir + "/single", scene);
+  RunSettings run{smallSequence(), smallFilter(), dir + "/run", ""};
+  EXPECT_EQ(runPipeline(scene, run).framesFiltered, kFrames);
+  fs::remove(sequenceFilePath(run.outDir, 2, "png"));
+  RunReport again = runPipeline(scene, run);
+  EXPECT_EQ(again.framesFiltered, 1);
+  EXPECT_EQ(again.framesSkipped, kFrames - 1);
+  EXPECT_LE(again.framesRendered, kWindow);  // only frame 2's window
+  for (int f = 0; f < kFrames; ++f)
+    for (const std::string& name : {sequenceFileName(f, "exr"), sequenceFileName(f, "png"), sequenceFileName(f, "exr", "coverage")})
+      EXPECT_TRUE(fileBytes(dir + "/single/out/" + name) == fileBytes(run.outDir + "/" + name)) << name;
+}
+
+// ---- interruption --------------------------------------------------------------------------
+
+pid_t startCli(const std::vector<std::string>& args) {
+  std::vector<std::string> argv{PIXTRACE_CLI};
+  argv.insert(argv.end(), args.begin(), args.end());
+  argv.push_back("--quiet");
+  std::vector<char*> raw;
+  for (std::string& a : argv) raw.push_back(a.data());
+  raw.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
+  pid_t pid = 0;
+  EXPECT_EQ(posix_spawn(&pid, raw[0], &actions, nullptr, raw.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  return pid;
+}
+
+int waitFor(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return status;
+}
+
+// Every record in dir lists files that exist with the recorded size and hash: nothing that a
+// reader would take for complete is partial. Temporaries may be left; the next run removes them.
+void expectEveryRecordTrue(const std::string& dir) {
+  if (!fs::exists(dir)) return;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    std::string n = e.path().filename().string();
+    if (n.rfind("record_", 0) != 0) continue;
+    nlohmann::json record = nlohmann::json::parse(fileBytes(e.path().string()));
+    EXPECT_TRUE(frameIsComplete(dir, record["frame"].get<int>(), record["key"].get<std::string>())) << e.path();
+  }
+}
+
+void expectNoTemporaries(const std::string& dir) {
+  for (const auto& e : fs::directory_iterator(dir))
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+double secondsOf(const std::vector<std::string>& args) {
+  auto start = std::chrono::steady_clock::now();
+  waitFor(startCli(args));
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// kill -9 at uniformly random moments of an uninterrupted run's duration, then a clean rerun.
+void killAndRerun(const std::vector<std::string>& args, const std::string& outDir, const std::string& expected,
+                  int rounds, unsigned seed) {
+  double duration = secondsOf(args);  // also leaves the finished outputs to be killed over
+  std::mt19937 random(seed);
+  for (int round = 0; round < rounds; ++round) {
+    std::vector<std::string> forced = args;
+    forced.push_back("--force");  // every round redoes every frame, so kills land mid-work
+    pid_t pid = startCli(forced);
+    std::this_thread::sleep_for(std::chrono::duration<double>(std::uniform_real_distribution<>(0, duration)(random)));
+    kill(pid, SIGKILL);
+    waitFor(pid);
+    expectEveryRecordTrue(outDir);
+    ASSERT_EQ(WEXITSTATUS(waitFor(startCli(args))), 0) << "rerun after round " << round;
+    expectNoTemporaries(outDir);
+    expectSameFiles(expected, outDir);
+  }
+}
+
+int killRounds() {
+  const char* rounds = std::getenv("PIXTRACE_KILL_ROUNDS");
+  return rounds ? std::atoi(rounds) : 20;
+}
+
+TEST(FarmKill, RenderKilledAtRandomPointsThenRerunGivesTheSameBytes) {
+  std::string dir = test::scratchDir("farm_kill_render");
+  Scene scene = builtinScene("checker");
+  singleProcess(dir + "/single", scene);
+  killAndRerun({"render", "checker", "--frames", "0:8", "--width", "32", "--height", "24", "--seed", "5", "--out",
+                dir + "/gbuffer"},
+               dir + "/gbuffer", dir + "/single/gbuffer", killRounds(), 1);
+}
+
+TEST(FarmKill, FilterKilledAtRandomPointsThenRerunGivesTheSameBytes) {
+  std::string dir = test::scratchDir("farm_kill_filter");
+  Scene scene = builtinScene("checker");
+  singleProcess(dir + "/single", scene);
+  killAndRerun({"filter", dir + "/single/gbuffer", "--window", "4", "--out", dir + "/out"}, dir + "/out",
+               dir + "/single/out", killRounds(), 2);
+}
+
+TEST(FarmKill, SigtermStopsBetweenFramesWithOneLineAndTheRerunResumes) {
+  std::string dir = test::scratchDir("farm_sigterm");
+  std::string out = dir + "/gbuffer";
+  std::vector<std::string> args{"render", "checker", "--frames", "0:48", "--width", "64", "--height", "48", "--out", out};
+  std::string command = std::string(PIXTRACE_CLI);
+  for (const std::string& a : args) command += " " + a;
+  // The shell sends SIGTERM once the first frame is recorded, and keeps pixtrace's exit code.
+  std::string script = command + " --quiet > " + dir + "/log 2>&1 & pid=$!; while [ ! -e " + frameRecordPath(out, 0) +
+                       " ]; do sleep 0.01; done; kill -TERM $pid; wait $pid; echo $? > " + dir + "/rc";
+  ASSERT_EQ(std::system(("bash -c '" + script + "'").c_str()), 0);
+  std::string log = fileBytes(dir + "/log");
+  EXPECT_EQ(std::stoi(fileBytes(dir + "/rc")), 1) << log;
+  EXPECT_NE(log.find("interrupted by SIGTERM"), std::string::npos) << log;
+  EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 1) << log;
+  expectEveryRecordTrue(out);
+  test::CliResult rerun = test::runCli("render checker --frames 0:48 --width 64 --height 48 --out " + out);
+  EXPECT_EQ(rerun.exitCode, 0) << rerun.output;
+  EXPECT_NE(rerun.output.find("already complete, skipped"), std::string::npos) << rerun.output;
+}
+
+TEST(FarmCli, FarmDryRunPrintsBothArraysAndTheDependencies) {
+  std::string dir = test::scratchDir("farm_cli");
+  test::CliResult r = test::runCli("farm checker --frames 0:8 --width 48 --height 48 -T 4 --shard 2 --dry-run --job-dir " + dir + "/job");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_NE(r.output.find("#SBATCH --array=0-3"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--dependency=afterok:RENDER_0:RENDER_1"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir + "/job/render.sbatch"));  // a dry run writes nothing
+  test::expectCleanFailure("farm checker --shard 2 --window 4x --job-dir " + dir + "/job", {"--window", "4x"});
+  test::expectCleanFailure("render checker --frames 0:4 --sequence 2:8 --width 8 --height 8 --out " + dir + "/g",
+                           {"frames 0:4", "sequence 2:8"});
+}
+
+}  // namespace
+}  // namespace pixtrace
