@@ -3,6 +3,7 @@
 // records match; --force redoes; kill -9 at random points then a rerun gives the same bytes and
 // never leaves a frame that looks complete and is not; SIGTERM stops cleanly with one line.
 #include <csignal>
+#include <cstdio>
 #include <fcntl.h>
 #include <filesystem>
 #include <fstream>
@@ -169,7 +170,7 @@ TEST(Farm, ARerunSkipsCompleteFramesAndRedoesOnlyWhatIsMissingOrStale) {
   fs::remove(frameFilePath(dir, 5));
   again = renderGBufferSequence(scene, s, dir);
   EXPECT_EQ(again.frames, 2);
-  EXPECT_EQ(fileBytes(frame3), bytes);
+  EXPECT_TRUE(fileBytes(frame3) == bytes) << "frame 3 redone";
   s.force = true;
   EXPECT_EQ(renderGBufferSequence(scene, s, dir).frames, kFrames);
   // Other settings: every frame is redone.
@@ -237,14 +238,25 @@ int waitFor(pid_t pid) {
 
 // Every record in dir lists files that exist with the recorded size and hash: nothing that a
 // reader would take for complete is partial. Temporaries may be left; the next run removes them.
-void expectEveryRecordTrue(const std::string& dir) {
-  if (!fs::exists(dir)) return;
+// Returns how many frames are recorded complete.
+int expectEveryRecordTrue(const std::string& dir) {
+  int complete = 0;
+  if (!fs::exists(dir)) return complete;
   for (const auto& e : fs::directory_iterator(dir)) {
     std::string n = e.path().filename().string();
-    if (n.rfind("record_", 0) != 0) continue;
+    if (n.rfind("record_", 0) != 0 || n.find(".tmp-") != std::string::npos) continue;
     nlohmann::json record = nlohmann::json::parse(fileBytes(e.path().string()));
-    EXPECT_TRUE(frameIsComplete(dir, record["frame"].get<int>(), record["key"].get<std::string>())) << e.path();
+    bool ok = frameIsComplete(dir, record["frame"].get<int>(), record["key"].get<std::string>());
+    EXPECT_TRUE(ok) << e.path();
+    complete += ok;
   }
+  return complete;
+}
+
+bool hasTemporaries(const std::string& dir) {
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().find(".tmp-") != std::string::npos) return true;
+  return false;
 }
 
 void expectNoTemporaries(const std::string& dir) {
@@ -262,7 +274,9 @@ double secondsOf(const std::vector<std::string>& args) {
 void killAndRerun(const std::vector<std::string>& args, const std::string& outDir, const std::string& expected,
                   int rounds, unsigned seed) {
   double duration = secondsOf(args);  // also leaves the finished outputs to be killed over
+  const int expectedFrames = static_cast<int>(finalFiles(expected).size()) > 0 ? expectEveryRecordTrue(expected) : 0;
   std::mt19937 random(seed);
+  int midWork = 0, leftTemporaries = 0;
   for (int round = 0; round < rounds; ++round) {
     std::vector<std::string> forced = args;
     forced.push_back("--force");  // every round redoes every frame, so kills land mid-work
@@ -270,11 +284,15 @@ void killAndRerun(const std::vector<std::string>& args, const std::string& outDi
     std::this_thread::sleep_for(std::chrono::duration<double>(std::uniform_real_distribution<>(0, duration)(random)));
     kill(pid, SIGKILL);
     waitFor(pid);
-    expectEveryRecordTrue(outDir);
+    midWork += expectEveryRecordTrue(outDir) < expectedFrames;  // --force forgets each frame before redoing it
+    leftTemporaries += fs::exists(outDir) && hasTemporaries(outDir);
     ASSERT_EQ(WEXITSTATUS(waitFor(startCli(args))), 0) << "rerun after round " << round;
     expectNoTemporaries(outDir);
     expectSameFiles(expected, outDir);
   }
+  // Most kills must land while frames are being redone, or the test shows nothing.
+  EXPECT_GE(midWork, rounds / 4) << "kills that landed mid-work";
+  std::printf("%d of %d kills landed mid-work, %d left temporaries\n", midWork, rounds, leftTemporaries);
 }
 
 int killRounds() {
@@ -284,11 +302,15 @@ int killRounds() {
 
 TEST(FarmKill, RenderKilledAtRandomPointsThenRerunGivesTheSameBytes) {
   std::string dir = test::scratchDir("farm_kill_render");
-  Scene scene = builtinScene("checker");
-  singleProcess(dir + "/single", scene);
-  killAndRerun({"render", "checker", "--frames", "0:8", "--width", "32", "--height", "24", "--seed", "5", "--out",
+  // More and larger frames than elsewhere: the process's start must not dominate its duration.
+  GBufferRenderSettings s = smallSequence();
+  s.frames = {0, 24};
+  s.width = 96;
+  s.height = 64;
+  renderGBufferSequence(builtinScene("checker"), s, dir + "/single");
+  killAndRerun({"render", "checker", "--frames", "0:24", "--width", "96", "--height", "64", "--seed", "5", "--out",
                 dir + "/gbuffer"},
-               dir + "/gbuffer", dir + "/single/gbuffer", killRounds(), 1);
+               dir + "/gbuffer", dir + "/single", killRounds(), 1);
 }
 
 TEST(FarmKill, FilterKilledAtRandomPointsThenRerunGivesTheSameBytes) {
