@@ -353,5 +353,26 @@ TEST(FarmCli, FarmDryRunPrintsBothArraysAndTheDependencies) {
                            {"frames 0:4", "sequence 2:8"});
 }
 
+TEST(FarmCli, RenderAndRunJsonIsTheSummaryOnStdoutAndCountsSkippedFrames) {
+  std::string dir = test::scratchDir("farm_json");
+  std::string render = "render checker --frames 0:3 --width 16 --height 12 --quiet --json - --out " + dir + "/g";
+  test::CliResult first = test::runCli(render);
+  ASSERT_EQ(first.exitCode, 0) << first.output;
+  nlohmann::json a = nlohmann::json::parse(first.output);  // nothing but the JSON on stdout
+  EXPECT_EQ(a["framesRendered"], 3);
+  EXPECT_EQ(a["framesSkipped"], 0);
+  nlohmann::json b = nlohmann::json::parse(test::runCli(render).output);
+  EXPECT_EQ(b["framesRendered"], 0);
+  EXPECT_EQ(b["framesSkipped"], 3);
+  EXPECT_EQ(nlohmann::json::parse(test::runCli(render + " --force").output)["framesRendered"], 3);
+  std::string run = "run checker --frames 0:3 --width 16 --height 12 -T 2 --quiet --json - --out " + dir + "/r";
+  test::CliResult ran = test::runCli(run);
+  ASSERT_EQ(ran.exitCode, 0) << ran.output;
+  nlohmann::json r = nlohmann::json::parse(ran.output);
+  EXPECT_EQ(r["outputFrames"].size(), 3u);
+  EXPECT_EQ(r["framesSkipped"], 0);
+  EXPECT_EQ(nlohmann::json::parse(test::runCli(run).output)["framesSkipped"], 3);
+}
+
 }  // namespace
 }  // namespace pixtrace
