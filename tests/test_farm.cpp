@@ -191,8 +191,12 @@ TEST(Farm, FilteredFramesAreRedoneWhenTheirInputFramesChange) {
   // Without its record, frame 7 is known by its bytes: another identity for the outputs that read it.
   fs::remove(frameRecordPath(dir + "/gbuffer", 7));
   FilterPass pass = filterSequenceFrames(filter, dir + "/gbuffer", all, dir + "/out", false);
-  ASSERT_EQ(pass.filtered.size(), 2u);  // outputs 6, 7 read frame 7 (window t0-2 .. t0+1)
-  EXPECT_EQ(pass.filtered[0].outputFrame, 6);
+  EXPECT_EQ(pass.framesFiltered, 2);  // outputs 6, 7 read frame 7 (window t0-2 .. t0+1)
+  EXPECT_EQ(pass.framesSkipped, kFrames - 2);
+  // The log still lists every output, the skipped ones with the counters their records kept.
+  ASSERT_EQ(pass.frames.size(), static_cast<size_t>(kFrames));
+  EXPECT_EQ(pass.frames[3].outputFrame, 3);
+  EXPECT_GT(pass.frames[3].samplesTraced, 0u);
 }
 
 TEST(Farm, RunResumesAndMatchesRenderThenFilter) {
@@ -205,6 +209,8 @@ TEST(Farm, RunResumesAndMatchesRenderThenFilter) {
   RunReport again = runPipeline(scene, run);
   EXPECT_EQ(again.framesFiltered, 1);
   EXPECT_EQ(again.framesSkipped, kFrames - 1);
+  ASSERT_EQ(again.frames.size(), static_cast<size_t>(kFrames));  // run.json lists every output
+  EXPECT_EQ(again.frames[5].outputFrame, 5);
   EXPECT_LE(again.framesRendered, kWindow);  // only frame 2's window
   for (int f = 0; f < kFrames; ++f)
     for (const std::string& name : {sequenceFileName(f, "exr"), sequenceFileName(f, "png"), sequenceFileName(f, "exr", "coverage")})

@@ -68,11 +68,10 @@ void runFilter(const FilterCommandOptions& o) {
   FilterPass pass = filterSequenceFrames(filter, o.input, outputs, o.output, o.force, [&] { progress.update(); });
   progress.done();
   FilterStats total;
-  for (const FilterStats& stats : pass.filtered) {
+  for (const FilterStats& stats : pass.frames) {
     log["frames"].push_back(filterStatsJson(stats));
     total.samplesTraced += stats.samplesTraced;
     total.samplesReshaded += stats.samplesReshaded;
-    total.seconds += stats.seconds;
   }
   log["framesSkipped"] = pass.framesSkipped;
   log["peakFramesResident"] = filter.peakFramesResident();
@@ -84,8 +83,8 @@ void runFilter(const FilterCommandOptions& o) {
   if (!o.json.empty()) writeFileAtomically(o.json, log.dump(1) + "\n");
   if (pass.framesSkipped) fmt::print("filter: {} output frames already complete, skipped\n", pass.framesSkipped);
   fmt::print("filtered {} frames of {} (T={}) in {:.2f} s: {:.1f} M traced samples/s, {:.1f}% re-shaded -> {}\n",
-             pass.filtered.size(), o.input, settings.window, total.seconds,
-             total.seconds > 0 ? total.samplesTraced / total.seconds / 1e6 : 0.0,
+             pass.framesFiltered, o.input, settings.window, pass.seconds,
+             pass.seconds > 0 ? pass.samplesTraced / pass.seconds / 1e6 : 0.0,
              total.samplesTraced ? 100.0 * total.samplesReshaded / total.samplesTraced : 0.0, o.output);
 }
 

@@ -88,7 +88,7 @@ bool frameIsComplete(const std::string& dir, int frame, const std::string& key) 
 }
 
 void writeFrameRecord(const std::string& dir, int frame, const std::string& key, const std::string& manifestHash,
-                      const std::vector<std::string>& fileNames) {
+                      const std::vector<std::string>& fileNames, const json& details) {
   json files = json::array();
   for (const std::string& name : fileNames) {
     std::string path = (fs::path(dir) / name).string();
@@ -97,8 +97,13 @@ void writeFrameRecord(const std::string& dir, int frame, const std::string& key,
     if (ec) throw Error(path, "missing after it was written (" + ec.message() + ")");
     files.push_back({{"name", name}, {"bytes", static_cast<uint64_t>(size)}, {"hash", fileContentHash(path)}});
   }
-  json record{{"frame", frame}, {"key", key}, {"manifest", manifestHash}, {"files", files}};
+  json record{{"frame", frame}, {"key", key}, {"manifest", manifestHash}, {"files", files}, {"details", details}};
   writeFileAtomically(frameRecordPath(dir, frame), record.dump(1) + "\n");
+}
+
+json recordedDetails(const std::string& dir, int frame) {
+  json record = readRecord(frameRecordPath(dir, frame));
+  return record.is_null() ? json() : record.value("details", json());
 }
 
 void forgetFrame(const std::string& dir, int frame, const std::vector<std::string>& fileNames) {

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 namespace pixtrace {
 
 /// A 64-bit FNV-1a hash of bytes, as 16 hex digits (identity, not security).
@@ -25,9 +27,14 @@ std::string frameRecordPath(const std::string& dir, int frame);
 bool frameIsComplete(const std::string& dir, int frame, const std::string& key);
 
 /// Writes frame f's record for `key` over `fileNames` (names inside dir, all already written).
-/// `manifestHash` names the sequence the frame belongs to (see forgetFramesRecordedUnder).
+/// `manifestHash` names the sequence the frame belongs to (see forgetFramesRecordedUnder);
+/// `details` (any JSON, e.g. the filter's counters) is kept for recordedDetails.
 void writeFrameRecord(const std::string& dir, int frame, const std::string& key, const std::string& manifestHash,
-                      const std::vector<std::string>& fileNames);
+                      const std::vector<std::string>& fileNames, const nlohmann::json& details);
+
+/// The `details` frame f's record holds (null when there is no readable record), so a log of
+/// a resumed run can list skipped frames as the run that made them saw them.
+nlohmann::json recordedDetails(const std::string& dir, int frame);
 
 /// Removes frame f's record and then `fileNames`, before the frame is redone, so an interrupted
 /// redo never leaves an old file that a reader could take for the new one.

@@ -171,7 +171,7 @@ SequenceSummary renderGBufferSequence(const Scene& scene, const GBufferRenderSet
     auto writeStart = Clock::now();
     writeGBufferFrame(frameFilePath(dir, f), frame, settings.compression);
     if (shadows) writeShadowBuffersOf(dir, f, buildShadowMaps(manifest.scene, state, settings.shadowMapSize));
-    writeFrameRecord(dir, f, key, sequenceId, files);  // last: the frame is complete
+    writeFrameRecord(dir, f, key, sequenceId, files, {{"rays", stats.rays}});  // last: the frame is complete
     summary.writeSeconds += secondsSince(writeStart);
     summary.frames++;
     summary.rays += stats.rays;
@@ -241,6 +241,13 @@ std::string filteredFrameKey(const std::string& inputDir, const Manifest& manife
                                  t0, inputs));
 }
 
+// A frame's counters without its time: records stay the same bytes whoever makes them.
+nlohmann::json recordedCounters(const FilterStats& stats) {
+  nlohmann::json counters = filterStatsJson(stats);
+  counters.erase("seconds");
+  return counters;
+}
+
 }  // namespace
 
 FilterPass filterSequenceFrames(PixelTracingFilter& filter, const std::string& inputDir,
@@ -257,6 +264,7 @@ FilterPass filterSequenceFrames(PixelTracingFilter& filter, const std::string& i
     throwIfInterrupted(outDir);
     const std::string key = filteredFrameKey(inputDir, manifest, sequenceId, filter.settings(), t0);
     if (!force && frameIsComplete(outDir, t0, key)) {
+      pass.frames.push_back(filterStatsFromJson(recordedDetails(outDir, t0)));
       pass.framesSkipped++;
       tickOnce(tick);
       continue;
@@ -264,8 +272,11 @@ FilterPass filterSequenceFrames(PixelTracingFilter& filter, const std::string& i
     forgetFrame(outDir, t0, filteredFrameFiles(t0));
     filter.execute(t0, result);
     writeFilteredFrame(outDir, result, manifest.fps);
-    writeFrameRecord(outDir, t0, key, sequenceId, filteredFrameFiles(t0));
-    pass.filtered.push_back(result.stats);
+    writeFrameRecord(outDir, t0, key, sequenceId, filteredFrameFiles(t0), recordedCounters(result.stats));
+    pass.frames.push_back(result.stats);
+    pass.framesFiltered++;
+    pass.seconds += result.stats.seconds;
+    pass.samplesTraced += result.stats.samplesTraced;
     tickOnce(tick);
   }
   return pass;
@@ -353,7 +364,19 @@ void keepGBufferFrame(const RunSettings& settings, const std::string& sequenceId
   forgetFrame(dir, rendered.frame, files);
   writeGBufferFrame(frameFilePath(dir, rendered.frame), rendered.gbuffer, settings.render.compression);
   if (!rendered.shadows.empty()) writeShadowBuffersOf(dir, rendered.frame, rendered.shadows);
-  writeFrameRecord(dir, rendered.frame, gbufferFrameKey(sequenceId, settings.render, rendered.frame), sequenceId, files);
+  writeFrameRecord(dir, rendered.frame, gbufferFrameKey(sequenceId, settings.render, rendered.frame), sequenceId, files,
+                   nlohmann::json::object());
+}
+
+// The log lists every output frame in order: the skipped ones as their records have them.
+void addSkippedOutputs(RunReport& report, const std::string& outDir, const std::vector<int>& frames) {
+  std::vector<FilterStats> all;
+  size_t next = 0;
+  for (int f : frames) {
+    if (next < report.frames.size() && report.frames[next].outputFrame == f) all.push_back(report.frames[next++]);
+    else all.push_back(filterStatsFromJson(recordedDetails(outDir, f)));
+  }
+  report.frames = std::move(all);
 }
 
 }  // namespace
@@ -440,7 +463,7 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
                   forgetFrame(settings.outDir, f, filteredFrameFiles(f));
                   writeFilteredFrame(settings.outDir, *result, manifest.fps);
                   writeFrameRecord(settings.outDir, f, runFrameKey(sequenceId, settings, filter.settings(), f),
-                                   sequenceId, filteredFrameFiles(f));
+                                   sequenceId, filteredFrameFiles(f), recordedCounters(result->stats));
                   report.frames.push_back(result->stats);
                   report.samplesTraced += result->stats.samplesTraced;
                   report.samplesReshaded += result->stats.samplesReshaded;
@@ -451,6 +474,7 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
                 report.writeSeconds += secondsSince(writeStart);
               }));
   throwIfInterrupted(settings.outDir);
+  addSkippedOutputs(report, settings.outDir, manifest.frames);
   report.peakFramesResident = filter.peakFramesResident();
   report.wallSeconds = secondsSince(wallStart);
   writeFileAtomically((fs::path(settings.outDir) / "run.json").string(), runReportJson(report, settings, scene));
@@ -475,6 +499,22 @@ nlohmann::json filterStatsJson(const FilterStats& s) {
           {"windowLast", s.lastFrame}, {"traced", s.samplesTraced},   {"splatted", s.samplesSplatted},
           {"reshaded", s.samplesReshaded}, {"offscreen", s.samplesOffscreen}, {"hidden", s.samplesHidden},
           {"seconds", s.seconds}};
+}
+
+FilterStats filterStatsFromJson(const nlohmann::json& j) {
+  FilterStats s;
+  if (!j.is_object()) return s;
+  s.outputFrame = j.value("frame", 0);
+  s.window = j.value("window", 0);
+  s.firstFrame = j.value("windowFirst", 0);
+  s.lastFrame = j.value("windowLast", 0);
+  s.samplesTraced = j.value("traced", uint64_t(0));
+  s.samplesSplatted = j.value("splatted", uint64_t(0));
+  s.samplesReshaded = j.value("reshaded", uint64_t(0));
+  s.samplesOffscreen = j.value("offscreen", uint64_t(0));
+  s.samplesHidden = j.value("hidden", uint64_t(0));
+  s.seconds = j.value("seconds", 0.0);
+  return s;
 }
 
 std::string runReportJson(const RunReport& r, const RunSettings& settings, const Scene& scene) {

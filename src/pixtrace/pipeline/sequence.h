@@ -88,8 +88,11 @@ std::vector<int> outputFramesIn(const Manifest& manifest, FrameRange frames);
 
 /// What one filter pass over a directory did.
 struct FilterPass {
-  std::vector<FilterStats> filtered;  ///< The frames filtered now, in order.
-  int framesSkipped = 0;              ///< Outputs already complete for these settings and inputs.
+  std::vector<FilterStats> frames;  ///< Every output in order; a skipped one as its record has it (seconds 0).
+  int framesFiltered = 0;           ///< Outputs filtered now.
+  int framesSkipped = 0;            ///< Outputs already complete for these settings and inputs.
+  double seconds = 0;               ///< The filter's execute() over the frames filtered now.
+  uint64_t samplesTraced = 0;       ///< Ray-tree nodes traced by the frames filtered now.
 };
 
 /// Filters `outputs` of the committed filter's sequence in inputDir into outDir, skipping
@@ -124,7 +127,7 @@ struct RunReport {
   double wallSeconds = 0;        ///< The whole run, as the user waits for it.
   uint64_t rays = 0, samplesTraced = 0, samplesReshaded = 0;
   int peakFramesResident = 0;    ///< G-buffer frames held by the filter's window at once.
-  std::vector<FilterStats> frames;  ///< Per output frame.
+  std::vector<FilterStats> frames;  ///< Per output frame (a skipped one as its record has it).
 };
 
 /// Renders and filters in one process (overlapping the two) and writes the outputs. The
@@ -134,6 +137,8 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
 
 /// One output frame's counters as the JSON object filter.json and run.json list.
 nlohmann::json filterStatsJson(const FilterStats& stats);
+/// The counters back from that object (fields it lacks stay zero).
+FilterStats filterStatsFromJson(const nlohmann::json& json);
 
 /// A render's summary as JSON text (`pixtrace render --json`).
 std::string sequenceSummaryJson(const SequenceSummary& summary, const std::string& dir);
