@@ -354,6 +354,10 @@ TEST(FarmCli, FarmDryRunPrintsBothArraysAndTheDependencies) {
   EXPECT_NE(r.output.find("#SBATCH --array=0-3"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("--dependency=afterok:RENDER_0:RENDER_1"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir + "/job/render.sbatch"));  // a dry run writes nothing
+  // The render tasks load the scene as the farm command did (96 frames at 24 fps span 49 at 12).
+  r = test::runCli("farm checker --fps 12 --width 8 --height 8 -T 2 --shard 4 --dry-run --job-dir " + dir + "/job");
+  EXPECT_NE(r.output.find("--sequence 0:49"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--fps 12"), std::string::npos) << r.output;
   test::expectCleanFailure("farm checker --shard 2 --window 4x --job-dir " + dir + "/job", {"--window", "4x"});
   test::expectCleanFailure("render checker --frames 0:4 --sequence 2:8 --width 8 --height 8 --out " + dir + "/g",
                            {"frames 0:4", "sequence 2:8"});

@@ -67,7 +67,10 @@ FarmJob farmJobOf(const FarmOptions& o) {
   job.window = o.window == "auto" ? autoWindow(scene.fps) : parseWindowFrames(o.window);
   job.renderShard = o.shard;
   job.filterShard = o.filterShard > 0 ? o.filterShard : o.shard;
-  job.renderArgs = words(o.renderArgs);
+  // The scene as this command loaded it: the tasks must play the same clip at the same rate.
+  if (!o.scene.load.animation.empty()) job.renderArgs.insert(job.renderArgs.end(), {"--animation", o.scene.load.animation});
+  if (o.scene.load.fps > 0) job.renderArgs.insert(job.renderArgs.end(), {"--fps", fmt::format("{}", o.scene.load.fps)});
+  for (const std::string& w : words(o.renderArgs)) job.renderArgs.push_back(w);
   job.filterArgs = words(o.filterArgs);
   job.sbatchArgs = words(o.sbatchArgs);
   job.jobDir = fs::absolute(o.jobDir).lexically_normal().string();
@@ -103,7 +106,7 @@ void registerFarmCommand(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("-T,--window", o->window, settings_help::kWindow)->capture_default_str();
   cmd->add_option("--render-args", o->renderArgs, "Further `render` options, as one string (e.g. \"--shadow-buffers\")");
-  cmd->add_option("--filter-args", o->filterArgs, "Further `filter` options, as one string (e.g. \"--kernel gauss\")");
+  cmd->add_option("--filter-args", o->filterArgs, "Further `filter` options, as one string (e.g. \"--kernel gaussian\")");
   cmd->add_option("--sbatch-args", o->sbatchArgs, "Further sbatch options for every task (e.g. \"--partition=render\")");
   CLI::Option* dryRun =
       cmd->add_flag("--dry-run", o->dryRun, "Print the scripts and sbatch commands; write and submit nothing");

@@ -40,10 +40,21 @@ std::string summaryLine(const std::string& what, const SequenceSummary& s, const
                      s.writeSeconds, dir);
 }
 
+// --sequence takes the same A:B as --frames; its errors name --sequence.
+FrameRange parseSequenceRange(const std::string& text, int frameCount) {
+  try {
+    return parseFrameRange(text, {}, frameCount);
+  } catch (const Error& e) {
+    std::string message = e.what();
+    if (message.rfind("--frames", 0) == 0) message.replace(0, 8, "--sequence");
+    throw Error(message);
+  }
+}
+
 void runRender(RenderOptions& o) {
   ThreadScope threads(o.common);
   Scene scene = resolveGBufferSettings(o.scene, o.gbuffer);
-  if (!o.sequence.empty()) o.gbuffer.settings.sequence = parseFrameRange(o.sequence, {}, scene.frameCount);
+  if (!o.sequence.empty()) o.gbuffer.settings.sequence = parseSequenceRange(o.sequence, scene.frameCount);
   ProgressReporter progress(o.gbuffer.settings.frames.count(), "render", o.common.quiet);
   SequenceSummary s = renderGBufferSequence(scene, o.gbuffer.settings, o.out, [&] { progress.update(); });
   progress.done();
