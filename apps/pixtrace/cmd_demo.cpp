@@ -83,6 +83,7 @@ void runDemo(const DemoOptions& o) {
   run.render.width = run.render.height = plan.size;
   run.filter.window = o.window;
   run.outDir = plan.filteredDir;
+  run.render.force = true;  // the demo reports the run's times: a rerun must not skip the work
   ProgressReporter progress(plan.frames.count(), "run", o.common.quiet);
   RunReport filtered = runPipeline(plan.scene, run, [&] { progress.update(); });
   progress.done();

@@ -66,6 +66,7 @@ RenderedSequence renderBenchSequence(const Scene& scene, int width, int height, 
   settings.height = height;
   settings.jitter = jitter;
   settings.seed = seed;
+  settings.force = true;  // a benchmark times the rendering, never a resumed run that skips it
   SequenceSummary summary = renderGBufferSequence(scene, settings, dir, progress);
   return {dir, frames, summary.secondsPerFrame()};
 }
@@ -512,6 +513,7 @@ PipelineBenchResult runPipelineBench(const PipelineBenchOptions& options, const 
   render.width = options.width;
   render.height = options.height;
   render.seed = options.seed;
+  render.force = true;  // a benchmark times the work, never a resumed run that skips it
 
   // The run first: the process's peak resident set afterwards is the run's.
   RunSettings run{render, FilterSettings{}, subdirectory(options.workDir, "run"), ""};
