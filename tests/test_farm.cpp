@@ -20,6 +20,7 @@
 
 #include "pixtrace/core/files.h"
 #include "pixtrace/filter/filter.h"
+#include "pixtrace/gbuffer/gbuffer_io.h"
 #include "pixtrace/pipeline/farm.h"
 #include "pixtrace/pipeline/frame_records.h"
 #include "pixtrace/pipeline/sequence.h"
@@ -177,6 +178,20 @@ TEST(Farm, ARerunSkipsCompleteFramesAndRedoesOnlyWhatIsMissingOrStale) {
   s.force = false;
   s.seed = 6;
   EXPECT_EQ(renderGBufferSequence(scene, s, dir).frames, kFrames);
+}
+
+TEST(Farm, AnotherSequenceInTheSameDirectoryForgetsTheOldFrames) {
+  std::string dir = test::scratchDir("farm_other_sequence");
+  Scene scene = builtinScene("checker");
+  GBufferRenderSettings s = smallSequence();
+  renderGBufferSequence(scene, s, dir);
+  s.frames = {0, 3};
+  renderGBufferSequence(scene, s, dir);
+  EXPECT_EQ(readManifest(dir).frames, (std::vector<int>{0, 1, 2}));
+  // The 8-frame sequence's frames 3..7 and their records went with its manifest.
+  EXPECT_FALSE(fs::exists(frameFilePath(dir, 3)));
+  EXPECT_FALSE(fs::exists(frameRecordPath(dir, 7)));
+  EXPECT_TRUE(fs::exists(frameRecordPath(dir, 2)));
 }
 
 TEST(Farm, FilteredFramesAreRedoneWhenTheirInputFramesChange) {

@@ -111,7 +111,7 @@ void forgetFrame(const std::string& dir, int frame, const std::vector<std::strin
   for (const std::string& name : fileNames) removeQuietly(fs::path(dir) / name);
 }
 
-int forgetFramesRecordedUnder(const std::string& dir, const std::string& manifestHash) {
+int forgetFramesOfOtherSequences(const std::string& dir, const std::string& manifestHash) {
   int forgotten = 0;
   std::error_code ec;
   for (const fs::directory_entry& entry : fs::directory_iterator(dir, ec)) {

@@ -27,7 +27,7 @@ std::string frameRecordPath(const std::string& dir, int frame);
 bool frameIsComplete(const std::string& dir, int frame, const std::string& key);
 
 /// Writes frame f's record for `key` over `fileNames` (names inside dir, all already written).
-/// `manifestHash` names the sequence the frame belongs to (see forgetFramesRecordedUnder);
+/// `manifestHash` names the sequence the frame belongs to (see forgetFramesOfOtherSequences);
 /// `details` (any JSON, e.g. the filter's counters) is kept for recordedDetails.
 void writeFrameRecord(const std::string& dir, int frame, const std::string& key, const std::string& manifestHash,
                       const std::vector<std::string>& fileNames, const nlohmann::json& details);
@@ -43,7 +43,7 @@ void forgetFrame(const std::string& dir, int frame, const std::vector<std::strin
 /// Removes the records in dir written under another manifest than `manifestHash`, and the files
 /// they list (the leftovers of a different sequence in the same directory). Returns how many.
 /// Safe beside shards of the same sequence: their records carry the same manifest hash.
-int forgetFramesRecordedUnder(const std::string& dir, const std::string& manifestHash);
+int forgetFramesOfOtherSequences(const std::string& dir, const std::string& manifestHash);
 
 /// The identity of an input frame for a later stage's key: the hash of its record when it has
 /// one (which covers its files), else the hash of the files themselves (sequences written by

@@ -49,7 +49,7 @@ std::string manifestHashOf(const EncodedManifest& encoded) {
 void writeManifestUnlessIdentical(const std::string& dir, const EncodedManifest& encoded) {
   fs::path json = fs::path(dir) / "manifest.json", geometry = fs::path(dir) / "geometry.bin";
   if (readIfPresent(json) == encoded.json && readIfPresent(geometry) == encoded.geometry) return;
-  forgetFramesRecordedUnder(dir, manifestHashOf(encoded));
+  forgetFramesOfOtherSequences(dir, manifestHashOf(encoded));
   writeFileAtomically(geometry.string(), encoded.geometry);
   writeFileAtomically(json.string(), encoded.json);
 }
