@@ -11,6 +11,7 @@ PACKAGES=(
   clang-14 libclang-rt-14-dev
   gnuplot-nox
   ffmpeg chromium
+  openimageio-tools
 )
 
 missing=()

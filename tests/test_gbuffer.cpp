@@ -4,6 +4,11 @@
 #include <filesystem>
 #include <fstream>
 
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
 #include <gtest/gtest.h>
 
 #include "pixtrace/core/error.h"
@@ -169,6 +174,89 @@ TEST(GBuffer, NaNInAChannelIsAnError) {
 TEST(GBuffer, MissingFrameIsAnError) {
   std::string dir = test::scratchDir("missing");
   EXPECT_THROW(readGBufferFrame(frameFilePath(dir, 3)), Error);
+}
+
+namespace {
+
+// Random values in every AOV channel of `frame`.
+void addRandomAovs(GBufferFrame& frame, uint64_t seed) {
+  frame.aovs.resize(frame.pixelCount());
+  Rng rng(seed);
+  for (const auto& c : gbuffer_channels::aovChannels())
+    for (float& v : frame.aovs.*c.member) v = rng.uniform() * 20.f - 10.f;
+}
+
+// Copies the EXR at `from` to `to` without channel `dropped` (a file another tool could write).
+void copyWithoutChannel(const std::string& from, const std::string& to, const std::string& dropped) {
+  Imf::InputFile in(from.c_str());
+  Imf::Header header = in.header();
+  Imath::Box2i dw = header.dataWindow();
+  size_t n = static_cast<size_t>(dw.max.x + 1) * (dw.max.y + 1);
+  Imf::ChannelList kept;
+  Imf::FrameBuffer fb;
+  std::vector<std::vector<uint32_t>> storage;
+  storage.reserve(64);
+  for (auto it = in.header().channels().begin(); it != in.header().channels().end(); ++it) {
+    if (dropped == it.name()) continue;
+    kept.insert(it.name(), it.channel());
+    storage.emplace_back(n);
+    fb.insert(it.name(), Imf::Slice(it.channel().type, reinterpret_cast<char*>(storage.back().data()), 4, 4 * (dw.max.x + 1)));
+  }
+  in.setFrameBuffer(fb);
+  in.readPixels(dw.min.y, dw.max.y);
+  header.channels() = kept;
+  Imf::OutputFile out(to.c_str(), header);
+  out.setFrameBuffer(fb);
+  out.writePixels(dw.max.y + 1);
+}
+
+}  // namespace
+
+TEST(GBuffer, AovChannelsRoundTripAndAFrameWithoutThemStillReads) {
+  std::string dir = test::scratchDir("aovs");
+  GBufferFrame original = randomFrame(9, 5, 1, 17);
+  addRandomAovs(original, 18);
+  writeGBufferFrame(frameFilePath(dir, 0), original);
+  GBufferFrame plain = randomFrame(9, 5, 1, 19);
+  writeGBufferFrame(frameFilePath(dir, 1), plain);
+
+  GBufferFrame read = readGBufferFrame(frameFilePath(dir, 0));
+  ASSERT_TRUE(read.aovs.present());
+  for (const auto& c : gbuffer_channels::aovChannels())
+    EXPECT_TRUE(bitIdentical(read.aovs.*c.member, original.aovs.*c.member)) << c.name;
+  EXPECT_TRUE(bitIdentical(read.nodes[0].u, original.nodes[0].u)) << "the node channels are unaffected";
+  readGBufferFrame(frameFilePath(dir, 1), read);  // reusing a frame that had AOVs
+  EXPECT_FALSE(read.aovs.present()) << "a frame without AOVs reads without them";
+  EXPECT_TRUE(bitIdentical(read.nodes[0].v, plain.nodes[0].v));
+}
+
+TEST(GBuffer, APartialAovSetIsAnErrorNamingTheMissingChannel) {
+  std::string dir = test::scratchDir("partial_aovs");
+  GBufferFrame frame = randomFrame(6, 4, 1, 21);
+  addRandomAovs(frame, 22);
+  writeGBufferFrame(frameFilePath(dir, 0), frame);
+  copyWithoutChannel(frameFilePath(dir, 0), frameFilePath(dir, 1), "motion.Y");
+  try {
+    readGBufferFrame(frameFilePath(dir, 1));
+    FAIL() << "a frame lacking motion.Y but holding the other AOVs was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("motion.Y"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(frameFilePath(dir, 1)), std::string::npos) << e.what();
+  }
+}
+
+TEST(GBuffer, NaNInAnAovChannelIsAnErrorNamingIt) {
+  std::string dir = test::scratchDir("aov_nan");
+  GBufferFrame frame = randomFrame(6, 4, 1, 23);
+  addRandomAovs(frame, 24);
+  frame.aovs.motionX[7] = NAN;
+  writeGBufferFrame(frameFilePath(dir, 0), frame);
+  try {
+    readGBufferFrame(frameFilePath(dir, 0));
+    FAIL() << "NaN motion accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("motion.X"), std::string::npos) << e.what();
+  }
 }
 
 TEST(GBuffer, SlotHeapLayout) {

@@ -51,6 +51,9 @@ void addGBufferOptions(CLI::App* cmd, GBufferOptions& o) {
   cmd->add_option("--shadow-buffer-size", o.settings.shadowMapSize, "Texels per side of the stored maps (0 = auto)")
       ->capture_default_str()
       ->check(CLI::Range(0, 16384));
+  cmd->add_flag("--aovs", o.settings.aovs,
+                "Also store AOVs other tools read: albedo.RGB, N.XYZ (world), Z (finite), motion.XY to the next "
+                "frame (pixels, +Y up); run stores them only with --keep-gbuffer (docs/FORMAT.md)");
 }
 
 Scene resolveGBufferSettings(const SceneOptions& s, GBufferOptions& g) {

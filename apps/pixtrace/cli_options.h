@@ -45,12 +45,12 @@ struct SceneOptions {
 /// Adds SCENE (required), --frames, --width, --height, --seed, --animation and --fps.
 void addSceneOptions(CLI::App* cmd, SceneOptions& o);
 
-/// The G-buffer options of render and run: jitter, compression, stored shadow buffers.
+/// The G-buffer options of render and run: jitter, compression, stored shadow buffers, AOVs.
 struct GBufferOptions {
   GBufferRenderSettings settings;
   bool shadowBuffers = false;
 };
-/// Adds --jitter, --compression, --shadow-buffers and --shadow-buffer-size.
+/// Adds --jitter, --compression, --shadow-buffers, --shadow-buffer-size and --aovs.
 void addGBufferOptions(CLI::App* cmd, GBufferOptions& o);
 
 /// Loads the scene and resolves frames, size and shadow-buffer size into settings.

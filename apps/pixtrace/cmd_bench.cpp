@@ -1,13 +1,15 @@
 // `pixtrace bench table1|speedup|complexity`: the paper's cost experiments (Table 1, the speed-up
 // over supersampling at equal quality, the scene-complexity sweep), written as CSV, Markdown and
-// gnuplot PNGs into --out. The drivers live in pixtrace/eval/bench.h; docs/results-bench.md
-// holds the results.
+// gnuplot PNGs into --out, and with --json FILE every measured figure as JSON for scripts. The
+// drivers live in pixtrace/eval/bench.h; docs/results-bench.md holds the results.
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "cli_common.h"
 #include "pixtrace/core/error.h"
@@ -25,6 +27,7 @@ struct BenchCommon {
   CommonOptions common;
   std::string out = "bench-results";
   std::string plotScripts;  ///< Folder of the .gp scripts; empty = search (see findPlotScripts).
+  std::string json;         ///< Non-empty: also write the results as JSON here.
   bool keepWork = false;
   uint64_t seed = 1;
 };
@@ -35,6 +38,7 @@ void addBenchOptions(CLI::App* cmd, BenchCommon& options) {
   cmd->add_option("--plot-scripts", options.plotScripts,
                   "Folder of the gnuplot scripts (default: $PIXTRACE_PLOT_SCRIPTS, else scripts/plots of the source tree)");
   cmd->add_option("--seed", options.seed, "Seed of the 1-spp jitter and of the supersampling")->capture_default_str();
+  cmd->add_option("--json", options.json, "Also write every measured figure as JSON to this file");
   addCommonOptions(cmd, options.common);
 }
 
@@ -97,6 +101,30 @@ void writeResult(const BenchCommon& options, const std::string& name, const std:
   writeFileAtomically(outPath(options, name), text);
 }
 
+// JSON has no infinity or NaN: a figure that is not finite (the PSNR of identical images) is null.
+nlohmann::json jsonNumber(double value) { return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(); }
+nlohmann::json jsonNumber(const std::optional<double>& value) { return value ? jsonNumber(*value) : nlohmann::json(); }
+
+// Writes {"command": ..., "seed": ..., "results": ...} to --json when it was given.
+void writeJsonResult(const BenchCommon& options, const char* command, nlohmann::json results) {
+  if (options.json.empty()) return;
+  nlohmann::json doc = {{"command", command}, {"seed", options.seed}, {"out", options.out},
+                        {"definitions", "seconds are wall-clock per output frame, file input/output excluded"},
+                        {"results", std::move(results)}};
+  writeFileAtomically(options.json, doc.dump(2) + "\n");
+}
+
+nlohmann::json filterTimingJson(const FilterTiming& t) {
+  return {{"frames", t.frames}, {"secondsPerFrame", t.secondsPerFrame}, {"samplesTracedPerPixel", t.samplesTracedPerPixel},
+          {"reshadedFraction", t.reshadedFraction}, {"flowBufferBytes", t.flowBufferBytes}};
+}
+
+nlohmann::json qualityCostJson(const QualityCostPoint& p) {
+  return {{"scene", p.scene}, {"method", p.method}, {"parameter", p.parameter}, {"secondsPerFrame", p.secondsPerFrame},
+          {"psnr", jsonNumber(p.psnr)}, {"ssim", p.ssim}, {"flickerChange", jsonNumber(p.flickerChange)},
+          {"flickerBandEnergy", jsonNumber(p.flickerBandEnergy)}};
+}
+
 // Runs one driver with what every subcommand shares: the thread limit, the output and work
 // folders, the seed and a progress line.
 template <typename Options, typename Result>
@@ -124,6 +152,12 @@ void runTable1Command(Table1Args& args) {
   std::vector<Table1Row> rows = runDriver(args.bench, args.options, "bench table1", table1WorkUnits, runTable1);
   writeResult(args.bench, "table1.csv", table1Csv(rows));
   writeResult(args.bench, "table1.md", table1Markdown(rows));
+  nlohmann::json json = nlohmann::json::array();
+  for (const Table1Row& row : rows)
+    json.push_back({{"scene", row.scene}, {"width", row.width}, {"height", row.height},
+                    {"previous", filterTimingJson(row.previous)}, {"full", filterTimingJson(row.full)},
+                    {"ratio", row.ratio()}});
+  writeJsonResult(args.bench, "table1", {{"window", args.options.window}, {"rows", json}});
   finishWork(args.bench);
   std::printf("%s\nbench table1: T = %d, %d output frame(s) per scene; results in %s\n",
               table1Markdown(rows).c_str(), args.options.window, args.options.frames, args.bench.out.c_str());
@@ -157,6 +191,19 @@ void plotPsnrAgainstTime(const BenchCommon& bench, const SpeedupResult& result) 
     plot(bench, "psnr_time.gp", {csv, row.scene, outPath(bench, "psnr-time-" + row.scene + ".png")});
 }
 
+nlohmann::json speedupJson(const SpeedupOptions& options, const SpeedupResult& result) {
+  nlohmann::json points = nlohmann::json::array(), rows = nlohmann::json::array();
+  for (const QualityCostPoint& p : result.points) points.push_back(qualityCostJson(p));
+  for (const SpeedupRow& row : result.rows)
+    rows.push_back({{"scene", row.scene}, {"filterPsnr", jsonNumber(row.filterPsnr)},
+                    {"gbufferSecondsPerFrame", row.gbufferSecondsPerFrame}, {"filterSecondsPerFrame", row.filterSecondsPerFrame},
+                    {"equalQuality", row.equalQuality ? qualityCostJson(*row.equalQuality) : nlohmann::json()},
+                    {"largestSupersampling", qualityCostJson(row.largestSupersampling)},
+                    {"speedUp", row.speedUp}, {"speedUpIsLowerBound", !row.equalQuality.has_value()}});
+  return {{"size", options.size}, {"window", options.window}, {"referenceSpp", options.referenceSpp},
+          {"frames", options.frames}, {"points", points}, {"rows", rows}};
+}
+
 void runSpeedupCommand(SpeedupArgs& args) {
   SpeedupResult result = runDriver(args.bench, args.options, "bench speedup", speedupWorkUnits, runSpeedup);
   writeQualityCostCsv(outPath(args.bench, "quality-cost.csv"), result.points);
@@ -164,6 +211,7 @@ void runSpeedupCommand(SpeedupArgs& args) {
   writeResult(args.bench, "speedup.csv", speedupCsv(result.rows));
   writeResult(args.bench, "speedup.md", speedupMarkdown(result.rows));
   plotPsnrAgainstTime(args.bench, result);
+  writeJsonResult(args.bench, "speedup", speedupJson(args.options, result));
   finishWork(args.bench);
   std::printf("%s\nbench speedup: %dx%d, T = %d, reference %d spp, %d frame(s); results in %s\n",
               speedupMarkdown(result.rows).c_str(), args.options.size, args.options.size, args.options.window,
@@ -202,6 +250,14 @@ void runComplexityCommand(ComplexityArgs& args) {
   writeResult(args.bench, "complexity.csv", complexityCsv(rows));
   writeResult(args.bench, "complexity.md", complexityMarkdown(rows));
   plot(args.bench, "complexity.gp", {outPath(args.bench, "complexity.csv"), outPath(args.bench, "complexity.png")});
+  nlohmann::json json = nlohmann::json::array();
+  for (const ComplexityRow& row : rows)
+    json.push_back({{"scene", row.scene}, {"triangles", row.triangles}, {"gbufferSecondsPerFrame", row.gbufferSecondsPerFrame},
+                    {"filterSecondsPerFrame", row.filterSecondsPerFrame},
+                    {"previousFilterSecondsPerFrame", row.previousFilterSecondsPerFrame},
+                    {"supersamplingSecondsPerFrame", row.supersamplingSecondsPerFrame},
+                    {"supersamplingSpp", row.supersamplingSpp}, {"speedUp", jsonNumber(row.speedUp())}});
+  writeJsonResult(args.bench, "complexity", {{"size", args.options.size}, {"window", args.options.window}, {"rows", json}});
   finishWork(args.bench);
   std::printf("%s\nbench complexity: %dx%d, T = %d, SS %d spp, %d frame(s); results in %s\n",
               complexityMarkdown(rows).c_str(), args.options.size, args.options.size, args.options.window,
@@ -232,9 +288,23 @@ struct PipelineArgs {
   PipelineBenchOptions options;
 };
 
+nlohmann::json pipelineJson(const PipelineBenchResult& r) {
+  const PipelineBenchOptions& o = r.options;
+  return {{"scene", o.scene}, {"width", o.width}, {"height", o.height}, {"window", o.window}, {"outputs", o.outputs},
+          {"frames", r.frames}, {"renderSecondsPerFrame", r.renderSecondsPerFrame},
+          {"runSecondsPerFrame", r.runSecondsPerFrame}, {"runFilterSecondsPerFrame", r.runFilterSecondsPerFrame},
+          {"residentSecondsPerFrame", r.residentSecondsPerFrame}, {"residentSamplesPerSecond", r.residentSamplesPerSecond},
+          {"residentNoReshadeSamplesPerSecond", r.residentNoReshadeSamplesPerSecond},
+          {"diskFilterSecondsPerFrame", r.diskFilterSecondsPerFrame},
+          {"gbufferWriteSecondsPerFrame", r.gbufferWriteSecondsPerFrame},
+          {"gbufferMegabytesPerFrame", r.gbufferMegabytesPerFrame}, {"compactFrameMegabytes", r.compactFrameMegabytes},
+          {"flowBufferMegabytes", r.flowBufferMegabytes}, {"runPeakRssMegabytes", r.runPeakRssMegabytes}};
+}
+
 void runPipelineCommand(PipelineArgs& args) {
   PipelineBenchResult result = runDriver(args.bench, args.options, "bench pipeline", pipelineBenchWorkUnits, runPipelineBench);
   writeResult(args.bench, "pipeline.md", pipelineBenchMarkdown(result));
+  writeJsonResult(args.bench, "pipeline", pipelineJson(result));
   finishWork(args.bench);
   std::printf("%s\nbench pipeline: results in %s\n", pipelineBenchMarkdown(result).c_str(), args.bench.out.c_str());
 }

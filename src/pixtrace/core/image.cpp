@@ -17,6 +17,7 @@
 #include <stb_image_write.h>
 
 #include "pixtrace/core/error.h"
+#include "pixtrace/core/exr_attributes.h"
 #include "pixtrace/core/files.h"
 
 namespace pixtrace {
@@ -42,21 +43,21 @@ void insertAttribute(Imf::Header& header, const ExrAttribute& attribute) {
     header.insert(attribute.name, Imf::FloatAttribute(std::get<float>(attribute.value)));
 }
 
+}  // namespace
+
 // What every output image says about itself: who wrote it, its primaries, its frame rate.
-void insertStandardAttributes(Imf::Header& header, double framesPerSecond) {
+void insertStandardExrAttributes(Imf::Header& header, double framesPerSecond) {
   header.insert("software", Imf::StringAttribute(kSoftwareName));
   Imf::addChromaticities(header, Imf::Chromaticities());  // the default is Rec. 709 / sRGB, D65
   if (framesPerSecond > 0) Imf::addFramesPerSecond(header, Imf::guessExactFps(framesPerSecond));
 }
-
-}  // namespace
 
 void writeExr(const std::string& path, const Image& image, const std::vector<ExrAttribute>& attributes,
               double framesPerSecond) {
   writeAtomically(path, [&](const std::string& tmp) {
     Imf::Header header(image.width, image.height);
     header.compression() = Imf::ZIP_COMPRESSION;
-    insertStandardAttributes(header, framesPerSecond);
+    insertStandardExrAttributes(header, framesPerSecond);
     for (const ExrAttribute& attribute : attributes) insertAttribute(header, attribute);
     const char* names[4] = {"R", "G", "B", "A"};
     Imf::FrameBuffer fb;

@@ -128,6 +128,42 @@ Vec3 sampleHistory(const Image& history, Vec2 raster, TaaHistoryFilter filter) {
   return sum;
 }
 
+// The history's alpha at a raster position, bilinear (an interpolating filter cannot leave [0, 1]).
+float sampleHistoryAlpha(const Image& history, Vec2 raster) {
+  float px = raster.x - 0.5f, py = raster.y - 0.5f;
+  int ix = static_cast<int>(std::floor(px)), iy = static_cast<int>(std::floor(py));
+  float tx = px - ix, ty = py - iy;
+  auto alphaAt = [&](int x, int y) {
+    x = std::clamp(x, 0, history.width - 1);
+    y = std::clamp(y, 0, history.height - 1);
+    return history.rgba[4 * (static_cast<size_t>(y) * history.width + x) + 3];
+  };
+  float top = alphaAt(ix, iy) + (alphaAt(ix + 1, iy) - alphaAt(ix, iy)) * tx;
+  float bottom = alphaAt(ix, iy + 1) + (alphaAt(ix + 1, iy + 1) - alphaAt(ix, iy + 1)) * tx;
+  return top + (bottom - top) * ty;
+}
+
+// The current sample's coverage: 1 where the primary ray hit a surface, 0 on the background.
+float frameCoverage(const GBufferFrame& frame, int x, int y) {
+  x = std::clamp(x, 0, frame.width - 1);
+  y = std::clamp(y, 0, frame.height - 1);
+  return frame.nodes[0].present(static_cast<size_t>(y) * frame.width + x) ? 1.f : 0.f;
+}
+
+// Bounds the history's alpha by the coverage of the current 3x3 neighbourhood, as the colour is
+// bounded: a pixel whose neighbourhood is all background cannot keep an object's coverage.
+float rectifyHistoryAlpha(float history, const GBufferFrame& frame, int x, int y, const TaaSettings& settings) {
+  if (settings.clamp == TaaClamp::None) return history;
+  float lo = 1, hi = 0;
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      float c = frameCoverage(frame, x + dx, y + dy);
+      lo = std::min(lo, c);
+      hi = std::max(hi, c);
+    }
+  return std::clamp(history, lo, hi);
+}
+
 Vec3 frameColor(const GBufferFrame& frame, int x, int y) {
   x = std::clamp(x, 0, frame.width - 1);
   y = std::clamp(y, 0, frame.height - 1);
@@ -183,6 +219,7 @@ Image TemporalAntiAliasing::process(const GBufferFrame& frame, const FrameState&
     for (int x = 0; x < w; ++x) {
       Vec3 current = frameColor(frame, x, y);
       Vec3 result = current;
+      float coverage = frameCoverage(frame, x, y), alpha = coverage;
       size_t i = static_cast<size_t>(y) * w + x;
       std::optional<Vec2> historyPosition;
       if (useHistory) {
@@ -192,10 +229,12 @@ Image TemporalAntiAliasing::process(const GBufferFrame& frame, const FrameState&
       if (historyPosition && onScreen(*historyPosition, w, h)) {
         Vec3 history = sampleHistory(history_, *historyPosition, settings_.historyFilter);
         result = lerp(rectifyHistory(history, frame, x, y, settings_), current, settings_.alpha);
+        float historyAlpha = rectifyHistoryAlpha(sampleHistoryAlpha(history_, *historyPosition), frame, x, y, settings_);
+        alpha = historyAlpha + (coverage - historyAlpha) * settings_.alpha;
       } else {
         rejected[i] = 1;
       }
-      output.set(x, y, result);
+      output.set(x, y, result, alpha);
     }
   });
   stats_.pixels = frame.pixelCount();

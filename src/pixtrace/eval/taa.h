@@ -47,7 +47,9 @@ class TemporalAntiAliasing {
   /// point from (object, face, u, v), deformed where the object deforms.
   TemporalAntiAliasing(TaaSettings settings, const Scene* scene);
 
-  /// Processes the next frame with its exact animation state and returns the output (linear RGB, alpha 1).
+  /// Processes the next frame with its exact animation state and returns the output: linear RGB,
+  /// and alpha the accumulated coverage (each sample 1 on a surface, 0 on the background), kept
+  /// in the history and rectified like the colour.
   Image process(const GBufferFrame& frame, const FrameState& state);
   /// Forgets the history (the next frame starts afresh).
   void reset();

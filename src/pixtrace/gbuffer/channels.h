@@ -1,5 +1,5 @@
 // The table of G-buffer EXR channels: one place that maps channel names to members,
-// shared by the reader and the writer so the two cannot drift apart.
+// shared by the reader and the writer so the two cannot drift apart (docs/FORMAT.md).
 #pragma once
 
 #include <string>
@@ -52,6 +52,21 @@ inline const std::vector<UintChannel>& nodeUintChannels() {
       {"faceId", &NodeLayer::faceId, StoredIn::AllSlots},
       {"shadowBits", &NodeLayer::shadowBits, StoredIn::AllSlots},
       {"matrixId", &NodeLayer::matrixId, StoredIn::ReflectionSlots}};
+  return channels;
+}
+
+/// An optional AOV channel (AovLayer); every one is finite. The names are the ones OIDN's
+/// tools, Nuke and Blender map to albedo, normal, depth and motion layers.
+struct AovChannel {
+  const char* name;
+  std::vector<float> AovLayer::*member;
+};
+
+inline const std::vector<AovChannel>& aovChannels() {
+  static const std::vector<AovChannel> channels = {
+      {"albedo.R", &AovLayer::albedoR}, {"albedo.G", &AovLayer::albedoG}, {"albedo.B", &AovLayer::albedoB},
+      {"N.X", &AovLayer::normalX},      {"N.Y", &AovLayer::normalY},      {"N.Z", &AovLayer::normalZ},
+      {"Z", &AovLayer::depth},          {"motion.X", &AovLayer::motionX}, {"motion.Y", &AovLayer::motionY}};
   return channels;
 }
 

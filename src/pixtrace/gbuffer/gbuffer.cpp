@@ -16,6 +16,16 @@ void NodeLayer::resize(size_t n, uint32_t slot) {
   shadowBits.assign(n, 0);
 }
 
+void AovLayer::resize(size_t n) {
+  for (auto* channel : {&albedoR, &albedoG, &albedoB, &normalX, &normalY, &normalZ, &depth, &motionX, &motionY})
+    channel->assign(n, 0.f);
+}
+
+void AovLayer::clear() {
+  for (auto* channel : {&albedoR, &albedoG, &albedoB, &normalX, &normalY, &normalZ, &depth, &motionX, &motionY})
+    channel->clear();
+}
+
 std::vector<uint32_t> producibleSlots(const Scene& scene) {
   bool reflects = false, refracts = false;
   for (const Material& m : scene.materials) {
@@ -49,6 +59,7 @@ void GBufferFrame::allocate(int w, int h, uint32_t slots, const std::vector<uint
     else nodes[s] = NodeLayer{};
   }
   matrices.clear();
+  aovs.clear();
 }
 
 void GBufferFrame::derivePixelColour() {

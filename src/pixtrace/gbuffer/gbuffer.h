@@ -62,6 +62,27 @@ struct OpticalMatrix {
 /// Slots no material can reach are neither stored nor allocated.
 std::vector<uint32_t> producibleSlots(const Scene& scene);
 
+/// AOV Z of a primary ray that hit nothing: finite, because compositors do arithmetic on
+/// depth (Blender's convention, 10^10); the filter's node0.Z keeps +inf (docs/FORMAT.md).
+constexpr float kAovMissDepth = 1e10f;
+
+/// Optional per-pixel outputs of the primary sample for other programs (OIDN, Nuke, Blender):
+/// channels `albedo.R/G/B`, `N.X/Y/Z`, `Z`, `motion.X/Y` (docs/FORMAT.md, "AOV channels").
+/// The filter never reads them; they are empty unless the sequence was rendered with --aovs.
+struct AovLayer {
+  std::vector<float> albedoR, albedoG, albedoB;  ///< Diffuse colour at the primary hit, linear; 0 on a miss.
+  std::vector<float> normalX, normalY, normalZ;  ///< World-space unit shading normal facing the camera; 0 on a miss.
+  std::vector<float> depth;                      ///< View depth (node0.Z) on a hit, kAovMissDepth on a miss.
+  std::vector<float> motionX, motionY;           ///< Screen displacement of the sample to frame + 1, in pixels, +X right, +Y up.
+
+  /// Sizes every AOV channel for n pixels, zero-filled.
+  void resize(size_t n);
+  /// Drops every AOV channel (a frame without AOVs).
+  void clear();
+  /// True when the frame carries AOVs.
+  bool present() const { return !depth.empty(); }
+};
+
 /// One frame of the G-buffer sequence.
 struct GBufferFrame {
   int width = 0, height = 0;
@@ -69,12 +90,13 @@ struct GBufferFrame {
   std::vector<float> sampleX, sampleY;  ///< Sample offset within its pixel, in [0,1).
   std::vector<NodeLayer> nodes;      ///< Ray-tree slots (see reflectionSlot/refractionSlot); unstored ones are empty.
   std::vector<OpticalMatrix> matrices;  ///< Beam/system matrices of this frame.
+  AovLayer aovs;                     ///< Optional AOVs (empty unless rendered with them).
 
   size_t pixelCount() const { return static_cast<size_t>(width) * static_cast<size_t>(height); }
   /// True when slot s is stored (allocated) in this frame.
   bool hasSlot(uint32_t s) const { return s < nodes.size() && !nodes[s].objectId.empty(); }
   /// Allocates a width x height frame of a tree with `slots` slots, of which `stored` are
-  /// allocated, every node absent. Reuses the storage it already has.
+  /// allocated, every node absent, no AOVs. Reuses the storage it already has.
   void allocate(int w, int h, uint32_t slots, const std::vector<uint32_t>& stored);
   /// Recomputes r, g, b from the nodes: the sum over slots of weight x local radiance, in
   /// slot order. The renderer and the reader both call it, so the colour is the same bits.

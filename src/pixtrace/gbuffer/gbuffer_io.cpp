@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pixtrace/core/error.h"
+#include "pixtrace/core/exr_attributes.h"
 #include "pixtrace/core/files.h"
 #include "pixtrace/gbuffer/channels.h"
 #include "pixtrace/gbuffer/json_state.h"
@@ -51,6 +52,8 @@ void forEachChannel(Frame& frame, Visit&& visit) {
     for (const UintChannel& c : nodeUintChannels())
       if (storedFor(c.storedIn, s)) visit(nodeChannelName(s, c.suffix), layer.*c.member, false);
   }
+  if (frame.aovs.present())
+    for (const AovChannel& c : aovChannels()) visit(std::string(c.name), frame.aovs.*c.member, true);
 }
 
 std::string slotListText(const std::vector<uint32_t>& slots) {
@@ -154,10 +157,12 @@ const std::vector<NamedValue<GBufferCompression>>& gbufferCompressionNames() {
   return names;
 }
 
-void writeGBufferFrame(const std::string& path, const GBufferFrame& frame, GBufferCompression compression) {
+void writeGBufferFrame(const std::string& path, const GBufferFrame& frame, GBufferCompression compression,
+                       double framesPerSecond) {
   writeAtomically(path, [&](const std::string& tmp) {
     Imf::Header header(frame.width, frame.height);
     header.compression() = exrCompression(compression);
+    insertStandardExrAttributes(header, framesPerSecond);
     header.insert(kFormatAttribute, Imf::StringAttribute(kFormatName));
     header.insert("pixtrace.slots", Imf::IntAttribute(static_cast<int>(frame.nodes.size())));
     header.insert("pixtrace.storedSlots", Imf::StringAttribute(slotListText(frame.storedSlots())));
@@ -183,6 +188,20 @@ GBufferFrame readGBufferFrame(const std::string& path) {
 
 namespace {
 
+// True when the frame stores the AOV set, false when it stores none of it; a partial set is an
+// error, since a reader could not tell which AOVs the renderer meant to leave out.
+bool hasAovChannels(const std::string& path, const Imf::Header& header) {
+  const std::vector<AovChannel>& channels = aovChannels();
+  size_t found = 0;
+  const char* missing = nullptr;
+  for (const AovChannel& c : channels) {
+    if (header.channels().findChannel(c.name)) ++found;
+    else if (!missing) missing = c.name;
+  }
+  if (found > 0 && missing) throw Error(path, std::string("AOV channel ") + missing + " is missing (the frame has only part of the AOV set)");
+  return found == channels.size();
+}
+
 // Reads the header and allocates `frame` for it; every size is checked before allocating.
 void allocateFromHeader(const std::string& path, const Imf::Header& header, GBufferFrame& frame) {
   auto* format = header.findTypedAttribute<Imf::StringAttribute>(kFormatAttribute);
@@ -205,6 +224,7 @@ void allocateFromHeader(const std::string& path, const Imf::Header& header, GBuf
     matrices = matricesFromJson(path, m->value());
   frame.allocate(dw.max.x + 1, dw.max.y + 1, static_cast<uint32_t>(slots->value()), storedSlots);
   frame.matrices = std::move(matrices);
+  if (hasAovChannels(path, header)) frame.aovs.resize(frame.pixelCount());
 }
 
 // OpenEXR allocates every header attribute at the size the file claims before reading it, so

@@ -16,10 +16,12 @@ enum class GBufferCompression { None, Rle, Zips, Zip, Piz };
 /// The names of the compressions, for parsing, printing and help.
 const std::vector<NamedValue<GBufferCompression>>& gbufferCompressionNames();
 
-/// Writes one frame as a multi-channel EXR (written to a temporary name, then renamed).
+/// Writes one frame as a multi-channel EXR (written to a temporary name, then renamed), its AOV
+/// channels when it has them, with the standard attributes of every output (framesPerSecond when > 0).
 void writeGBufferFrame(const std::string& path, const GBufferFrame& frame,
-                       GBufferCompression compression = GBufferCompression::Rle);
-/// Reads one frame into `frame`, reusing its storage; throws as the other overload.
+                       GBufferCompression compression = GBufferCompression::Rle, double framesPerSecond = 0);
+/// Reads one frame into `frame`, reusing its storage, its AOVs when it stores them (the filter
+/// ignores them); throws as the other overload.
 void readGBufferFrame(const std::string& path, GBufferFrame& frame);
 /// Reads one frame; throws Error naming the file if it is missing, truncated, corrupt,
 /// lacks a required channel, or holds NaN/Inf where finite values are required.

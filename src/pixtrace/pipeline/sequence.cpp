@@ -78,8 +78,9 @@ SequenceSummary renderGBufferSequence(const Scene& scene, const GBufferRenderSet
     const FrameState& state = manifest.states[k];
     RenderStats stats;
     renderer.renderGBuffer(state, settings.jitter, settings.seed, frame, &stats);
+    if (settings.aovs) renderer.renderAovs(state, frame);
     auto writeStart = Clock::now();
-    writeGBufferFrame(frameFilePath(dir, state.frame), frame, settings.compression);
+    writeGBufferFrame(frameFilePath(dir, state.frame), frame, settings.compression, manifest.fps);
     if (settings.shadowMapSize > 0)
       writeShadowBuffersOf(dir, state.frame, buildShadowMaps(manifest.scene, state, settings.shadowMapSize));
     summary.writeSeconds += secondsSince(writeStart);
@@ -222,9 +223,10 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
             report.rays += stats.rays;
             report.framesRendered++;
             if (keep) {
+              if (settings.render.aovs) renderer.renderAovs(manifest.states[k], rendered->gbuffer);
               auto writeStart = Clock::now();
               writeGBufferFrame(frameFilePath(settings.keepGBufferDir, rendered->frame), rendered->gbuffer,
-                                settings.render.compression);
+                                settings.render.compression, manifest.fps);
               if (!rendered->shadows.empty())
                 writeShadowBuffersOf(settings.keepGBufferDir, rendered->frame, rendered->shadows);
               report.writeSeconds += secondsSince(writeStart);

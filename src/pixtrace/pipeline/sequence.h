@@ -37,6 +37,7 @@ struct GBufferRenderSettings {
   uint64_t seed = 1;                 ///< Seed of every random choice (jitter).
   int shadowMapSize = 0;             ///< > 0: also store each frame's shadow buffers at this size.
   GBufferCompression compression = GBufferCompression::Rle;  ///< EXR codec of stored frames (the fastest to write; docs/RESULTS.md).
+  bool aovs = false;                 ///< Also store the AOV channels (albedo, N, Z, motion; docs/FORMAT.md).
 };
 
 /// Called after each unit of work (a frame), for progress reporting.

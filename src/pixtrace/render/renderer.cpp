@@ -10,6 +10,7 @@
 #include "pixtrace/core/error.h"
 #include "pixtrace/core/random.h"
 #include "pixtrace/render/jitter.h"
+#include "pixtrace/scene/frame_positions.h"
 #include "pixtrace/shade/shading.h"
 
 namespace pixtrace {
@@ -275,6 +276,91 @@ void Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_
   });
   frame.derivePixelColour();
   if (stats) *stats = {rays, clock.seconds()};
+}
+
+bool Renderer::positionedAt(const FrameState& state) const {
+  const FrameState& current = rays_.state();
+  return current.objectToWorld.size() == scene_.objects.size() && current.frame == state.frame &&
+         current.time == state.time && current.objectToWorld == state.objectToWorld;
+}
+
+namespace {
+
+/// Where frame + 1 will see every surface point and direction, for the motion AOV.
+struct NextFrame {
+  FrameState state;
+  FramePositions positions;
+  Mat4 worldToRaster;
+};
+
+/// Raster displacement from `from` to the homogeneous raster point `to`, with +Y up as Nuke and
+/// Blender read motion; zero when `to` is behind the camera (no screen position to move to).
+Vec2 screenMotion(Vec2 from, Vec4 to) {
+  if (!(to.w > 1e-6f)) return {0, 0};
+  return {to.x / to.w - from.x, -(to.y / to.w - from.y)};
+}
+
+/// The AOVs of pixel i of a frame rendered at `state` (the ray scene stands there).
+class AovPixels {
+ public:
+  AovPixels(const Scene& scene, const RayScene& rays, const FrameState& state, GBufferFrame& frame)
+      : scene_(scene), rays_(rays), state_(state), frame_(frame), worldToRaster_(state.camera.worldToRaster()),
+        next_(nextFrame()) {}
+
+  void fill(size_t i, Vec2 sample) const {
+    const NodeLayer& primary = frame_.nodes[0];
+    AovLayer& aovs = frame_.aovs;
+    Vec2 motion;
+    if (!primary.present(i)) {  // a direction at infinity: only the camera's rotation moves it
+      aovs.depth[i] = kAovMissDepth;
+      motion = screenMotion(sample, next_.worldToRaster * Vec4(state_.camera.rayDirection(sample), 0.f));
+    } else {
+      uint32_t o = primary.objectId[i], face = primary.faceId[i];
+      SurfacePoint sp = surfacePoint(scene_, o, rays_.objectPositions(o), rays_.objectToWorld(o), rays_.normalMatrix(o),
+                                     face, primary.u[i], primary.v[i]);
+      Vec3 albedo = scene_.materials[scene_.objects[o].material].diffuse.evaluate(sp.uv);
+      Vec3 normal = dot(sp.normal, state_.camera.eye - sp.position) >= 0 ? sp.normal : -sp.normal;
+      aovs.albedoR[i] = albedo.x; aovs.albedoG[i] = albedo.y; aovs.albedoB[i] = albedo.z;
+      aovs.normalX[i] = normal.x; aovs.normalY[i] = normal.y; aovs.normalZ[i] = normal.z;
+      aovs.depth[i] = primary.z[i];
+      // Both ends from the same (face, u, v), so the displacement carries no ray-hit rounding.
+      Vec4 now = worldToRaster_ * Vec4(sp.position, 1.f);
+      Vec3 later = next_.state.objectToWorld[o].point(next_.positions.point(o, face, primary.u[i], primary.v[i]));
+      if (now.w > 1e-6f) motion = screenMotion({now.x / now.w, now.y / now.w}, next_.worldToRaster * Vec4(later, 1.f));
+    }
+    aovs.motionX[i] = motion.x;
+    aovs.motionY[i] = motion.y;
+  }
+
+ private:
+  NextFrame nextFrame() const {
+    const int f = state_.frame + 1;
+    FrameState next = scene_.evaluate(scene_.frameTime(f), frame_.width, frame_.height, f);
+    return {next, FramePositions(scene_, next.time), next.camera.worldToRaster()};
+  }
+
+  const Scene& scene_;
+  const RayScene& rays_;
+  const FrameState& state_;
+  GBufferFrame& frame_;
+  Mat4 worldToRaster_;
+  NextFrame next_;
+};
+
+}  // namespace
+
+void Renderer::renderAovs(const FrameState& state, GBufferFrame& frame) {
+  if (frame.nodes.empty() || frame.nodes[0].objectId.size() != frame.pixelCount())
+    throw Error("renderAovs: the frame has no primary node layer");
+  if (!positionedAt(state)) setFrame(state);
+  frame.aovs.resize(frame.pixelCount());
+  const AovPixels pixels(scene_, rays_, state, frame);
+  tbb::parallel_for(0, frame.height, [&](int y) {
+    for (int x = 0; x < frame.width; ++x) {
+      size_t i = static_cast<size_t>(y) * frame.width + x;
+      pixels.fill(i, {x + frame.sampleX[i], y + frame.sampleY[i]});
+    }
+  });
 }
 
 Image Renderer::renderReference(const FrameState& state, int spp, uint64_t seed, RenderStats* stats) {

@@ -40,6 +40,11 @@ class Renderer {
   void renderGBuffer(const FrameState& state, JitterMode jitter, uint64_t seed, GBufferFrame& frame,
                      RenderStats* stats = nullptr);
 
+  /// Fills frame.aovs for a frame renderGBuffer made at `state`: albedo, normal and finite depth
+  /// of each primary hit, and each sample's exact screen motion to frame state.frame + 1 (the
+  /// scene's transforms and deformers evaluated there, never image differences).
+  void renderAovs(const FrameState& state, GBufferFrame& frame);
+
   /// `spp` stratified samples per pixel, box-filtered over the pixel, exactly at state.time; alpha is
   /// coverage, the fraction of samples whose primary ray hit a surface (background 0).
   Image renderReference(const FrameState& state, int spp, uint64_t seed, RenderStats* stats = nullptr);
@@ -56,6 +61,8 @@ class Renderer {
 
  private:
   void setFrame(const FrameState& state);
+  /// True when the ray scene already stands at `state` (renderAovs after renderGBuffer).
+  bool positionedAt(const FrameState& state) const;
 
   const Scene& scene_;
   RayScene rays_;
