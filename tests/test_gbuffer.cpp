@@ -235,12 +235,12 @@ TEST(GBuffer, APartialAovSetIsAnErrorNamingTheMissingChannel) {
   GBufferFrame frame = randomFrame(6, 4, 1, 21);
   addRandomAovs(frame, 22);
   writeGBufferFrame(frameFilePath(dir, 0), frame);
-  copyWithoutChannel(frameFilePath(dir, 0), frameFilePath(dir, 1), "motion.Y");
+  copyWithoutChannel(frameFilePath(dir, 0), frameFilePath(dir, 1), "forward.v");
   try {
     readGBufferFrame(frameFilePath(dir, 1));
-    FAIL() << "a frame lacking motion.Y but holding the other AOVs was accepted";
+    FAIL() << "a frame lacking forward.v but holding the other AOVs was accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("motion.Y"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("forward.v"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find(frameFilePath(dir, 1)), std::string::npos) << e.what();
   }
 }
@@ -255,7 +255,7 @@ TEST(GBuffer, NaNInAnAovChannelIsAnErrorNamingIt) {
     readGBufferFrame(frameFilePath(dir, 0));
     FAIL() << "NaN motion accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("motion.X"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("forward.u"), std::string::npos) << e.what();
   }
 }
 

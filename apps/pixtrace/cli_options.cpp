@@ -52,8 +52,8 @@ void addGBufferOptions(CLI::App* cmd, GBufferOptions& o) {
       ->capture_default_str()
       ->check(CLI::Range(0, 16384));
   cmd->add_flag("--aovs", o.settings.aovs,
-                "Also store AOVs other tools read: albedo.RGB, N.XYZ (world), Z (finite), motion.XY to the next "
-                "frame (pixels, +Y up); run stores them only with --keep-gbuffer (docs/FORMAT.md)");
+                "Also store AOVs other tools read: albedo.RGB, N.XYZ (world), Z (finite), forward.uv: motion to "
+                "the next frame (pixels, +Y up); run stores them only with --keep-gbuffer (docs/FORMAT.md)");
 }
 
 Scene resolveGBufferSettings(const SceneOptions& s, GBufferOptions& g) {

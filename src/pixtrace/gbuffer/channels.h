@@ -55,8 +55,9 @@ inline const std::vector<UintChannel>& nodeUintChannels() {
   return channels;
 }
 
-/// An optional AOV channel (AovLayer); every one is finite. The names are the ones OIDN's
-/// tools, Nuke and Blender map to albedo, normal, depth and motion layers.
+/// An optional AOV channel (AovLayer); every one is finite. The names are the layers
+/// compositors read: `albedo` and `N` (OIDN's albedo and normal inputs), `Z` (depth), and
+/// Nuke's `forward` motion layer (u, v: the pixel's displacement to the next frame).
 struct AovChannel {
   const char* name;
   std::vector<float> AovLayer::*member;
@@ -66,7 +67,7 @@ inline const std::vector<AovChannel>& aovChannels() {
   static const std::vector<AovChannel> channels = {
       {"albedo.R", &AovLayer::albedoR}, {"albedo.G", &AovLayer::albedoG}, {"albedo.B", &AovLayer::albedoB},
       {"N.X", &AovLayer::normalX},      {"N.Y", &AovLayer::normalY},      {"N.Z", &AovLayer::normalZ},
-      {"Z", &AovLayer::depth},          {"motion.X", &AovLayer::motionX}, {"motion.Y", &AovLayer::motionY}};
+      {"Z", &AovLayer::depth},          {"forward.u", &AovLayer::motionX}, {"forward.v", &AovLayer::motionY}};
   return channels;
 }
 

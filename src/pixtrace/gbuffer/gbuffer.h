@@ -66,14 +66,14 @@ std::vector<uint32_t> producibleSlots(const Scene& scene);
 /// depth (Blender's convention, 10^10); the filter's node0.Z keeps +inf (docs/FORMAT.md).
 constexpr float kAovMissDepth = 1e10f;
 
-/// Optional per-pixel outputs of the primary sample for other programs (OIDN, Nuke, Blender):
-/// channels `albedo.R/G/B`, `N.X/Y/Z`, `Z`, `motion.X/Y` (docs/FORMAT.md, "AOV channels").
+/// Optional per-pixel outputs of the primary sample for other programs (OIDN, compositors):
+/// channels `albedo.R/G/B`, `N.X/Y/Z`, `Z`, `forward.u/v` (docs/FORMAT.md, "AOV channels").
 /// The filter never reads them; they are empty unless the sequence was rendered with --aovs.
 struct AovLayer {
   std::vector<float> albedoR, albedoG, albedoB;  ///< Diffuse colour at the primary hit, linear; 0 on a miss.
   std::vector<float> normalX, normalY, normalZ;  ///< World-space unit shading normal facing the camera; 0 on a miss.
   std::vector<float> depth;                      ///< View depth (node0.Z) on a hit, kAovMissDepth on a miss.
-  std::vector<float> motionX, motionY;           ///< Screen displacement of the sample to frame + 1, in pixels, +X right, +Y up.
+  std::vector<float> motionX, motionY;           ///< Screen displacement of the sample to frame + 1 (Nuke's forward.u/v), in pixels, +X right, +Y up.
 
   /// Sizes every AOV channel for n pixels, zero-filled.
   void resize(size_t n);
