@@ -8,7 +8,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <mutex>
 
 #include <ImfChannelList.h>
 #include <ImfChromaticitiesAttribute.h>
@@ -180,27 +179,23 @@ TEST(OutputImages, TaaAlphaAccumulatesCoverageTowardsTheReference) {
 // Every kind of output file as other programs see it.
 
 // A small G-buffer sequence with AOVs, its filtered frames, a reference frame and TAA frames,
-// made once through the CLI for the tests below.
+// made through the CLI in the calling test's own scratch directory (ctest runs the tests of
+// this file in parallel processes).
 struct OutputSet {
   std::string gbuffer, filtered, reference, taa;
 };
 
-const OutputSet& outputSet() {
-  static OutputSet set;
-  static std::once_flag once;
-  std::call_once(once, [] {
-    std::string root = (fs::path(PIXTRACE_TEST_OUTPUT_DIR) / "scratch" / "OutputImages.outputs").string();
-    fs::remove_all(root);
-    set = {root + "/gbuffer", root + "/filtered", root + "/reference", root + "/taa"};
-    for (const std::string& args :
-         {fmt::format("render checker --frames 0:3 --width 24 --height 24 --aovs --quiet --out {}", set.gbuffer),
-          fmt::format("filter {} --window 3 --quiet --out {}", set.gbuffer, set.filtered),
-          fmt::format("reference checker --frames 1:2 --width 24 --height 24 --spp 4 --quiet --out {}", set.reference),
-          fmt::format("taa {} --quiet --out {}", set.gbuffer, set.taa)}) {
-      auto r = test::runCli(args);
-      EXPECT_EQ(r.exitCode, 0) << args << "\n" << r.output;
-    }
-  });
+OutputSet makeOutputSet() {
+  std::string root = test::scratchDir("outputs");
+  OutputSet set{root + "/gbuffer", root + "/filtered", root + "/reference", root + "/taa"};
+  for (const std::string& args :
+       {fmt::format("render checker --frames 0:3 --width 24 --height 24 --aovs --quiet --out {}", set.gbuffer),
+        fmt::format("filter {} --window 3 --quiet --out {}", set.gbuffer, set.filtered),
+        fmt::format("reference checker --frames 1:2 --width 24 --height 24 --spp 4 --quiet --out {}", set.reference),
+        fmt::format("taa {} --quiet --out {}", set.gbuffer, set.taa)}) {
+    auto r = test::runCli(args);
+    EXPECT_EQ(r.exitCode, 0) << args << "\n" << r.output;
+  }
   return set;
 }
 
@@ -219,7 +214,7 @@ void expectStandardAttributes(const std::string& path) {
 }
 
 TEST(OutputImages, OpenExrReadsTheStandardAttributesAndAovChannelsBack) {
-  const OutputSet& set = outputSet();
+  const OutputSet set = makeOutputSet();
   for (const std::string& dir : {set.gbuffer, set.filtered, set.reference, set.taa}) expectStandardAttributes(frame1(dir));
   Imf::InputFile gbuffer(frame1(set.gbuffer).c_str());
   for (const auto& c : gbuffer_channels::aovChannels()) {
@@ -280,7 +275,7 @@ std::vector<std::string> channelList(const std::string& info) {
 TEST(OutputImages, OiiotoolShowsTheChannelNamesAndTypedAttributesOfEveryOutput) {
   if (std::system("command -v oiiotool >/dev/null 2>&1") != 0)
     GTEST_SKIP() << "oiiotool not installed (Debian's openimageio-tools; scripts/install-deps.sh installs it)";
-  const OutputSet& set = outputSet();
+  const OutputSet set = makeOutputSet();
   const std::vector<std::string> standard = {"framesPerSecond: 24/1", "software: \"pixtrace 0.1.0\"",
                                              "chromaticities: 0.64, 0.33, 0.3, 0.6, 0.15, 0.06, 0.3127, 0.329"};
   auto info = [](const std::string& path) {
