@@ -1,6 +1,7 @@
 // The optional AOV set of G-buffer frames (albedo, N, Z, motion; docs/FORMAT.md): each AOV
 // equals what the scene's exact data says it is, the filter ignores the channels, and `--aovs`
 // on render stores them.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -83,6 +84,48 @@ TEST(Aovs, MotionOfAMovingSphereIsItsAnalyticScreenDisplacementToTheNextFrame) {
     EXPECT_NEAR(a.motionY[i], f * kStepPerFrame.y / depth, tolerance) << "+Y is up, as the world's y: pixel " << i;
   }
   EXPECT_GT(hits, 300);
+}
+
+TEST(Aovs, MotionOfADeformingSurfaceFollowsItsDeformerAtTheNextFrame) {
+  // A screen-facing plane kDepth away whose vertices a travelling wave moves along world x (in
+  // the plane, so depth stays kDepth): each point's motion is f * (its x at f+1 - at f) / depth,
+  // with the vertices moved by the scene's own deformer at the two frame times.
+  Scene s = movingSphere();
+  s.meshes = {makePlane(4, 4, 32)};
+  Object& plane = s.objects[0];
+  TransformKey key;
+  key.translation = {0, 0, -kDepth};
+  key.rotation = Quat::fromAxisAngle({1, 0, 0}, kPi / 2);  // the plane's +y normal faces the camera
+  plane.motion.keys = {key};
+  plane.deformer.kind = Deformer::Kind::Wave;
+  plane.deformer.axis = {1, 0, 0};
+  plane.deformer.waveDirection = {0, 0, 1};
+  plane.deformer.amplitude = 0.2f;
+  plane.deformer.wavelength = 2;
+  plane.deformer.speed = 4;
+  const int frame = 5;
+  RenderedAovs r = renderWithAovs(s, frame, 64);
+  const Mesh& mesh = s.meshes[0];
+  const float f = r.state.camera.focalPixels(), now = s.frameTime(frame), next = s.frameTime(frame + 1);
+  const NodeLayer& primary = r.frame.nodes[0];
+  int hits = 0;
+  float largest = 0;
+  for (size_t i = 0; i < r.frame.pixelCount(); ++i) {
+    if (!primary.present(i)) continue;
+    ++hits;
+    // The surface point is (face, u, v) on the deformed vertices (docs/FORMAT.md), so its
+    // displacement is the barycentric blend of its three vertices' displacements.
+    const auto& tri = mesh.triangles[primary.faceId[i]];
+    float weights[3] = {1 - primary.u[i] - primary.v[i], primary.u[i], primary.v[i]}, dx = 0;
+    for (int k = 0; k < 3; ++k)
+      dx += weights[k] * (plane.deformer.apply(mesh.positions[tri[k]], next).x -
+                          plane.deformer.apply(mesh.positions[tri[k]], now).x);
+    EXPECT_NEAR(r.frame.aovs.motionX[i], f * dx / kDepth, 2e-3f) << "pixel " << i;
+    EXPECT_NEAR(r.frame.aovs.motionY[i], 0, 2e-3f) << "pixel " << i;
+    largest = std::max(largest, std::abs(r.frame.aovs.motionX[i]));
+  }
+  EXPECT_GT(hits, 1000);
+  EXPECT_GT(largest, 0.5f) << "the wave moves points by a visible fraction of a pixel";
 }
 
 TEST(Aovs, AlbedoIsTheMaterialColourNormalsFaceTheCameraAndDepthIsFinite) {
