@@ -13,7 +13,7 @@
 
 namespace pixtrace {
 
-/// NodeLayer::z of a ray that hit nothing (FORMAT.md allows +inf in Z only).
+/// NodeLayer::z of a ray that hit nothing (FORMAT.md allows +inf in nodeK.Z only; the AOV Z uses kAovMissDepth).
 constexpr float kMissDepth = std::numeric_limits<float>::infinity();
 
 /// Work done by one render call.
