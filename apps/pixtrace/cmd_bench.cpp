@@ -199,7 +199,10 @@ nlohmann::json speedupJson(const SpeedupOptions& options, const SpeedupResult& r
                     {"gbufferSecondsPerFrame", row.gbufferSecondsPerFrame}, {"filterSecondsPerFrame", row.filterSecondsPerFrame},
                     {"equalQuality", row.equalQuality ? qualityCostJson(*row.equalQuality) : nlohmann::json()},
                     {"largestSupersampling", qualityCostJson(row.largestSupersampling)},
-                    {"speedUp", row.speedUp}, {"speedUpIsLowerBound", !row.equalQuality.has_value()}});
+                    {"speedUp", row.speedUp}, {"speedUpIsLowerBound", !row.equalQuality.has_value()},
+                    {"runSecondsPerFrame", row.runSecondsPerFrame},
+                    {"supersamplingWallSecondsPerFrame", row.supersamplingWallSecondsPerFrame},
+                    {"endToEndSpeedUp", row.endToEndSpeedUp}});
   return {{"size", options.size}, {"window", options.window}, {"referenceSpp", options.referenceSpp},
           {"frames", options.frames}, {"points", points}, {"rows", rows}};
 }
