@@ -12,6 +12,7 @@ PACKAGES=(
   gnuplot-nox
   ffmpeg chromium
   slurm-wlm munge
+  openimageio-tools
 )
 
 missing=()

@@ -84,8 +84,9 @@ void removeTemporaries(const std::string& dir, const std::vector<std::string>& o
 }
 
 std::string gbufferFrameKey(const std::string& manifestHash, const GBufferRenderSettings& s, int frame) {
-  return contentHash(fmt::format("gbuffer 1; manifest {}; frame {}; compression {}; shadow buffers {}", manifestHash,
-                                 frame, nameOf(gbufferCompressionNames(), s.compression), s.shadowMapSize));
+  return contentHash(fmt::format("gbuffer 1; manifest {}; frame {}; compression {}; shadow buffers {}; aovs {}",
+                                 manifestHash, frame, nameOf(gbufferCompressionNames(), s.compression),
+                                 s.shadowMapSize, s.aovs));
 }
 
 // Every field of the filter's settings, as resolved: what the output frames depend on.
@@ -160,8 +161,9 @@ SequenceSummary renderGBufferSequence(const Scene& scene, const GBufferRenderSet
     const FrameState& state = manifest.states[manifest.indexOf(f)];
     RenderStats stats;
     renderer.renderGBuffer(state, settings.jitter, settings.seed, frame, &stats);
+    if (settings.aovs) renderer.renderAovs(state, frame);
     auto writeStart = Clock::now();
-    writeGBufferFrame(frameFilePath(dir, f), frame, settings.compression);
+    writeGBufferFrame(frameFilePath(dir, f), frame, settings.compression, manifest.fps);
     if (shadows) writeShadowBuffersOf(dir, f, buildShadowMaps(manifest.scene, state, settings.shadowMapSize));
     writeFrameRecord(dir, f, key, sequenceId, files, {{"rays", stats.rays}});  // last: the frame is complete
     summary.writeSeconds += secondsSince(writeStart);
@@ -348,11 +350,12 @@ RunPlan planRun(const Manifest& manifest, const std::string& sequenceId, const R
   return plan;
 }
 
-void keepGBufferFrame(const RunSettings& settings, const std::string& sequenceId, const RenderedFrame& rendered) {
+void keepGBufferFrame(const RunSettings& settings, const std::string& sequenceId, const RenderedFrame& rendered,
+                      double fps) {
   const std::string& dir = settings.keepGBufferDir;
   const std::vector<std::string> files = gbufferFrameFiles(rendered.frame, !rendered.shadows.empty());
   forgetFrame(dir, rendered.frame, files);
-  writeGBufferFrame(frameFilePath(dir, rendered.frame), rendered.gbuffer, settings.render.compression);
+  writeGBufferFrame(frameFilePath(dir, rendered.frame), rendered.gbuffer, settings.render.compression, fps);
   if (!rendered.shadows.empty()) writeShadowBuffersOf(dir, rendered.frame, rendered.shadows);
   writeFrameRecord(dir, rendered.frame, gbufferFrameKey(sequenceId, settings.render, rendered.frame), sequenceId, files,
                    nlohmann::json::object());
@@ -425,8 +428,9 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
             report.rays += stats.rays;
             report.framesRendered++;
             if (plan.keep[k]) {
+              if (settings.render.aovs) renderer.renderAovs(manifest.states[k], rendered->gbuffer);
               auto writeStart = Clock::now();
-              keepGBufferFrame(settings, sequenceId, *rendered);
+              keepGBufferFrame(settings, sequenceId, *rendered, manifest.fps);
               report.writeSeconds += secondsSince(writeStart);
             }
             return rendered;

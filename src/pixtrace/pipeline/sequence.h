@@ -44,6 +44,7 @@ struct GBufferRenderSettings {
   /// empty (count 0) = `frames`. Every shard of a sequence writes the same manifest.
   FrameRange sequence;
   bool force = false;                ///< Redo frames whose records say they are complete.
+  bool aovs = false;                 ///< Also store the AOV channels (albedo, N, Z, motion; docs/FORMAT.md).
 };
 
 /// Called after each unit of work (a frame), for progress reporting.
