@@ -8,6 +8,7 @@
 
 #include "pixtrace/core/files.h"
 #include "pixtrace/core/image.h"
+#include "pixtrace/eval/masks.h"
 #include "pixtrace/eval/metrics.h"
 #include "pixtrace/filter/filter.h"
 #include "pixtrace/filter/flows.h"
@@ -21,19 +22,20 @@ namespace {
 
 constexpr int kSize = 64;
 
-std::string renderGBuffer(const std::string& scene, const std::string& frames) {
-  std::string dir = test::scratchDir("estimators-" + scene + "-gbuffer");
+std::string renderGBuffer(const std::string& scene, const std::string& frames, int size = kSize) {
+  std::string dir = test::scratchDir(fmt::format("estimators-{}-{}-gbuffer", scene, size));
   test::CliResult r = test::runCli(fmt::format("render {} --frames {} --width {} --height {} --jitter halton --seed 3 "
-                                               "--quiet --out {}", scene, frames, kSize, kSize, dir));
+                                               "--quiet --out {}", scene, frames, size, size, dir));
   EXPECT_EQ(r.exitCode, 0) << r.output;
   return dir;
 }
 
 // Supersampling at `spp`; the 1024-spp reference (seed 11) has a seed of its own.
-std::string renderReference(const std::string& scene, const std::string& frames, int spp, const std::string& name) {
+std::string renderReference(const std::string& scene, const std::string& frames, int spp, const std::string& name,
+                            int size = kSize) {
   std::string dir = test::scratchDir("estimators-" + scene + "-" + name);
   test::CliResult r = test::runCli(fmt::format("reference {} --frames {} --width {} --height {} --spp {} --seed {} "
-                                               "--quiet --out {}", scene, frames, kSize, kSize, spp,
+                                               "--quiet --out {}", scene, frames, size, size, spp,
                                                spp >= 1024 ? 11 : 7, dir));
   EXPECT_EQ(r.exitCode, 0) << r.output;
   return dir;
@@ -241,4 +243,31 @@ TEST(FilterFlowCoverage, EachRuleSharesTheCellAsDocumented) {
   EXPECT_NEAR(redShare(FlowCoverage::Estimated), 0.25f / (0.25f + 0.75f * 0.25f), 1e-5);
   EXPECT_NEAR(redShare(FlowCoverage::BackFills), 0.25f, 1e-5);
   EXPECT_NEAR(redShare(FlowCoverage::Nearest), 1.f, 1e-5);
+}
+
+// The hidden test (HiddenTest): judging a traced primary node against the four t0 samples
+// around where it lands, instead of the 3x3 pixels around the landing pixel, stops
+// background samples from leaking into silhouettes. Measured on checker at 128x128 (frames
+// 16-19, scripts/experiments/beat-ss.sh): the silhouette band 26.2 -> 28.2 dB, the whole
+// frame 35.4 -> 36.1 dB; teapot-shadow +1.2 and +0.8 dB; glass unchanged. At 64x64 the gain
+// is small (+0.1 to +0.4 dB in the band), so this test runs at 128x128.
+TEST(FilterHiddenTest, TheFourNearestSamplesKeepBackgroundOutOfSilhouettes) {
+  constexpr int kBandSize = 128;
+  const std::string gbuffer = renderGBuffer("checker", "0:32", kBandSize);
+  const std::string reference = renderReference("checker", "15:17", 1024, "ref-hidden", kBandSize);
+  auto bandPsnr = [&](HiddenTest test) {
+    PixelTracingFilter filter(gbuffer);
+    FilterSettings settings;
+    settings.hiddenTest = test;
+    configured(filter, settings);
+    double mse = 0;
+    for (int f : {15, 16}) {
+      PixelMask band = silhouetteMask(readGBufferFrame(frameFilePath(gbuffer, f)));
+      mse += meanSquaredErrorSrgb(filter.execute(f).color, readImage(frameFilePath(reference, f)), band);
+    }
+    return psnrFromMse(mse / 2);
+  };
+  double nearest = bandPsnr(HiddenTest::Nearest4), wide = bandPsnr(HiddenTest::Neighbourhood9);
+  RecordProperty("silhouette_band_db", fmt::format("3x3 {:.2f} -> 2x2 {:.2f}", wide, nearest));
+  EXPECT_GT(nearest, wide + 1.0) << "3x3 " << wide << " dB, 2x2 " << nearest << " dB";
 }

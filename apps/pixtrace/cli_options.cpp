@@ -83,6 +83,7 @@ void addFilterOptions(CLI::App* cmd, FilterOptions& o) {
             "temporal weight");
   addChoice(cmd, "--strata", o.settings.strata, subpixelStrataNames(), settings_help::kStrata, "strata");
   addChoice(cmd, "--flow-coverage", o.settings.flowCoverage, flowCoverageNames(), settings_help::kFlowCoverage, "flow coverage");
+  addChoice(cmd, "--hidden-test", o.settings.hiddenTest, hiddenTestNames(), settings_help::kHiddenTest, "hidden test");
   addChoice(cmd, "--kernel", o.settings.kernel, filterKernelNames(), settings_help::kKernel, "kernel");
   addChoice(cmd, "--reshade", o.settings.reshade, reshadeModeNames(), settings_help::kReshade, "reshade mode");
   addChoice(cmd, "--shadows", o.settings.shadows, shadowModeNames(), settings_help::kShadows, "shadow mode");

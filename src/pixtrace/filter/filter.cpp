@@ -213,7 +213,7 @@ void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameI
                                            const Relighter* relighter, uint32_t slot, FilterStats& stats) {
   const size_t n = source.gbuffer.pixelCount();
   traced.resize(n);
-  NodeTracer tracer(geometry, source, target, relighter, slot, opticalPaths());
+  NodeTracer tracer(geometry, source, target, relighter, slot, opticalPaths(), settings.hiddenTest);
   size_t chunks = (n + kChunkPixels - 1) / kChunkPixels;
   std::vector<TraceCounts> counts(chunks);
   tbb::parallel_for(size_t(0), chunks, [&](size_t c) {

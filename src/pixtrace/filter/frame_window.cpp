@@ -56,6 +56,17 @@ void neighbourhoodMax(const std::vector<float>& depth, int width, int height, st
   });
 }
 
+void blockMax2x2(const std::vector<float>& depth, int width, int height, std::vector<float>& out) {
+  out.resize(depth.size());
+  tbb::parallel_for(0, height, [&](int y) {
+    const size_t row = static_cast<size_t>(y) * width, below = static_cast<size_t>(std::min(y + 1, height - 1)) * width;
+    for (int x = 0; x < width; ++x) {
+      const int right = std::min(x + 1, width - 1);
+      out[row + x] = std::max(std::max(depth[row + x], depth[row + right]), std::max(depth[below + x], depth[below + right]));
+    }
+  });
+}
+
 void primaryDepth(const GBufferFrame& g, std::vector<float>& depth) {
   const float inf = std::numeric_limits<float>::infinity();
   depth.resize(g.pixelCount());
@@ -122,6 +133,7 @@ std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) {
       loaded->deformedFaceNormals[o] = faceNormals(scene.meshes[scene.objects[o].mesh], loaded->positions.of(o));
   primaryDepth(g, depthScratch_);
   neighbourhoodMax(depthScratch_, g.width, g.height, loaded->depthMax3x3[0]);
+  blockMax2x2(depthScratch_, g.width, g.height, loaded->depthMax2x2);
   mirroredDepth(g, *loaded->state, loaded->positions, depthScratch_);
   neighbourhoodMax(depthScratch_, g.width, g.height, loaded->depthMax3x3[1]);
   for (uint32_t slot = 0; slot < 2; ++slot) shadowUniformity(g, slot, loaded->shadowUniform3x3[slot]);

@@ -28,6 +28,9 @@ struct LoadedFrame {
   /// Per traced slot (0: primary, 1: mirrored): view depth (virtual, through the mirror, for
   /// slot 1), max over each pixel's 3x3 neighbourhood; +inf near misses and absent nodes.
   std::array<std::vector<float>, 2> depthMax3x3;
+  /// Primary view depth, max over the 2x2 pixels (x..x+1, y..y+1) at each (x, y), clamped at
+  /// the borders: the four t0 samples around a raster position (HiddenTest::Nearest4).
+  std::vector<float> depthMax2x2;
   /// Per traced slot: 1 where every node of the pixel's own object in its 3x3 neighbourhood
   /// has the pixel's shadow bits (no shadow boundary there at this frame).
   std::array<std::vector<uint8_t>, 2> shadowUniform3x3;

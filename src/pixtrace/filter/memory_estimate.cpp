@@ -15,7 +15,7 @@ namespace {
 // Per pixel, as GBufferFrame and LoadedFrame hold them (see gbuffer.h, frame_window.h, pencil.h).
 constexpr size_t kTopLevelBytes = 5 * sizeof(float);   // derived RGB, sample offsets
 constexpr size_t kNodeBytes = 11 * sizeof(float);      // r g b z u v weight, object face shadow matrix ids
-constexpr size_t kDerivedBytes = 2 * sizeof(float) + 2;  // depthMax3x3, shadowUniform3x3 (two traced slots)
+constexpr size_t kDerivedBytes = 3 * sizeof(float) + 2;  // depthMax3x3 (two slots), depthMax2x2, shadowUniform3x3
 constexpr size_t kPencilBytes = 2 * sizeof(float) + sizeof(Vec3) + 2 * sizeof(uint32_t);  // one path's map
 // Traced samples (x y depth weight r g b object), bins, fallback RGBA per slot, output colour and coverage.
 constexpr size_t kTracedBytes = 8 * sizeof(float) + sizeof(uint32_t);

@@ -52,6 +52,13 @@ const std::vector<NamedValue<TemporalWeight>>& temporalWeightNames() {
   return names;
 }
 
+const std::vector<NamedValue<HiddenTest>>& hiddenTestNames() {
+  static const std::vector<NamedValue<HiddenTest>> names = {
+      {"2x2", HiddenTest::Nearest4, "the four t0 samples around the landing position"},
+      {"3x3", HiddenTest::Neighbourhood9, "the 3x3 pixels around the landing pixel"}};
+  return names;
+}
+
 const std::vector<NamedValue<SubpixelStrata>>& subpixelStrataNames() {
   static const std::vector<NamedValue<SubpixelStrata>> names = {
       {"2x2", SubpixelStrata::Quadrants, "quadrants"},

@@ -40,6 +40,11 @@ enum class SubpixelStrata { Quadrants, Fine };
 /// the nearest flow with samples in the cell takes all of it (a sub-pixel z-buffer: back
 /// samples that leak past silhouettes never show where a front sample landed).
 enum class FlowCoverage { Estimated, BackFills, Nearest };
+/// Which of t0's samples decide that a traced primary node landing at (x, y) is hidden at t0
+/// (more than 2% behind them all): Nearest4, the four t0 samples whose pixels surround
+/// (x, y); Neighbourhood9, the 3x3 pixels around the landing pixel (the wider test lets
+/// background samples leak up to a pixel and a half into a silhouette).
+enum class HiddenTest { Nearest4, Neighbourhood9 };
 /// Scenes up to this many triangles get rasterised depth maps under ShadowMode::Auto.
 constexpr size_t kShadowMapTriangleLimit = 250000;
 
@@ -55,6 +60,8 @@ const std::vector<NamedValue<TemporalWeight>>& temporalWeightNames();
 const std::vector<NamedValue<SubpixelStrata>>& subpixelStrataNames();
 /// Names of the flow-coverage rules.
 const std::vector<NamedValue<FlowCoverage>>& flowCoverageNames();
+/// Names of the hidden-sample tests.
+const std::vector<NamedValue<HiddenTest>>& hiddenTestNames();
 /// Names of the shadow modes.
 const std::vector<NamedValue<ShadowMode>>& shadowModeNames();
 
@@ -68,6 +75,7 @@ struct FilterSettings {
   TemporalWeight temporalWeight = TemporalWeight::Box;  ///< Weight of each gathered frame.
   SubpixelStrata strata = SubpixelStrata::Quadrants;    ///< Post-stratification of each pixel's samples.
   FlowCoverage flowCoverage = FlowCoverage::Estimated;  ///< How the flows of a stratum share it.
+  HiddenTest hiddenTest = HiddenTest::Nearest4;          ///< Which t0 samples hide a traced primary node.
   FilterKernel kernel = FilterKernel::Box;    ///< The anti-aliasing kernel w.
   ReshadeMode reshade = ReshadeMode::Auto;    ///< When samples are re-shaded with t0's lights.
   ShadowMode shadows = ShadowMode::Auto;      ///< How shadowing at t0 is found when re-shading.
@@ -92,6 +100,7 @@ inline constexpr const char* kWindow = "Window T in frames, or 'auto' (one secon
 inline constexpr const char* kWindowEnds = "Window within T/2 of the sequence's ends";
 inline constexpr const char* kTemporalWeight = "Weight of each gathered frame over the window";
 inline constexpr const char* kStrata = "Post-stratification of each pixel's samples";
+inline constexpr const char* kHiddenTest = "Which of t0's samples decide that a traced sample is hidden at t0";
 inline constexpr const char* kFlowCoverage = "How the flows (surfaces) in one sub-pixel stratum share it";
 inline constexpr const char* kKernel = "Anti-aliasing kernel w";
 inline constexpr const char* kReshade = "Re-shade gathered samples with t0's lights";

@@ -35,9 +35,9 @@ void TracedSamples::resize(size_t n) {
 }
 
 NodeTracer::NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
-                       const Relighter* relighter, uint32_t slot, bool opticalPaths)
+                       const Relighter* relighter, uint32_t slot, bool opticalPaths, HiddenTest hiddenTest)
     : geometry_(geometry), source_(source), target_(target), relighter_(relighter), slot_(slot),
-      opticalPaths_(opticalPaths) {
+      opticalPaths_(opticalPaths), hiddenTest_(hiddenTest) {
   float f0 = target.state->camera.focalPixels(), ft = source.state->camera.focalPixels();
   focalRatio2_ = (f0 * f0) / (ft * ft);
   const size_t objects = geometry.scene->objects.size();
@@ -103,6 +103,15 @@ bool NodeTracer::mirrorVisibleAt(uint32_t mirror, size_t landing) const {
   return false;
 }
 
+float NodeTracer::hidingDepth(float x, float y, size_t landing) const {
+  // Mirrored nodes compare virtual depths, which only the 3x3 maxima hold.
+  if (slot_ != 0 || hiddenTest_ == HiddenTest::Neighbourhood9) return target_.depthMax3x3[slot_][landing];
+  const int width = target_.gbuffer.width, height = target_.gbuffer.height;
+  int ix = std::clamp(static_cast<int>(std::floor(x - 0.5f)), 0, width - 1);
+  int iy = std::clamp(static_cast<int>(std::floor(y - 0.5f)), 0, height - 1);
+  return target_.depthMax2x2[static_cast<size_t>(iy) * width + ix];
+}
+
 Vec3 NodeTracer::nodeColour(size_t i) const {
   const GBufferFrame& g = source_.gbuffer;
   if (slot_ != 0) return subtreeColour(g, i, slot_);
@@ -158,7 +167,7 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshade
     size_t own = i;  // same raster position in t0
     if (slot_ != 0 && !mirrorVisibleAt(g.nodes[0].objectId[i], own)) return TraceOutcome::Offscreen;
     // Where every t0 sample around is a surface, the background is hidden there at t0.
-    if (std::isfinite(target_.depthMax3x3[slot_][own])) return TraceOutcome::Hidden;
+    if (std::isfinite(hidingDepth(out.x[i], out.y[i], own))) return TraceOutcome::Hidden;
     out.depth[i] = std::numeric_limits<float>::infinity();
     out.weight[i] = 1.f;
     out.object[i] = kBackgroundObject;
@@ -180,7 +189,7 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshade
   if (!(x >= 0 && y >= 0 && x < width && y < height)) return TraceOutcome::Offscreen;
   size_t landing = static_cast<size_t>(y) * width + static_cast<size_t>(x);
   if (route->mirror != kNone && !mirrorVisibleAt(route->mirror, landing)) return TraceOutcome::Offscreen;
-  if (depth > target_.depthMax3x3[slot_][landing] * (1.f + kHiddenDepthTolerance)) return TraceOutcome::Hidden;
+  if (depth > hidingDepth(x, y, landing) * (1.f + kHiddenDepthTolerance)) return TraceOutcome::Hidden;
 
   // Which side of the face the camera sees, at t and at t0. A face that turned its back to
   // the camera is hidden at t0 behind its own object (closed meshes; an open surface seen

@@ -16,6 +16,7 @@
 
 #include "pixtrace/filter/frame_window.h"
 #include "pixtrace/filter/ray_tree.h"
+#include "pixtrace/filter/settings.h"
 #include "pixtrace/scene/scene.h"
 
 namespace pixtrace {
@@ -67,7 +68,7 @@ class NodeTracer {
   /// beam tracing off planar mirrors and pencil tracing off curved ones, and the refracted
   /// one as slot kRefractionSlot by pencil tracing).
   NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
-             const Relighter* relighter, uint32_t slot, bool opticalPaths);
+             const Relighter* relighter, uint32_t slot, bool opticalPaths, HiddenTest hiddenTest);
   /// Traces source pixels [begin, end) into out (indexed by source pixel) and counts what happened.
   TraceCounts trace(size_t begin, size_t end, TracedSamples& out) const;
 
@@ -77,6 +78,8 @@ class NodeTracer {
   ObjectRoute makeRoute(uint32_t object, const Mat4& opticalT, const Mat4& opticalT0, uint32_t mirror) const;
   const ObjectRoute* routeFor(size_t i, uint32_t object) const;
   bool mirrorVisibleAt(uint32_t mirror, size_t landing) const;
+  /// The depth a node landing at raster (x, y) in pixel `landing` must not lie behind (HiddenTest).
+  float hidingDepth(float x, float y, size_t landing) const;
   Vec3 nodeColour(size_t i) const;
 
   const TraceGeometry& geometry_;
@@ -85,6 +88,7 @@ class NodeTracer {
   const Relighter* relighter_;
   uint32_t slot_;
   bool opticalPaths_;
+  HiddenTest hiddenTest_;
   std::vector<ObjectRoute> routes_;                  ///< One per object, under its own motion.
   std::vector<std::vector<ObjectRoute>> mirrorRoutes_;  ///< Slot 1, beam-traced: per source-frame matrix, per object.
   float focalRatio2_ = 1;

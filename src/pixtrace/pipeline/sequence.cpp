@@ -495,6 +495,7 @@ nlohmann::json filterSettingsJson(const FilterSettings& s) {
           {"temporalWeight", nameOf(temporalWeightNames(), s.temporalWeight)},
           {"strata", nameOf(subpixelStrataNames(), s.strata)},
           {"flowCoverage", nameOf(flowCoverageNames(), s.flowCoverage)},
+          {"hiddenTest", nameOf(hiddenTestNames(), s.hiddenTest)},
           {"kernel", nameOf(filterKernelNames(), s.kernel)},
           {"reshade", nameOf(reshadeModeNames(), s.reshade)},
           {"shadows", nameOf(shadowModeNames(), s.shadows)},
