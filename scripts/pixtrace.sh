@@ -1,15 +1,14 @@
 #!/usr/bin/env bash
 # One entry point for a newcomer and for CI:
 #   scripts/pixtrace.sh demo   install what is missing, build, run `pixtrace demo`
-#   scripts/pixtrace.sh test   the same, then the whole test suite (Release build), then a
-#                              sanitizer build of the unit and bad-input subset, then
+#   scripts/pixtrace.sh test   the same, then the whole test suite (Release build), then the
+#                              whole suite again under ASan + UBSan with leak detection, then
 #                              20 s of libFuzzer on each reader (scripts/fuzz.sh)
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
 jobs="${PIXTRACE_JOBS:-$(nproc)}"
-sanitized='^(Hardening|GBuffer|SceneJson|BuiltinScenes|Gltf|MeshGen|Camera|Jitter|RayScene|Renderer|Kernel|Flow|FilterStream|CliFilter|CliRender|CliEval|Psnr|Ssim|Flicker|Taa|WindowGuidance|XtSlice)[.]'
 
 build() {  # build <dir> [cmake args...]
   local dir="$1"; shift
@@ -34,13 +33,12 @@ case "${1:-}" in
     cmake -S tests/package -B build/package/consumer -G Ninja -DCMAKE_PREFIX_PATH="$here/build/package/install" >/dev/null
     cmake --build build/package/consumer
     ./build/package/consumer/consumer build/package/work
-    # AddressSanitizer + UndefinedBehaviorSanitizer over the unit, format, renderer, filter
-    # streaming and CLI bad-input tests. Left to the Release run only: the image-quality
-    # comparisons (FilterQuality, Reshade, Fresnel) and the bench drivers, which render
-    # 1024-spp references and would take most of CI's time limit under the sanitizers.
+    # The whole suite again under AddressSanitizer + UndefinedBehaviorSanitizer, with leak
+    # detection (about 5 minutes on 2 cores after the build). PIXTRACE_SANITIZE_TESTS=REGEX
+    # narrows it for a quick local run.
     build build-asan -DPIXTRACE_SANITIZE=ON -DPIXTRACE_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
-    (cd build-asan && ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure \
-        -j "$jobs" --timeout 900 -R "${PIXTRACE_SANITIZE_TESTS:-$sanitized}")
+    (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure \
+        -j "$jobs" --timeout 900 -R "${PIXTRACE_SANITIZE_TESTS:-.}")
     # libFuzzer over the four readers of untrusted input: a clang build (a few minutes) and
     # 20 s per target; any crash, sanitizer report or stray exception fails the run.
     bash scripts/fuzz.sh "${PIXTRACE_FUZZ_SECONDS:-20}"

@@ -544,7 +544,8 @@ TEST(GltfHardening, NodeCycleIsCleanFailure) {
 TEST(GltfHardening, CorruptImageIsCleanFailure) {
   json j = simpleSkin();
   // A PNG signature followed by a header claiming 2^31 x 2^31 pixels and garbage.
-  std::string png = "\x89PNG\r\n\x1a\n" + std::string("\0\0\0\x0dIHDR\x80\0\0\0\x80\0\0\0\x08\x06\0\0\0garbage", 33);
+  static const char header[] = "\0\0\0\x0dIHDR\x80\0\0\0\x80\0\0\0\x08\x06\0\0\0garbage";
+  std::string png = "\x89PNG\r\n\x1a\n" + std::string(header, sizeof header - 1);  // embedded NULs: not strlen
   static const char* b64 = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string encoded;
   for (size_t i = 0; i < png.size(); i += 3) {
