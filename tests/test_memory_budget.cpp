@@ -101,3 +101,10 @@ TEST(MemoryBudget, ABadLimitIsACommandLineError) {
   EXPECT_EQ(r.exitCode, 105) << r.output;
   EXPECT_NE(r.output.find("--max-memory"), std::string::npos) << r.output;
 }
+
+TEST(MemoryBudget, ARunOverTheLimitIsRefusedBeforeWritingAnything) {
+  std::string out = test::scratchDir("budget-run-refused") + "/out";
+  test::expectCleanFailure(fmt::format("run checker --frames 0:4 --width 32 --height 32 --max-memory 64K --out {}", out),
+                           {out, "memory limit", "--max-memory"});
+  EXPECT_FALSE(fs::exists(out)) << "refused before the output directory was made";
+}

@@ -22,7 +22,7 @@ struct RunOptions {
 void runRun(RunOptions& o) {
   ThreadScope threads(o.common);
   Scene scene = resolveGBufferSettings(o.scene, o.gbuffer);
-  RunSettings settings{o.gbuffer.settings, filterSettingsOf(o.filter), o.out, o.keepGBuffer};
+  RunSettings settings{o.gbuffer.settings, filterSettingsOf(o.filter), o.out, o.keepGBuffer, o.filter.maxMemoryBytes};
   ProgressReporter progress(settings.render.frames.count(), "run", o.common.quiet);
   RunReport r = runPipeline(scene, settings, [&] { progress.update(); });
   progress.done();

@@ -1,6 +1,7 @@
 #include "pixtrace/pipeline/sequence.h"
 
 #include "pixtrace/filter/frame_window.h"
+#include "pixtrace/filter/memory_estimate.h"
 
 #include <chrono>
 #include <filesystem>
@@ -376,22 +377,25 @@ void addSkippedOutputs(RunReport& report, const std::string& outDir, const std::
 
 RunReport runPipeline(const Scene& scene, const RunSettings& settings, const ProgressTick& tick) {
   auto wallStart = Clock::now();
-  ensureWritableDirectory(settings.outDir);
   const bool keep = !settings.keepGBufferDir.empty();
   if (keep) ensureDistinctDirectories(settings.keepGBufferDir, settings.outDir);
   const Manifest manifest = normalisedManifest(makeManifest(scene, settings.render));
   const EncodedManifest encoded = encodeManifest(manifest);
   const std::string sequenceId = manifestHashOf(encoded);
+  auto source = std::make_shared<MemorySource>(manifest);
+  PixelTracingFilter filter(source);
+  filter.setSettings(settings.filter);
+  filter.commit();
+  // The window plus the frames rendered ahead; refused before any output directory is made.
+  enforceMemoryLimit(estimateFilterMemory(manifest, filter.settings(), static_cast<int>(kTokensInFlight)),
+                     settings.maxMemoryBytes, settings.outDir);
+  ensureWritableDirectory(settings.outDir);
   if (keep) {
     ensureWritableDirectory(settings.keepGBufferDir);
     removeAllOrphanedTemporaries(settings.keepGBufferDir);
     writeManifestUnlessIdentical(settings.keepGBufferDir, encoded);
   }
   removeAllOrphanedTemporaries(settings.outDir);
-  auto source = std::make_shared<MemorySource>(manifest);
-  PixelTracingFilter filter(source);
-  filter.setSettings(settings.filter);
-  filter.commit();
   const int window = filter.settings().window;
   const Scene& sequenceScene = source->manifest().scene;
   Renderer renderer(sequenceScene);

@@ -110,6 +110,7 @@ struct RunSettings {
   FilterSettings filter;
   std::string outDir;            ///< Filtered frames, coverage and run.json.
   std::string keepGBufferDir;    ///< Non-empty: also write the G-buffer sequence here.
+  size_t maxMemoryBytes = 0;     ///< Refuse to start above this estimated peak (0: no limit).
 };
 
 /// Per-stage times of one run, and what it held in memory.
