@@ -87,8 +87,24 @@ scancel "${render_id}_1"
 until squeue -h -t all -o '%i %T' | grep -q "^${render_id}_1 CANCELLED"; do sleep 0.2; done
 [ ! -e "$fault/gbuffer/record_000003.json" ] || fail "the cancelled task had already finished"
 echo "fault run: render task ${render_id}_1 cancelled with frame 2 of 2:4 done"
-scontrol requeue "${render_id}_1"
-scontrol update JobId="${render_id}_1" StartTime=now  # Slurm delays requeued jobs by two minutes
+task_state() { squeue -h -t all -j "${render_id}_1" -o '%T' 2>/dev/null | head -n 1; }
+# slurmd may still hold the cancelled launch's revoked credential: a requeued task launched
+# too soon is killed at once ("Job credential revoked") and ends FAILED. Requeue until it
+# completes (as an operator would), then re-arm its dependents.
+state=""
+for attempt in 1 2 3 4 5; do
+  scontrol requeue "${render_id}_1"
+  scontrol update JobId="${render_id}_1" StartTime=now  # Slurm delays requeued jobs by two minutes
+  deadline=$(( $(date +%s) + 30 ))
+  until state="$(task_state)"; [ "$state" = COMPLETED ] || [ "$state" = FAILED ] || [ "$state" = CANCELLED ]; do
+    [ "$(date +%s)" -lt "$deadline" ] || fail "the requeued task did not finish within 30 s: $state"
+    sleep 0.2
+  done
+  [ "$state" = COMPLETED ] && break
+  echo "fault run: the requeued task ended $state (attempt $attempt); requeueing it again"
+  sleep 2
+done
+[ "$state" = COMPLETED ] || fail "the requeued render task never completed: $state"
 for id in "${!dependency[@]}"; do  # dependents of a cancelled task wait for ever unless re-armed
   if squeue -h -j "$id" -o '%r' | grep -q DependencyNeverSatisfied; then
     scontrol update JobId="$id" Dependency="${dependency[$id]}"
