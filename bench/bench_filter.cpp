@@ -14,6 +14,7 @@
 
 #include "pixtrace/eval/bench.h"
 #include "pixtrace/filter/filter.h"
+#include "pixtrace/pipeline/sequence.h"
 #include "pixtrace/scene/scene_io.h"
 
 using namespace pixtrace;
@@ -27,7 +28,7 @@ std::string sequence(const std::string& sceneName, int width, int height, int fr
   if (cache.count(key)) return cache[key];
   std::string dir = (std::filesystem::temp_directory_path() / ("pixtrace-bench-" + key)).string();
   if (!std::filesystem::exists(dir + "/manifest.json"))
-    renderBenchSequence(builtinScene(sceneName), width, height, frames, JitterMode::Halton, 1, dir);
+    renderBenchSequence(builtinScene(sceneName), width, height, frames, kDefaultJitter, 1, dir);
   cache[key] = dir;
   return dir;
 }

@@ -10,6 +10,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "pixtrace/pipeline/sequence.h"
 #include "pixtrace/render/renderer.h"
 #include "pixtrace/scene/scene_io.h"
 
@@ -44,7 +45,7 @@ void renderFrame(benchmark::State& state, const std::string& name, int width, in
   GBufferFrame gbuffer;  // reused across frames, as `pixtrace render` does
   for (auto _ : state) {
     RenderStats stats;
-    if (spp == 0) p.renderer->renderGBuffer(fs, JitterMode::Halton, 1, gbuffer, &stats);
+    if (spp == 0) p.renderer->renderGBuffer(fs, kDefaultJitter, 1, gbuffer, &stats);
     else benchmark::DoNotOptimize(p.renderer->renderReference(fs, spp, 1, &stats));
     rays += stats.rays;
   }

@@ -119,6 +119,20 @@ TEST_F(FilterQuality, CheckerWindowSixteenReachesEightSppSupersampling) {
   EXPECT_GE(t16, ss8 - 0.5) << "T=16 " << t16 << " dB vs 8 spp " << ss8 << " dB";
 }
 
+TEST_F(FilterQuality, TrackedJitterKeepsAMovingSurfacesSamplesStratified) {
+  // Halton rotated per pixel: the samples a moving surface leaves in one pixel of t0 come
+  // from a different source pixel each frame, so their offsets are random. Tracked jitter
+  // fixes the Halton points to the surface, so they stay T consecutive Halton points.
+  // Measured at 64x64: +1.3 to +1.5 dB over seeds 1, 2, 3, 5.
+  auto ref = reference("checker");
+  double halton = meanPsnr(filtered(rendered("checker", "gbuffer-halton"), 16), ref);
+  double tracked = meanPsnr(filtered(rendered("checker", "gbuffer-tracked"), 16), ref);
+  RecordProperty("psnr_halton", fmt::format("{:.2f}", halton));
+  RecordProperty("psnr_tracked", fmt::format("{:.2f}", tracked));
+  EXPECT_GT(tracked, halton + 0.5) << "tracked " << tracked << " dB, halton " << halton << " dB";
+  EXPECT_GE(tracked, supersampled("checker", 8)) << "tracked jitter at T=16 should reach 8-spp supersampling";
+}
+
 TEST_F(FilterQuality, CheckerLargerWindowIsBetter) {
   std::string gbuffer = rendered("checker", "gbuffer-halton");
   auto ref = reference("checker");

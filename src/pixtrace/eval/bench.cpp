@@ -161,8 +161,8 @@ std::vector<Table1Row> runTable1(const Table1Options& options, const BenchProgre
     // The previous method had no jitter; the full method needs it for steady objects (Sec. 3.1).
     RenderedSequence fixed = renderBenchSequence(scene, options.size, options.size, length, JitterMode::None,
                                                  options.seed, (fs::path(sceneDir) / "gbuffer-none").string(), progress);
-    RenderedSequence jittered = renderBenchSequence(scene, options.size, options.size, length, JitterMode::Halton,
-                                                    options.seed, (fs::path(sceneDir) / "gbuffer-halton").string(), progress);
+    RenderedSequence jittered = renderBenchSequence(scene, options.size, options.size, length, kDefaultJitter,
+                                                    options.seed, (fs::path(sceneDir) / "gbuffer-jittered").string(), progress);
     Table1Row row;
     row.scene = name;
     row.width = row.height = options.size;
@@ -241,8 +241,8 @@ class SpeedupScene {
 
   std::vector<QualityCostPoint> run() {
     int length = sequenceLength(speedupWindows(options_).back(), options_.frames);
-    RenderedSequence jittered = renderBenchSequence(scene_, options_.size, options_.size, length, JitterMode::Halton,
-                                                    options_.seed, path("gbuffer-halton"), progress_);
+    RenderedSequence jittered = renderBenchSequence(scene_, options_.size, options_.size, length, kDefaultJitter,
+                                                    options_.seed, path("gbuffer-jittered"), progress_);
     RenderedSequence fixed = renderBenchSequence(scene_, options_.size, options_.size, length, JitterMode::None,
                                                  options_.seed, path("gbuffer-none"), progress_);
     gbufferSeconds_ = jittered.secondsPerFrame;
@@ -468,8 +468,8 @@ std::vector<ComplexityRow> runComplexity(const ComplexityOptions& options, const
     Scene scene = builtinScene(row.scene);
     row.triangles = sceneTriangles(scene);
     std::string dir = subdirectory(options.workDir, row.scene);
-    RenderedSequence sequence = renderBenchSequence(scene, options.size, options.size, length, JitterMode::Halton,
-                                                    options.seed, (fs::path(dir) / "gbuffer-halton").string(), progress);
+    RenderedSequence sequence = renderBenchSequence(scene, options.size, options.size, length, kDefaultJitter,
+                                                    options.seed, (fs::path(dir) / "gbuffer-jittered").string(), progress);
     row.gbufferSecondsPerFrame = sequence.secondsPerFrame;
     row.filterSecondsPerFrame = timeFilter(sequence.dir, fullMethodSettings(options.window), outputs, progress).secondsPerFrame;
     // Without re-shading nothing in the filter looks at the geometry, which isolates what does.

@@ -89,6 +89,9 @@ std::vector<uint32_t> GBufferFrame::storedSlots() const {
 const std::vector<NamedValue<JitterMode>>& jitterModeNames() {
   static const std::vector<NamedValue<JitterMode>> names = {
       {"halton", JitterMode::Halton, "Halton (2,3) over frames, rotated per pixel"},
+      {"tracked", JitterMode::Tracked,
+       "Halton (2,3) over frames, fixed to the surface seen at the pixel centre: shifted by that surface's screen "
+       "motion since frame 0, so the samples a moving surface leaves in one pixel of t0 stay stratified"},
       {"random", JitterMode::Random, "uniform per frame and pixel"},
       {"none", JitterMode::None, "pixel centres (regular sampling)"}};
   return names;

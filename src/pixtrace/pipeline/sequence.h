@@ -32,11 +32,15 @@ struct FrameRange {
   int count() const { return end - begin; }
 };
 
+/// The jitter a render uses unless told otherwise: the best measured on moving scenes
+/// (docs/RESULTS.md, issue 11).
+constexpr JitterMode kDefaultJitter = JitterMode::Tracked;
+
 /// How the 1-spp G-buffer of a sequence is rendered and stored.
 struct GBufferRenderSettings {
   FrameRange frames;                 ///< Frames to render.
   int width = 0, height = 0;         ///< Image size in pixels.
-  JitterMode jitter = JitterMode::Halton;
+  JitterMode jitter = kDefaultJitter;
   uint64_t seed = 1;                 ///< Seed of every random choice (jitter).
   int shadowMapSize = 0;             ///< > 0: also store each frame's shadow buffers at this size.
   GBufferCompression compression = GBufferCompression::Rle;  ///< EXR codec of stored frames (the fastest to write; docs/RESULTS.md).

@@ -31,8 +31,13 @@ inline float wrapUnit(float v) {
 /// The sample offset inside pixel (px, py) for frame `frame`, in [0,1)^2.
 /// none: the pixel centre. random: hashed uniform per (seed, frame, pixel). halton: the
 /// Halton (2,3) point of the frame index, rotated per pixel, so each pixel's offsets are
-/// stratified over frames while neighbouring pixels are decorrelated.
-inline Vec2 jitterOffset(JitterMode mode, uint64_t seed, int frame, int px, int py) {
+/// stratified over frames while neighbouring pixels are decorrelated. tracked: the Halton
+/// point shifted by `surfaceShift`, the raster motion since frame 0 of the surface the pixel
+/// centre sees: the samples then sit at Halton positions on the moving surface, so the ones
+/// the filter gathers into a pixel of t0 from T frames are T consecutive Halton points under
+/// one common shift (stratified), where a per-pixel rotation would change with the source
+/// pixel as the surface moves and leave them random.
+inline Vec2 jitterOffset(JitterMode mode, uint64_t seed, int frame, int px, int py, Vec2 surfaceShift = {0, 0}) {
   switch (mode) {
     case JitterMode::None:
       return {0.5f, 0.5f};
@@ -43,6 +48,11 @@ inline Vec2 jitterOffset(JitterMode mode, uint64_t seed, int frame, int px, int 
     case JitterMode::Halton: {
       Vec2 h = haltonPoint(frame), r = pixelRotation(seed, px, py);
       return {wrapUnit(h.x + r.x), wrapUnit(h.y + r.y)};
+    }
+    case JitterMode::Tracked: {
+      // One rotation for the whole sequence (from the seed alone) keeps the stratification.
+      Vec2 h = haltonPoint(frame), r = pixelRotation(seed, -1, -1);
+      return {wrapUnit(h.x + r.x + surfaceShift.x), wrapUnit(h.y + r.y + surfaceShift.y)};
     }
   }
   return {0.5f, 0.5f};

@@ -206,6 +206,48 @@ Renderer::Plane planeOf(const Mesh& mesh) {
 
 }  // namespace
 
+/// Where frame 0 saw the surface a pixel centre sees now (JitterMode::Tracked). Built once per
+/// image size: the reference is the scene's frame 0, whatever frames a render (or a farm
+/// shard) covers, so every shard of a sequence jitters alike.
+class Renderer::SurfaceTracker {
+ public:
+  SurfaceTracker(const Scene& scene, const RayScene& rays, int width, int height)
+      : rays_(rays), reference_(scene.evaluate(scene.frameTime(0), width, height, 0)),
+        referencePositions_(scene, reference_.time), referenceToRaster_(reference_.camera.worldToRaster()) {}
+
+  /// The raster shift, since frame 0, of the surface point at the centre of pixel (x, y) in the
+  /// ray scene's current frame; zero for a miss or a point behind frame 0's camera.
+  Vec2 shift(int x, int y, uint64_t& rayCount) const {
+    const CameraState& camera = rays_.state().camera;
+    Vec2 centre{x + 0.5f, y + 0.5f};
+    ++rayCount;
+    RayHit hit = rays_.intersect(camera.eye, camera.rayDirection(centre));
+    if (!hit.hit()) return {0, 0};
+    // The same (face, u, v) at frame 0: the exact animation, deformers included.
+    Vec3 then = reference_.objectToWorld[hit.object].point(referencePositions_.point(hit.object, hit.face, hit.u, hit.v));
+    Vec4 raster = referenceToRaster_ * Vec4(then, 1.f);
+    if (!(raster.w > 1e-6f)) return {0, 0};
+    return {centre.x - raster.x / raster.w, centre.y - raster.y / raster.w};
+  }
+
+  int width() const { return reference_.camera.width; }
+  int height() const { return reference_.camera.height; }
+
+ private:
+  const RayScene& rays_;
+  FrameState reference_;
+  FramePositions referencePositions_;
+  Mat4 referenceToRaster_;
+};
+
+const Renderer::SurfaceTracker& Renderer::surfaceTracker(int width, int height) {
+  if (!tracker_ || tracker_->width() != width || tracker_->height() != height)
+    tracker_ = std::make_unique<SurfaceTracker>(scene_, rays_, width, height);
+  return *tracker_;
+}
+
+Renderer::~Renderer() = default;
+
 Mat4 worldMirrorMatrix(const Renderer::Plane& meshPlane, const Mat4& objectToWorld) {
   Vec3 n = objectToWorld.normal(meshPlane.normal);
   Vec3 pointOnPlane = objectToWorld.point(meshPlane.normal * meshPlane.offset);
@@ -249,12 +291,13 @@ void Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_
                               static_cast<uint32_t>(o)});
   }
   TreeTracer tracer(scene_, rays_, mirrorMatrixOf);
+  const SurfaceTracker* tracker = jitter == JitterMode::Tracked ? &surfaceTracker(width, height) : nullptr;
   uint64_t rays = forEachTile(width, height, [&](int x0, int y0, int x1, int y1, uint64_t& tileRays) {
     std::vector<TreeNode> nodes(slots);
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
         size_t i = static_cast<size_t>(y) * width + x;
-        Vec2 offset = jitterOffset(jitter, seed, state.frame, x, y);
+        Vec2 offset = jitterOffset(jitter, seed, state.frame, x, y, tracker ? tracker->shift(x, y, tileRays) : Vec2{0, 0});
         tracer.traceSample({x + offset.x, y + offset.y}, nodes, tileRays);
         frame.sampleX[i] = offset.x;
         frame.sampleY[i] = offset.y;

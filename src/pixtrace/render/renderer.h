@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include "pixtrace/core/image.h"
@@ -29,6 +30,7 @@ class Renderer {
  public:
   /// Prepares the ray-tracing structures; `scene` must outlive the renderer.
   explicit Renderer(const Scene& scene);
+  ~Renderer();
 
   /// The exact animation state of frame f (t = f / fps) for a width x height image.
   FrameState frameState(int frame, int width, int height) const;
@@ -60,6 +62,9 @@ class Renderer {
   };
 
  private:
+  class SurfaceTracker;
+  /// The JitterMode::Tracked reference for a width x height image, built on first use.
+  const SurfaceTracker& surfaceTracker(int width, int height);
   void setFrame(const FrameState& state);
   /// True when the ray scene already stands at `state` (renderAovs after renderGBuffer).
   bool positionedAt(const FrameState& state) const;
@@ -68,6 +73,7 @@ class Renderer {
   RayScene rays_;
   std::vector<Plane> meshPlanes_;
   std::vector<uint32_t> storedSlots_;  ///< producibleSlots of the scene: the slots frames allocate.
+  std::unique_ptr<SurfaceTracker> tracker_;  ///< Frame 0's view, for JitterMode::Tracked.
 };
 
 /// The world-space beam matrix (Eq. 9) of planar object o at `state`, given its mesh plane.
