@@ -20,6 +20,11 @@ TEST(CliExitCodes, EachKindOfFailureHasItsDocumentedCode) {
   EXPECT_EQ(runCli("--version").exitCode, 0);
   EXPECT_EQ(runCli("taa /nonexistent-sequence --out /tmp/pixtrace-never-written").exitCode, 1);
   EXPECT_EQ(runCli("taa x --out y --alpha 7").exitCode, 105);
+  for (const char* edgeRays : {"5", "-4", "81", "x"}) {  // not a square from 0 to 64
+    test::CliResult r = runCli(std::string("filter x --out y --edge-rays ") + edgeRays);
+    EXPECT_EQ(r.exitCode, 105) << edgeRays;
+    EXPECT_NE(r.output.find("--edge-rays"), std::string::npos) << r.output;
+  }
   EXPECT_EQ(runCli("taa x").exitCode, 106);
   EXPECT_EQ(runCli("").exitCode, 106);
   EXPECT_EQ(runCli("taa x --out y --no-such-option").exitCode, 109);

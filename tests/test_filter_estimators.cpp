@@ -259,6 +259,7 @@ TEST(FilterHiddenTest, TheFourNearestSamplesKeepBackgroundOutOfSilhouettes) {
     PixelTracingFilter filter(gbuffer);
     FilterSettings settings;
     settings.hiddenTest = test;
+    settings.edgeRays = 0;  // t0's visibility rays would decide these pixels' coverage instead
     configured(filter, settings);
     double mse = 0;
     for (int f : {15, 16}) {

@@ -56,11 +56,13 @@ std::vector<Image> readFrames(const std::string& dir) {
   return frames;
 }
 
-std::vector<Image> filtered(const std::string& gbuffer, int window, FilterKernel kernel = FilterKernel::Box) {
+std::vector<Image> filtered(const std::string& gbuffer, int window, FilterKernel kernel = FilterKernel::Box,
+                            int edgeRays = FilterSettings{}.edgeRays) {
   PixelTracingFilter filter(gbuffer);
   FilterSettings settings;
   settings.window = window;
   settings.kernel = kernel;
+  settings.edgeRays = edgeRays;
   filter.setSettings(settings);
   filter.commit();
   std::vector<Image> frames;
@@ -150,6 +152,22 @@ TEST_F(FilterQuality, MovingEdgesAreNoWorseThanFourSppSupersampling) {
   double filteredBand = meanPsnr(filtered(gbuffer, 16), ref, bands);
   double ss4Band = meanPsnr(readFrames(rendered("checker", "ss-4")), ref, bands);
   EXPECT_GE(filteredBand, ss4Band - 0.5) << "edge band: filter " << filteredBand << " dB, 4 spp " << ss4Band << " dB";
+}
+
+TEST_F(FilterQuality, EdgeRaysGiveMovingSilhouettesTheirExactCoverage) {
+  // Without them a surface occluded in some frames of the window leaves fewer samples in a
+  // silhouette pixel and gets too small a share of it; T does not cure that. Measured at
+  // 64x64 (tracked jitter): band +3 to +5 dB with 16 rays.
+  std::string gbuffer = rendered("checker", "gbuffer-tracked");
+  auto ref = reference("checker");
+  auto bands = silhouetteBands(gbuffer);
+  double without = meanPsnr(filtered(gbuffer, 16, FilterKernel::Box, 0), ref, bands);
+  double with = meanPsnr(filtered(gbuffer, 16, FilterKernel::Box, 16), ref, bands);
+  double ss8 = meanPsnr(readFrames(rendered("checker", "ss-8")), ref, bands);
+  RecordProperty("band_without", fmt::format("{:.2f}", without));
+  RecordProperty("band_with", fmt::format("{:.2f}", with));
+  EXPECT_GT(with, without + 2.0) << "edge band: " << with << " dB with edge rays, " << without << " dB without";
+  EXPECT_GE(with, ss8) << "edge band with edge rays " << with << " dB vs 8 spp " << ss8 << " dB";
 }
 
 TEST_F(FilterQuality, SteadySceneNeedsJitter) {

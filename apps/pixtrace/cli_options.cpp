@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "pixtrace/filter/edge_visibility.h"
 #include "pixtrace/core/error.h"
 #include "pixtrace/core/memory.h"
 #include "pixtrace/filter/memory_estimate.h"
@@ -84,6 +85,15 @@ void addFilterOptions(CLI::App* cmd, FilterOptions& o) {
   addChoice(cmd, "--strata", o.settings.strata, subpixelStrataNames(), settings_help::kStrata, "strata");
   addChoice(cmd, "--flow-coverage", o.settings.flowCoverage, flowCoverageNames(), settings_help::kFlowCoverage, "flow coverage");
   addChoice(cmd, "--hidden-test", o.settings.hiddenTest, hiddenTestNames(), settings_help::kHiddenTest, "hidden test");
+  cmd->add_option("--edge-rays", o.settings.edgeRays, settings_help::kEdgeRays)
+      ->capture_default_str()
+      ->check([](const std::string& text) {
+        try {
+          return validEdgeRayCount(std::stoi(text)) ? std::string() : "must be 0 or a square from 1 to 64, got " + text;
+        } catch (const std::exception&) {
+          return "must be 0 or a square from 1 to 64, got " + text;
+        }
+      });
   addChoice(cmd, "--kernel", o.settings.kernel, filterKernelNames(), settings_help::kKernel, "kernel");
   addChoice(cmd, "--reshade", o.settings.reshade, reshadeModeNames(), settings_help::kReshade, "reshade mode");
   addChoice(cmd, "--shadows", o.settings.shadows, shadowModeNames(), settings_help::kShadows, "shadow mode");

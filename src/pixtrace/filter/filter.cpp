@@ -85,7 +85,10 @@ struct PixelTracingFilter::Impl {
   TracedSamples traced;
   BandBins bins;
   std::array<Image, kTracedSlots> fallback;  ///< t0's own sample per traced slot, where no sample landed.
-  std::unique_ptr<RayScene> rays;  ///< Only for --shadows rays: exact shadow rays at t0.
+  std::unique_ptr<RayScene> rays;  ///< For --shadows rays and --edge-rays: the scene at t0.
+  EdgeVisibility edges;            ///< --edge-rays: what t0's visibility rays saw in edge pixels.
+  /// Casts the edge rays through the pixels where the primary flows hold several objects.
+  void castEdgeRays(const FrameState& t0, FilterStats& stats);
   std::vector<ShadowMap> spareShadowMaps;  ///< The last output frame's maps, whose storage the next reuses.
 
   const Manifest& manifest() const { return source->manifest(); }
@@ -133,6 +136,8 @@ void PixelTracingFilter::commit() {
   if (s.shadowMapSize != 0 && (s.shadowMapSize < 16 || s.shadowMapSize > 16384))
     throw Error("--shadow-map-size must be 0 (auto) or in [16, 16384]");
   if (!(s.flowDepthTolerance > 0)) throw Error("flowDepthTolerance must be positive");
+  if (!validEdgeRayCount(s.edgeRays))
+    throw Error("--edge-rays must be 0 or a square from 1 to 64 (got " + std::to_string(s.edgeRays) + ")");
   if (s.shadows == ShadowMode::Stored && impl_->manifest().shadowMapSize == 0)
     throw Error(impl_->source->name(),
                 "--shadows stored: the sequence has no shadow buffers (render it with --shadow-buffers)");
@@ -193,7 +198,7 @@ std::unique_ptr<Relighter> PixelTracingFilter::Impl::makeRelighter(const FrameSt
   if (settings.reshade == ReshadeMode::Never) return nullptr;
   if (settings.shadows == ShadowMode::Rays) {
     if (!rays) rays = std::make_unique<RayScene>(manifest().scene);
-    rays->setFrame(t0);
+    if (!rays->positionedAt(t0)) rays->setFrame(t0);
     const RayScene* scene = rays.get();
     const FrameState* state = &t0;
     auto query = [scene, state](Vec3 p, Vec3 n) { return unshadowedLights(*scene, p, n, state->lights); };
@@ -243,6 +248,18 @@ void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameI
   });
 }
 
+void PixelTracingFilter::Impl::castEdgeRays(const FrameState& t0, FilterStats& stats) {
+  const FlowBuffer& primary = flows[0];
+  std::vector<uint32_t> pixels;
+  const size_t count = static_cast<size_t>(t0.camera.width) * t0.camera.height;
+  for (size_t i = 0; i < count; ++i)
+    if (primary.holdsSeveralObjects(i)) pixels.push_back(static_cast<uint32_t>(i));
+  if (!rays) rays = std::make_unique<RayScene>(manifest().scene);
+  if (!rays->positionedAt(t0)) rays->setFrame(t0);
+  edges.cast(*rays, t0.camera, t0.frame, settings.edgeRays, std::move(pixels));
+  stats.edgeRays += edges.rayCount();
+}
+
 void PixelTracingFilter::Impl::weighFrames(const std::vector<const LoadedFrame*>& frames, WindowRange range) {
   // Centred on the window, not on t0: a slid end window keeps the weights of a full one.
   const float centre = 0.5f * static_cast<float>(range.first + range.last);
@@ -274,8 +291,10 @@ void PixelTracingFilter::Impl::fillFallback(const GBufferFrame& g) {
 void PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& colour, Image& coverage) {
   const uint32_t slots = tracedSlots();
   fillFallback(target.gbuffer);
+  const bool edgeRays = settings.edgeRays > 0;
   if (slots == 1) {
     flows[0].resolve(fallback[0], colour, coverage);
+    if (edgeRays) flows[0].resolveEdges(edges, colour);
     return;
   }
   // The reflected (refracted) image shows through the part of the pixel the mirror
@@ -289,6 +308,7 @@ void PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& colour,
                       (m.transmission > 0 ? 1u << kRefractionSlot : 0u);
   }
   flows[0].resolve(fallback[0], colour, coverage, &surfaceClass, &share);
+  if (edgeRays) flows[0].resolveEdges(edges, colour, &surfaceClass, &share);
   for (uint32_t slot = 1; slot < slots; ++slot) {
     flows[slot].resolve(fallback[slot], pathColour, pathCoverage);
     for (size_t i = 0; i < colour.pixelCount(); ++i)
@@ -331,6 +351,7 @@ void PixelTracingFilter::execute(int t0, FilteredFrame& result) {
                         d.settings.flowCoverage);
     for (size_t k = 0; k < frames.size(); ++k)
       d.gatherFrame(*frames[k], static_cast<int>(k), *target, relighter.get(), slot, result.stats);
+    if (slot == 0 && d.settings.edgeRays > 0) d.castEdgeRays(*target->state, result.stats);
   }
   d.resolve(*target, result.color, result.coverage);
   relighter.reset();

@@ -349,4 +349,74 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
   });
 }
 
+namespace {
+
+/// Sums (weight, r, g, b) per quadrant of the flows an edge ray hitting `probe` at t0 sees:
+/// the probe object's flows within `tolerance` (relative) of its depth, else all of that
+/// object's flows (a surface split into flows by its depth range across the pixel).
+struct ProbeSums {
+  std::array<float, kQuadrants> weight{}, r{}, g{}, b{};
+  bool found = false;
+
+  template <class FlowAt>
+  void gather(uint32_t count, FlowAt flowAt, const EdgeProbe& probe, float tolerance) {
+    for (int pass = 0; pass < 2 && !found; ++pass)
+      for (uint32_t k = 0; k < count; ++k) {
+        const Flow& f = flowAt(k);
+        if (f.object != probe.object) continue;
+        bool near = probe.object == kBackgroundObject || std::abs(f.depth - probe.depth) <= tolerance * probe.depth;
+        if (pass == 0 && !near) continue;
+        for (int q = 0; q < kQuadrants; ++q) {
+          weight[q] += f.weight[q]; r[q] += f.r[q]; g[q] += f.g[q]; b[q] += f.b[q];
+        }
+        found = true;
+      }
+  }
+  /// The mean colour in quadrant q, or over the pixel if no sample fell in q.
+  Vec3 colour(int q) const {
+    if (weight[q] > 0) return Vec3{r[q], g[q], b[q]} * (1.f / weight[q]);
+    float w = 0;
+    Vec3 sum{0, 0, 0};
+    for (int k = 0; k < kQuadrants; ++k) {
+      w += weight[k];
+      sum += Vec3{r[k], g[k], b[k]};
+    }
+    return w > 0 ? sum * (1.f / w) : sum;
+  }
+};
+
+}  // namespace
+
+void FlowBuffer::resolveEdges(const EdgeVisibility& edges, Image& colour, const std::vector<uint8_t>* surfaceClass,
+                              std::array<std::vector<float>, kSurfaceClasses>* classShare) const {
+  const std::vector<uint32_t>& pixels = edges.pixels();
+  const int rays = edges.raysPerPixel();
+  tbb::parallel_for(size_t(0), pixels.size(), [&](size_t n) {
+    const size_t i = pixels[n];
+    const uint32_t count = liveCount(cells_[i]);
+    const EdgeProbe* probes = edges.probes(n);
+    Vec3 sum{0, 0, 0};
+    float surface = 0;
+    std::array<float, kSurfaceClasses> share{};
+    int matched = 0;
+    for (int r = 0; r < rays; ++r) {
+      ProbeSums sums;
+      sums.gather(count, [&](uint32_t j) -> const Flow& { return flowAt(i, j); }, probes[r], 3 * depthTolerance_);
+      if (!sums.found) continue;
+      const uint32_t object = probes[r].object;
+      sum += sums.colour(probes[r].quadrant);
+      if (object != kBackgroundObject) surface += 1;
+      if (surfaceClass && object < surfaceClass->size())
+        for (int c = 0; c < kSurfaceClasses; ++c)
+          if ((*surfaceClass)[object] & (1u << c)) share[c] += 1;
+      ++matched;
+    }
+    if (matched == 0) return;
+    const float inv = 1.f / static_cast<float>(matched);
+    colour.set(static_cast<int>(i % width_), static_cast<int>(i / width_), sum * inv, surface * inv);
+    if (classShare)
+      for (int c = 0; c < kSurfaceClasses; ++c) (*classShare)[c][i] = share[c] * inv;
+  });
+}
+
 }  // namespace pixtrace

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "pixtrace/core/image.h"
+#include "pixtrace/filter/edge_visibility.h"
 #include "pixtrace/filter/settings.h"
 
 namespace pixtrace {
@@ -116,6 +117,21 @@ class FlowBuffer {
   void resolve(const Image& fallback, Image& colour, Image& coverage,
                const std::vector<uint8_t>* surfaceClass = nullptr,
                std::array<std::vector<float>, kSurfaceClasses>* classShare = nullptr) const;
+  /// True if samples of more than one object (background included) landed in pixel `pixel`.
+  bool holdsSeveralObjects(size_t pixel) const {
+    const uint32_t count = liveCount(cells_[pixel]);
+    for (uint32_t k = 1; k < count; ++k)
+      if (flowAt(pixel, k).object != flowAt(pixel, 0).object) return true;
+    return false;
+  }
+  /// Re-resolves the pixels `edges` cast visibility rays through (after resolve()): each ray
+  /// takes the colour of the flows of the object it hit at t0 (those at its depth, else all
+  /// of that object's; its quadrant's samples, else the whole pixel's), and the pixel their mean, so each
+  /// surface's share of the pixel is t0's exact one. Rays whose surface left no sample here
+  /// are left out; a pixel where no ray found a flow keeps resolve()'s value. Alpha and the
+  /// class shares follow the rays too.
+  void resolveEdges(const EdgeVisibility& edges, Image& colour, const std::vector<uint8_t>* surfaceClass = nullptr,
+                    std::array<std::vector<float>, kSurfaceClasses>* classShare = nullptr) const;
   /// Bytes the cells (and the 4x4 mode's sums) occupy.
   size_t bytes() const {
     size_t bytes = cells_.size() * sizeof(FlowCell) + fineSums_.size() * sizeof(float);

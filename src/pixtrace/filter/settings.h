@@ -76,6 +76,9 @@ struct FilterSettings {
   SubpixelStrata strata = SubpixelStrata::Quadrants;    ///< Post-stratification of each pixel's samples.
   FlowCoverage flowCoverage = FlowCoverage::Estimated;  ///< How the flows of a stratum share it.
   HiddenTest hiddenTest = HiddenTest::Nearest4;          ///< Which t0 samples hide a traced primary node.
+  /// Visibility rays cast at t0 through each pixel where several surfaces landed (a square,
+  /// 0 = off): their coverage then comes from t0's geometry (edge_visibility.h).
+  int edgeRays = 16;
   FilterKernel kernel = FilterKernel::Box;    ///< The anti-aliasing kernel w.
   ReshadeMode reshade = ReshadeMode::Auto;    ///< When samples are re-shaded with t0's lights.
   ShadowMode shadows = ShadowMode::Auto;      ///< How shadowing at t0 is found when re-shading.
@@ -101,6 +104,10 @@ inline constexpr const char* kWindowEnds = "Window within T/2 of the sequence's 
 inline constexpr const char* kTemporalWeight = "Weight of each gathered frame over the window";
 inline constexpr const char* kStrata = "Post-stratification of each pixel's samples";
 inline constexpr const char* kHiddenTest = "Which of t0's samples decide that a traced sample is hidden at t0";
+inline constexpr const char* kEdgeRays =
+    "Visibility rays cast at t0 through each pixel where samples of several surfaces landed (0 = off; 1, 4, 9, "
+    "16 ... 64): the surfaces' shares of the pixel then come from t0's exact geometry, their colours from the "
+    "traced samples";
 inline constexpr const char* kFlowCoverage = "How the flows (surfaces) in one sub-pixel stratum share it";
 inline constexpr const char* kKernel = "Anti-aliasing kernel w";
 inline constexpr const char* kReshade = "Re-shade gathered samples with t0's lights";

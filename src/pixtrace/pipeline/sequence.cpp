@@ -500,6 +500,7 @@ nlohmann::json filterSettingsJson(const FilterSettings& s) {
           {"strata", nameOf(subpixelStrataNames(), s.strata)},
           {"flowCoverage", nameOf(flowCoverageNames(), s.flowCoverage)},
           {"hiddenTest", nameOf(hiddenTestNames(), s.hiddenTest)},
+          {"edgeRays", s.edgeRays},
           {"kernel", nameOf(filterKernelNames(), s.kernel)},
           {"reshade", nameOf(reshadeModeNames(), s.reshade)},
           {"shadows", nameOf(shadowModeNames(), s.shadows)},
@@ -513,7 +514,7 @@ nlohmann::json filterStatsJson(const FilterStats& s) {
   return {{"frame", s.outputFrame},   {"window", s.window},          {"windowFirst", s.firstFrame},
           {"windowLast", s.lastFrame}, {"traced", s.samplesTraced},   {"splatted", s.samplesSplatted},
           {"reshaded", s.samplesReshaded}, {"offscreen", s.samplesOffscreen}, {"hidden", s.samplesHidden},
-          {"seconds", s.seconds}};
+          {"edgeRays", s.edgeRays}, {"seconds", s.seconds}};
 }
 
 FilterStats filterStatsFromJson(const nlohmann::json& j) {
@@ -528,6 +529,7 @@ FilterStats filterStatsFromJson(const nlohmann::json& j) {
   s.samplesReshaded = j.value("reshaded", uint64_t(0));
   s.samplesOffscreen = j.value("offscreen", uint64_t(0));
   s.samplesHidden = j.value("hidden", uint64_t(0));
+  s.edgeRays = j.value("edgeRays", uint64_t(0));
   s.seconds = j.value("seconds", 0.0);
   return s;
 }

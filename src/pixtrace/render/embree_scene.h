@@ -52,6 +52,11 @@ class RayScene {
   const Mat4& normalMatrix(uint32_t o) const { return normalMatrices_[o]; }
   /// The state set by the last setFrame().
   const FrameState& state() const { return state_; }
+  /// True when the last setFrame() was `s` (same frame, time and transforms): setting it again would change nothing.
+  bool positionedAt(const FrameState& s) const {
+    return state_.objectToWorld.size() == s.objectToWorld.size() && !s.objectToWorld.empty() && state_.frame == s.frame &&
+           state_.time == s.time && state_.objectToWorld == s.objectToWorld;
+  }
   /// The scene this was built for.
   const Scene& scene() const { return scene_; }
 

@@ -322,9 +322,7 @@ void Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_
 }
 
 bool Renderer::positionedAt(const FrameState& state) const {
-  const FrameState& current = rays_.state();
-  return current.objectToWorld.size() == scene_.objects.size() && current.frame == state.frame &&
-         current.time == state.time && current.objectToWorld == state.objectToWorld;
+  return state.objectToWorld.size() == scene_.objects.size() && rays_.positionedAt(state);
 }
 
 namespace {
