@@ -210,7 +210,7 @@ TEST(CliFilter, AutoWindowIsOneSecondOfFrames) {
   std::ifstream(out + "/filter.json") >> log;
   EXPECT_EQ(log["window"], 24);  // checker runs at 24 fps
   EXPECT_EQ(log["kernel"], "tent");
-  EXPECT_EQ(log["shadows"], "map") << "the log records what auto resolved to";
+  EXPECT_EQ(log["shadows"], "rays") << "the log records what auto resolved to";
 }
 
 TEST(CliFilter, UnknownKernelIsRefused) {

@@ -7,10 +7,11 @@ set -euo pipefail
 T="${1:-48}"; shift || true
 variants=("$@"); [ ${#variants[@]} -gt 0 ] || variants=("")
 P="${PIXTRACE:-build/bin/pixtrace}"
-work="${WORK:-build/experiments/fresnel-flicker}"
+jitter="${JITTER:-tracked}"  # the renderer's default
+work="${WORK:-build/experiments/fresnel-flicker-$jitter}"
 size=(--width 128 --height 64)
 mkdir -p "$work"
-[ -f "$work/gb/manifest.json" ] || "$P" render fresnel "${size[@]}" --quiet --out "$work/gb" >/dev/null
+[ -f "$work/gb/manifest.json" ] || "$P" render fresnel "${size[@]}" --jitter "$jitter" --quiet --out "$work/gb" >/dev/null
 [ -d "$work/truthbl" ] || "$P" fresnel-truth "$work/gb" --band-limited --out "$work/truthbl" >/dev/null
 [ -f "$work/ss64/reference.json" ] || "$P" reference fresnel --frames 0:48 "${size[@]}" --spp 64 --quiet --out "$work/ss64" >/dev/null
 row() {  # row NAME DIR

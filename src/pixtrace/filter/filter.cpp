@@ -153,11 +153,7 @@ void PixelTracingFilter::Impl::resolveSettings() {
   if (settings.window == 0) settings.window = autoWindow(m.fps);
   if (settings.shadowMapSize == 0) settings.shadowMapSize = autoShadowMapSize(m.width, m.height);
   if (settings.shadows == ShadowMode::Auto && m.shadowMapSize > 0) settings.shadows = ShadowMode::Stored;
-  if (settings.shadows == ShadowMode::Auto) {
-    size_t triangles = 0;
-    for (const Object& o : m.scene.objects) triangles += m.scene.meshes[o.mesh].triangles.size();
-    settings.shadows = triangles <= kShadowMapTriangleLimit ? ShadowMode::ShadowMap : ShadowMode::Rays;
-  }
+  if (settings.shadows == ShadowMode::Auto) settings.shadows = ShadowMode::Rays;
   if (settings.shadows == ShadowMode::Stored) settings.shadowMapSize = m.shadowMapSize;
 }
 

@@ -13,11 +13,6 @@ namespace {
 // pushes residual flicker below the 3-8 Hz band the eye is most sensitive to (docs/EVAL.md).
 constexpr double kAutoWindowSeconds = 1.0;
 
-const std::string& autoShadowHelp() {
-  static const std::string text = "stored buffers if the sequence has them, else depth maps up to " +
-                                  std::to_string(kShadowMapTriangleLimit) + " triangles, else exact rays";
-  return text;
-}
 }  // namespace
 
 const std::vector<NamedValue<FilterKernel>>& filterKernelNames() {
@@ -95,7 +90,7 @@ float temporalWeightAt(TemporalWeight weight, float offset, int frames) {
 
 const std::vector<NamedValue<ShadowMode>>& shadowModeNames() {
   static const std::vector<NamedValue<ShadowMode>> names = {
-      {"auto", ShadowMode::Auto, autoShadowHelp().c_str()},
+      {"auto", ShadowMode::Auto, "stored buffers if the sequence has them, else exact rays"},
       {"map", ShadowMode::ShadowMap, "depth maps rasterised by the filter at t0"},
       {"rays", ShadowMode::Rays, "exact shadow rays at t0 (Embree)"},
       {"stored", ShadowMode::Stored, "the shadow buffers written by `render --shadow-buffers`"}};

@@ -16,9 +16,10 @@ enum class FilterKernel { Box, Tent, Gaussian };
 enum class ReshadeMode { Never, Auto, Always };
 /// How shadowing at t0 is computed when re-shading. Stored reads the shadow buffers the
 /// renderer wrote with the sequence (`render --shadow-buffers`). Auto takes those when the
-/// sequence has them, else depth maps rasterised by the filter up to
-/// kShadowMapTriangleLimit scene triangles and exact rays above: rasterising a map costs
-/// in proportion to the triangles, a ray only in their logarithm.
+/// sequence has them, else exact rays (Embree): the filter holds t0's ray scene anyway for
+/// its edge rays, and rays were both faster and closer to the reference than depth maps
+/// rasterised per output frame (the paper's shadow buffers, ShadowMap) at every size
+/// measured (docs/RESULTS.md, issue 8: checker 256x256 and 640x360, teapot-shadow 256x256).
 enum class ShadowMode { Auto, ShadowMap, Rays, Stored };
 /// What the window does within T/2 of either end of the sequence (Section 3.5). Slide
 /// shifts it inward so the output frame still gathers T frames (asymmetric around t0);
@@ -45,8 +46,6 @@ enum class FlowCoverage { Estimated, BackFills, Nearest };
 /// (x, y); Neighbourhood9, the 3x3 pixels around the landing pixel (the wider test lets
 /// background samples leak up to a pixel and a half into a silhouette).
 enum class HiddenTest { Nearest4, Neighbourhood9 };
-/// Scenes up to this many triangles get rasterised depth maps under ShadowMode::Auto.
-constexpr size_t kShadowMapTriangleLimit = 250000;
 
 /// Names of the kernels.
 const std::vector<NamedValue<FilterKernel>>& filterKernelNames();
