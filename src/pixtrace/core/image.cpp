@@ -45,6 +45,12 @@ void insertAttribute(Imf::Header& header, const ExrAttribute& attribute) {
 
 }  // namespace
 
+// zlib level of output EXR (ZIP) and PNG files. Level 1 writes a 256x256 frame's pair in
+// about a third of the default's time (6 for OpenEXR, 8 for stb) for files a few percent
+// larger (bench_write; docs/RESULTS.md, issue 8): the write stage runs beside the filter
+// on the same cores, so its time is the filter's.
+constexpr int kOutputZipLevel = 1;
+
 // What every output image says about itself: who wrote it, its primaries, its frame rate.
 void insertStandardExrAttributes(Imf::Header& header, double framesPerSecond) {
   header.insert("software", Imf::StringAttribute(kSoftwareName));
@@ -57,6 +63,7 @@ void writeExr(const std::string& path, const Image& image, const std::vector<Exr
   writeAtomically(path, [&](const std::string& tmp) {
     Imf::Header header(image.width, image.height);
     header.compression() = Imf::ZIP_COMPRESSION;
+    header.zipCompressionLevel() = kOutputZipLevel;
     insertStandardExrAttributes(header, framesPerSecond);
     for (const ExrAttribute& attribute : attributes) insertAttribute(header, attribute);
     const char* names[4] = {"R", "G", "B", "A"};
@@ -78,6 +85,7 @@ void writePng(const std::string& path, const Image& image) {
   for (size_t i = 0; i < image.pixelCount(); ++i)
     for (int c = 0; c < 3; ++c)
       bytes[3 * i + c] = static_cast<unsigned char>(std::lround(255.f * linearToSrgb(image.rgba[4 * i + c])));
+  stbi_write_png_compression_level = kOutputZipLevel;  // the same value every time: no race between writer threads
   writeAtomically(path, [&](const std::string& tmp) {
     if (!stbi_write_png(tmp.c_str(), image.width, image.height, 3, bytes.data(), image.width * 3))
       throw Error(path, "cannot write PNG");
