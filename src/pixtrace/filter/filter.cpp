@@ -152,8 +152,7 @@ void PixelTracingFilter::Impl::resolveSettings() {
   const Manifest& m = manifest();
   if (settings.window == 0) settings.window = autoWindow(m.fps);
   if (settings.shadowMapSize == 0) settings.shadowMapSize = autoShadowMapSize(m.width, m.height);
-  if (settings.shadows == ShadowMode::Auto && m.shadowMapSize > 0) settings.shadows = ShadowMode::Stored;
-  if (settings.shadows == ShadowMode::Auto) settings.shadows = ShadowMode::Rays;
+  settings.shadows = resolveShadowMode(settings.shadows, m.shadowMapSize > 0);
   if (settings.shadows == ShadowMode::Stored) settings.shadowMapSize = m.shadowMapSize;
 }
 

@@ -30,11 +30,23 @@ size_t meshBytesPerFrame(const Scene& scene) {
 }
 
 size_t shadowMapBytes(const Manifest& m, const FilterSettings& s) {
-  if (s.reshade == ReshadeMode::Never || s.shadows == ShadowMode::Rays) return 0;
+  if (s.reshade == ReshadeMode::Never || resolveShadowMode(s.shadows, m.shadowMapSize > 0) == ShadowMode::Rays) return 0;
   size_t views = 0;
   for (const Light& light : m.scene.lights) views += light.kind == Light::Kind::Point ? 6 : 1;
   size_t texels = static_cast<size_t>(std::max(s.shadowMapSize, 0)) * std::max(s.shadowMapSize, 0);
   return views * texels * sizeof(float);
+}
+
+// Embree's BVH over the scene's triangles plus the refitted vertex copies, an upper bound
+// (Embree documents about 64-100 bytes per triangle for its default BVH).
+constexpr size_t kRaySceneBytesPerTriangle = 128;
+
+size_t raySceneBytes(const Manifest& m, const FilterSettings& s) {
+  bool shadowRays = s.reshade != ReshadeMode::Never && resolveShadowMode(s.shadows, m.shadowMapSize > 0) == ShadowMode::Rays;
+  if (s.edgeRays == 0 && !shadowRays) return 0;
+  size_t triangles = 0;
+  for (const Object& o : m.scene.objects) triangles += m.scene.meshes[o.mesh].triangles.size();
+  return triangles * kRaySceneBytesPerTriangle;
 }
 
 }  // namespace
@@ -42,8 +54,9 @@ size_t shadowMapBytes(const Manifest& m, const FilterSettings& s) {
 std::string MemoryEstimate::describe() const {
   auto mb = [](size_t bytes) { return bytes / 1e6; };
   return fmt::format("about {:.0f} MB ({} G-buffer frames x {:.1f} MB + flow buffers {:.0f} MB + shadow maps {:.0f} MB "
-                     "+ work {:.0f} MB)",
-                     mb(total()), frames, mb(frameBytes), mb(flowBytes), mb(shadowMapBytes), mb(workBytes));
+                     "+ work {:.0f} MB + ray scene {:.0f} MB)",
+                     mb(total()), frames, mb(frameBytes), mb(flowBytes), mb(shadowMapBytes), mb(workBytes),
+                     mb(raySceneBytes));
 }
 
 MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, int framesAhead) {
@@ -62,6 +75,7 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   size_t overflowBytes = sizeof(FlowOverflow) / 4;
   e.flowBytes = pixels * (sizeof(FlowCell) + overflowBytes + fineBytes) * tracedSlots;
   e.shadowMapBytes = shadowMapBytes(m, s);
+  e.raySceneBytes = raySceneBytes(m, s);
   e.workBytes = pixels * (kTracedBytes + sizeof(uint32_t) + tracedSlots * kImageBytes + 2 * kImageBytes);
   return e;
 }

@@ -27,8 +27,9 @@ struct MemoryEstimate {
   size_t flowBytes = 0;       ///< Flow buffers of every traced slot.
   size_t shadowMapBytes = 0;  ///< t0's shadow maps (re-shading with shadow maps or stored buffers).
   size_t workBytes = 0;       ///< Traced samples, bins, fallback and output images.
+  size_t raySceneBytes = 0;   ///< t0's ray scene (edge rays, exact shadow rays): BVH and vertex copies.
   /// The whole estimate.
-  size_t total() const { return frameBytes * frames + flowBytes + shadowMapBytes + workBytes; }
+  size_t total() const { return frameBytes * frames + flowBytes + shadowMapBytes + workBytes + raySceneBytes; }
   /// One line: the total and its parts, in MB.
   std::string describe() const;
 };

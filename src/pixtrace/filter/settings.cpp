@@ -97,6 +97,11 @@ const std::vector<NamedValue<ShadowMode>>& shadowModeNames() {
   return names;
 }
 
+ShadowMode resolveShadowMode(ShadowMode shadows, bool sequenceHasShadowBuffers) {
+  if (shadows != ShadowMode::Auto) return shadows;
+  return sequenceHasShadowBuffers ? ShadowMode::Stored : ShadowMode::Rays;
+}
+
 int autoWindow(float fps) {
   if (!(std::isfinite(fps) && fps > 0)) throw Error("--window auto: frame rate " + std::to_string(fps) + " is not positive");
   return std::max(1, static_cast<int>(std::lround(kAutoWindowSeconds * fps)));

@@ -93,6 +93,10 @@ struct FilterSettings {
 /// frames (a half-integer offset for an even window); the box gives 1 everywhere.
 float temporalWeightAt(TemporalWeight weight, float offset, int frames);
 
+/// What `shadows` means for a sequence that stores shadow buffers or not: Auto becomes
+/// Stored or Rays (see ShadowMode); the other modes stay.
+ShadowMode resolveShadowMode(ShadowMode shadows, bool sequenceHasShadowBuffers);
+
 /// The window the auto setting gives at `fps`: one second of frames, at least 1.
 int autoWindow(float fps);
 
