@@ -4,6 +4,8 @@
 // surface (Figures 12 and 13). Measured inside the mirror or the glass at t0 against a
 // 1024-spp reference; the gaps and their margins are stated with each assertion.
 #include <filesystem>
+#include <fstream>
+#include <map>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -11,6 +13,8 @@
 #include "pixtrace/eval/metrics.h"
 #include "pixtrace/filter/filter.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/scene/meshgen.h"
+#include "pixtrace/scene/scene_io.h"
 #include "support/test_support.h"
 
 using namespace pixtrace;
@@ -21,16 +25,21 @@ constexpr int kFirst = 14, kCount = 4;
 
 struct Rendered {
   std::string gbuffer, reference;
+  int frames = kCount;  // evaluated output frames, from kFirst
 };
 
-Rendered render(const std::string& scene) {
-  std::string base = test::scratchDir(scene);
-  Rendered r{base + "/gbuffer", base + "/reference"};
+// Renders each scene once per process, with the reference of `frames` output frames.
+Rendered render(const std::string& scene, int frames = kCount) {
+  static std::map<std::string, Rendered> cache;
+  if (cache.count(scene)) return cache[scene];
+  std::string base = test::scratchDir(std::filesystem::path(scene).stem().string());
+  Rendered r{base + "/gbuffer", base + "/reference", frames};
   auto g = test::runCli(fmt::format("render {} --frames 0:32 --width 64 --height 64 --quiet --out {}", scene, r.gbuffer));
   EXPECT_EQ(g.exitCode, 0) << g.output;
   auto ref = test::runCli(fmt::format("reference {} --frames {}:{} --width 64 --height 64 --spp 1024 --quiet --out {}",
-                                      scene, kFirst, kFirst + kCount, r.reference));
+                                      scene, kFirst, kFirst + frames, r.reference));
   EXPECT_EQ(ref.exitCode, 0) << ref.output;
+  cache[scene] = r;
   return r;
 }
 
@@ -46,19 +55,61 @@ PixelMask opticalRegion(const GBufferFrame& frame, const Scene& scene, bool mirr
   return mask;
 }
 
-double regionPsnr(const Rendered& r, bool opticalPaths, bool mirror) {
+struct RegionResult {
+  double psnr = 0;
+  uint64_t reshaded = 0;  // samples re-shaded over the evaluated frames
+};
+
+RegionResult measureRegion(const Rendered& r, bool opticalPaths, bool mirror, ReshadeMode reshade = ReshadeMode::Auto) {
   PixelTracingFilter filter(r.gbuffer);
   FilterSettings settings;
   settings.window = 16;
   settings.opticalPaths = opticalPaths;
+  settings.reshade = reshade;
   filter.setSettings(settings);
   filter.commit();
   double mse = 0;
-  for (int f = kFirst; f < kFirst + kCount; ++f) {
+  RegionResult result;
+  for (int f = kFirst; f < kFirst + r.frames; ++f) {
     PixelMask mask = opticalRegion(readGBufferFrame(frameFilePath(r.gbuffer, f)), filter.manifest().scene, mirror);
-    mse += meanSquaredErrorSrgb(filter.execute(f).color, readImage(fmt::format("{}/frame_{:06d}.exr", r.reference, f)), mask);
+    FilteredFrame out = filter.execute(f);
+    result.reshaded += out.stats.samplesReshaded;
+    mse += meanSquaredErrorSrgb(out.color, readImage(fmt::format("{}/frame_{:06d}.exr", r.reference, f)), mask);
   }
-  return psnrFromMse(mse / kCount);
+  result.psnr = psnrFromMse(mse / r.frames);
+  return result;
+}
+
+double regionPsnr(const Rendered& r, bool opticalPaths, bool mirror) { return measureRegion(r, opticalPaths, mirror).psnr; }
+
+
+// The built-in `scene` with a grey ball of `radius` moving across the line from `light` (its first
+// light's position) to `target`, 40% of the way: the ball's shadow sweeps over `target`, a
+// point seen in the mirror or through the glass. Written as a scene file; returns its path.
+std::string withMovingShadow(const std::string& scene, Vec3 light, Vec3 target, Vec3 across, float radius = 0.2f) {
+  Scene s = builtinScene(scene);
+  Mesh ball = makeUvSphere(radius, 12, 24);
+  ball.name = "blocker";
+  s.meshes.push_back(ball);
+  Material grey;
+  grey.name = "blocker";
+  grey.diffuse.kind = Texture::Kind::Constant;
+  grey.diffuse.colorA = Vec3(0.5f);
+  s.materials.push_back(grey);
+  Object blocker;
+  blocker.name = "blocker";
+  blocker.mesh = static_cast<uint32_t>(s.meshes.size() - 1);
+  blocker.material = static_cast<uint32_t>(s.materials.size() - 1);
+  Vec3 centre = light + (target - light) * 0.4f;
+  TransformKey from, to;
+  from.translation = centre - across * 0.6f;
+  to.time = static_cast<float>(s.frameCount - 1) / s.fps;
+  to.translation = centre + across * 0.6f;
+  blocker.motion.keys = {from, to};
+  s.objects.push_back(blocker);
+  std::string path = test::scratchDir(scene + "-scene") + "/" + scene + "-blocker.json";
+  std::ofstream(path) << sceneToJson(s).dump();
+  return path;
 }
 
 }  // namespace
@@ -86,4 +137,41 @@ TEST(OpticalPaths, PencilTracingSharpensTheCurvedMirrorImage) {
   double previous = regionPsnr(r, false, true), pencil = regionPsnr(r, true, true);
   RecordProperty("curved_mirror_region_db", fmt::format("{:.2f} -> {:.2f}", previous, pencil));
   EXPECT_GT(pencil, previous + 1.0) << "curved mirror region: previous " << previous << " pencil " << pencil;
+}
+
+
+// Optical nodes are re-shaded with t0's lights like primary ones (Section 3.2). A ball moving
+// near the lamp sweeps its shadow over what the mirror shows (the wall, beam-traced), what
+// the mirror sphere shows (the floor, pencil-traced) and what the glass shows (the backdrop,
+// pencil-traced); without re-shading, every gathered node keeps the shadow of its own frame.
+// Measured in the mirror or glass region over frames 14-15, auto against never: +6.8 dB
+// (mirror), +1.4 (curved mirror), +4.7 (glass). Never also leaves the primary nodes there
+// unshaded: with only the optical nodes' re-shading switched off the gaps measured +0.0,
+// +0.7 and +0.0, so the 1 dB asserted fails then (the curved mirror's margin is the
+// thinnest: its image of the shadow is small).
+TEST(OpticalPaths, ShadowsSeenInAPlanarMirrorAreReshaded) {
+  std::string scene = withMovingShadow("mirror", {2, 5, 3}, {0.5f, 2.75f, -3}, {1, 0, 0});
+  Rendered r = render(scene, 2);
+  RegionResult never = measureRegion(r, true, true, ReshadeMode::Never);
+  RegionResult automatic = measureRegion(r, true, true, ReshadeMode::Auto);
+  RecordProperty("mirror_reshade_db", fmt::format("{:.2f} -> {:.2f}", never.psnr, automatic.psnr));
+  EXPECT_GT(automatic.psnr, never.psnr + 1.0) << "mirror region: never " << never.psnr << " auto " << automatic.psnr;
+}
+
+TEST(OpticalPaths, ShadowsSeenInACurvedMirrorAreReshaded) {
+  std::string scene = withMovingShadow("curved-mirror", {2, 5, 4}, {0, 0, 1.2f}, {1, 0, -0.5f}, 0.35f);
+  Rendered r = render(scene, 2);
+  RegionResult never = measureRegion(r, true, true, ReshadeMode::Never);
+  RegionResult automatic = measureRegion(r, true, true, ReshadeMode::Auto);
+  RecordProperty("curved_mirror_reshade_db", fmt::format("{:.2f} -> {:.2f}", never.psnr, automatic.psnr));
+  EXPECT_GT(automatic.psnr, never.psnr + 1.0) << "curved mirror region: never " << never.psnr << " auto " << automatic.psnr;
+}
+
+TEST(OpticalPaths, ShadowsSeenThroughGlassAreReshaded) {
+  std::string scene = withMovingShadow("glass", {2, 5, 4}, {0, 1.2f, -2.5f}, {1, 0, 0});
+  Rendered r = render(scene, 2);
+  RegionResult never = measureRegion(r, true, false, ReshadeMode::Never);
+  RegionResult automatic = measureRegion(r, true, false, ReshadeMode::Auto);
+  RecordProperty("glass_reshade_db", fmt::format("{:.2f} -> {:.2f}", never.psnr, automatic.psnr));
+  EXPECT_GT(automatic.psnr, never.psnr + 1.0) << "glass region: never " << never.psnr << " auto " << automatic.psnr;
 }

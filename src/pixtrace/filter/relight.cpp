@@ -59,31 +59,61 @@ uint32_t Relighter::changedLights(const FrameState& t, uint32_t object) const {
   return mask;
 }
 
+namespace {
+
+// True when t0's nodes of `object` around `landing` (nodeAt(j): t0's node layer to compare
+// at pixel j, or null) leave a doubt: none of them is there, or one has other shadow bits.
+// Near a shadow boundary at t0 the landing pixel alone cannot vouch for the exact position.
+template <typename NodeAt>
+bool shadowsDisagreeAround(uint32_t object, uint32_t shadowBits, const GBufferFrame& t0, size_t landing, NodeAt nodeAt) {
+  const int width = t0.width, height = t0.height;
+  int lx = static_cast<int>(landing % width), ly = static_cast<int>(landing / width);
+  bool found = false;
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      int x = lx + dx, y = ly + dy;
+      if (x < 0 || y < 0 || x >= width || y >= height) continue;
+      size_t j = static_cast<size_t>(y) * width + x;
+      const NodeLayer* nodes = nodeAt(j);
+      if (!nodes || nodes->objectId[j] != object) continue;
+      if (nodes->shadowBits[j] != shadowBits) return true;
+      found = true;
+    }
+  return !found;
+}
+
+}  // namespace
+
 bool Relighter::needsReshade(uint32_t object, uint32_t shadowBits, uint32_t changedLights, const LoadedFrame& t0,
                              uint32_t slot, size_t landing, Vec3 eyeObjectT, Vec3 eyeObjectT0, Vec3 pointObject) const {
   if (mode_ == ReshadeMode::Always) return true;
   // The flow's shadow bits are t0's own samples of the same object at and around the
-  // landing pixel. Re-shade unless all of them agree with the sample's bits: near a
-  // shadow boundary at t0 the landing pixel alone cannot vouch for the exact position.
+  // landing pixel. Re-shade unless all of them agree with the sample's bits.
   const NodeLayer& nodes = t0.gbuffer.nodes[slot];
   if (nodes.objectId[landing] == object) {
     // Common case, precomputed per t0 pixel: is the neighbourhood free of boundaries?
     if (!t0.shadowUniform3x3[slot][landing] || nodes.shadowBits[landing] != shadowBits) return true;
-  } else {
-    const int width = t0.gbuffer.width, height = t0.gbuffer.height;
-    int lx = static_cast<int>(landing % width), ly = static_cast<int>(landing / width);
-    bool found = false;
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        int x = lx + dx, y = ly + dy;
-        if (x < 0 || y < 0 || x >= width || y >= height) continue;
-        size_t j = static_cast<size_t>(y) * width + x;
-        if (nodes.objectId[j] != object) continue;
-        if (nodes.shadowBits[j] != shadowBits) return true;
-        found = true;
-      }
-    if (!found) return true;
+  } else if (shadowsDisagreeAround(object, shadowBits, t0.gbuffer, landing, [&](size_t) { return &nodes; })) {
+    return true;
   }
+  return lightingChanged(object, shadowBits, changedLights, eyeObjectT, eyeObjectT0, pointObject);
+}
+
+bool Relighter::needsReshadeAlong(PencilPath path, uint32_t object, uint32_t shadowBits, uint32_t changedLights,
+                                  const LoadedFrame& t0, size_t landing, Vec3 eyeObjectT, Vec3 eyeObjectT0,
+                                  Vec3 pointObject) const {
+  if (mode_ == ReshadeMode::Always) return true;
+  const GBufferFrame& g = t0.gbuffer;
+  auto leafLayer = [&](size_t j) -> const NodeLayer* {
+    uint32_t leaf = pencilLeaf(g, j, path);
+    return leaf == kNone ? nullptr : &g.nodes[leaf];
+  };
+  if (shadowsDisagreeAround(object, shadowBits, g, landing, leafLayer)) return true;
+  return lightingChanged(object, shadowBits, changedLights, eyeObjectT, eyeObjectT0, pointObject);
+}
+
+bool Relighter::lightingChanged(uint32_t object, uint32_t shadowBits, uint32_t changedLights, Vec3 eyeObjectT,
+                                Vec3 eyeObjectT0, Vec3 pointObject) const {
   if (changedLights & shadowBits) return true;
   const Material& material = scene_.materials[scene_.objects[object].material];
   if (isViewDependent(material)) {

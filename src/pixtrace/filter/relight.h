@@ -9,6 +9,7 @@
 
 #include "pixtrace/filter/settings.h"
 #include "pixtrace/filter/frame_window.h"
+#include "pixtrace/filter/ray_tree.h"
 #include "pixtrace/shade/shadow_map.h"
 #include "pixtrace/gbuffer/gbuffer.h"
 #include "pixtrace/scene/frame_positions.h"
@@ -53,11 +54,20 @@ class Relighter {
   /// `changedLights`, or when its material is view dependent and the view direction changed.
   bool needsReshade(uint32_t object, uint32_t shadowBits, uint32_t changedLights, const LoadedFrame& t0, uint32_t slot,
                     size_t landing, Vec3 eyeObjectT, Vec3 eyeObjectT0, Vec3 pointObject) const;
+  /// needsReshade for a pencil-traced node (a curved reflection or a refraction chain's
+  /// leaf): t0's samples to agree with are the leaves of the same `path` around `landing`.
+  bool needsReshadeAlong(PencilPath path, uint32_t object, uint32_t shadowBits, uint32_t changedLights,
+                         const LoadedFrame& t0, size_t landing, Vec3 eyeObjectT, Vec3 eyeObjectT0,
+                         Vec3 pointObject) const;
   /// L_t0 at (object, face, u, v): local shading with t0's lights and shadows, seen from
   /// `eye` (the camera, or its mirror image for reflected nodes).
   Vec3 shade(uint32_t object, uint32_t face, float u, float v, Vec3 eye) const;
 
  private:
+  /// The tests after the neighbourhood's: a changed light the node sees, or a turned view of a glossy material.
+  bool lightingChanged(uint32_t object, uint32_t shadowBits, uint32_t changedLights, Vec3 eyeObjectT,
+                       Vec3 eyeObjectT0, Vec3 pointObject) const;
+
   const Scene& scene_;
   const FrameState& t0_;
   const FramePositions& positionsT0_;

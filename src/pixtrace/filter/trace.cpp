@@ -121,18 +121,13 @@ Vec3 NodeTracer::nodeColour(size_t i) const {
   return colour;
 }
 
-TraceOutcome NodeTracer::tracePencil(size_t i, PencilPath path, TracedSamples& out) const {
+TraceOutcome NodeTracer::tracePencil(size_t i, PencilPath path, TracedSamples& out, bool& reshaded) const {
   const GBufferFrame& g = source_.gbuffer;
   uint32_t leaf = pencilLeaf(g, i, path);
   if (leaf == kNone) return TraceOutcome::Absent;
   const NodeLayer& node = g.nodes[leaf];
   uint32_t object = node.objectId[i], surface = g.nodes[0].objectId[i];
-  const ObjectRoute& route = routes_[object];
-  Vec3 point = source_.positions.point(object, node.faceId[i], node.u[i], node.v[i]);
-  if (route.positionsT0) {
-    const auto& tri = geometry_.scene->meshes[geometry_.scene->objects[object].mesh].triangles[node.faceId[i]];
-    point = barycentricPoint(*route.positionsT0, tri, node.u[i], node.v[i]);
-  }
+  Vec3 point = target_.positions.point(object, node.faceId[i], node.u[i], node.v[i]);
   Vec3 world = target_.state->objectToWorld[object].point(point);
   // Temporal coherence: the search starts where the sample was in its own frame.
   float startX = static_cast<float>(i % g.width) + g.sampleX[i], startY = static_cast<float>(i / g.width) + g.sampleY[i];
@@ -143,6 +138,10 @@ TraceOutcome NodeTracer::tracePencil(size_t i, PencilPath path, TracedSamples& o
   float areaT = source_.pencil.pixelArea(path, i);
   float density = areaT > 0 && hit.pixelArea > 0 ? areaT / hit.pixelArea : 1.f;
   Vec3 colour = subtreeColour(g, i, path == PencilPath::Reflection ? kMirrorSlot : kRefractionSlot);
+  if (relighter_ && source_.frame != target_.frame) {
+    size_t landing = static_cast<size_t>(hit.y) * g.width + static_cast<size_t>(hit.x);
+    reshaded = reshadeLeaf(i, leaf, path, point, landing, colour);
+  }
   out.x[i] = hit.x;
   out.y[i] = hit.y;
   out.depth[i] = length(world - target_.state->camera.eye);  // orders flows of the reflected or refracted image
@@ -152,11 +151,35 @@ TraceOutcome NodeTracer::tracePencil(size_t i, PencilPath path, TracedSamples& o
   return TraceOutcome::Landed;
 }
 
+bool NodeTracer::reshadeLeaf(size_t i, uint32_t leaf, PencilPath path, Vec3 pointT0, size_t landing, Vec3& colour) const {
+  // The leaf is lit from where its ray leaves: the parent node's point (the mirror's or the
+  // glass's surface), carried by its own object's motion like the leaf's point.
+  const GBufferFrame& g = source_.gbuffer;
+  const NodeLayer& node = g.nodes[leaf];
+  const NodeLayer& parent = g.nodes[parentSlot(leaf)];
+  uint32_t object = node.objectId[i], from = parent.objectId[i];
+  if (from == kNone) return false;
+  Vec3 eyeWorldT = source_.state->objectToWorld[from].point(
+      source_.positions.point(from, parent.faceId[i], parent.u[i], parent.v[i]));
+  Vec3 eyeWorldT0 = target_.state->objectToWorld[from].point(
+      target_.positions.point(from, parent.faceId[i], parent.u[i], parent.v[i]));
+  Vec3 eyeObjectT = source_.state->objectToWorld[object].inverse().point(eyeWorldT);
+  Vec3 eyeObjectT0 = target_.state->objectToWorld[object].inverse().point(eyeWorldT0);
+  if (!relighter_->needsReshadeAlong(path, object, node.shadowBits[i], routes_[object].changedLights, target_, landing,
+                                     eyeObjectT, eyeObjectT0, pointT0))
+    return false;
+  // Keep what the leaf's children and the nodes above it added; only its own shading is redone at t0.
+  Vec3 local{node.r[i], node.g[i], node.b[i]};
+  Vec3 relit = relighter_->shade(object, node.faceId[i], node.u[i], node.v[i], eyeWorldT0);
+  colour = colour + (relit - local) * node.weight[i];
+  return true;
+}
+
 TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshaded) const {
   const GBufferFrame& g = source_.gbuffer;
-  if (slot_ == kRefractionSlot) return tracePencil(i, PencilPath::Refraction, out);
+  if (slot_ == kRefractionSlot) return tracePencil(i, PencilPath::Refraction, out, reshaded);
   const NodeLayer& node = g.nodes[slot_];
-  if (slot_ != 0 && !isBeamTraced(g, i)) return tracePencil(i, PencilPath::Reflection, out);  // the mirror slot
+  if (slot_ != 0 && !isBeamTraced(g, i)) return tracePencil(i, PencilPath::Reflection, out, reshaded);  // the mirror slot
   const int width = target_.gbuffer.width, height = target_.gbuffer.height;
   uint32_t object = node.objectId[i];
   Vec3 colour = nodeColour(i);

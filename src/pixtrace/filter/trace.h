@@ -74,7 +74,10 @@ class NodeTracer {
 
  private:
   TraceOutcome traceSample(size_t i, TracedSamples& out, bool& reshaded) const;
-  TraceOutcome tracePencil(size_t i, PencilPath path, TracedSamples& out) const;
+  TraceOutcome tracePencil(size_t i, PencilPath path, TracedSamples& out, bool& reshaded) const;
+  /// Step 2.2.2 for a pencil-traced leaf landing in pixel `landing`: re-shades its own part of
+  /// `colour` with t0's lights (seen from its parent's point at t0) when needed; true if it did.
+  bool reshadeLeaf(size_t i, uint32_t leaf, PencilPath path, Vec3 pointT0, size_t landing, Vec3& colour) const;
   ObjectRoute makeRoute(uint32_t object, const Mat4& opticalT, const Mat4& opticalT0, uint32_t mirror) const;
   const ObjectRoute* routeFor(size_t i, uint32_t object) const;
   bool mirrorVisibleAt(uint32_t mirror, size_t landing) const;
