@@ -3,6 +3,7 @@
 // be sharper than the previous method, where they move with the mirror's or glass's own
 // surface (Figures 12 and 13). Measured inside the mirror or the glass at t0 against a
 // 1024-spp reference; the gaps and their margins are stated with each assertion.
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -34,10 +35,13 @@ Rendered render(const std::string& scene, int frames = kCount) {
   if (cache.count(scene)) return cache[scene];
   std::string base = test::scratchDir(std::filesystem::path(scene).stem().string());
   Rendered r{base + "/gbuffer", base + "/reference", frames};
-  auto g = test::runCli(fmt::format("render {} --frames 0:32 --width 64 --height 64 --quiet --out {}", scene, r.gbuffer));
+  // PIXTRACE_OPTICAL_SIZE=128 gives the numbers of docs/RESULTS.md ("Re-shading of optical nodes").
+  const char* sizeVariable = std::getenv("PIXTRACE_OPTICAL_SIZE");
+  std::string size = fmt::format("--width {0} --height {0}", sizeVariable ? std::atoi(sizeVariable) : 64);
+  auto g = test::runCli(fmt::format("render {} --frames 0:32 {} --quiet --out {}", scene, size, r.gbuffer));
   EXPECT_EQ(g.exitCode, 0) << g.output;
-  auto ref = test::runCli(fmt::format("reference {} --frames {}:{} --width 64 --height 64 --spp 1024 --quiet --out {}",
-                                      scene, kFirst, kFirst + frames, r.reference));
+  auto ref = test::runCli(fmt::format("reference {} --frames {}:{} {} --spp 1024 --quiet --out {}", scene, kFirst,
+                                      kFirst + frames, size, r.reference));
   EXPECT_EQ(ref.exitCode, 0) << ref.output;
   cache[scene] = r;
   return r;

@@ -15,7 +15,11 @@ namespace pixtrace {
 constexpr uint32_t kMirrorSlot = 1;
 /// The refraction-chain slots below the primary hit start here: 2, 6, 14, ... (refraction of refraction).
 constexpr uint32_t kRefractionSlot = 2;
-/// Slots traced separately at most: primary, mirror, refraction.
+/// Slots traced separately at most: primary, mirror, refraction. This is a cut-off at depth 1:
+/// every node below the primary's reflection rides with it, and every node of the refraction
+/// chain's subtree but its leaf rides with the leaf. Measured harmless (< 0.1 dB) where no
+/// mirror sees another (mirror, curved-mirror, pond), not on glass, whose internal
+/// reflections ride with the leaf (docs/RESULTS.md, "Every ray-tree node").
 constexpr uint32_t kTracedSlots = 3;
 
 /// The optical paths pencil tracing follows (Eq. 10-11).
