@@ -98,3 +98,24 @@ TEST(Pencil, BeamTracedReflectionsAreNotPencilTraced) {
   EXPECT_TRUE(isTracedSeparately(g, 0, kMirrorSlot));
   EXPECT_TRUE(isTracedSeparately(g, 1, kMirrorSlot));
 }
+
+// A glass sphere's refraction chain (slot 2 the back surface inside, slot 6 the backdrop
+// behind) with an internal reflection (slot 5) off the back surface: the chain's colour,
+// which the pencil-traced leaf carries, leaves that reflection to ride with the glass.
+TEST(Pencil, InternalReflectionsAreNotPartOfTheRefractionChain) {
+  GBufferFrame g;
+  g.allocate(1, 1, 15, {0, 1, 2, 5, 6, 12});
+  auto put = [&](uint32_t slot, float weight, float radiance) {
+    g.nodes[slot].objectId[0] = kPlane;
+    g.nodes[slot].weight[0] = weight;
+    g.nodes[slot].r[0] = g.nodes[slot].g[0] = g.nodes[slot].b[0] = radiance;
+  };
+  put(0, 1.f, 0.01f);   // the glass's front surface
+  put(2, 0.9f, 0.02f);  // its back surface, from inside
+  put(5, 0.1f, 0.3f);   // the internal reflection there
+  put(12, 0.08f, 0.5f); // what that reflection reaches after leaving the glass
+  put(6, 0.8f, 0.6f);   // the backdrop: the chain's leaf
+  ASSERT_EQ(refractionLeaf(g, 0), 6u);
+  EXPECT_NEAR(refractionChainColour(g, 0).x, 0.9f * 0.02f + 0.8f * 0.6f, 1e-6f);
+  EXPECT_NEAR(subtreeColour(g, 0, kRefractionSlot).x - refractionChainColour(g, 0).x, 0.1f * 0.3f + 0.08f * 0.5f, 1e-6f);
+}

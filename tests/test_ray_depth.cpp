@@ -137,9 +137,10 @@ TEST(RayDepth, NodesBelowDepthOneMoveTheMirrorRegionsByLessThanATenthOfADecibel)
 }
 
 // Glass is where the cut-off does not hold: internal reflections (slot 5 and below) ride with
-// the refraction chain's leaf and carry enough colour (measured 27 dB against the output at
-// 48x48, dropping them costs 3 dB) that the bound says nothing. This records it; tracing
-// them on their own is not done.
+// the glass's surface and carry enough colour (measured 27 dB against the output at 48x48,
+// dropping them costs 3 dB) that the bound says nothing; which ancestor they ride with moves
+// the glass region by 0.2 dB at 128x128 (docs/RESULTS.md). This records it; tracing them on
+// their own is not done.
 TEST(RayDepth, GlassCarriesColourBelowDepthOne) {
   RiderBound glass = measure("glass");
   EXPECT_GT(glass.boundDb, 0.1);

@@ -35,3 +35,18 @@ Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot) {
 }
 
 }  // namespace pixtrace
+
+namespace pixtrace {
+
+Vec3 refractionChainColour(const GBufferFrame& frame, size_t i) {
+  uint32_t leaf = refractionLeaf(frame, i);
+  if (leaf == kNone) return {0, 0, 0};
+  Vec3 sum = subtreeColour(frame, i, leaf);
+  for (uint32_t slot = kRefractionSlot; slot != leaf; slot = refractionSlot(slot)) {
+    const NodeLayer& node = frame.nodes[slot];
+    sum = sum + Vec3{node.r[i], node.g[i], node.b[i]} * node.weight[i];
+  }
+  return sum;
+}
+
+}  // namespace pixtrace

@@ -16,10 +16,11 @@ constexpr uint32_t kMirrorSlot = 1;
 /// The refraction-chain slots below the primary hit start here: 2, 6, 14, ... (refraction of refraction).
 constexpr uint32_t kRefractionSlot = 2;
 /// Slots traced separately at most: primary, mirror, refraction. This is a cut-off at depth 1:
-/// every node below the primary's reflection rides with it, and every node of the refraction
-/// chain's subtree but its leaf rides with the leaf. Measured harmless (< 0.1 dB) where no
-/// mirror sees another (mirror, curved-mirror, pond), not on glass, whose internal
-/// reflections ride with the leaf (docs/RESULTS.md, "Every ray-tree node").
+/// every node below the primary's reflection rides with it, the refraction chain's nodes ride
+/// with its leaf, and the reflections off the chain (internal reflections) ride with the
+/// primary, the glass's surface, whose motion they share. Measured harmless (< 0.1 dB) where
+/// no mirror sees another (mirror, curved-mirror, pond), not on glass (docs/RESULTS.md,
+/// "Every ray-tree node").
 constexpr uint32_t kTracedSlots = 3;
 
 /// The optical paths pencil tracing follows (Eq. 10-11).
@@ -44,6 +45,9 @@ inline bool isCurveTraced(const GBufferFrame& frame, size_t i) {
 inline bool isTracedSeparately(const GBufferFrame& frame, size_t i, uint32_t slot) {
   return slot == kMirrorSlot ? isBeamTraced(frame, i) || isCurveTraced(frame, i) : isPencilTraced(frame, i);
 }
+/// Colour pixel i's refraction chain adds without the reflections off its nodes (internal
+/// reflections): the chain's nodes and the leaf's subtree. Zero when the chain reaches no surface.
+Vec3 refractionChainColour(const GBufferFrame& frame, size_t i);
 /// Colour the subtree rooted at `slot` adds to pixel i (sum of weight x local radiance).
 Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot);
 

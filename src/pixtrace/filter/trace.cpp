@@ -117,7 +117,8 @@ Vec3 NodeTracer::nodeColour(size_t i) const {
   if (slot_ != 0) return subtreeColour(g, i, slot_);
   Vec3 colour{g.r[i], g.g[i], g.b[i]};
   if (opticalPaths_ && isTracedSeparately(g, i, kMirrorSlot)) colour = colour - subtreeColour(g, i, kMirrorSlot);
-  if (opticalPaths_ && isPencilTraced(g, i)) colour = colour - subtreeColour(g, i, kRefractionSlot);
+  // Reflections off the refraction chain (internal reflections) stay here: they move with the glass.
+  if (opticalPaths_ && isPencilTraced(g, i)) colour = colour - refractionChainColour(g, i);
   return colour;
 }
 
@@ -137,7 +138,7 @@ TraceOutcome NodeTracer::tracePencil(size_t i, PencilPath path, TracedSamples& o
   // local maps (world area per square pixel is the inverse of that image area).
   float areaT = source_.pencil.pixelArea(path, i);
   float density = areaT > 0 && hit.pixelArea > 0 ? areaT / hit.pixelArea : 1.f;
-  Vec3 colour = subtreeColour(g, i, path == PencilPath::Reflection ? kMirrorSlot : kRefractionSlot);
+  Vec3 colour = path == PencilPath::Reflection ? subtreeColour(g, i, kMirrorSlot) : refractionChainColour(g, i);
   if (relighter_ && source_.frame != target_.frame) {
     size_t landing = static_cast<size_t>(hit.y) * g.width + static_cast<size_t>(hit.x);
     reshaded = reshadeLeaf(i, leaf, path, point, landing, colour);

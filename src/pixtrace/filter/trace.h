@@ -7,7 +7,9 @@
 // point vs sigma(s, t0), Eq. 8); primary and mirrored nodes only in O (Eq. 9). So all of
 // them share ObjectRoute and traceSample; nothing is written per case. Refracted nodes and
 // reflections off curved mirrors end the chain with pencil tracing (Eq. 10-11, pencil.h) in
-// place of S(t0) O(t0); their density term is the pencil's area ratio.
+// place of S(t0) O(t0); their density term is the pencil's area ratio. Every traced node,
+// optical ones included, is re-shaded with t0's lights where step 2.2.2 asks (Section 3.2);
+// a pencil-traced leaf is lit as seen from its parent's point at t0.
 #pragma once
 
 #include <array>
@@ -65,8 +67,9 @@ class NodeTracer {
  public:
   /// slot 0: primary nodes, whose colour includes their reflections and refractions unless
   /// `opticalPaths` (then the reflected subtree is traced separately as slot kMirrorSlot, by
-  /// beam tracing off planar mirrors and pencil tracing off curved ones, and the refracted
-  /// one as slot kRefractionSlot by pencil tracing).
+  /// beam tracing off planar mirrors and pencil tracing off curved ones, and the refraction
+  /// chain as slot kRefractionSlot by pencil tracing; reflections off the chain stay with
+  /// the primary node).
   NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
              const Relighter* relighter, uint32_t slot, bool opticalPaths, HiddenTest hiddenTest);
   /// Traces source pixels [begin, end) into out (indexed by source pixel) and counts what happened.
