@@ -67,6 +67,8 @@ ObjectRoute NodeTracer::makeRoute(uint32_t object, const Mat4& opticalT, const M
   route.eyeObjectT0 = xT0.inverse().point(t0.camera.eye);
   route.eyeObjectT = xT.inverse().point(t.camera.eye);
   route.eyeWorldT0 = opticalT0.point(t0.camera.eye);
+  route.worldToObjectT = t.objectToWorld[object].inverse();
+  route.worldToObjectT0 = t0.objectToWorld[object].inverse();
   route.scaleT0 = uniformScale(xT0);
   route.scaleT = uniformScale(xT);
   route.mirror = mirror;
@@ -164,8 +166,8 @@ bool NodeTracer::reshadeLeaf(size_t i, uint32_t leaf, PencilPath path, Vec3 poin
       source_.positions.point(from, parent.faceId[i], parent.u[i], parent.v[i]));
   Vec3 eyeWorldT0 = target_.state->objectToWorld[from].point(
       target_.positions.point(from, parent.faceId[i], parent.u[i], parent.v[i]));
-  Vec3 eyeObjectT = source_.state->objectToWorld[object].inverse().point(eyeWorldT);
-  Vec3 eyeObjectT0 = target_.state->objectToWorld[object].inverse().point(eyeWorldT0);
+  Vec3 eyeObjectT = routes_[object].worldToObjectT.point(eyeWorldT);
+  Vec3 eyeObjectT0 = routes_[object].worldToObjectT0.point(eyeWorldT0);
   if (!relighter_->needsReshadeAlong(path, object, node.shadowBits[i], routes_[object].changedLights, target_, landing,
                                      eyeObjectT, eyeObjectT0, pointT0))
     return false;

@@ -35,6 +35,7 @@ struct ObjectRoute {
   Vec3 eyeObjectT0;      ///< Camera centre mapped into object space at t0 (through O^-1).
   Vec3 eyeObjectT;       ///< The same at t.
   Vec3 eyeWorldT0;       ///< The (virtual) viewer in world space at t0, for view-dependent shading.
+  Mat4 worldToObjectT, worldToObjectT0;  ///< X(t)^-1 and X(t0)^-1, for a pencil-traced leaf's viewer.
   float scaleT0 = 1, scaleT = 1;  ///< Uniform scale of O X at t0 and t (for the density term).
   const std::vector<Vec3>* positionsT = nullptr;   ///< Vertices at t (rest or deformed): the node's hit point.
   const std::vector<Vec3>* positionsT0 = nullptr;  ///< Deformed vertices at t0; null for rigid objects.
