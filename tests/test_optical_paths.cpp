@@ -2,7 +2,8 @@
 // beam matrix (Eq. 9) and a glass sphere's image through pencil tracing (Eq. 10-11) must
 // be sharper than the previous method, where they move with the mirror's or glass's own
 // surface (Figures 12 and 13). Measured inside the mirror or the glass at t0 against a
-// 1024-spp reference; the gaps and their margins are stated with each assertion.
+// 1024-spp reference; the gaps and their margins are stated with each assertion. The same
+// regions, with a shadow moving in them, check that optical nodes are re-shaded at t0.
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
