@@ -7,7 +7,9 @@
 // point vs sigma(s, t0), Eq. 8); primary and mirrored nodes only in O (Eq. 9). So all of
 // them share ObjectRoute and traceSample; nothing is written per case. Refracted nodes and
 // reflections off curved mirrors end the chain with pencil tracing (Eq. 10-11, pencil.h) in
-// place of S(t0) O(t0); their density term is the pencil's area ratio.
+// place of S(t0) O(t0); their density term is the pencil's area ratio. Every traced node,
+// optical ones included, is re-shaded with t0's lights where step 2.2.2 asks (Section 3.2);
+// a pencil-traced leaf is lit as seen from its parent's point at t0.
 #pragma once
 
 #include <array>
@@ -33,6 +35,7 @@ struct ObjectRoute {
   Vec3 eyeObjectT0;      ///< Camera centre mapped into object space at t0 (through O^-1).
   Vec3 eyeObjectT;       ///< The same at t.
   Vec3 eyeWorldT0;       ///< The (virtual) viewer in world space at t0, for view-dependent shading.
+  Mat4 worldToObjectT, worldToObjectT0;  ///< X(t)^-1 and X(t0)^-1, for a pencil-traced leaf's viewer.
   float scaleT0 = 1, scaleT = 1;  ///< Uniform scale of O X at t0 and t (for the density term).
   const std::vector<Vec3>* positionsT = nullptr;   ///< Vertices at t (rest or deformed): the node's hit point.
   const std::vector<Vec3>* positionsT0 = nullptr;  ///< Deformed vertices at t0; null for rigid objects.
@@ -65,8 +68,9 @@ class NodeTracer {
  public:
   /// slot 0: primary nodes, whose colour includes their reflections and refractions unless
   /// `opticalPaths` (then the reflected subtree is traced separately as slot kMirrorSlot, by
-  /// beam tracing off planar mirrors and pencil tracing off curved ones, and the refracted
-  /// one as slot kRefractionSlot by pencil tracing).
+  /// beam tracing off planar mirrors and pencil tracing off curved ones, and the refraction
+  /// chain as slot kRefractionSlot by pencil tracing; reflections off the chain stay with
+  /// the primary node).
   NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
              const Relighter* relighter, uint32_t slot, bool opticalPaths, HiddenTest hiddenTest);
   /// Traces source pixels [begin, end) into out (indexed by source pixel) and counts what happened.
@@ -74,7 +78,10 @@ class NodeTracer {
 
  private:
   TraceOutcome traceSample(size_t i, TracedSamples& out, bool& reshaded) const;
-  TraceOutcome tracePencil(size_t i, PencilPath path, TracedSamples& out) const;
+  TraceOutcome tracePencil(size_t i, PencilPath path, TracedSamples& out, bool& reshaded) const;
+  /// Step 2.2.2 for a pencil-traced leaf landing in pixel `landing`: re-shades its own part of
+  /// `colour` with t0's lights (seen from its parent's point at t0) when needed; true if it did.
+  bool reshadeLeaf(size_t i, uint32_t leaf, PencilPath path, Vec3 pointT0, size_t landing, Vec3& colour) const;
   ObjectRoute makeRoute(uint32_t object, const Mat4& opticalT, const Mat4& opticalT0, uint32_t mirror) const;
   const ObjectRoute* routeFor(size_t i, uint32_t object) const;
   bool mirrorVisibleAt(uint32_t mirror, size_t landing) const;
