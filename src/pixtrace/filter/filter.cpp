@@ -274,7 +274,10 @@ void PixelTracingFilter::Impl::fillFallback(const GBufferFrame& g) {
       size_t i = static_cast<size_t>(y) * g.width + x;
       Vec3 primary{g.r[i], g.g[i], g.b[i]};
       for (uint32_t slot = 1; slot < slots; ++slot) {
-        Vec3 path = isTracedSeparately(g, i, slot) ? subtreeColour(g, i, slot) : Vec3{0, 0, 0};
+        // The split the tracer makes: internal reflections ride with the glass surface (slot 0).
+        Vec3 path = !isTracedSeparately(g, i, slot) ? Vec3{0, 0, 0}
+                    : slot == kRefractionSlot      ? refractionChainColour(g, i)
+                                                   : subtreeColour(g, i, slot);
         fallback[slot].set(x, y, path);
         primary = primary - path;
       }
