@@ -359,3 +359,24 @@ TEST_P(GltfRegression, IsACleanError) {
 
 INSTANTIATE_TEST_SUITE_P(Hardening, GltfRegression,
                          testing::Values("gltf_tinygltf_out_of_range.glb", "gltf_ubsan_loader_471.glb"));
+
+namespace pixtrace {
+namespace {
+
+// Found by fuzz_gbuffer_frame: a 4.9 KB frame whose channel list runs past its size field.
+// OpenEXR reads a channel list up to its empty name, so it went on reading the next
+// "attribute" from inside the list, with a string size our size check had never seen, and
+// allocated and zero-filled 1.65 GB (5.7 s) before failing. The check now follows the list
+// as OpenEXR does and refuses the mismatch at once.
+TEST(GBufferHardening, AChannelListRunningPastItsSizeIsRefusedBeforeOpenExrAllocates) {
+  std::string dir = test::scratchDir("hardening_frame_size") + "/seq";
+  test::CliResult r = test::runCli("render checker --frames 0:2 --width 8 --height 6 --quiet --out " + dir);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  std::filesystem::copy_file(std::string(PIXTRACE_SOURCE_DIR) + "/tests/fuzz/regressions/gbuffer_slow_compressible_huge_header.exr",
+                             dir + "/frame_000001.exr", std::filesystem::copy_options::overwrite_existing);
+  test::expectCleanFailure("filter " + dir + " --window 2 --quiet --out " + dir + "-out",
+                           {"frame_000001.exr", "channel list does not end where its size says"});
+}
+
+}  // namespace
+}  // namespace pixtrace

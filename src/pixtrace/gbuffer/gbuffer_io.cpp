@@ -203,7 +203,8 @@ bool hasAovChannels(const std::string& path, const Imf::Header& header) {
 }
 
 // Reads the header and allocates `frame` for it; every size is checked before allocating.
-void allocateFromHeader(const std::string& path, const Imf::Header& header, GBufferFrame& frame) {
+void allocateFromHeader(const std::string& path, const Imf::Header& header, GBufferFrame& frame, int expectedWidth,
+                        int expectedHeight) {
   auto* format = header.findTypedAttribute<Imf::StringAttribute>(kFormatAttribute);
   if (format && format->value() == kOlderFormatName)
     throw Error(path, "written by an older pixtrace (G-buffer format 1); render the sequence again");
@@ -219,6 +220,9 @@ void allocateFromHeader(const std::string& path, const Imf::Header& header, GBuf
   if (dw.max.x < 0 || dw.max.y < 0 || dw.max.x >= kMaxSide || dw.max.y >= kMaxSide)
     throw Error(path, "data window of " + std::to_string(int64_t(dw.max.x) + 1) + "x" + std::to_string(int64_t(dw.max.y) + 1) +
                           " pixels is outside 1..16384 per side");
+  if (expectedWidth > 0 && (dw.max.x + 1 != expectedWidth || dw.max.y + 1 != expectedHeight))
+    throw Error(path, "frame is " + std::to_string(dw.max.x + 1) + "x" + std::to_string(dw.max.y + 1) +
+                          " but the sequence is " + std::to_string(expectedWidth) + "x" + std::to_string(expectedHeight));
   std::vector<OpticalMatrix> matrices;
   if (auto* m = header.findTypedAttribute<Imf::StringAttribute>("pixtrace.matrices"))
     matrices = matricesFromJson(path, m->value());
@@ -261,6 +265,15 @@ void checkHeaderAttributeSizes(const std::string& path) {
     if (size < 0 || static_cast<uint64_t>(size) > left)
       throw Error(path, "header attribute " + name + " claims " + std::to_string(size) + " bytes but the file has " +
                             std::to_string(left) + " left (truncated or corrupt)");
+    if (type == "chlist") {
+      // OpenEXR reads a channel list entry by entry up to its empty name, whatever the size
+      // field says; follow it there, or the next "attribute" it reads is not the one checked.
+      std::streamoff end = static_cast<std::streamoff>(in.tellg()) + size;
+      for (std::string channel; readName(channel) && !channel.empty();) in.seekg(16, std::ios::cur);  // type, linear, reserved, sampling
+      if (!in || static_cast<std::streamoff>(in.tellg()) != end)
+        throw Error(path, "header attribute " + name + ": its channel list does not end where its size says (corrupt)");
+      continue;
+    }
     in.seekg(size, std::ios::cur);
   }
 }
@@ -276,7 +289,7 @@ void checkSampleOffsets(const std::string& path, const GBufferFrame& frame) {
 
 }  // namespace
 
-void readGBufferFrame(const std::string& path, GBufferFrame& frame) {
+void readGBufferFrame(const std::string& path, GBufferFrame& frame, int expectedWidth, int expectedHeight) {
   if (!std::filesystem::exists(path)) throw Error(path, "G-buffer frame is missing");
   // OpenEXR sizes its line-offset tables from the header before any check of ours can run;
   // its own limit makes a header claiming 2^30 lines fail there instead of allocating for it.
@@ -288,7 +301,7 @@ void readGBufferFrame(const std::string& path, GBufferFrame& frame) {
     const Imf::Header& header = file.header();
     // Before allocating: a header can claim 16384 x 16384 pixels in a file of a few bytes.
     if (!file.isComplete()) throw Error(path, "G-buffer frame is truncated (incomplete pixel data)");
-    allocateFromHeader(path, header, frame);
+    allocateFromHeader(path, header, frame, expectedWidth, expectedHeight);
     Imf::FrameBuffer fb;
     forEachChannel(frame, [&](const std::string& name, auto& data, bool) {
       using T = typename std::decay_t<decltype(data)>::value_type;

@@ -21,8 +21,10 @@ const std::vector<NamedValue<GBufferCompression>>& gbufferCompressionNames();
 void writeGBufferFrame(const std::string& path, const GBufferFrame& frame,
                        GBufferCompression compression = GBufferCompression::Rle, double framesPerSecond = 0);
 /// Reads one frame into `frame`, reusing its storage, its AOVs when it stores them (the filter
-/// ignores them); throws as the other overload.
-void readGBufferFrame(const std::string& path, GBufferFrame& frame);
+/// ignores them); throws as the other overload. With an expected size (a sequence's, > 0)
+/// a header of any other size is refused before anything is allocated for its pixels: a
+/// compressible frame of a few KB can claim 16384 x 16384 pixels.
+void readGBufferFrame(const std::string& path, GBufferFrame& frame, int expectedWidth = 0, int expectedHeight = 0);
 /// Reads one frame; throws Error naming the file if it is missing, truncated, corrupt,
 /// lacks a required channel, or holds NaN/Inf where finite values are required.
 GBufferFrame readGBufferFrame(const std::string& path);

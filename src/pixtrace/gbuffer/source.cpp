@@ -45,7 +45,7 @@ void DirectorySource::read(int frame, GBufferFrame& into) {
   std::string path = frameFilePath(directory_, frame);
   int index = manifest_.indexOf(frame);
   if (index < 0) throw Error(path, "frame " + std::to_string(frame) + " is not listed in the manifest");
-  readGBufferFrame(path, into);
+  readGBufferFrame(path, into, manifest_.width, manifest_.height);
   checkAgainstManifest(path, into, manifest_);
 }
 
