@@ -26,21 +26,23 @@ std::string scratch(const char* name) {
   return (std::filesystem::temp_directory_path() / (std::string("pixtrace-bench-write-") + name)).string();
 }
 
-void BM_WriteExr(benchmark::State& state) {
+// Times `write` of a state.range(0)-square image to a scratch file named `name`.
+template <class Write>
+void timeWrites(benchmark::State& state, const char* name, Write write) {
   pixtrace::Image image = testImage(static_cast<int>(state.range(0)));
-  std::string path = scratch("frame.exr");
-  for (auto _ : state) pixtrace::writeExr(path, image);
+  std::string path = scratch(name);
+  for (auto _ : state) write(path, image);
   state.SetItemsProcessed(state.iterations() * image.pixelCount());
   std::filesystem::remove(path);
+}
+
+void BM_WriteExr(benchmark::State& state) {
+  timeWrites(state, "frame.exr", [](const std::string& path, const pixtrace::Image& image) { pixtrace::writeExr(path, image); });
 }
 BENCHMARK(BM_WriteExr)->Arg(256)->Arg(720)->Unit(benchmark::kMillisecond);
 
 void BM_WritePng(benchmark::State& state) {
-  pixtrace::Image image = testImage(static_cast<int>(state.range(0)));
-  std::string path = scratch("frame.png");
-  for (auto _ : state) pixtrace::writePng(path, image);
-  state.SetItemsProcessed(state.iterations() * image.pixelCount());
-  std::filesystem::remove(path);
+  timeWrites(state, "frame.png", [](const std::string& path, const pixtrace::Image& image) { pixtrace::writePng(path, image); });
 }
 BENCHMARK(BM_WritePng)->Arg(256)->Arg(720)->Unit(benchmark::kMillisecond);
 

@@ -154,29 +154,25 @@ TEST(OpticalPaths, PencilTracingSharpensTheCurvedMirrorImage) {
 // unshaded: with only the optical nodes' re-shading switched off the gaps measured +0.0,
 // +0.7 and +0.0, so the 1 dB asserted fails then (the curved mirror's margin is the
 // thinnest: its image of the shadow is small).
-TEST(OpticalPaths, ShadowsSeenInAPlanarMirrorAreReshaded) {
-  std::string scene = withMovingShadow("mirror", {2, 5, 3}, {0.5f, 2.75f, -3}, {1, 0, 0});
+// Re-shading (auto) must beat keeping each node's own shading (never) by 1 dB in the mirror
+// region (`mirror`) or the glass region of `scene`; `key` names the recorded property.
+static void expectReshadingGainsInRegion(const std::string& key, const std::string& scene, bool mirror) {
   Rendered r = render(scene, 2);
-  RegionResult never = measureRegion(r, true, true, ReshadeMode::Never);
-  RegionResult automatic = measureRegion(r, true, true, ReshadeMode::Auto);
-  RecordProperty("mirror_reshade_db", fmt::format("{:.2f} -> {:.2f}", never.psnr, automatic.psnr));
-  EXPECT_GT(automatic.psnr, never.psnr + 1.0) << "mirror region: never " << never.psnr << " auto " << automatic.psnr;
+  RegionResult never = measureRegion(r, true, mirror, ReshadeMode::Never);
+  RegionResult automatic = measureRegion(r, true, mirror, ReshadeMode::Auto);
+  ::testing::Test::RecordProperty(key + "_reshade_db", fmt::format("{:.2f} -> {:.2f}", never.psnr, automatic.psnr));
+  EXPECT_GT(automatic.psnr, never.psnr + 1.0) << key << " region: never " << never.psnr << " auto " << automatic.psnr;
+}
+
+TEST(OpticalPaths, ShadowsSeenInAPlanarMirrorAreReshaded) {
+  expectReshadingGainsInRegion("mirror", withMovingShadow("mirror", {2, 5, 3}, {0.5f, 2.75f, -3}, {1, 0, 0}), true);
 }
 
 TEST(OpticalPaths, ShadowsSeenInACurvedMirrorAreReshaded) {
-  std::string scene = withMovingShadow("curved-mirror", {2, 5, 4}, {0, 0, 1.2f}, {1, 0, -0.5f}, 0.35f);
-  Rendered r = render(scene, 2);
-  RegionResult never = measureRegion(r, true, true, ReshadeMode::Never);
-  RegionResult automatic = measureRegion(r, true, true, ReshadeMode::Auto);
-  RecordProperty("curved_mirror_reshade_db", fmt::format("{:.2f} -> {:.2f}", never.psnr, automatic.psnr));
-  EXPECT_GT(automatic.psnr, never.psnr + 1.0) << "curved mirror region: never " << never.psnr << " auto " << automatic.psnr;
+  expectReshadingGainsInRegion(
+      "curved_mirror", withMovingShadow("curved-mirror", {2, 5, 4}, {0, 0, 1.2f}, {1, 0, -0.5f}, 0.35f), true);
 }
 
 TEST(OpticalPaths, ShadowsSeenThroughGlassAreReshaded) {
-  std::string scene = withMovingShadow("glass", {2, 5, 4}, {0, 1.2f, -2.5f}, {1, 0, 0});
-  Rendered r = render(scene, 2);
-  RegionResult never = measureRegion(r, true, false, ReshadeMode::Never);
-  RegionResult automatic = measureRegion(r, true, false, ReshadeMode::Auto);
-  RecordProperty("glass_reshade_db", fmt::format("{:.2f} -> {:.2f}", never.psnr, automatic.psnr));
-  EXPECT_GT(automatic.psnr, never.psnr + 1.0) << "glass region: never " << never.psnr << " auto " << automatic.psnr;
+  expectReshadingGainsInRegion("glass", withMovingShadow("glass", {2, 5, 4}, {0, 1.2f, -2.5f}, {1, 0, 0}), false);
 }
