@@ -4,6 +4,8 @@
 //
 //   build/bin/bench_filter                       # all cases
 //   build/bin/bench_filter --benchmark_filter=256
+#include <sys/resource.h>
+
 #include <filesystem>
 #include <map>
 
@@ -20,6 +22,15 @@
 using namespace pixtrace;
 
 namespace {
+
+// CPU seconds of every thread of the process so far: on a shared machine the work per
+// frame, which wall time hides behind other processes.
+double processCpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
 
 // Renders `frames` G-buffer frames of a built-in scene once per process into a temp folder.
 std::string sequence(const std::string& sceneName, int width, int height, int frames) {
@@ -46,12 +57,15 @@ void filterThroughput(benchmark::State& state, const char* sceneName, int width,
   filter.execute(t0);  // loads the window once; later iterations measure the filter alone
   uint64_t traced = 0, reshaded = 0;
   FilteredFrame result;
+  double cpuStart = processCpuSeconds();
   for (auto _ : state) {
     filter.execute(t0, result);
     traced += result.stats.samplesTraced;
     reshaded += result.stats.samplesReshaded;
     benchmark::DoNotOptimize(result.color.rgba.data());
   }
+  double cpu = processCpuSeconds() - cpuStart;
+  state.counters["ns/sample (CPU, all threads)"] = traced ? 1e9 * cpu / static_cast<double>(traced) : 0;
   state.counters["samples/s"] = benchmark::Counter(static_cast<double>(traced), benchmark::Counter::kIsRate);
   state.counters["reshaded"] = traced ? static_cast<double>(reshaded) / traced : 0;
   state.counters["framesResident"] = filter.peakFramesResident();

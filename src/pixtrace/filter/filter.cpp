@@ -20,57 +20,32 @@ namespace pixtrace {
 
 namespace {
 
-// The deterministic parallel splat works in bands of kFlowBandRows rows (flows.h): each band
-// is written by one task, and samples reach it in source order, so results do not depend on
-// the thread count.
-// Source pixels per tracing/binning chunk.
+// Source pixels per tracing chunk.
 constexpr size_t kChunkPixels = 16384;
 
-// Sample indices of one source frame grouped by the output bands their kernels reach.
-struct BandBins {
-  std::vector<uint32_t> offsets;  ///< bands + 1 entries into `samples`.
-  std::vector<uint32_t> samples;
-  std::vector<uint32_t> histogram, cursor;  ///< Per chunk and band: counts, then write positions.
-};
+// The landed samples of one source frame, per tracing chunk and per band of kFlowBandRows
+// output rows (flows.h) that their kernel reaches. One task splats each band, taking the
+// chunks' lists in order and each in source order, so the sums do not depend on the
+// thread count; the samples are written once and read once, sequentially.
+struct BandedSamples {
+  size_t chunks = 0;
+  int bands = 0;
+  std::vector<std::vector<TracedSample>> lists;  ///< chunk * bands + band; storage kept across frames.
 
-// Fills `bins` (reusing its storage) with the landed samples of `traced` grouped by band.
-void binByBand(const TracedSamples& traced, size_t count, FilterKernel kernel, int height, BandBins& bins) {
-  int bands = (height + kFlowBandRows - 1) / kFlowBandRows;
-  size_t chunks = (count + kChunkPixels - 1) / kChunkPixels;
-  std::vector<uint32_t>& histogram = bins.histogram;
-  histogram.assign(chunks * bands, 0);
-  auto bandsOf = [&](size_t i) {
-    auto [first, last] = kernelRows(kernel, traced.y[i]);
-    return std::pair{std::clamp(first / kFlowBandRows, 0, bands - 1), std::clamp(last / kFlowBandRows, 0, bands - 1)};
-  };
-  tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
-    for (size_t i = c * kChunkPixels; i < std::min(count, (c + 1) * kChunkPixels); ++i) {
-      if (traced.weight[i] <= 0) continue;
-      auto [b0, b1] = bandsOf(i);
-      for (int b = b0; b <= b1; ++b) ++histogram[c * bands + b];
-    }
-  });
-  bins.offsets.assign(bands + 1, 0);
-  std::vector<uint32_t>& cursor = bins.cursor;
-  cursor.resize(chunks * bands);
-  uint32_t running = 0;
-  for (int b = 0; b < bands; ++b) {
-    bins.offsets[b] = running;
-    for (size_t c = 0; c < chunks; ++c) {
-      cursor[c * bands + b] = running;
-      running += histogram[c * bands + b];
-    }
+  void reset(size_t chunkCount, int bandCount) {
+    chunks = chunkCount;
+    bands = bandCount;
+    if (lists.size() < chunks * bands) lists.resize(chunks * bands);
+    for (auto& list : lists) list.clear();
   }
-  bins.offsets[bands] = running;
-  bins.samples.resize(running);
-  tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
-    for (size_t i = c * kChunkPixels; i < std::min(count, (c + 1) * kChunkPixels); ++i) {
-      if (traced.weight[i] <= 0) continue;
-      auto [b0, b1] = bandsOf(i);
-      for (int b = b0; b <= b1; ++b) bins.samples[cursor[c * bands + b]++] = static_cast<uint32_t>(i);
-    }
-  });
-}
+  // Files sample s, traced in chunk c, under every band its kernel reaches.
+  void add(size_t c, FilterKernel kernel, const TracedSample& s) {
+    auto [first, last] = kernelRows(kernel, s.y);
+    int b0 = std::clamp(first / kFlowBandRows, 0, bands - 1), b1 = std::clamp(last / kFlowBandRows, 0, bands - 1);
+    for (int b = b0; b <= b1; ++b) lists[c * bands + b].push_back(s);
+  }
+  const std::vector<TracedSample>& of(size_t c, int band) const { return lists[c * bands + band]; }
+};
 
 }  // namespace
 
@@ -82,8 +57,7 @@ struct PixelTracingFilter::Impl {
   TraceGeometry geometry;
   /// Per traced slot: 0 primary, kMirrorSlot reflections (beam- or pencil-traced), kRefractionSlot pencil-traced refractions.
   std::array<FlowBuffer, kTracedSlots> flows;
-  TracedSamples traced;
-  BandBins bins;
+  BandedSamples banded;
   std::array<Image, kTracedSlots> fallback;  ///< t0's own sample per traced slot, where no sample landed.
   std::unique_ptr<RayScene> rays;  ///< For --shadows rays and --edge-rays: the scene at t0.
   EdgeVisibility edges;            ///< --edge-rays: what t0's visibility rays saw in edge pixels.
@@ -212,12 +186,14 @@ std::unique_ptr<Relighter> PixelTracingFilter::Impl::makeRelighter(const FrameSt
 void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameIndex, const LoadedFrame& target,
                                            const Relighter* relighter, uint32_t slot, FilterStats& stats) {
   const size_t n = source.gbuffer.pixelCount();
-  traced.resize(n);
+  const FilterKernel kernel = settings.kernel;
   NodeTracer tracer(geometry, source, target, relighter, slot, opticalPaths(), settings.hiddenTest);
   size_t chunks = (n + kChunkPixels - 1) / kChunkPixels;
+  banded.reset(chunks, (target.gbuffer.height + kFlowBandRows - 1) / kFlowBandRows);
   std::vector<TraceCounts> counts(chunks);
   tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
-    counts[c] = tracer.trace(c * kChunkPixels, std::min(n, (c + 1) * kChunkPixels), traced);
+    counts[c] = tracer.trace(c * kChunkPixels, std::min(n, (c + 1) * kChunkPixels),
+                             [&](const TracedSample& s) { banded.add(c, kernel, s); });
   });
   TraceCounts total;
   for (const TraceCounts& c : counts) total += c;
@@ -226,20 +202,18 @@ void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameI
   stats.samplesOffscreen += total.offscreen;
   stats.samplesHidden += total.hidden;
   stats.samplesReshaded += total.reshaded;
-  binByBand(traced, n, settings.kernel, target.gbuffer.height, bins);
-  int bands = static_cast<int>(bins.offsets.size()) - 1;
   FlowBuffer& buffer = flows[slot];
-  tbb::parallel_for(0, bands, [&](int b) {
+  tbb::parallel_for(0, banded.bands, [&](int b) {
     int rowBegin = b * kFlowBandRows, rowEnd = rowBegin + kFlowBandRows;
-    for (uint32_t e = bins.offsets[b]; e < bins.offsets[b + 1]; ++e) {
-      uint32_t i = bins.samples[e];
-      Vec3 colour{traced.r[i], traced.g[i], traced.b[i]};
-      if (settings.kernel == FilterKernel::Box)  // its one pixel lies in this band by construction
-        buffer.splatBox(traced.x[i], traced.y[i], traced.weight[i], traced.object[i], traced.depth[i], colour, frameIndex);
-      else
-        buffer.splat(kernelFootprint(settings.kernel, traced.x[i], traced.y[i]), traced.weight[i], traced.object[i],
-                     traced.depth[i], colour, frameIndex, rowBegin, rowEnd);
-    }
+    for (size_t c = 0; c < chunks; ++c)
+      for (const TracedSample& s : banded.of(c, b)) {
+        Vec3 colour{s.r, s.g, s.b};
+        if (kernel == FilterKernel::Box)  // its one pixel lies in this band by construction
+          buffer.splatBox(s.x, s.y, s.weight, s.object, s.depth, colour, frameIndex);
+        else
+          buffer.splat(kernelFootprint(kernel, s.x, s.y), s.weight, s.object, s.depth, colour, frameIndex, rowBegin,
+                       rowEnd);
+      }
   });
 }
 

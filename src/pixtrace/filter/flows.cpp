@@ -145,13 +145,6 @@ int stratumColumn(float v, int p) { return std::clamp(static_cast<int>((v - stat
 int stratumOf(float x, float y, int px, int py) { return stratumColumn(x, px) + 4 * stratumColumn(y, py); }
 }  // namespace
 
-uint64_t FlowBuffer::frameBit(int frameIndex) const { return uint64_t(1) << bitOf(frameIndex); }
-
-int FlowBuffer::bitOf(int frameIndex) const {
-  // Windows longer than 64 frames share bits between consecutive frames.
-  return static_cast<int>(static_cast<int64_t>(frameIndex) * 64 / std::max(frames_, 64));
-}
-
 void FlowBuffer::setFrameWeights(const std::vector<float>& weights) {
   // Normalised to a mean of 1 so the coverage AOV keeps its unit (weight per gathered frame).
   frameWeight_.assign(frames_, 1.f);

@@ -11,6 +11,7 @@
 // the filled quadrants.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -140,9 +141,12 @@ class FlowBuffer {
   }
 
  private:
-  uint64_t frameBit(int frameIndex) const;
-  /// The bit of Flow::seen that gathered frame `frameIndex` sets.
-  int bitOf(int frameIndex) const;
+  uint64_t frameBit(int frameIndex) const { return uint64_t(1) << bitOf(frameIndex); }
+  /// The bit of Flow::seen that gathered frame `frameIndex` sets; windows longer than 64
+  /// frames share bits between consecutive frames.
+  int bitOf(int frameIndex) const {
+    return static_cast<int>(static_cast<int64_t>(frameIndex) * 64 / std::max(frames_, 64));
+  }
   /// Stores the frames' weights (normalised) and each seen-bit's share of them.
   void setFrameWeights(const std::vector<float>& weights);
   /// Adds weight w of a sample in 4x4 stratum `stratum` to the matching flow of cell `cellIndex`.

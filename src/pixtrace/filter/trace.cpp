@@ -29,11 +29,6 @@ Vec4 lastRow(const Mat4& m) { return {m(3, 0), m(3, 1), m(3, 2), m(3, 3)}; }
 
 }  // namespace
 
-void TracedSamples::resize(size_t n) {
-  for (auto* channel : {&x, &y, &depth, &weight, &r, &g, &b}) channel->resize(n);
-  object.resize(n);
-}
-
 NodeTracer::NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
                        const Relighter* relighter, uint32_t slot, bool opticalPaths, HiddenTest hiddenTest)
     : geometry_(geometry), source_(source), target_(target), relighter_(relighter), slot_(slot),
@@ -124,7 +119,7 @@ Vec3 NodeTracer::nodeColour(size_t i) const {
   return colour;
 }
 
-TraceOutcome NodeTracer::tracePencil(size_t i, PencilPath path, TracedSamples& out, bool& reshaded) const {
+TraceOutcome NodeTracer::tracePencil(size_t i, PencilPath path, TracedSample& out, bool& reshaded) const {
   const GBufferFrame& g = source_.gbuffer;
   uint32_t leaf = pencilLeaf(g, i, path);
   if (leaf == kNone) return TraceOutcome::Absent;
@@ -145,12 +140,12 @@ TraceOutcome NodeTracer::tracePencil(size_t i, PencilPath path, TracedSamples& o
     size_t landing = static_cast<size_t>(hit.y) * g.width + static_cast<size_t>(hit.x);
     reshaded = reshadeLeaf(i, leaf, path, point, landing, colour);
   }
-  out.x[i] = hit.x;
-  out.y[i] = hit.y;
-  out.depth[i] = length(world - target_.state->camera.eye);  // orders flows of the reflected or refracted image
-  out.weight[i] = std::clamp(std::isfinite(density) ? density : 1.f, kMinDensity, kMaxDensity);
-  out.object[i] = object;
-  out.r[i] = colour.x; out.g[i] = colour.y; out.b[i] = colour.z;
+  out.x = hit.x;
+  out.y = hit.y;
+  out.depth = length(world - target_.state->camera.eye);  // orders flows of the reflected or refracted image
+  out.weight = std::clamp(std::isfinite(density) ? density : 1.f, kMinDensity, kMaxDensity);
+  out.object = object;
+  out.r = colour.x; out.g = colour.y; out.b = colour.z;
   return TraceOutcome::Landed;
 }
 
@@ -178,7 +173,7 @@ bool NodeTracer::reshadeLeaf(size_t i, uint32_t leaf, PencilPath path, Vec3 poin
   return true;
 }
 
-TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshaded) const {
+TraceOutcome NodeTracer::traceSample(size_t i, TracedSample& out, bool& reshaded) const {
   const GBufferFrame& g = source_.gbuffer;
   if (slot_ == kRefractionSlot) return tracePencil(i, PencilPath::Refraction, out, reshaded);
   const NodeLayer& node = g.nodes[slot_];
@@ -188,16 +183,16 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshade
   Vec3 colour = nodeColour(i);
   if (object == kNone) {
     // Misses show the constant background: any position is a valid sample of it, so it stays put.
-    out.x[i] = static_cast<float>(i % g.width) + g.sampleX[i];
-    out.y[i] = static_cast<float>(i / g.width) + g.sampleY[i];
+    out.x = static_cast<float>(i % g.width) + g.sampleX[i];
+    out.y = static_cast<float>(i / g.width) + g.sampleY[i];
     size_t own = i;  // same raster position in t0
     if (slot_ != 0 && !mirrorVisibleAt(g.nodes[0].objectId[i], own)) return TraceOutcome::Offscreen;
     // Where every t0 sample around is a surface, the background is hidden there at t0.
-    if (std::isfinite(hidingDepth(out.x[i], out.y[i], own))) return TraceOutcome::Hidden;
-    out.depth[i] = std::numeric_limits<float>::infinity();
-    out.weight[i] = 1.f;
-    out.object[i] = kBackgroundObject;
-    out.r[i] = colour.x; out.g[i] = colour.y; out.b[i] = colour.z;
+    if (std::isfinite(hidingDepth(out.x, out.y, own))) return TraceOutcome::Hidden;
+    out.depth = std::numeric_limits<float>::infinity();
+    out.weight = 1.f;
+    out.object = kBackgroundObject;
+    out.r = colour.x; out.g = colour.y; out.b = colour.z;
     return TraceOutcome::Landed;
   }
   const ObjectRoute* route = routeFor(i, object);
@@ -245,30 +240,13 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSamples& out, bool& reshade
       colour = colour + (relit - local) * node.weight[i];
     }
   }
-  out.x[i] = x;
-  out.y[i] = y;
-  out.depth[i] = depth;
-  out.weight[i] = density;
-  out.object[i] = object;
-  out.r[i] = colour.x; out.g[i] = colour.y; out.b[i] = colour.z;
+  out.x = x;
+  out.y = y;
+  out.depth = depth;
+  out.weight = density;
+  out.object = object;
+  out.r = colour.x; out.g = colour.y; out.b = colour.z;
   return TraceOutcome::Landed;
-}
-
-TraceCounts NodeTracer::trace(size_t begin, size_t end, TracedSamples& out) const {
-  TraceCounts counts;
-  for (size_t i = begin; i < end; ++i) {
-    bool reshaded = false;
-    TraceOutcome outcome = traceSample(i, out, reshaded);
-    if (outcome != TraceOutcome::Landed) out.weight[i] = 0;  // weight 0 marks "not splatted"
-    counts.reshaded += reshaded;
-    switch (outcome) {
-      case TraceOutcome::Landed: ++counts.landed; break;
-      case TraceOutcome::Offscreen: ++counts.offscreen; break;
-      case TraceOutcome::Hidden: ++counts.hidden; break;
-      case TraceOutcome::Absent: ++counts.absent; break;
-    }
-  }
-  return counts;
 }
 
 }  // namespace pixtrace

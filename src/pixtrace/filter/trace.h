@@ -45,15 +45,27 @@ struct ObjectRoute {
   uint32_t mirror = kNone;     ///< For mirrored nodes: the mirror that must be visible where they land.
 };
 
-/// A node traced to t0: where it lands, how much it counts, and its colour at t0.
-struct TracedSamples {
-  std::vector<float> x, y, depth, weight, r, g, b;
-  std::vector<uint32_t> object;
-  void resize(size_t n);
+/// A node traced to t0: where it lands, how much it counts, and its colour at t0. One
+/// record of 32 bytes, so a landed sample is written once and read once, sequentially.
+struct TracedSample {
+  float x, y, depth, weight;  ///< Raster position at t0, view depth at t0, density weight.
+  float r, g, b;              ///< Colour at t0 (re-shaded where needed).
+  uint32_t object;            ///< Object id, or kBackgroundObject.
 };
 
 /// Why a traced node is not splatted.
 enum class TraceOutcome : uint8_t { Landed, Offscreen, Hidden, Absent };
+
+/// Counts one traced node's outcome.
+inline void countOutcome(TraceCounts& counts, TraceOutcome outcome, bool reshaded) {
+  counts.reshaded += reshaded;
+  switch (outcome) {
+    case TraceOutcome::Landed: ++counts.landed; break;
+    case TraceOutcome::Offscreen: ++counts.offscreen; break;
+    case TraceOutcome::Hidden: ++counts.hidden; break;
+    case TraceOutcome::Absent: ++counts.absent; break;
+  }
+}
 
 /// Geometry shared by every frame pair: rest face normals and t0's deformed vertices.
 struct TraceGeometry {
@@ -73,12 +85,24 @@ class NodeTracer {
   /// the primary node).
   NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
              const Relighter* relighter, uint32_t slot, bool opticalPaths, HiddenTest hiddenTest);
-  /// Traces source pixels [begin, end) into out (indexed by source pixel) and counts what happened.
-  TraceCounts trace(size_t begin, size_t end, TracedSamples& out) const;
+  /// Traces source pixels [begin, end), hands each landed sample to `landed` in source order
+  /// (a callable taking a const TracedSample&), and counts what happened.
+  template <class Sink>
+  TraceCounts trace(size_t begin, size_t end, Sink&& landed) const {
+    TraceCounts counts;
+    TracedSample sample;
+    for (size_t i = begin; i < end; ++i) {
+      bool reshaded = false;
+      TraceOutcome outcome = traceSample(i, sample, reshaded);
+      countOutcome(counts, outcome, reshaded);
+      if (outcome == TraceOutcome::Landed) landed(sample);
+    }
+    return counts;
+  }
 
  private:
-  TraceOutcome traceSample(size_t i, TracedSamples& out, bool& reshaded) const;
-  TraceOutcome tracePencil(size_t i, PencilPath path, TracedSamples& out, bool& reshaded) const;
+  TraceOutcome traceSample(size_t i, TracedSample& out, bool& reshaded) const;
+  TraceOutcome tracePencil(size_t i, PencilPath path, TracedSample& out, bool& reshaded) const;
   /// Step 2.2.2 for a pencil-traced leaf landing in pixel `landing`: re-shades its own part of
   /// `colour` with t0's lights (seen from its parent's point at t0) when needed; true if it did.
   bool reshadeLeaf(size_t i, uint32_t leaf, PencilPath path, Vec3 pointT0, size_t landing, Vec3& colour) const;
