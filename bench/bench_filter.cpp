@@ -8,9 +8,11 @@
 
 #include <filesystem>
 #include <map>
+#include <optional>
 
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
+#include <tbb/global_control.h>
 
 #include "pixtrace/core/memory.h"
 
@@ -45,7 +47,11 @@ std::string sequence(const std::string& sceneName, int width, int height, int fr
 }
 
 void filterThroughput(benchmark::State& state, const char* sceneName, int width, int height, int window,
-                      ReshadeMode reshade) {
+                      ReshadeMode reshade, int threads = 0) {
+  // One thread: the CPU column is then the whole cost per frame, unaffected by other
+  // processes on a shared machine and by idle workers spinning.
+  std::optional<tbb::global_control> limit;
+  if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
   std::string dir = sequence(sceneName, width, height, window + 1);
   PixelTracingFilter filter(dir);
   FilterSettings settings;
@@ -75,6 +81,10 @@ void filterThroughput(benchmark::State& state, const char* sceneName, int width,
 
 BENCHMARK_CAPTURE(filterThroughput, checker_256_T16_noreshade, "checker", 256, 256, 16, ReshadeMode::Never)
     ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(filterThroughput, checker_256_T16_noreshade_1thread, "checker", 256, 256, 16, ReshadeMode::Never, 1)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(filterThroughput, checker_256_T16_auto_1thread, "checker", 256, 256, 16, ReshadeMode::Auto, 1)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(filterThroughput, checker_256_T16_auto, "checker", 256, 256, 16, ReshadeMode::Auto)
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(filterThroughput, checker_720p_T16_noreshade, "checker", 1280, 720, 16, ReshadeMode::Never)

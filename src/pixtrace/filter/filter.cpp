@@ -205,15 +205,16 @@ void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameI
   FlowBuffer& buffer = flows[slot];
   tbb::parallel_for(0, banded.bands, [&](int b) {
     int rowBegin = b * kFlowBandRows, rowEnd = rowBegin + kFlowBandRows;
-    for (size_t c = 0; c < chunks; ++c)
-      for (const TracedSample& s : banded.of(c, b)) {
-        Vec3 colour{s.r, s.g, s.b};
-        if (kernel == FilterKernel::Box)  // its one pixel lies in this band by construction
-          buffer.splatBox(s.x, s.y, s.weight, s.object, s.depth, colour, frameIndex);
-        else
-          buffer.splat(kernelFootprint(kernel, s.x, s.y), s.weight, s.object, s.depth, colour, frameIndex, rowBegin,
-                       rowEnd);
+    for (size_t c = 0; c < chunks; ++c) {
+      const std::vector<TracedSample>& samples = banded.of(c, b);
+      if (kernel == FilterKernel::Box) {  // its one pixel lies in this band by construction
+        buffer.splatBoxes(samples.data(), samples.size(), frameIndex);
+        continue;
       }
+      for (const TracedSample& s : samples)
+        buffer.splat(kernelFootprint(kernel, s.x, s.y), s.weight, s.object, s.depth, {s.r, s.g, s.b}, frameIndex,
+                     rowBegin, rowEnd);
+    }
   });
 }
 

@@ -159,10 +159,20 @@ void FlowBuffer::setFrameWeights(const std::vector<float>& weights) {
 }
 
 void FlowBuffer::splatBox(float x, float y, float density, uint32_t object, float depth, Vec3 colour, int frameIndex) {
-  int px = static_cast<int>(x), py = static_cast<int>(y);  // x, y >= 0: the tracer dropped off-screen samples
-  if (px >= width_ || py >= height_) return;
-  add(static_cast<size_t>(py) * width_ + px, stratumOf(x, y, px, py), object, depth,
-      density * frameWeight_[frameIndex], colour, frameBit(frameIndex));
+  TracedSample sample{x, y, depth, density, colour.x, colour.y, colour.z, object};
+  splatBoxes(&sample, 1, frameIndex);
+}
+
+void FlowBuffer::splatBoxes(const TracedSample* samples, size_t count, int frameIndex) {
+  const float frameWeight = frameWeight_[frameIndex];
+  const uint64_t bit = frameBit(frameIndex);
+  for (size_t k = 0; k < count; ++k) {
+    const TracedSample& s = samples[k];
+    int px = static_cast<int>(s.x), py = static_cast<int>(s.y);  // >= 0: the tracer dropped off-screen samples
+    if (px >= width_ || py >= height_) continue;
+    add(static_cast<size_t>(py) * width_ + px, stratumOf(s.x, s.y, px, py), s.object, s.depth, s.weight * frameWeight,
+        {s.r, s.g, s.b}, bit);
+  }
 }
 
 void FlowBuffer::splat(const KernelFootprint& f, float density, uint32_t object, float depth, Vec3 colour,

@@ -23,6 +23,8 @@
 
 namespace pixtrace {
 
+struct TracedSample;
+
 /// Most flows one pixel can hold (FilterSettings::maxFlows is clamped to it).
 constexpr int kMaxFlows = 4;
 /// Classes of surfaces whose pixel share resolve() reports (1 = mirror, 2 = glass; 0 unused).
@@ -105,6 +107,8 @@ class FlowBuffer {
              int frameIndex, int rowBegin, int rowEnd);
   /// The box kernel's splat (one pixel, weight 1), without building a footprint: the hot path.
   void splatBox(float x, float y, float density, uint32_t object, float depth, Vec3 colour, int frameIndex);
+  /// splatBox for each of `count` samples of gathered frame `frameIndex`, in order.
+  void splatBoxes(const TracedSample* samples, size_t count, int frameIndex);
   /// Normalises each flow and blends them front to back. A flow's coverage is its weight
   /// over the weight a fully covered pixel collects in the frames where that surface was
   /// seen at or next to the pixel (one unit per frame): frames in which it was off screen

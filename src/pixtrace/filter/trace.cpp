@@ -100,7 +100,7 @@ bool NodeTracer::mirrorVisibleAt(uint32_t mirror, size_t landing) const {
   return false;
 }
 
-float NodeTracer::hidingDepth(float x, float y, size_t landing) const {
+[[gnu::always_inline]] inline float NodeTracer::hidingDepth(float x, float y, size_t landing) const {
   // Mirrored nodes compare virtual depths, which only the 3x3 maxima hold.
   if (slot_ != 0 || hiddenTest_ == HiddenTest::Neighbourhood9) return target_.depthMax3x3[slot_][landing];
   const int width = target_.gbuffer.width, height = target_.gbuffer.height;
