@@ -38,6 +38,7 @@ find_package(TinyGLTF REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+find_package(PNG REQUIRED)
 
 # The library: one static target per pipeline stage, in the order of the stack; a stage
 # links only the stages below it, and its third-party libraries PRIVATE unless its

@@ -34,6 +34,36 @@ namespace fs = std::filesystem;
 namespace pixtrace {
 namespace {
 
+TEST(OutputImages, TheSrgbCodeTableGivesWhatTheFormulaRoundsTo) {
+  // Every code's boundary and its neighbouring floats, plus a sweep of [-0.1, 1.1].
+  std::vector<float> values;
+  for (int code = 0; code <= 256; ++code) {
+    float boundary = srgbToLinear((static_cast<float>(code) - 0.5f) / 255.f);
+    float v = boundary;
+    for (int step = 0; step < 4; ++step) v = std::nextafter(v, 0.f);
+    for (int step = 0; step < 9; ++step, v = std::nextafter(v, 2.f)) values.push_back(v);
+  }
+  for (int k = -1000; k <= 11000; ++k) values.push_back(static_cast<float>(k) * 1e-4f);
+  values.push_back(std::nanf(""));
+  values.push_back(INFINITY);
+  for (float v : values)
+    ASSERT_EQ(linearToSrgb8(v), std::lround(255.f * linearToSrgb(v))) << "linear value " << v;
+}
+
+TEST(OutputImages, PngFramesReadBackAsTheirSrgbCodes) {
+  Image image(37, 5);  // odd width: rows are not word-aligned
+  for (size_t i = 0; i < image.pixelCount(); ++i)
+    for (int c = 0; c < 4; ++c) image.rgba[4 * i + c] = static_cast<float>((i * 7 + c * 13) % 101) / 90.f;
+  std::string path = test::scratchDir("png-round-trip") + "/frame.png";
+  writePng(path, image);
+  Image back = readImage(path);
+  ASSERT_EQ(back.width, image.width);
+  ASSERT_EQ(back.height, image.height);
+  for (size_t i = 0; i < image.pixelCount(); ++i)
+    for (int c = 0; c < 3; ++c)
+      ASSERT_NEAR(linearToSrgb(back.rgba[4 * i + c]), linearToSrgb8(image.rgba[4 * i + c]) / 255.f, 1e-5f) << "pixel " << i;
+}
+
 TEST(OutputImages, ExrAttributesKeepTheirTypesAndCarryFpsSoftwareAndPrimaries) {
   std::string path = (fs::path(test::scratchDir("exr")) / "frame.exr").string();
   writeExr(path, Image(4, 4), {{"pixtrace.method", "taa"}, {"pixtrace.frame", 7}, {"pixtrace.taa.alpha", 0.25f}}, 24);

@@ -1,2 +1,2 @@
 # The core stage: math, images, files, progress (every .cpp in this folder).
-pixtrace_stage(core PRIVATE OpenEXR::OpenEXR Imath::Imath ${PIXTRACE_STB})
+pixtrace_stage(core PRIVATE OpenEXR::OpenEXR Imath::Imath PNG::PNG ${PIXTRACE_STB})

@@ -1,6 +1,12 @@
 #include "pixtrace/core/image.h"
 
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 
 #include <ImfChannelList.h>
@@ -13,8 +19,8 @@
 #include <ImfOutputFile.h>
 #include <ImfStandardAttributes.h>
 #include <ImfStringAttribute.h>
+#include <png.h>
 #include <stb_image.h>
-#include <stb_image_write.h>
 
 #include "pixtrace/core/error.h"
 #include "pixtrace/core/exr_attributes.h"
@@ -26,6 +32,51 @@ float linearToSrgb(float v) {
   if (!(v > 0)) return 0;  // also maps NaN to 0
   if (v >= 1) return 1;
   return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.f / 2.4f) - 0.055f;
+}
+
+namespace {
+
+// The 8-bit sRGB code of a linear value by lookup, exactly what lround(255 linearToSrgb(v))
+// gives: threshold[c] is the smallest float whose code exceeds c (found by bisection over the
+// positive floats' bit patterns, which are ordered like their values), and start[k] the code
+// of k / kBuckets. Buckets are narrower than the narrowest code (1 / (255 * 12.92) near 0),
+// so a lookup takes the bucket's code and steps past at most one or two thresholds.
+class SrgbCodes {
+ public:
+  SrgbCodes() {
+    for (int code = 1; code <= 255; ++code) {
+      uint32_t low = 0, high = std::bit_cast<uint32_t>(1.f);  // code(low) < code <= code(high)
+      while (high - low > 1) {
+        uint32_t middle = low + (high - low) / 2;
+        if (std::lround(255.f * linearToSrgb(std::bit_cast<float>(middle))) >= code) high = middle;
+        else low = middle;
+      }
+      threshold_[code - 1] = std::bit_cast<float>(high);
+    }
+    threshold_[255] = INFINITY;
+    for (int k = 0; k < kBuckets; ++k) start_[k] = refine(0, static_cast<float>(k) / kBuckets);
+  }
+  uint8_t operator()(float v) const {
+    if (!(v > 0)) return 0;  // also NaN
+    if (v >= 1) return 255;
+    return refine(start_[static_cast<int>(v * kBuckets)], v);
+  }
+
+ private:
+  static constexpr int kBuckets = 4096;
+  uint8_t refine(int code, float v) const {
+    while (threshold_[code] <= v) ++code;
+    return static_cast<uint8_t>(code);
+  }
+  std::array<float, 256> threshold_{};
+  std::array<uint8_t, kBuckets> start_{};
+};
+
+}  // namespace
+
+uint8_t linearToSrgb8(float v) {
+  static const SrgbCodes codes;
+  return codes(v);
 }
 
 float srgbToLinear(float v) {
@@ -46,10 +97,53 @@ void insertAttribute(Imf::Header& header, const ExrAttribute& attribute) {
 }  // namespace
 
 // zlib level of output EXR (ZIP) and PNG files. Level 1 writes a 256x256 frame's pair in
-// about a third of the default's time (6 for OpenEXR, 8 for stb) for files a few percent
-// larger (bench_write; docs/RESULTS.md, issue 8): the write stage runs beside the filter
-// on the same cores, so its time is the filter's.
+// about a third of the default's time (6 for OpenEXR) for files a few percent larger
+// (bench_write; docs/RESULTS.md, issue 8): the write stage runs beside the filter on the
+// same cores, so its time is the filter's.
 constexpr int kOutputZipLevel = 1;
+
+namespace {
+
+// Encodes 8-bit RGB rows to `file` with libpng: zlib at kOutputZipLevel and the Sub filter
+// on every row (libpng's adaptive choice among all five filters costs more than it saves
+// here). Returns libpng's error message, or null on success. Plain C inside: libpng reports
+// errors by longjmp, which must not cross objects with destructors.
+thread_local char pngFailure[200];
+
+// libpng's error callback: keeps the message for the caller's one line instead of libpng's own print.
+[[noreturn]] void keepPngError(png_structp png, png_const_charp message) {
+  std::snprintf(pngFailure, sizeof pngFailure, "%s", message);
+  png_longjmp(png, 1);
+}
+
+void ignorePngWarning(png_structp, png_const_charp) {}
+
+const char* encodePng(FILE* file, int width, int height, unsigned char** rows) {
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, keepPngError, ignorePngWarning);
+  if (!png) return "out of memory";
+  png_infop info = png_create_info_struct(png);
+  if (!info) {
+    png_destroy_write_struct(&png, nullptr);
+    return "out of memory";
+  }
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    return pngFailure;
+  }
+  png_init_io(png, file);
+  png_set_compression_level(png, kOutputZipLevel);
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8, PNG_COLOR_TYPE_RGB,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_BASE, PNG_FILTER_TYPE_BASE);
+  png_set_sRGB(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
+  png_write_info(png, info);
+  png_write_image(png, rows);
+  png_write_end(png, info);
+  png_destroy_write_struct(&png, &info);
+  return nullptr;
+}
+
+}  // namespace
 
 // What every output image says about itself: who wrote it, its primaries, its frame rate.
 void insertStandardExrAttributes(Imf::Header& header, double framesPerSecond) {
@@ -84,11 +178,18 @@ void writePng(const std::string& path, const Image& image) {
   std::vector<unsigned char> bytes(image.pixelCount() * 3);
   for (size_t i = 0; i < image.pixelCount(); ++i)
     for (int c = 0; c < 3; ++c)
-      bytes[3 * i + c] = static_cast<unsigned char>(std::lround(255.f * linearToSrgb(image.rgba[4 * i + c])));
-  stbi_write_png_compression_level = kOutputZipLevel;  // the same value every time: no race between writer threads
+      bytes[3 * i + c] = linearToSrgb8(image.rgba[4 * i + c]);
+  std::vector<unsigned char*> rows(static_cast<size_t>(image.height));
+  for (int y = 0; y < image.height; ++y) rows[y] = bytes.data() + static_cast<size_t>(y) * image.width * 3;
   writeAtomically(path, [&](const std::string& tmp) {
-    if (!stbi_write_png(tmp.c_str(), image.width, image.height, 3, bytes.data(), image.width * 3))
-      throw Error(path, "cannot write PNG");
+    FILE* file = std::fopen(tmp.c_str(), "wb");
+    if (!file) throw Error(path, std::string("cannot write PNG (") + std::strerror(errno) + ")");
+    const char* failure = encodePng(file, image.width, image.height, rows.data());
+    bool flushed = std::fflush(file) == 0;
+    int error = errno;
+    bool closed = std::fclose(file) == 0;
+    if (failure) throw Error(path, std::string("cannot write PNG (") + failure + ")");
+    if (!flushed || !closed) throw Error(path, std::string("cannot write PNG (") + std::strerror(error) + ")");
   });
 }
 

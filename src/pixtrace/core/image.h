@@ -1,6 +1,7 @@
 // Float RGBA images and their files: linear OpenEXR and sRGB PNG.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <variant>
 #include <vector>
@@ -37,6 +38,8 @@ struct Image {
 
 /// Linear to sRGB transfer function on one channel, clamped to [0,1].
 float linearToSrgb(float v);
+/// lround(255 linearToSrgb(v)) by table lookup: the 8-bit display code of a linear value.
+uint8_t linearToSrgb8(float v);
 /// sRGB to linear on one channel.
 float srgbToLinear(float v);
 
