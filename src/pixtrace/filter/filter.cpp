@@ -152,11 +152,10 @@ int PixelTracingFilter::peakFramesResident() const { return impl_->window ? impl
 void PixelTracingFilter::Impl::prepareGeometryAt(const FrameState& t0, FramePositions& positionsT0) {
   const Scene& scene = manifest().scene;
   positionsT0 = FramePositions(scene, t0.time);
-  geometry.positionsT0.assign(scene.objects.size(), {});
+  geometry.positionsT0 = &positionsT0;
   geometry.faceNormalsT0.assign(scene.objects.size(), {});
   for (uint32_t o = 0; o < scene.objects.size(); ++o) {
     if (!scene.objects[o].deformer.active()) continue;
-    geometry.positionsT0[o] = positionsT0.of(o);
     geometry.faceNormalsT0[o] = faceNormals(scene.meshes[scene.objects[o].mesh], positionsT0.of(o));
   }
 }
@@ -167,7 +166,7 @@ std::unique_ptr<Relighter> PixelTracingFilter::Impl::makeRelighter(const FrameSt
   if (settings.reshade == ReshadeMode::Never) return nullptr;
   if (settings.shadows == ShadowMode::Rays) {
     if (!rays) rays = std::make_unique<RayScene>(manifest().scene);
-    if (!rays->positionedAt(t0)) rays->setFrame(t0);
+    if (!rays->positionedAt(t0)) rays->setFrame(t0, &positionsT0);
     const RayScene* scene = rays.get();
     const FrameState* state = &t0;
     auto query = [scene, state](Vec3 p, Vec3 n) { return unshadowedLights(*scene, p, n, state->lights); };

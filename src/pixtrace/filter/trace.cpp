@@ -70,7 +70,7 @@ ObjectRoute NodeTracer::makeRoute(uint32_t object, const Mat4& opticalT, const M
   const Object& obj = scene.objects[object];
   route.positionsT = &source_.positions.of(object);
   if (obj.deformer.active()) {
-    route.positionsT0 = &geometry_.positionsT0[object];
+    route.positionsT0 = &geometry_.positionsT0->of(object);
     route.faceNormalsT0 = &geometry_.faceNormalsT0[object];
     route.faceNormalsT = &source_.deformedFaceNormals[object];
   } else {

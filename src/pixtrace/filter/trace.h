@@ -71,7 +71,7 @@ inline void countOutcome(TraceCounts& counts, TraceOutcome outcome, bool reshade
 struct TraceGeometry {
   const Scene* scene = nullptr;
   std::vector<std::vector<Vec3>> restFaceNormals;   ///< Per mesh.
-  std::vector<std::vector<Vec3>> positionsT0;       ///< Per object (deforming objects only).
+  const FramePositions* positionsT0 = nullptr;      ///< Vertices at t0, for the current output frame.
   std::vector<std::vector<Vec3>> faceNormalsT0;     ///< Per object (deforming objects only).
 };
 

@@ -122,7 +122,7 @@ RayScene::RayScene(const Scene& scene) : scene_(scene), impl_(std::make_unique<I
 
 RayScene::~RayScene() = default;
 
-void RayScene::setFrame(const FrameState& state) {
+void RayScene::setFrame(const FrameState& state, const FramePositions* positions) {
   Impl& im = *impl_;
   if (state.objectToWorld.size() != scene_.objects.size())
     throw Error("RayScene::setFrame: frame state has " + std::to_string(state.objectToWorld.size()) +
@@ -131,7 +131,8 @@ void RayScene::setFrame(const FrameState& state) {
   normalMatrices_.resize(state.objectToWorld.size());
   for (size_t o = 0; o < scene_.objects.size(); ++o) {
     if (im.deformGeometries[o]) {
-      im.deformedPositions[o] = scene_.objectPositions(static_cast<uint32_t>(o), state.time);
+      if (positions) im.deformedPositions[o] = positions->of(static_cast<uint32_t>(o));
+      else im.deformedPositions[o] = scene_.objectPositions(static_cast<uint32_t>(o), state.time);
       void* buffer = rtcGetGeometryBufferData(im.deformGeometries[o], RTC_BUFFER_TYPE_VERTEX, 0);
       if (!im.deformedPositions[o].empty()) std::memcpy(buffer, im.deformedPositions[o].data(), im.deformedPositions[o].size() * sizeof(Vec3));
       rtcUpdateGeometryBuffer(im.deformGeometries[o], RTC_BUFFER_TYPE_VERTEX, 0);

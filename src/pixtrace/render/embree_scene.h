@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "pixtrace/gbuffer/gbuffer.h"
+#include "pixtrace/scene/frame_positions.h"
 #include "pixtrace/scene/scene.h"
 
 namespace pixtrace {
@@ -34,9 +35,10 @@ class RayScene {
   RayScene(const RayScene&) = delete;
   RayScene& operator=(const RayScene&) = delete;
 
-  /// Moves every instance to `state` (and re-deforms deforming objects at state.time).
+  /// Moves every instance to `state` (and re-deforms deforming objects at state.time, or
+  /// takes their vertices from `positions` when the caller has them at that time already).
   /// Call before queries; queries are thread safe between two calls.
-  void setFrame(const FrameState& state);
+  void setFrame(const FrameState& state, const FramePositions* positions = nullptr);
 
   /// The closest hit along origin + t * direction for t in [tNear, tFar].
   RayHit intersect(Vec3 origin, Vec3 direction, float tNear = 0,

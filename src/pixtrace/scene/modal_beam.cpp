@@ -1,5 +1,6 @@
 #include "pixtrace/scene/modal_beam.h"
 
+#include <array>
 #include <cmath>
 #include <complex>
 #include <string>
@@ -13,10 +14,28 @@ namespace {
 
 constexpr double kTwoPi = 6.283185307179586;
 
-/// sigma_n of the clamped-free mode shape: (cosh bL + cos bL) / (sinh bL + sin bL).
+/// sigma_n of the clamped-free mode shape: (cosh bL + cos bL) / (sinh bL + sin bL), once per
+/// process (deform() evaluates mode shapes for every ring of vertices of every frame).
 double modeSigma(int n) {
-  double b = kCantileverBetaL[n];
-  return (std::cosh(b) + std::cos(b)) / (std::sinh(b) + std::sin(b));
+  static const std::array<double, kBeamModes> sigma = [] {
+    std::array<double, kBeamModes> values{};
+    for (int m = 0; m < kBeamModes; ++m) {
+      double b = kCantileverBetaL[m];
+      values[m] = (std::cosh(b) + std::cos(b)) / (std::sinh(b) + std::sin(b));
+    }
+    return values;
+  }();
+  return sigma[n];
+}
+
+/// phi_n(s) and its slope together, from one evaluation of cosh, sinh, cos and sin.
+struct ModeValue {
+  double shape, slope;
+};
+ModeValue cantileverModeValue(int n, double s, double length) {
+  double beta = kCantileverBetaL[n] / length, x = beta * s;
+  double ch = std::cosh(x), sh = std::sinh(x), c = std::cos(x), sn = std::sin(x), sigma = modeSigma(n);
+  return {ch - c - sigma * (sh - sn), beta * (sh + sn - sigma * (ch - c))};
 }
 
 /// A uniform double in [0, 1) from the stream (seed, band, which).
@@ -60,15 +79,9 @@ void check(bool ok, uint32_t beam, const std::string& what) {
 
 }  // namespace
 
-double cantileverMode(int n, double s, double length) {
-  double x = kCantileverBetaL[n] * s / length;
-  return std::cosh(x) - std::cos(x) - modeSigma(n) * (std::sinh(x) - std::sin(x));
-}
+double cantileverMode(int n, double s, double length) { return cantileverModeValue(n, s, length).shape; }
 
-double cantileverModeSlope(int n, double s, double length) {
-  double beta = kCantileverBetaL[n] / length, x = beta * s;
-  return beta * (std::sinh(x) + std::sin(x) - modeSigma(n) * (std::cosh(x) - std::cos(x)));
-}
+double cantileverModeSlope(int n, double s, double length) { return cantileverModeValue(n, s, length).slope; }
 
 double cantileverFrequency(int n, double length, double flexuralRigidity, double massPerLength) {
   double b = kCantileverBetaL[n];
@@ -182,10 +195,10 @@ Vec3 ModalBeamModel::deflection(const BeamState& state, uint32_t b, double s, Ve
   double L = beams_[b].length;
   std::array<double, 2> w{0, 0}, dw{0, 0};
   for (int n = 0; n < kBeamModes; ++n) {
-    double phi = cantileverMode(n, s, L), dphi = slope ? cantileverModeSlope(n, s, L) : 0;
+    ModeValue phi = cantileverModeValue(n, s, L);
     for (int j = 0; j < 2; ++j) {
-      w[j] += state.q[j][n] * phi;
-      dw[j] += state.q[j][n] * dphi;
+      w[j] += state.q[j][n] * phi.shape;
+      dw[j] += state.q[j][n] * phi.slope;
     }
   }
   if (slope) *slope = r.bend[0] * float(dw[0]) + r.bend[1] * float(dw[1]);
