@@ -43,7 +43,11 @@ inline bool isCurveTraced(const GBufferFrame& frame, size_t i) {
 }
 /// True when pixel i's subtree at `slot` (kMirrorSlot or kRefractionSlot) is traced on its own.
 inline bool isTracedSeparately(const GBufferFrame& frame, size_t i, uint32_t slot) {
-  return slot == kMirrorSlot ? isBeamTraced(frame, i) || isCurveTraced(frame, i) : isPencilTraced(frame, i);
+  if (slot != kMirrorSlot) return isPencilTraced(frame, i);
+  // Beam-traced, or else curve-traced (a reflection node that hit a surface), without
+  // testing the beam matrix twice.
+  return isBeamTraced(frame, i) ||
+         (frame.hasSlot(kMirrorSlot) && frame.nodes[kMirrorSlot].weight[i] > 0 && frame.nodes[kMirrorSlot].objectId[i] != kNone);
 }
 /// Colour pixel i's refraction chain adds without the reflections off its nodes (internal
 /// reflections): the chain's nodes and the leaf's subtree. Zero when the chain reaches no surface.
