@@ -25,6 +25,11 @@ TEST(CliExitCodes, EachKindOfFailureHasItsDocumentedCode) {
     EXPECT_EQ(r.exitCode, 105) << edgeRays;
     EXPECT_NE(r.output.find("--edge-rays"), std::string::npos) << r.output;
   }
+  for (const char* topUp : {"1.5", "-0.1", "x"}) {  // a share of the window
+    test::CliResult r = runCli(std::string("filter x --out y --top-up ") + topUp);
+    EXPECT_EQ(r.exitCode, 105) << topUp;
+    EXPECT_NE(r.output.find("--top-up"), std::string::npos) << r.output;
+  }
   EXPECT_EQ(runCli("taa x").exitCode, 106);
   EXPECT_EQ(runCli("").exitCode, 106);
   EXPECT_EQ(runCli("taa x --out y --no-such-option").exitCode, 109);

@@ -305,8 +305,10 @@ void killAndRerun(const std::vector<std::string>& args, const std::string& outDi
   const double duration = std::max(secondsOf(forced), startUp + 1e-3);
   const int expectedFrames = static_cast<int>(finalFiles(expected).size()) > 0 ? expectEveryRecordTrue(expected) : 0;
   std::mt19937 random(seed);
-  int midWork = 0, leftTemporaries = 0;
-  for (int round = 0; round < rounds; ++round) {
+  int midWork = 0, leftTemporaries = 0, round = 0;
+  // On a loaded machine start-up can swallow most of the short forced run, so kills keep
+  // coming (up to 3x the rounds) until a quarter of `rounds` have landed mid-work.
+  for (; round < rounds || (midWork < rounds / 4 && round < 3 * rounds); ++round) {
     pid_t pid = startCli(forced);
     std::this_thread::sleep_for(
         std::chrono::duration<double>(std::uniform_real_distribution<>(startUp, duration)(random)));
@@ -324,7 +326,7 @@ void killAndRerun(const std::vector<std::string>& args, const std::string& outDi
 #ifndef __SANITIZE_ADDRESS__
   EXPECT_GE(midWork, rounds / 4) << "kills that landed mid-work";
 #endif
-  std::printf("%d of %d kills landed mid-work, %d left temporaries\n", midWork, rounds, leftTemporaries);
+  std::printf("%d of %d kills landed mid-work, %d left temporaries\n", midWork, round, leftTemporaries);
 }
 
 int killRounds() {

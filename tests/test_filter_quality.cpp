@@ -56,18 +56,23 @@ std::vector<Image> readFrames(const std::string& dir) {
   return frames;
 }
 
+std::vector<Image> filtered(const std::string& gbuffer, const FilterSettings& settings, int first = kFirstEvaluated,
+                            int count = kEvaluatedFrames) {
+  PixelTracingFilter filter(gbuffer);
+  filter.setSettings(settings);
+  filter.commit();
+  std::vector<Image> frames;
+  for (int f = first; f < first + count; ++f) frames.push_back(filter.execute(f).color);
+  return frames;
+}
+
 std::vector<Image> filtered(const std::string& gbuffer, int window, FilterKernel kernel = FilterKernel::Box,
                             int edgeRays = FilterSettings{}.edgeRays) {
-  PixelTracingFilter filter(gbuffer);
   FilterSettings settings;
   settings.window = window;
   settings.kernel = kernel;
   settings.edgeRays = edgeRays;
-  filter.setSettings(settings);
-  filter.commit();
-  std::vector<Image> frames;
-  for (int f = kFirstEvaluated; f < kFirstEvaluated + kEvaluatedFrames; ++f) frames.push_back(filter.execute(f).color);
-  return frames;
+  return filtered(gbuffer, settings);
 }
 
 // The 1-spp frames themselves (what the renderer wrote as the G-buffer's colour).
@@ -169,6 +174,29 @@ TEST_F(FilterQuality, EdgeRaysGiveMovingSilhouettesTheirExactCoverage) {
   RecordProperty("band_with", fmt::format("{:.2f}", with));
   EXPECT_GT(with, without + 1.0) << "edge band: " << with << " dB with edge rays, " << without << " dB without";
   EXPECT_GE(with, ss8) << "edge band with edge rays " << with << " dB vs 8 spp " << ss8 << " dB";
+}
+
+TEST_F(FilterQuality, TopUpGivesTheFirstFramesTheSamplesTheSlidWindowHid) {
+  // At the sequence's start the window is slid forward, so the ground a moving object is
+  // about to cover is hidden in most of the window and collects few samples; top-up shades
+  // the missing ones at t0. Measured at 128x128 (frames 0-1): +1.4 dB on checker, +1.3 on
+  // teapot-shadow, with about 0.2 extra samples per pixel; at 64x64 here see the record.
+  std::string gbuffer = rendered("checker", "gbuffer-tracked");
+  std::string dir = (std::filesystem::path(PIXTRACE_TEST_OUTPUT_DIR) / "quality" / "top-up").string();
+  test::CliResult r = test::runCli(fmt::format("reference checker --frames 0:2 --width {0} --height {0} --spp 1024 "
+                                               "--seed 1001 --quiet --out {1}", kSize, dir));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  std::vector<Image> ref{readImage(framePath(dir, 0)), readImage(framePath(dir, 1))};
+  FilterSettings off;
+  off.topUp = 0;
+  double without = meanPsnr(filtered(gbuffer, off, 0, 2), ref);
+  double with = meanPsnr(filtered(gbuffer, FilterSettings{}, 0, 2), ref);
+  double mid = meanPsnr(filtered(gbuffer, FilterSettings{}), reference("checker"));
+  RecordProperty("start_without", fmt::format("{:.2f}", without));
+  RecordProperty("start_with", fmt::format("{:.2f}", with));
+  RecordProperty("mid", fmt::format("{:.2f}", mid));
+  EXPECT_GT(with, without + 0.5) << "first frames: " << with << " dB with top-up, " << without << " dB without";
+  EXPECT_GT(with, mid - 1.0) << "first frames " << with << " dB against the middle's " << mid << " dB";
 }
 
 TEST_F(FilterQuality, SteadySceneNeedsJitter) {

@@ -94,6 +94,7 @@ void addFilterOptions(CLI::App* cmd, FilterOptions& o) {
           return "must be 0 or a square from 1 to 64, got " + text;
         }
       });
+  cmd->add_option("--top-up", o.settings.topUp, settings_help::kTopUp)->capture_default_str()->check(CLI::Range(0.0, 1.0));
   addChoice(cmd, "--kernel", o.settings.kernel, filterKernelNames(), settings_help::kKernel, "kernel");
   addChoice(cmd, "--reshade", o.settings.reshade, reshadeModeNames(), settings_help::kReshade, "reshade mode");
   addChoice(cmd, "--shadows", o.settings.shadows, shadowModeNames(), settings_help::kShadows, "shadow mode");

@@ -13,6 +13,7 @@
 #include "pixtrace/filter/ray_tree.h"
 #include "pixtrace/filter/trace.h"
 #include "pixtrace/render/embree_scene.h"
+#include "pixtrace/render/renderer.h"
 #include "pixtrace/shade/shadow_buffers.h"
 #include "pixtrace/shade/shading.h"
 
@@ -61,6 +62,9 @@ struct PixelTracingFilter::Impl {
   std::array<Image, kTracedSlots> fallback;  ///< t0's own sample per traced slot, where no sample landed.
   std::unique_ptr<RayScene> rays;  ///< For --shadows rays and --edge-rays: the scene at t0.
   EdgeVisibility edges;            ///< --edge-rays: what t0's visibility rays saw in edge pixels.
+  std::unique_ptr<Renderer> renderer;  ///< --top-up: shades the missing samples at t0.
+  /// Blends full samples shaded at t0 into the pixels where fewer than settings.topUp landed.
+  void topUp(const FrameState& t0, int framesGathered, FilteredFrame& result);
   /// Casts the edge rays through the pixels where the primary flows hold several objects.
   void castEdgeRays(const FrameState& t0, FilterStats& stats);
   std::vector<ShadowMap> spareShadowMaps;  ///< The last output frame's maps, whose storage the next reuses.
@@ -110,6 +114,7 @@ void PixelTracingFilter::commit() {
   if (s.shadowMapSize != 0 && (s.shadowMapSize < 16 || s.shadowMapSize > 16384))
     throw Error("--shadow-map-size must be 0 (auto) or in [16, 16384]");
   if (!(s.flowDepthTolerance > 0)) throw Error("flowDepthTolerance must be positive");
+  if (!(s.topUp >= 0 && s.topUp <= 1)) throw Error("--top-up must be in [0, 1] (got " + std::to_string(s.topUp) + ")");
   if (!validEdgeRayCount(s.edgeRays))
     throw Error("--edge-rays must be 0 or a square from 1 to 64 (got " + std::to_string(s.edgeRays) + ")");
   if (s.shadows == ShadowMode::Stored && impl_->manifest().shadowMapSize == 0)
@@ -229,6 +234,33 @@ void PixelTracingFilter::Impl::castEdgeRays(const FrameState& t0, FilterStats& s
   stats.edgeRays += edges.rayCount();
 }
 
+void PixelTracingFilter::Impl::topUp(const FrameState& t0, int framesGathered, FilteredFrame& result) {
+  // The coverage AOV's R is the pixel's total sample weight per gathered frame.
+  const Image& coverage = result.coverage;
+  std::vector<uint32_t> pixels;
+  std::vector<int> missing;
+  std::vector<float> landed;
+  const float wanted = settings.topUp * static_cast<float>(framesGathered);
+  for (size_t i = 0; i < coverage.pixelCount(); ++i) {
+    float count = coverage.rgba[4 * i] * static_cast<float>(framesGathered);
+    if (!(count < wanted)) continue;
+    pixels.push_back(static_cast<uint32_t>(i));
+    missing.push_back(std::max(1, static_cast<int>(std::ceil(wanted - count))));
+    landed.push_back(std::max(count, 0.f));
+  }
+  if (pixels.empty()) return;
+  if (!renderer) renderer = std::make_unique<Renderer>(manifest().scene);
+  // Seeded apart from the sequence's own jitter, so the new samples are independent of it.
+  std::vector<Vec4> shaded = renderer->renderReferencePixels(t0, pixels, missing, manifest().seed ^ 0x7f4a7c15u);
+  for (size_t k = 0; k < pixels.size(); ++k) {
+    float* p = &result.color.rgba[4 * static_cast<size_t>(pixels[k])];
+    const float own = landed[k], added = static_cast<float>(missing[k]);
+    const float s[4] = {shaded[k].x, shaded[k].y, shaded[k].z, shaded[k].w};
+    for (int c = 0; c < 4; ++c) p[c] = (own * p[c] + added * s[c]) / (own + added);
+    result.stats.topUpSamples += missing[k];
+  }
+}
+
 void PixelTracingFilter::Impl::weighFrames(const std::vector<const LoadedFrame*>& frames, WindowRange range) {
   // Centred on the window, not on t0: a slid end window keeps the weights of a full one.
   const float centre = 0.5f * static_cast<float>(range.first + range.last);
@@ -326,6 +358,7 @@ void PixelTracingFilter::execute(int t0, FilteredFrame& result) {
     if (slot == 0 && d.settings.edgeRays > 0) d.castEdgeRays(*target->state, result.stats);
   }
   d.resolve(*target, result.color, result.coverage);
+  if (d.settings.topUp > 0) d.topUp(*target->state, static_cast<int>(frames.size()), result);
   relighter.reset();
   if (shadowMaps) d.spareShadowMaps = shadowMaps->release();
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -28,6 +28,7 @@ struct FilterStats {
   uint64_t samplesOffscreen = 0;      ///< Nodes that left the screen (or the mirror) at t0.
   uint64_t samplesHidden = 0;         ///< Nodes hidden at t0 (depth, facing, or no pencil solution).
   uint64_t edgeRays = 0;              ///< Visibility rays cast at t0 through edge pixels (FilterSettings::edgeRays).
+  uint64_t topUpSamples = 0;          ///< Samples shaded at t0 where too few landed (FilterSettings::topUp).
   double seconds = 0;                 ///< Wall-clock time of execute().
 };
 

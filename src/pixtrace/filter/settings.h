@@ -78,6 +78,10 @@ struct FilterSettings {
   /// Visibility rays cast at t0 through each pixel where several surfaces landed (a square,
   /// 0 = off): their coverage then comes from t0's geometry (edge_visibility.h).
   int edgeRays = 16;
+  /// Pixels where fewer than topUp x T samples landed (a surface the window hid in most of
+  /// its frames: disocclusions, and the window slid at the sequence's ends) get the missing
+  /// ones as full samples shaded at t0 by the renderer, blended by sample count (0 = off).
+  float topUp = 0.5f;
   FilterKernel kernel = FilterKernel::Box;    ///< The anti-aliasing kernel w.
   ReshadeMode reshade = ReshadeMode::Auto;    ///< When samples are re-shaded with t0's lights.
   ShadowMode shadows = ShadowMode::Auto;      ///< How shadowing at t0 is found when re-shading.
@@ -111,6 +115,9 @@ inline constexpr const char* kEdgeRays =
     "Visibility rays cast at t0 through each pixel where samples of several surfaces landed (0 = off; 1, 4, 9, "
     "16 ... 64): the surfaces' shares of the pixel then come from t0's exact geometry, their colours from the "
     "traced samples";
+inline constexpr const char* kTopUp =
+    "Pixels where fewer than F x T samples landed (surfaces hidden in most of the window: disocclusions, the "
+    "sequence's ends) get the missing samples shaded at t0 by the renderer (F in [0, 1]; 0 = off)";
 inline constexpr const char* kFlowCoverage = "How the flows (surfaces) in one sub-pixel stratum share it";
 inline constexpr const char* kKernel = "Anti-aliasing kernel w";
 inline constexpr const char* kReshade = "Re-shade gathered samples with t0's lights";

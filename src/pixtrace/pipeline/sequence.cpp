@@ -501,6 +501,7 @@ nlohmann::json filterSettingsJson(const FilterSettings& s) {
           {"flowCoverage", nameOf(flowCoverageNames(), s.flowCoverage)},
           {"hiddenTest", nameOf(hiddenTestNames(), s.hiddenTest)},
           {"edgeRays", s.edgeRays},
+          {"topUp", s.topUp},
           {"kernel", nameOf(filterKernelNames(), s.kernel)},
           {"reshade", nameOf(reshadeModeNames(), s.reshade)},
           {"shadows", nameOf(shadowModeNames(), s.shadows)},
@@ -514,7 +515,7 @@ nlohmann::json filterStatsJson(const FilterStats& s) {
   return {{"frame", s.outputFrame},   {"window", s.window},          {"windowFirst", s.firstFrame},
           {"windowLast", s.lastFrame}, {"traced", s.samplesTraced},   {"splatted", s.samplesSplatted},
           {"reshaded", s.samplesReshaded}, {"offscreen", s.samplesOffscreen}, {"hidden", s.samplesHidden},
-          {"edgeRays", s.edgeRays}, {"seconds", s.seconds}};
+          {"edgeRays", s.edgeRays}, {"topUpSamples", s.topUpSamples}, {"seconds", s.seconds}};
 }
 
 FilterStats filterStatsFromJson(const nlohmann::json& j) {
@@ -530,6 +531,7 @@ FilterStats filterStatsFromJson(const nlohmann::json& j) {
   s.samplesOffscreen = j.value("offscreen", uint64_t(0));
   s.samplesHidden = j.value("hidden", uint64_t(0));
   s.edgeRays = j.value("edgeRays", uint64_t(0));
+  s.topUpSamples = j.value("topUpSamples", uint64_t(0));
   s.seconds = j.value("seconds", 0.0);
   return s;
 }

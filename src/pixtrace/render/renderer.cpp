@@ -404,6 +404,25 @@ void Renderer::renderAovs(const FrameState& state, GBufferFrame& frame) {
   });
 }
 
+namespace {
+
+// Pixel (x, y) of a reference frame: the box-filtered mean of `spp` stratified samples, and
+// as alpha the fraction of them whose primary ray hit a surface.
+Vec4 referencePixel(const TreeTracer& tracer, std::vector<TreeNode>& nodes, uint64_t seed, int frame, int x, int y,
+                    int spp, uint64_t& rays) {
+  Vec3 sum{0, 0, 0};
+  float hits = 0;
+  for (int s = 0; s < spp; ++s) {
+    Vec2 offset = referenceOffset(seed, frame, x, y, s, spp);
+    sum += tracer.traceSample({x + offset.x, y + offset.y}, nodes, rays);
+    hits += nodes[0].alpha;
+  }
+  Vec3 mean = sum / static_cast<float>(spp);
+  return {mean.x, mean.y, mean.z, hits / static_cast<float>(spp)};
+}
+
+}  // namespace
+
 Image Renderer::renderReference(const FrameState& state, int spp, uint64_t seed, RenderStats* stats) {
   if (spp < 1) throw Error("--spp must be at least 1, got " + std::to_string(spp));
   Stopwatch clock;
@@ -417,18 +436,36 @@ Image Renderer::renderReference(const FrameState& state, int spp, uint64_t seed,
     std::vector<TreeNode> nodes(slots);
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
-        Vec3 sum{0, 0, 0};
-        float hits = 0;  // alpha is coverage: the fraction of samples whose primary ray hit a surface
-        for (int s = 0; s < spp; ++s) {
-          Vec2 offset = referenceOffset(seed, state.frame, x, y, s, spp);
-          sum += tracer.traceSample({x + offset.x, y + offset.y}, nodes, tileRays);
-          hits += nodes[0].alpha;
-        }
-        image.set(x, y, sum / static_cast<float>(spp), hits / static_cast<float>(spp));
+        Vec4 p = referencePixel(tracer, nodes, seed, state.frame, x, y, spp, tileRays);
+        image.set(x, y, {p.x, p.y, p.z}, p.w);
       }
   });
   if (stats) *stats = {rays, clock.seconds()};
   return image;
+}
+
+std::vector<Vec4> Renderer::renderReferencePixels(const FrameState& state, const std::vector<uint32_t>& pixels,
+                                                  const std::vector<int>& spp, uint64_t seed, RenderStats* stats) {
+  if (spp.size() != pixels.size()) throw Error("renderReferencePixels: one sample count per pixel is needed");
+  Stopwatch clock;
+  if (!positionedAt(state)) setFrame(state);
+  std::vector<Vec4> out(pixels.size());
+  std::vector<uint32_t> noMatrices(scene_.objects.size(), kNone);
+  TreeTracer tracer(scene_, rays_, noMatrices);
+  uint32_t slots = slotCount(scene_.maxDepth);
+  const uint32_t width = static_cast<uint32_t>(state.camera.width);
+  std::atomic<uint64_t> rays{0};
+  constexpr size_t kPixelsPerTask = 64;
+  tbb::parallel_for(size_t(0), (pixels.size() + kPixelsPerTask - 1) / kPixelsPerTask, [&](size_t task) {
+    std::vector<TreeNode> nodes(slots);
+    uint64_t taskRays = 0;
+    for (size_t k = task * kPixelsPerTask; k < std::min(pixels.size(), (task + 1) * kPixelsPerTask); ++k)
+      out[k] = referencePixel(tracer, nodes, seed, state.frame, static_cast<int>(pixels[k] % width),
+                              static_cast<int>(pixels[k] / width), std::max(spp[k], 1), taskRays);
+    rays += taskRays;
+  });
+  if (stats) *stats = {rays.load(), clock.seconds()};
+  return out;
 }
 
 }  // namespace pixtrace

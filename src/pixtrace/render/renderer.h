@@ -51,6 +51,10 @@ class Renderer {
   /// coverage, the fraction of samples whose primary ray hit a surface (background 0).
   Image renderReference(const FrameState& state, int spp, uint64_t seed, RenderStats* stats = nullptr);
 
+  /// Pixels `pixels` (y * width + x) of the same reference frame, pixel k with spp[k]
+  /// samples: each what renderReference would give it at that rate (rgb, alpha = coverage).
+  std::vector<Vec4> renderReferencePixels(const FrameState& state, const std::vector<uint32_t>& pixels,
+                                          const std::vector<int>& spp, uint64_t seed, RenderStats* stats = nullptr);
   /// The ray-query structure, positioned at the state of the last render call.
   const RayScene& rayScene() const { return rays_; }
 
