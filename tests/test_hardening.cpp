@@ -378,5 +378,26 @@ TEST(GBufferHardening, AChannelListRunningPastItsSizeIsRefusedBeforeOpenExrAlloc
                            {"frame_000001.exr", "channel list does not end where its size says"});
 }
 
+// The other two slow units of the same campaign (1.7 KB and 2.2 KB, 1.7 s per execution in
+// the fuzz build): one byte inserted into a channel name makes the list end one byte past its
+// size, and OpenEXR, reading on from there, met an attribute of unknown type claiming
+// 1 885 166 336 bytes, which it allocated (and ASan zero-filled and quarantined). The fix above
+// refuses both at the channel list.
+class GBufferSlowRegression : public testing::TestWithParam<const char*> {};
+
+TEST_P(GBufferSlowRegression, IsRefusedAtTheChannelList) {
+  std::string dir = test::scratchDir("hardening_slow_frame") + "/seq";
+  test::CliResult r = test::runCli("render checker --frames 0:2 --width 8 --height 6 --quiet --out " + dir);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  std::filesystem::copy_file(std::string(PIXTRACE_SOURCE_DIR) + "/tests/fuzz/regressions/" + GetParam(),
+                             dir + "/frame_000001.exr", std::filesystem::copy_options::overwrite_existing);
+  test::expectCleanFailure("filter " + dir + " --window 2 --quiet --out " + dir + "-out",
+                           {"frame_000001.exr", "channel list does not end where its size says"});
+}
+
+INSTANTIATE_TEST_SUITE_P(Hardening, GBufferSlowRegression,
+                         testing::Values("gbuffer_slow_channel_list_one_byte_long_a.exr",
+                                         "gbuffer_slow_channel_list_one_byte_long_b.exr"));
+
 }  // namespace
 }  // namespace pixtrace
