@@ -1,4 +1,5 @@
-// G-buffer format: bit-identical round trips and clear errors on damaged files.
+// G-buffer format: bit-identical round trips and clear errors on damaged files; the
+// directory source's read ahead.
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -14,7 +15,11 @@
 #include "pixtrace/core/error.h"
 #include "pixtrace/core/random.h"
 #include "pixtrace/gbuffer/channels.h"
+#include "pixtrace/filter/filter.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/gbuffer/source.h"
+#include "pixtrace/pipeline/sequence.h"
+#include "pixtrace/scene/scene_io.h"
 #include "support/test_support.h"
 
 namespace fs = std::filesystem;
@@ -277,4 +282,120 @@ TEST(GBuffer, MirrorMatrixReflectsAcrossThePlane) {
   Vec3 q = (m * m).point({0.3f, 0.7f, 0.2f});  // an involution
   EXPECT_NEAR(q.x, 0.3f, 1e-6f);
   EXPECT_NEAR(q.y, 0.7f, 1e-6f);
+}
+
+namespace {
+
+// Every channel of two frames, bit for bit (each difference named).
+void expectSameBits(const GBufferFrame& a, const GBufferFrame& b) {
+  ASSERT_EQ(a.width, b.width);
+  ASSERT_EQ(a.height, b.height);
+  ASSERT_EQ(a.storedSlots(), b.storedSlots());
+  for (auto channel : {&GBufferFrame::r, &GBufferFrame::g, &GBufferFrame::b, &GBufferFrame::sampleX, &GBufferFrame::sampleY})
+    EXPECT_TRUE(bitIdentical(a.*channel, b.*channel));
+  for (uint32_t s : a.storedSlots()) {
+    for (const auto& c : gbuffer_channels::nodeFloatChannels())
+      EXPECT_TRUE(bitIdentical(a.nodes[s].*c.member, b.nodes[s].*c.member)) << "node" << s << "." << c.suffix;
+    for (const auto& c : gbuffer_channels::nodeUintChannels())
+      EXPECT_TRUE(bitIdentical(a.nodes[s].*c.member, b.nodes[s].*c.member)) << "node" << s << "." << c.suffix;
+  }
+  ASSERT_EQ(a.matrices.size(), b.matrices.size());
+  for (size_t i = 0; i < a.matrices.size(); ++i) EXPECT_EQ(a.matrices[i].matrix, b.matrices[i].matrix);
+}
+
+// Every node channel of `frame`, the implied ones too, set to values no reader would leave.
+void fillWithStaleValues(GBufferFrame& frame) {
+  for (uint32_t s : frame.storedSlots()) {
+    for (const auto& c : gbuffer_channels::nodeFloatChannels())
+      std::fill((frame.nodes[s].*c.member).begin(), (frame.nodes[s].*c.member).end(), 5.f);
+    for (const auto& c : gbuffer_channels::nodeUintChannels())
+      std::fill((frame.nodes[s].*c.member).begin(), (frame.nodes[s].*c.member).end(), 9u);
+  }
+}
+
+}  // namespace
+
+// The reader only resizes the channels it overwrites (no clearing, issue 8) and sets those
+// the file implies (slot 0's weight, the matrix ids of refraction slots): reading into storage
+// that holds another frame's values, of the same size or of another, gives a fresh read's bits.
+TEST(GBuffer, ReadingIntoRecycledStorageGivesTheBitsOfAFreshRead) {
+  std::string dir = test::scratchDir("recycled_read");
+  std::string path = frameFilePath(dir, 0);
+  writeGBufferFrame(path, randomFrame(13, 7, 3, 42));  // slot 2 refracts: its matrix ids are implied
+  GBufferFrame fresh = readGBufferFrame(path);
+  ASSERT_EQ(fresh.nodes[0].weight[0], 1.f);
+  ASSERT_EQ(fresh.nodes[2].matrixId[0], kNone);
+  for (GBufferFrame recycled : {randomFrame(13, 7, 3, 7), randomFrame(20, 9, 7, 8)}) {
+    fillWithStaleValues(recycled);
+    readGBufferFrame(path, recycled);
+    expectSameBits(recycled, fresh);
+  }
+}
+
+namespace {
+
+// A small rendered sequence of `scene` (glass: reflection and refraction slots) in `dir`.
+void renderSmallSequence(const std::string& scene, const std::string& dir, int frames) {
+  GBufferRenderSettings settings;
+  settings.frames = {0, frames};
+  settings.width = 12;
+  settings.height = 8;
+  renderGBufferSequence(builtinScene(scene), settings, dir);
+}
+
+}  // namespace
+
+// DirectorySource reads the next listed frame on another thread while the caller works (issue
+// 8); in order and out of order it hands out the bits of reading each frame when asked for.
+TEST(GBufferSource, ReadingAheadGivesTheFramesReadOnDemand) {
+  std::string dir = test::scratchDir("read_ahead");
+  renderSmallSequence("glass", dir, 4);
+  DirectorySource ahead(dir), onDemand(dir, false);
+  GBufferFrame a, b;
+  for (int f : {0, 1, 2, 3, 1, 0, 2}) {
+    ahead.read(f, a);
+    onDemand.read(f, b);
+    expectSameBits(a, b);
+  }
+  EXPECT_EQ(ahead.framesServedAhead(), 3) << "frames 1, 2, 3 of the first pass come from the read ahead";
+  EXPECT_EQ(onDemand.framesServedAhead(), 0);
+}
+
+// A frame read ahead that is invalid is no error until it is asked for; then it is the error
+// reading it gives, naming the file.
+TEST(GBufferSource, AnInvalidFrameReadAheadIsAnErrorOnlyWhenAskedFor) {
+  std::string dir = test::scratchDir("read_ahead_invalid");
+  renderSmallSequence("checker", dir, 3);
+  std::string damaged = frameFilePath(dir, 2);
+  fs::resize_file(damaged, fs::file_size(damaged) / 2);
+  DirectorySource source(dir);
+  GBufferFrame frame;
+  EXPECT_NO_THROW(source.read(0, frame));
+  EXPECT_NO_THROW(source.read(1, frame));  // frame 2 is now being read ahead, and fails
+  try {
+    source.read(2, frame);
+    ADD_FAILURE() << "the damaged frame was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("frame_000002.exr"), std::string::npos) << e.what();
+  }
+  DirectorySource abandoned(dir);
+  EXPECT_NO_THROW(abandoned.read(1, frame));  // destroyed with the failed read ahead pending
+}
+
+// The filter reading a directory gives the same bits whether its source reads ahead or not.
+TEST(GBufferSource, TheFilterGivesTheSameBitsWithAndWithoutReadingAhead) {
+  std::string dir = test::scratchDir("read_ahead_filter");
+  renderSmallSequence("glass", dir, 6);
+  auto filtered = [&](bool readAhead) {
+    PixelTracingFilter filter(std::make_shared<DirectorySource>(dir, readAhead));
+    FilterSettings settings;
+    settings.window = 4;
+    filter.setSettings(settings);
+    filter.commit();
+    std::vector<Image> images;
+    for (int t0 = 0; t0 < 6; ++t0) images.push_back(filter.execute(t0).color);
+    return images;
+  };
+  std::vector<Image> ahead = filtered(true), onDemand = filtered(false);
+  for (size_t i = 0; i < ahead.size(); ++i) EXPECT_TRUE(bitIdentical(ahead[i].rgba, onDemand[i].rgba)) << "output " << i;
 }

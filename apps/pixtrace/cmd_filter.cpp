@@ -45,7 +45,7 @@ void runFilter(const FilterCommandOptions& o) {
   filter.commit();
   const FilterSettings& settings = filter.settings();
   // Every refusal before the output directory is made.
-  enforceMemoryLimit(estimateFilterMemory(manifest, settings), o.filter.maxMemoryBytes, o.input);
+  enforceMemoryLimit(estimateFilterMemory(manifest, settings, kDirectoryFramesReadAhead), o.filter.maxMemoryBytes, o.input);
   if (o.video) requireFfmpeg();  // before the work, not after it
   ensureWritableDirectory(o.output);
   std::vector<int> outputs = outputFramesIn(manifest, outputRange(o, manifest));

@@ -202,7 +202,42 @@ bool hasAovChannels(const std::string& path, const Imf::Header& header) {
   return found == channels.size();
 }
 
-// Reads the header and allocates `frame` for it; every size is checked before allocating.
+// Sizes `frame` like GBufferFrame::allocate, but without clearing what the read overwrites:
+// readPixels fills every stored channel and derivePixelColour the colour, so those are only
+// resized (nothing at all on a recycled frame of the same size, which is the window's steady
+// state). Only the channels the file implies get their value here, the one an absent node has
+// (NodeLayer::resize): slot 0's weight, the matrix id of slots without beam matrices.
+void sizeForReading(GBufferFrame& frame, int width, int height, uint32_t slots, const std::vector<uint32_t>& stored,
+                    bool aovs) {
+  frame.width = width;
+  frame.height = height;
+  const size_t n = frame.pixelCount();
+  for (auto* channel : {&frame.r, &frame.g, &frame.b, &frame.sampleX, &frame.sampleY}) channel->resize(n);
+  frame.nodes.resize(slots);
+  std::vector<bool> keep(slots, false);
+  for (uint32_t s : stored) keep[s] = true;
+  for (uint32_t s = 0; s < slots; ++s) {
+    NodeLayer& layer = frame.nodes[s];
+    if (!keep[s]) {
+      layer = NodeLayer{};
+      continue;
+    }
+    NodeLayer absent;
+    absent.resize(1, s);
+    auto size = [&](auto& data, auto absentValue, bool isStored) {
+      if (isStored) data.resize(n);
+      else data.assign(n, absentValue);
+    };
+    for (const FloatChannel& c : nodeFloatChannels()) size(layer.*c.member, (absent.*c.member)[0], storedFor(c.storedIn, s));
+    for (const UintChannel& c : nodeUintChannels()) size(layer.*c.member, (absent.*c.member)[0], storedFor(c.storedIn, s));
+  }
+  frame.matrices.clear();
+  if (!aovs) frame.aovs.clear();
+  else
+    for (const AovChannel& c : aovChannels()) (frame.aovs.*c.member).resize(n);
+}
+
+// Reads the header and sizes `frame` for it; every size is checked before allocating.
 void allocateFromHeader(const std::string& path, const Imf::Header& header, GBufferFrame& frame, int expectedWidth,
                         int expectedHeight) {
   auto* format = header.findTypedAttribute<Imf::StringAttribute>(kFormatAttribute);
@@ -226,9 +261,9 @@ void allocateFromHeader(const std::string& path, const Imf::Header& header, GBuf
   std::vector<OpticalMatrix> matrices;
   if (auto* m = header.findTypedAttribute<Imf::StringAttribute>("pixtrace.matrices"))
     matrices = matricesFromJson(path, m->value());
-  frame.allocate(dw.max.x + 1, dw.max.y + 1, static_cast<uint32_t>(slots->value()), storedSlots);
+  sizeForReading(frame, dw.max.x + 1, dw.max.y + 1, static_cast<uint32_t>(slots->value()), storedSlots,
+                 hasAovChannels(path, header));
   frame.matrices = std::move(matrices);
-  if (hasAovChannels(path, header)) frame.aovs.resize(frame.pixelCount());
 }
 
 // OpenEXR allocates every header attribute at the size the file claims before reading it, so

@@ -38,15 +38,42 @@ void checkAgainstManifest(const std::string& path, const GBufferFrame& g, const 
 
 }  // namespace
 
-DirectorySource::DirectorySource(std::string directory)
-    : directory_(std::move(directory)), manifest_(readManifest(directory_)) {}
+DirectorySource::DirectorySource(std::string directory, bool readAhead)
+    : directory_(std::move(directory)), manifest_(readManifest(directory_)), readAhead_(readAhead) {}
 
-void DirectorySource::read(int frame, GBufferFrame& into) {
+DirectorySource::~DirectorySource() {
+  if (aheadDone_.valid()) aheadDone_.wait();
+}
+
+void DirectorySource::readFile(int frame, GBufferFrame& into) const {
   std::string path = frameFilePath(directory_, frame);
   int index = manifest_.indexOf(frame);
   if (index < 0) throw Error(path, "frame " + std::to_string(frame) + " is not listed in the manifest");
   readGBufferFrame(path, into, manifest_.width, manifest_.height);
   checkAgainstManifest(path, into, manifest_);
+}
+
+void DirectorySource::read(int frame, GBufferFrame& into) {
+  if (aheadDone_.valid()) {
+    aheadDone_.wait();
+    if (aheadFrame_ == frame) {
+      aheadDone_.get();  // the read's own error, if the frame is invalid
+      std::swap(into, ahead_);
+      ++servedAhead_;
+      readAheadOf(frame);
+      return;
+    }
+    aheadDone_ = {};  // read ahead in vain: its result, and any error, are dropped
+  }
+  readFile(frame, into);
+  readAheadOf(frame);
+}
+
+void DirectorySource::readAheadOf(int frame) {
+  int index = manifest_.indexOf(frame);
+  if (!readAhead_ || index < 0 || index + 1 >= static_cast<int>(manifest_.frames.size())) return;
+  aheadFrame_ = manifest_.frames[index + 1];
+  aheadDone_ = std::async(std::launch::async, [this, next = aheadFrame_] { readFile(next, ahead_); });
 }
 
 std::vector<ShadowMap> DirectorySource::shadowBuffers(int frame, const std::vector<LightState>& lights, int size) {

@@ -4,6 +4,7 @@
 // sees no difference, so both give bit-identical output.
 #pragma once
 
+#include <future>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -30,19 +31,42 @@ class GBufferSource {
   virtual std::string name() const = 0;
 };
 
-/// A sequence directory written by `pixtrace render` (docs/FORMAT.md).
+/// G-buffer frames a DirectorySource holds besides those handed out: the one it reads ahead.
+constexpr int kDirectoryFramesReadAhead = 1;
+
+/// A sequence directory written by `pixtrace render` (docs/FORMAT.md). After handing out
+/// frame f it reads the next listed frame on a thread of its own, so that decoding overlaps
+/// the filter's work on f's window as rendering does in `pixtrace run`; a read in any other
+/// order is served directly. An invalid frame read ahead is reported only when asked for.
 class DirectorySource final : public GBufferSource {
  public:
-  /// Reads the manifest and geometry now; frames as they are asked for.
-  explicit DirectorySource(std::string directory);
+  /// Reads the manifest and geometry now; frames as they are asked for, and the next one ahead
+  /// when `readAhead` (kDirectoryFramesReadAhead more frames in memory).
+  explicit DirectorySource(std::string directory, bool readAhead = true);
+  /// Waits for a read ahead still in flight.
+  ~DirectorySource() override;
+  DirectorySource(const DirectorySource&) = delete;
+  DirectorySource& operator=(const DirectorySource&) = delete;
   const Manifest& manifest() const override { return manifest_; }
   void read(int frame, GBufferFrame& into) override;
   std::vector<ShadowMap> shadowBuffers(int frame, const std::vector<LightState>& lights, int size) override;
   std::string name() const override { return directory_; }
+  /// How many frames were read ahead and then handed out (the rest were read when asked for).
+  int framesServedAhead() const { return servedAhead_; }
 
  private:
+  /// Reads frame f from its file into `into` and checks it against the manifest.
+  void readFile(int frame, GBufferFrame& into) const;
+  /// Starts reading the frame listed after `frame`, if any, into ahead_.
+  void readAheadOf(int frame);
+
   std::string directory_;
   Manifest manifest_;
+  bool readAhead_;
+  int aheadFrame_ = -1;            ///< The frame being read ahead (valid while aheadDone_ is).
+  GBufferFrame ahead_;             ///< Its storage: the storage of the frame last handed out, reused.
+  std::future<void> aheadDone_;    ///< Ready when ahead_ holds aheadFrame_, or holds its error.
+  int servedAhead_ = 0;
 };
 
 /// Frames rendered in this process, handed to the filter without a file in between. The
