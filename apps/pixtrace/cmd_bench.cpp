@@ -299,6 +299,7 @@ nlohmann::json pipelineJson(const PipelineBenchResult& r) {
           {"residentSecondsPerFrame", r.residentSecondsPerFrame}, {"residentSamplesPerSecond", r.residentSamplesPerSecond},
           {"residentNoReshadeSamplesPerSecond", r.residentNoReshadeSamplesPerSecond},
           {"diskFilterSecondsPerFrame", r.diskFilterSecondsPerFrame},
+          {"diskFilterSteadySecondsPerFrame", r.diskFilterSteadySecondsPerFrame},
           {"gbufferWriteSecondsPerFrame", r.gbufferWriteSecondsPerFrame},
           {"gbufferMegabytesPerFrame", r.gbufferMegabytesPerFrame}, {"compactFrameMegabytes", r.compactFrameMegabytes},
           {"flowBufferMegabytes", r.flowBufferMegabytes}, {"runPeakRssMegabytes", r.runPeakRssMegabytes}};

@@ -526,23 +526,25 @@ size_t frameBytes(const GBufferFrame& g) {
   return bytes;
 }
 
-// Times the filter over `outputs` with a fresh filter reading the directory (the page cache
-// holds the files just written), writing the outputs as `pixtrace filter` does.
+// Wall seconds of `pixtrace filter DIR` over `outputs`: a fresh filter reading the directory
+// (the page cache holds the files just written) through the command's own loop, which writes
+// every output and its record. The first output's whole window is read before it: that is
+// part of what the user waits for.
 double timeFilterFromDisk(const std::string& dir, const FilterSettings& settings, const std::vector<int>& outputs,
                           const std::string& outDir) {
+  fs::remove_all(outDir);
   auto start = std::chrono::steady_clock::now();
   PixelTracingFilter filter(dir);
   filter.setSettings(settings);
   filter.commit();
   ensureWritableDirectory(outDir);
-  // The window of the first output is read before it: that is part of what the user waits for.
-  for (int t0 : outputs) writeFilteredFrame(outDir, filter.execute(t0), filter.manifest().fps);
-  return secondsSince(start) / outputs.size();
+  filterSequenceFrames(filter, dir, outputs, outDir, true, {});
+  return secondsSince(start);
 }
 
 }  // namespace
 
-long pipelineBenchWorkUnits(const PipelineBenchOptions& o) { return 2L * (o.window + o.outputs) + 4L * o.outputs + 4; }
+long pipelineBenchWorkUnits(const PipelineBenchOptions& o) { return 2L * (o.window + o.outputs) + 5L * o.outputs + 6; }
 
 PipelineBenchResult runPipelineBench(const PipelineBenchOptions& options, const BenchProgress& progress) {
   requirePositive(options.width, "--width");
@@ -568,8 +570,12 @@ PipelineBenchResult runPipelineBench(const PipelineBenchOptions& options, const 
   r.runFilterSecondsPerFrame = report.filterSeconds / report.framesFiltered;
   r.runPeakRssMegabytes = peakResidentBytes() / 1e6;
 
+  // The steady state of `filter DIR` is the difference of two runs over n and 2n outputs,
+  // so the sequence on disk holds n frames more than the run renders.
+  GBufferRenderSettings stored = render;
+  stored.frames = {0, r.frames + options.outputs};
   std::string dir = subdirectory(options.workDir, "gbuffer");
-  SequenceSummary sequence = renderGBufferSequence(scene, render, dir, progress);
+  SequenceSummary sequence = renderGBufferSequence(scene, stored, dir, progress);
   r.gbufferWriteSecondsPerFrame = sequence.writeSeconds / sequence.frames;
   r.gbufferMegabytesPerFrame = fs::file_size(frameFilePath(dir, 0)) / 1e6;
   GBufferFrame frame = readGBufferFrame(frameFilePath(dir, 0));
@@ -596,8 +602,16 @@ PipelineBenchResult runPipelineBench(const PipelineBenchOptions& options, const 
   FilterTiming unshaded = timeFilter(dir, noReshade, outputs, progress);
   r.residentNoReshadeSamplesPerSecond =
       unshaded.samplesTracedPerPixel * options.width * options.height / unshaded.secondsPerFrame;
-  r.diskFilterSecondsPerFrame = timeFilterFromDisk(dir, full, outputs, subdirectory(options.workDir, "filtered"));
+  std::string filtered = subdirectory(options.workDir, "filtered");
+  // Also warms the allocator, the thread pool and the page cache for the two timed runs.
+  double once = timeFilterFromDisk(dir, full, outputs, filtered);
   tick(progress);
+  double shorter = std::min(once, timeFilterFromDisk(dir, full, outputs, filtered));
+  tick(progress);
+  double longer = timeFilterFromDisk(dir, full, centredOutputFrames(options.window, 2 * options.outputs), filtered);
+  tick(progress);
+  r.diskFilterSecondsPerFrame = shorter / options.outputs;
+  r.diskFilterSteadySecondsPerFrame = std::max(longer - shorter, 0.0) / options.outputs;
   return r;
 }
 
@@ -618,10 +632,15 @@ std::string pipelineBenchMarkdown(const PipelineBenchResult& r) {
   md += row("resident filter, --reshade auto", fmt::format("{:.1f} M samples/s ({:.3f} s/frame)", r.residentSamplesPerSecond / 1e6,
                                                           r.residentSecondsPerFrame),
             ">= 120 M/s", r.residentSamplesPerSecond >= 120e6);
-  md += row("`filter DIR` (warm cache, outputs written) / resident",
+  md += row(fmt::format("`filter DIR` (warm cache, outputs written, the first window's {} frames read) / resident", o.window),
             fmt::format("{:.3f} s / {:.3f} s = {:.2f}x", r.diskFilterSecondsPerFrame, r.residentSecondsPerFrame,
                         r.diskFilterSecondsPerFrame / r.residentSecondsPerFrame),
             "<= 1.5x", r.diskFilterSecondsPerFrame <= 1.5 * r.residentSecondsPerFrame);
+  md += row(fmt::format("`filter DIR` steady state ({} outputs minus {}, per frame: one frame read) / resident",
+                        2 * o.outputs, o.outputs),
+            fmt::format("{:.3f} s / {:.3f} s = {:.2f}x", r.diskFilterSteadySecondsPerFrame, r.residentSecondsPerFrame,
+                        r.diskFilterSteadySecondsPerFrame / r.residentSecondsPerFrame),
+            "<= 1.5x", r.diskFilterSteadySecondsPerFrame <= 1.5 * r.residentSecondsPerFrame);
   md += row("peak RSS of the run", fmt::format("{:.0f} MB (T+3 frames {:.0f} MB + flow buffers {:.0f} MB = {:.0f} MB)",
                                                 r.runPeakRssMegabytes, (o.window + 3) * r.compactFrameMegabytes,
                                                 r.flowBufferMegabytes, resident),

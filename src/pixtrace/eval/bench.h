@@ -213,7 +213,8 @@ struct PipelineBenchResult {
   double residentSecondsPerFrame = 0;    ///< The filter with its window resident, --reshade auto.
   double residentSamplesPerSecond = 0;   ///< Traced samples per second of that run.
   double residentNoReshadeSamplesPerSecond = 0;  ///< The same with --reshade never.
-  double diskFilterSecondsPerFrame = 0;  ///< `pixtrace filter DIR` per output frame (warm page cache), outputs written.
+  double diskFilterSecondsPerFrame = 0;  ///< `pixtrace filter DIR` per output frame (warm page cache), outputs written, first window read.
+  double diskFilterSteadySecondsPerFrame = 0;  ///< The same per frame once the window is full (difference of two runs).
   double gbufferWriteSecondsPerFrame = 0;  ///< Encoding and writing one G-buffer frame.
   double gbufferMegabytesPerFrame = 0;   ///< One stored G-buffer frame on disk.
   double compactFrameMegabytes = 0;      ///< One G-buffer frame in memory.

@@ -3,8 +3,10 @@
 #include "pixtrace/filter/frame_window.h"
 #include "pixtrace/filter/memory_estimate.h"
 
+#include <array>
 #include <chrono>
 #include <filesystem>
+#include <future>
 #include <mutex>
 
 #include <fmt/format.h>
@@ -255,7 +257,13 @@ FilterPass filterSequenceFrames(PixelTracingFilter& filter, const std::string& i
   removeTemporaries(outDir, ownedFiles(outputs, false, true), wholeSequence);
   InterruptGuard interrupts;
   FilterPass pass;
-  FilteredFrame result;  // reused: its images are allocated once
+  // Two output frames, reused (their images are allocated once): the filter fills one while
+  // the other's files, then its record, are written on a thread of their own, as `pixtrace
+  // run` overlaps its stages. A write's error surfaces at the next frame or at the end; an
+  // exception here waits for the write in flight (the future's destructor) before the frames go.
+  std::array<FilteredFrame, 2> results;
+  std::future<void> writing;
+  size_t filling = 0;
   for (int t0 : outputs) {
     throwIfInterrupted(outDir);
     const std::string key = filteredFrameKey(inputDir, manifest, sequenceId, filter.settings(), t0);
@@ -266,15 +274,21 @@ FilterPass filterSequenceFrames(PixelTracingFilter& filter, const std::string& i
       continue;
     }
     forgetFrame(outDir, t0, filteredFrameFiles(t0));
-    filter.execute(t0, result);
-    writeFilteredFrame(outDir, result, manifest.fps);
-    writeFrameRecord(outDir, t0, key, sequenceId, filteredFrameFiles(t0), recordedCounters(result.stats));
+    FilteredFrame& result = results[filling];
+    filling = 1 - filling;
+    filter.execute(t0, result);  // the write in flight, if any, is of the other frame
+    if (writing.valid()) writing.get();
+    writing = std::async(std::launch::async, [&outDir, &manifest, &sequenceId, &result, key, t0] {
+      writeFilteredFrame(outDir, result, manifest.fps);
+      writeFrameRecord(outDir, t0, key, sequenceId, filteredFrameFiles(t0), recordedCounters(result.stats));
+    });
     pass.frames.push_back(result.stats);
     pass.framesFiltered++;
     pass.seconds += result.stats.seconds;
     pass.samplesTraced += result.stats.samplesTraced;
     tickOnce(tick);
   }
+  if (writing.valid()) writing.get();
   return pass;
 }
 
