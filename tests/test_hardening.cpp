@@ -345,9 +345,11 @@ TEST(Hardening, HeaderAttributeLargerThanTheFileIsRefusedBeforeOpenExrAllocatesI
   expectErrorNaming([&] { readGBufferFrame(path); }, {"frame_000000.exr", "attribute channels", "2147483647"});
 }
 
-// fuzz: two glTF inputs that crashed the loader: GltfImporter::convertPrimitive let a
-// std::out_of_range from vector::at escape, and a key time of 5.8e25 overflowed the int frame
-// count (UBSan). Both are clean one-line errors now.
+// fuzz: glTF inputs that crashed the loader: GltfImporter::convertPrimitive let a
+// std::out_of_range from vector::at escape; a key time of 5.8e25 overflowed the int frame
+// count (UBSan); an image's bufferView ran past the binary chunk, and tinygltf handed the
+// image loader a pointer beyond the buffer (ASan heap-buffer-overflow in loadImageChecked's
+// PNG check). All are clean one-line errors now.
 class GltfRegression : public testing::TestWithParam<const char*> {};
 
 TEST_P(GltfRegression, IsACleanError) {
@@ -357,8 +359,18 @@ TEST_P(GltfRegression, IsACleanError) {
   expectErrorNaming([&] { loadScene(path); }, {"input.glb"});
 }
 
+// The bufferView is refused before any byte past the buffer is read (in a Release build the
+// old code read them and, by chance, refused the image as "not a PNG or JPEG").
+TEST(GltfHardening, AnImageViewPastItsBufferIsRefusedBeforeReadingIt) {
+  std::string path = test::scratchDir("hardening_gltf_view") + "/input.glb";
+  std::filesystem::copy_file(std::string(PIXTRACE_SOURCE_DIR) + "/tests/fuzz/regressions/gltf_asan_image_view_past_buffer.glb",
+                             path, std::filesystem::copy_options::overwrite_existing);
+  expectErrorNaming([&] { loadScene(path); }, {"input.glb", "images[0]", "runs past its buffer"});
+}
+
 INSTANTIATE_TEST_SUITE_P(Hardening, GltfRegression,
-                         testing::Values("gltf_tinygltf_out_of_range.glb", "gltf_ubsan_loader_471.glb"));
+                         testing::Values("gltf_tinygltf_out_of_range.glb", "gltf_ubsan_loader_471.glb",
+                                         "gltf_asan_image_view_past_buffer.glb"));
 
 namespace pixtrace {
 namespace {

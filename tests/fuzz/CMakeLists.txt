@@ -9,6 +9,6 @@ endforeach()
 
 # The seed generator: a plain program (libFuzzer's runtime without its main).
 add_executable(fuzz_seeds fuzz_seeds.cpp)
-target_link_libraries(fuzz_seeds PRIVATE pixtrace)
+target_link_libraries(fuzz_seeds PRIVATE pixtrace nlohmann_json::nlohmann_json ${PIXTRACE_STB})
 target_link_options(fuzz_seeds PRIVATE -fsanitize=fuzzer-no-link)
 set_target_properties(fuzz_seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)

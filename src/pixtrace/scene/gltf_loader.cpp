@@ -722,15 +722,31 @@ Scene GltfImporter::import() {
   return scene;
 }
 
+/// True when [bytes, bytes + size) lies inside one of the model's buffers. tinygltf hands an
+/// image's bufferView to the loader without checking it against its buffer (fuzz_gltf: a view
+/// running past the binary chunk made the PNG check read beyond the heap block).
+bool insideABuffer(const tinygltf::Model& model, const unsigned char* bytes, int size) {
+  auto at = reinterpret_cast<uintptr_t>(bytes);
+  for (const tinygltf::Buffer& buffer : model.buffers) {
+    auto begin = reinterpret_cast<uintptr_t>(buffer.data.data());
+    if (size >= 0 && at >= begin && at - begin <= buffer.data.size() && static_cast<size_t>(size) <= buffer.data.size() - (at - begin))
+      return true;
+  }
+  return false;
+}
+
 /// Decodes an image for tinygltf after checking its header, so stb only sees PNG or JPEG data
-/// of a sane size (tinygltf's own loader hands stb anything).
+/// of a sane size (tinygltf's own loader hands stb anything). `model` is the model being
+/// parsed: its buffers are read before its images.
 bool loadImageChecked(tinygltf::Image* image, const int index, std::string* err, std::string*, int, int,
-                      const unsigned char* bytes, int size, void*) {
+                      const unsigned char* bytes, int size, void* model) {
   std::string where = "images[" + std::to_string(index) + "]";
   auto refuse = [&](const std::string& why) {
     if (err) *err += where + ": " + why;
     return false;
   };
+  if (!insideABuffer(*static_cast<const tinygltf::Model*>(model), bytes, size))
+    return refuse("its bufferView (" + std::to_string(size) + " bytes) runs past its buffer");
   bool png = size >= 8 && std::memcmp(bytes, "\x89PNG\r\n\x1a\n", 8) == 0;
   bool jpeg = size >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF;
   if (!png && !jpeg) return refuse("not a PNG or JPEG image");
@@ -753,8 +769,8 @@ bool loadImageChecked(tinygltf::Image* image, const int index, std::string* err,
 /// Parses a .gltf/.glb file; throws Error naming it (tinygltf's message on one line).
 tinygltf::Model parseGltf(const std::string& path) {
   tinygltf::TinyGLTF loader;
-  loader.SetImageLoader(loadImageChecked, nullptr);
   tinygltf::Model model;
+  loader.SetImageLoader(loadImageChecked, &model);
   std::string err, warn;
   bool binary = std::filesystem::path(path).extension() == ".glb";
   bool ok = binary ? loader.LoadBinaryFromFile(&model, &err, &warn, path)
