@@ -5,8 +5,11 @@
 #   scripts/fuzz.sh [seconds] [target...]   default: 30 s for each of the four targets
 #
 # Seeds come from pixtrace's own output (build-fuzz/fuzz/fuzz_seeds writes a tiny rendered
-# sequence, the built-in scenes as JSON and data/gltf); the corpus grows in
-# build-fuzz/corpus/<target>. A finding (crash, sanitizer report, exception other than
+# sequence, the built-in scenes as JSON and data/gltf with its embedded images shrunk to 4x4
+# pixels, since decoding a 1024x1024 JPEG took 0.11 s of every execution); they are written
+# afresh each run, and the corpus grows in build-fuzz/corpus/<target>. A glTF corpus grown
+# from the older seeds: build-fuzz/fuzz/fuzz_seeds --tiny-images build-fuzz/corpus/fuzz_gltf,
+# then merge it into a fresh directory (fuzz_gltf -merge=1 NEW build-fuzz/seeds/fuzz_gltf OLD). A finding (crash, sanitizer report, exception other than
 # pixtrace::Error, a run over 10 s) is saved as build-fuzz/crashes/<target>/crash-* (or
 # timeout-*, oom-*) and makes this script exit 1. Replay one with
 #   build-fuzz/fuzz/<target> build-fuzz/crashes/<target>/crash-...
@@ -32,7 +35,8 @@ cmake --build build-fuzz -j "$jobs" --target fuzz_seeds "${targets[@]}"
 export ASAN_OPTIONS="detect_leaks=0:allocator_may_return_null=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 seeds=build-fuzz/seeds
-[ -d "$seeds" ] || ./build-fuzz/fuzz/fuzz_seeds "$seeds"
+rm -rf "$seeds"
+./build-fuzz/fuzz/fuzz_seeds "$seeds"
 
 failed=()
 for target in "${targets[@]}"; do

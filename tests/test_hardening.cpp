@@ -345,6 +345,41 @@ TEST(Hardening, HeaderAttributeLargerThanTheFileIsRefusedBeforeOpenExrAllocatesI
   expectErrorNaming([&] { readGBufferFrame(path); }, {"frame_000000.exr", "attribute channels", "2147483647"});
 }
 
+// OpenEXR reads a preview as width, height and 4 bytes per pixel whatever its size field says:
+// one claiming 10^6 x 10^6 pixels in 12 bytes is refused before OpenEXR sizes it.
+TEST(Hardening, APreviewWhosePixelsDisagreeWithItsSizeIsRefused) {
+  std::string dir = test::scratchDir("hardening_preview");
+  GBufferFrame frame;
+  frame.allocate(2, 2, 1, {0});
+  std::string path = frameFilePath(dir, 0);
+  writeGBufferFrame(path, frame);
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const char million[4] = {'\x40', '\x42', '\x0f', '\x00'};
+  std::string preview = std::string("thumb\0preview\0", 14) + std::string("\x0c\0\0\0", 4) + std::string(million, 4) +
+                        std::string(million, 4) + std::string(4, '\0');
+  bytes.insert(8, preview);  // the first attribute of the header
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  expectErrorNaming([&] { readGBufferFrame(path); }, {"frame_000000.exr", "thumb", "1000000x1000000", "12 bytes"});
+}
+
+// fuzz_gbuffer_frame (session 5): a lineOrder attribute claiming 256 bytes. OpenEXR reads a
+// lineOrder as its one byte, went on at the next byte and met an "attribute" claiming
+// 1 685 024 256 bytes (16 s per execution in the fuzz build); every attribute of a fixed-size
+// type must now claim that size.
+TEST(GBufferHardening, AFixedSizeAttributeClaimingAnotherSizeIsRefusedBeforeOpenExrAllocates) {
+  std::string dir = test::scratchDir("hardening_fixed_size") + "/seq";
+  test::CliResult r = test::runCli("render checker --frames 0:2 --width 8 --height 6 --quiet --out " + dir);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  std::filesystem::copy_file(std::string(PIXTRACE_SOURCE_DIR) + "/tests/fuzz/regressions/gbuffer_slow_lineorder_claims_256_bytes.exr",
+                             dir + "/frame_000001.exr", std::filesystem::copy_options::overwrite_existing);
+  test::expectCleanFailure("filter " + dir + " --window 2 --quiet --out " + dir + "-out",
+                           {"frame_000001.exr", "lineOrder", "claims 256 bytes; the type has 1"});
+}
+
 // fuzz: glTF inputs that crashed the loader: GltfImporter::convertPrimitive let a
 // std::out_of_range from vector::at escape; a key time of 5.8e25 overflowed the int frame
 // count (UBSan); an image's bufferView ran past the binary chunk, and tinygltf handed the

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
@@ -266,9 +267,25 @@ void allocateFromHeader(const std::string& path, const Imf::Header& header, GBuf
   frame.matrices = std::move(matrices);
 }
 
+// Bytes of OpenEXR's attribute types of a fixed size, or 0 for the others. OpenEXR reads these
+// by their type whatever the size field says (TypedAttribute<T>::readValueFrom), so a size
+// that differs would put its reading somewhere our check is not (fuzz_gbuffer_frame: a
+// lineOrder claiming 256 bytes; OpenEXR went on at the next byte into an "attribute" of 1.69 GB).
+int fixedAttributeSize(const std::string& type) {
+  static const std::map<std::string, int> sizes = {
+      {"box2i", 16},  {"box2f", 16},  {"compression", 1}, {"lineOrder", 1},      {"float", 4},
+      {"double", 8},  {"int", 4},     {"v2i", 8},         {"v2f", 8},            {"v2d", 16},
+      {"v3i", 12},    {"v3f", 12},    {"v3d", 24},        {"m33f", 36},          {"m33d", 72},
+      {"m44f", 64},   {"m44d", 128},  {"chromaticities", 32}, {"envmap", 1},     {"keycode", 28},
+      {"timecode", 8}, {"rational", 8}, {"tiledesc", 9},  {"deepImageState", 1}};
+  auto it = sizes.find(type);
+  return it == sizes.end() ? 0 : it->second;
+}
+
 // OpenEXR allocates every header attribute at the size the file claims before reading it, so
 // a file of a few bytes can make it allocate 2 GB; each claimed size is checked against the
-// bytes the file has first. Anything else malformed is left to OpenEXR to report.
+// bytes the file has first, and against the type's own size where OpenEXR reads by the type.
+// Anything else malformed is left to OpenEXR to report.
 void checkHeaderAttributeSizes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   uint64_t fileSize = std::filesystem::file_size(path);
@@ -300,6 +317,22 @@ void checkHeaderAttributeSizes(const std::string& path) {
     if (size < 0 || static_cast<uint64_t>(size) > left)
       throw Error(path, "header attribute " + name + " claims " + std::to_string(size) + " bytes but the file has " +
                             std::to_string(left) + " left (truncated or corrupt)");
+    if (int fixed = fixedAttributeSize(type); fixed > 0 && size != fixed)
+      throw Error(path, "header attribute " + name + " of type " + type + " claims " + std::to_string(size) +
+                            " bytes; the type has " + std::to_string(fixed) + " (corrupt)");
+    if (type == "preview") {
+      // Read as width, height and 4 bytes per pixel, whatever the size says.
+      unsigned char extent[8];
+      if (size < 8 || !in.read(reinterpret_cast<char*>(extent), 8)) return;
+      auto le32 = [&](int at) {
+        return uint64_t(extent[at]) | uint64_t(extent[at + 1]) << 8 | uint64_t(extent[at + 2]) << 16 | uint64_t(extent[at + 3]) << 24;
+      };
+      if (8 + 4 * le32(0) * le32(4) != static_cast<uint64_t>(size))
+        throw Error(path, "header attribute " + name + ": a preview of " + std::to_string(le32(0)) + "x" +
+                              std::to_string(le32(4)) + " pixels in " + std::to_string(size) + " bytes (corrupt)");
+      in.seekg(size - 8, std::ios::cur);
+      continue;
+    }
     if (type == "chlist") {
       // OpenEXR reads a channel list entry by entry up to its empty name, whatever the size
       // field says; follow it there, or the next "attribute" it reads is not the one checked.
