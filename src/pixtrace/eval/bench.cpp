@@ -91,7 +91,8 @@ FilterSettings fullMethodSettings(int window) {
 static FilterTiming timeFilterFrames(const std::string& dir, const FilterSettings& settings,
                                      const std::vector<int>& outputFrames, const BenchProgress& progress,
                                      const std::function<void(int, const FilteredFrame&)>& onOutput) {
-  PixelTracingFilter filter(dir);
+  // No read ahead: a frame decoded on another thread would share the cores with the timed runs.
+  PixelTracingFilter filter(std::make_shared<DirectorySource>(dir, false));
   filter.setSettings(settings);
   filter.commit();
   double seconds = 0;
