@@ -322,12 +322,13 @@ void checkHeaderAttributeSizes(const std::string& path) {
                             " bytes; the type has " + std::to_string(fixed) + " (corrupt)");
     if (type == "preview") {
       // Read as width, height and 4 bytes per pixel, whatever the size says.
-      unsigned char extent[8];
-      if (size < 8 || !in.read(reinterpret_cast<char*>(extent), 8)) return;
+      unsigned char extent[8] = {};
+      if (size >= 8 && !in.read(reinterpret_cast<char*>(extent), 8)) return;
       auto le32 = [&](int at) {
         return uint64_t(extent[at]) | uint64_t(extent[at + 1]) << 8 | uint64_t(extent[at + 2]) << 16 | uint64_t(extent[at + 3]) << 24;
       };
-      if (8 + 4 * le32(0) * le32(4) != static_cast<uint64_t>(size))
+      uint64_t pixels = le32(0) * le32(4);  // below 2^64: each side is below 2^32
+      if (size < 8 || (size - 8) % 4 != 0 || pixels != static_cast<uint64_t>(size - 8) / 4)
         throw Error(path, "header attribute " + name + ": a preview of " + std::to_string(le32(0)) + "x" +
                               std::to_string(le32(4)) + " pixels in " + std::to_string(size) + " bytes (corrupt)");
       in.seekg(size - 8, std::ios::cur);
