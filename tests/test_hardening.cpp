@@ -345,9 +345,46 @@ TEST(Hardening, HeaderAttributeLargerThanTheFileIsRefusedBeforeOpenExrAllocatesI
   expectErrorNaming([&] { readGBufferFrame(path); }, {"frame_000000.exr", "attribute channels", "2147483647"});
 }
 
-// fuzz: two glTF inputs that crashed the loader: GltfImporter::convertPrimitive let a
-// std::out_of_range from vector::at escape, and a key time of 5.8e25 overflowed the int frame
-// count (UBSan). Both are clean one-line errors now.
+// OpenEXR reads a preview as width, height and 4 bytes per pixel whatever its size field says:
+// one claiming 10^6 x 10^6 pixels in 12 bytes is refused before OpenEXR sizes it.
+TEST(Hardening, APreviewWhosePixelsDisagreeWithItsSizeIsRefused) {
+  std::string dir = test::scratchDir("hardening_preview");
+  GBufferFrame frame;
+  frame.allocate(2, 2, 1, {0});
+  std::string path = frameFilePath(dir, 0);
+  writeGBufferFrame(path, frame);
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const char million[4] = {'\x40', '\x42', '\x0f', '\x00'};
+  std::string preview = std::string("thumb\0preview\0", 14) + std::string("\x0c\0\0\0", 4) + std::string(million, 4) +
+                        std::string(million, 4) + std::string(4, '\0');
+  bytes.insert(8, preview);  // the first attribute of the header
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  expectErrorNaming([&] { readGBufferFrame(path); }, {"frame_000000.exr", "thumb", "1000000x1000000", "12 bytes"});
+}
+
+// fuzz_gbuffer_frame (session 5): a lineOrder attribute claiming 256 bytes. OpenEXR reads a
+// lineOrder as its one byte, went on at the next byte and met an "attribute" claiming
+// 1 685 024 256 bytes (16 s per execution in the fuzz build); every attribute of a fixed-size
+// type must now claim that size.
+TEST(GBufferHardening, AFixedSizeAttributeClaimingAnotherSizeIsRefusedBeforeOpenExrAllocates) {
+  std::string dir = test::scratchDir("hardening_fixed_size") + "/seq";
+  test::CliResult r = test::runCli("render checker --frames 0:2 --width 8 --height 6 --quiet --out " + dir);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  std::filesystem::copy_file(std::string(PIXTRACE_SOURCE_DIR) + "/tests/fuzz/regressions/gbuffer_slow_lineorder_claims_256_bytes.exr",
+                             dir + "/frame_000001.exr", std::filesystem::copy_options::overwrite_existing);
+  test::expectCleanFailure("filter " + dir + " --window 2 --quiet --out " + dir + "-out",
+                           {"frame_000001.exr", "lineOrder", "claims 256 bytes; the type has 1"});
+}
+
+// fuzz: glTF inputs that crashed the loader: GltfImporter::convertPrimitive let a
+// std::out_of_range from vector::at escape; a key time of 5.8e25 overflowed the int frame
+// count (UBSan); an image's bufferView ran past the binary chunk, and tinygltf handed the
+// image loader a pointer beyond the buffer (ASan heap-buffer-overflow in loadImageChecked's
+// PNG check). All are clean one-line errors now.
 class GltfRegression : public testing::TestWithParam<const char*> {};
 
 TEST_P(GltfRegression, IsACleanError) {
@@ -357,8 +394,18 @@ TEST_P(GltfRegression, IsACleanError) {
   expectErrorNaming([&] { loadScene(path); }, {"input.glb"});
 }
 
+// The bufferView is refused before any byte past the buffer is read (in a Release build the
+// old code read them and, by chance, refused the image as "not a PNG or JPEG").
+TEST(GltfHardening, AnImageViewPastItsBufferIsRefusedBeforeReadingIt) {
+  std::string path = test::scratchDir("hardening_gltf_view") + "/input.glb";
+  std::filesystem::copy_file(std::string(PIXTRACE_SOURCE_DIR) + "/tests/fuzz/regressions/gltf_asan_image_view_past_buffer.glb",
+                             path, std::filesystem::copy_options::overwrite_existing);
+  expectErrorNaming([&] { loadScene(path); }, {"input.glb", "images[0]", "runs past its buffer"});
+}
+
 INSTANTIATE_TEST_SUITE_P(Hardening, GltfRegression,
-                         testing::Values("gltf_tinygltf_out_of_range.glb", "gltf_ubsan_loader_471.glb"));
+                         testing::Values("gltf_tinygltf_out_of_range.glb", "gltf_ubsan_loader_471.glb",
+                                         "gltf_asan_image_view_past_buffer.glb"));
 
 namespace pixtrace {
 namespace {
@@ -377,6 +424,27 @@ TEST(GBufferHardening, AChannelListRunningPastItsSizeIsRefusedBeforeOpenExrAlloc
   test::expectCleanFailure("filter " + dir + " --window 2 --quiet --out " + dir + "-out",
                            {"frame_000001.exr", "channel list does not end where its size says"});
 }
+
+// The other two slow units of the same campaign (1.7 KB and 2.2 KB, 1.7 s per execution in
+// the fuzz build): one byte inserted into a channel name makes the list end one byte past its
+// size, and OpenEXR, reading on from there, met an attribute of unknown type claiming
+// 1 885 166 336 bytes, which it allocated (and ASan zero-filled and quarantined). The fix above
+// refuses both at the channel list.
+class GBufferSlowRegression : public testing::TestWithParam<const char*> {};
+
+TEST_P(GBufferSlowRegression, IsRefusedAtTheChannelList) {
+  std::string dir = test::scratchDir("hardening_slow_frame") + "/seq";
+  test::CliResult r = test::runCli("render checker --frames 0:2 --width 8 --height 6 --quiet --out " + dir);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  std::filesystem::copy_file(std::string(PIXTRACE_SOURCE_DIR) + "/tests/fuzz/regressions/" + GetParam(),
+                             dir + "/frame_000001.exr", std::filesystem::copy_options::overwrite_existing);
+  test::expectCleanFailure("filter " + dir + " --window 2 --quiet --out " + dir + "-out",
+                           {"frame_000001.exr", "channel list does not end where its size says"});
+}
+
+INSTANTIATE_TEST_SUITE_P(Hardening, GBufferSlowRegression,
+                         testing::Values("gbuffer_slow_channel_list_one_byte_long_a.exr",
+                                         "gbuffer_slow_channel_list_one_byte_long_b.exr"));
 
 }  // namespace
 }  // namespace pixtrace

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
@@ -202,7 +203,42 @@ bool hasAovChannels(const std::string& path, const Imf::Header& header) {
   return found == channels.size();
 }
 
-// Reads the header and allocates `frame` for it; every size is checked before allocating.
+// Sizes `frame` like GBufferFrame::allocate, but without clearing what the read overwrites:
+// readPixels fills every stored channel and derivePixelColour the colour, so those are only
+// resized (nothing at all on a recycled frame of the same size, which is the window's steady
+// state). Only the channels the file implies get their value here, the one an absent node has
+// (NodeLayer::resize): slot 0's weight, the matrix id of slots without beam matrices.
+void sizeForReading(GBufferFrame& frame, int width, int height, uint32_t slots, const std::vector<uint32_t>& stored,
+                    bool aovs) {
+  frame.width = width;
+  frame.height = height;
+  const size_t n = frame.pixelCount();
+  for (auto* channel : {&frame.r, &frame.g, &frame.b, &frame.sampleX, &frame.sampleY}) channel->resize(n);
+  frame.nodes.resize(slots);
+  std::vector<bool> keep(slots, false);
+  for (uint32_t s : stored) keep[s] = true;
+  for (uint32_t s = 0; s < slots; ++s) {
+    NodeLayer& layer = frame.nodes[s];
+    if (!keep[s]) {
+      layer = NodeLayer{};
+      continue;
+    }
+    NodeLayer absent;
+    absent.resize(1, s);
+    auto size = [&](auto& data, auto absentValue, bool isStored) {
+      if (isStored) data.resize(n);
+      else data.assign(n, absentValue);
+    };
+    for (const FloatChannel& c : nodeFloatChannels()) size(layer.*c.member, (absent.*c.member)[0], storedFor(c.storedIn, s));
+    for (const UintChannel& c : nodeUintChannels()) size(layer.*c.member, (absent.*c.member)[0], storedFor(c.storedIn, s));
+  }
+  frame.matrices.clear();
+  if (!aovs) frame.aovs.clear();
+  else
+    for (const AovChannel& c : aovChannels()) (frame.aovs.*c.member).resize(n);
+}
+
+// Reads the header and sizes `frame` for it; every size is checked before allocating.
 void allocateFromHeader(const std::string& path, const Imf::Header& header, GBufferFrame& frame, int expectedWidth,
                         int expectedHeight) {
   auto* format = header.findTypedAttribute<Imf::StringAttribute>(kFormatAttribute);
@@ -226,14 +262,30 @@ void allocateFromHeader(const std::string& path, const Imf::Header& header, GBuf
   std::vector<OpticalMatrix> matrices;
   if (auto* m = header.findTypedAttribute<Imf::StringAttribute>("pixtrace.matrices"))
     matrices = matricesFromJson(path, m->value());
-  frame.allocate(dw.max.x + 1, dw.max.y + 1, static_cast<uint32_t>(slots->value()), storedSlots);
+  sizeForReading(frame, dw.max.x + 1, dw.max.y + 1, static_cast<uint32_t>(slots->value()), storedSlots,
+                 hasAovChannels(path, header));
   frame.matrices = std::move(matrices);
-  if (hasAovChannels(path, header)) frame.aovs.resize(frame.pixelCount());
+}
+
+// Bytes of OpenEXR's attribute types of a fixed size, or 0 for the others. OpenEXR reads these
+// by their type whatever the size field says (TypedAttribute<T>::readValueFrom), so a size
+// that differs would put its reading somewhere our check is not (fuzz_gbuffer_frame: a
+// lineOrder claiming 256 bytes; OpenEXR went on at the next byte into an "attribute" of 1.69 GB).
+int fixedAttributeSize(const std::string& type) {
+  static const std::map<std::string, int> sizes = {
+      {"box2i", 16},  {"box2f", 16},  {"compression", 1}, {"lineOrder", 1},      {"float", 4},
+      {"double", 8},  {"int", 4},     {"v2i", 8},         {"v2f", 8},            {"v2d", 16},
+      {"v3i", 12},    {"v3f", 12},    {"v3d", 24},        {"m33f", 36},          {"m33d", 72},
+      {"m44f", 64},   {"m44d", 128},  {"chromaticities", 32}, {"envmap", 1},     {"keycode", 28},
+      {"timecode", 8}, {"rational", 8}, {"tiledesc", 9},  {"deepImageState", 1}};
+  auto it = sizes.find(type);
+  return it == sizes.end() ? 0 : it->second;
 }
 
 // OpenEXR allocates every header attribute at the size the file claims before reading it, so
 // a file of a few bytes can make it allocate 2 GB; each claimed size is checked against the
-// bytes the file has first. Anything else malformed is left to OpenEXR to report.
+// bytes the file has first, and against the type's own size where OpenEXR reads by the type.
+// Anything else malformed is left to OpenEXR to report.
 void checkHeaderAttributeSizes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   uint64_t fileSize = std::filesystem::file_size(path);
@@ -265,6 +317,23 @@ void checkHeaderAttributeSizes(const std::string& path) {
     if (size < 0 || static_cast<uint64_t>(size) > left)
       throw Error(path, "header attribute " + name + " claims " + std::to_string(size) + " bytes but the file has " +
                             std::to_string(left) + " left (truncated or corrupt)");
+    if (int fixed = fixedAttributeSize(type); fixed > 0 && size != fixed)
+      throw Error(path, "header attribute " + name + " of type " + type + " claims " + std::to_string(size) +
+                            " bytes; the type has " + std::to_string(fixed) + " (corrupt)");
+    if (type == "preview") {
+      // Read as width, height and 4 bytes per pixel, whatever the size says.
+      unsigned char extent[8] = {};
+      if (size >= 8 && !in.read(reinterpret_cast<char*>(extent), 8)) return;
+      auto le32 = [&](int at) {
+        return uint64_t(extent[at]) | uint64_t(extent[at + 1]) << 8 | uint64_t(extent[at + 2]) << 16 | uint64_t(extent[at + 3]) << 24;
+      };
+      uint64_t pixels = le32(0) * le32(4);  // below 2^64: each side is below 2^32
+      if (size < 8 || (size - 8) % 4 != 0 || pixels != static_cast<uint64_t>(size - 8) / 4)
+        throw Error(path, "header attribute " + name + ": a preview of " + std::to_string(le32(0)) + "x" +
+                              std::to_string(le32(4)) + " pixels in " + std::to_string(size) + " bytes (corrupt)");
+      in.seekg(size - 8, std::ios::cur);
+      continue;
+    }
     if (type == "chlist") {
       // OpenEXR reads a channel list entry by entry up to its empty name, whatever the size
       // field says; follow it there, or the next "attribute" it reads is not the one checked.
