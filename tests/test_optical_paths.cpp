@@ -65,12 +65,16 @@ struct RegionResult {
   uint64_t reshaded = 0;  // samples re-shaded over the evaluated frames
 };
 
-RegionResult measureRegion(const Rendered& r, bool opticalPaths, bool mirror, ReshadeMode reshade = ReshadeMode::Auto) {
+// Top-up is off unless asked for: it shades pixels short of samples at t0, which would hide
+// what the tracing of the optical paths does there.
+RegionResult measureRegion(const Rendered& r, bool opticalPaths, bool mirror, ReshadeMode reshade = ReshadeMode::Auto,
+                           float topUp = 0) {
   PixelTracingFilter filter(r.gbuffer);
   FilterSettings settings;
   settings.window = 16;
   settings.opticalPaths = opticalPaths;
   settings.reshade = reshade;
+  settings.topUp = topUp;
   filter.setSettings(settings);
   filter.commit();
   double mse = 0;
@@ -133,6 +137,19 @@ TEST(OpticalPaths, PencilTracingSharpensTheRefractedImage) {
   RecordProperty("glass_region_db", fmt::format("{:.2f} -> {:.2f}", previous, pencil));
   // Measured about +2.5 dB; 1 dB margin.
   EXPECT_GT(pencil, previous + 1.5) << "glass region: previous " << previous << " pencil " << pencil;
+}
+
+TEST(OpticalPaths, TopUpCountsTheRefractedImagesOwnSamples) {
+  // Behind glass the refracted image's samples are spread by the lens (and lost where no
+  // pencil solution exists), so a glass pixel can hold many primary samples and few
+  // refracted ones; top-up counts the path's own samples where it shows through the pixel.
+  // Measured at 128x128 over the whole frame: 33.8 -> 38.8 dB (frames 16-19) for about 0.8
+  // extra samples per pixel; here in the glass region, see the record.
+  Rendered r = render("glass");
+  double without = measureRegion(r, true, false).psnr;
+  double with = measureRegion(r, true, false, ReshadeMode::Auto, FilterSettings{}.topUp).psnr;
+  RecordProperty("glass_region_top_up_db", fmt::format("{:.2f} -> {:.2f}", without, with));
+  EXPECT_GT(with, without + 1.0) << "glass region: " << without << " dB without top-up, " << with << " with";
 }
 
 TEST(OpticalPaths, PencilTracingSharpensTheCurvedMirrorImage) {

@@ -21,6 +21,8 @@ namespace pixtrace {
 
 namespace {
 
+// An optical path showing through more than this share of a pixel decides its top-up too.
+constexpr float kTopUpPathShare = 0.25f;
 // Source pixels per tracing chunk.
 constexpr size_t kChunkPixels = 16384;
 
@@ -86,6 +88,9 @@ struct PixelTracingFilter::Impl {
   /// Blends the flows into t0's colour and coverage (their storage reused).
   void resolve(const LoadedFrame& target, Image& colour, Image& coverage);
   Image pathColour, pathCoverage;                        ///< One optical path's image, before blending.
+  /// Per pixel: the least sample weight per gathered frame of the optical paths that show
+  /// through more than kTopUpPathShare of it (infinity where none does); for --top-up.
+  std::vector<float> pathWeight;
   std::array<std::vector<float>, kSurfaceClasses> share;  ///< Per pixel: how much shows a mirror or glass.
 };
 
@@ -235,14 +240,17 @@ void PixelTracingFilter::Impl::castEdgeRays(const FrameState& t0, FilterStats& s
 }
 
 void PixelTracingFilter::Impl::topUp(const FrameState& t0, int framesGathered, FilteredFrame& result) {
-  // The coverage AOV's R is the pixel's total sample weight per gathered frame.
+  // The coverage AOV's R is the pixel's total sample weight per gathered frame; a mirror's
+  // or glass's image counts with its own samples where it shows through the pixel.
   const Image& coverage = result.coverage;
+  const bool paths = pathWeight.size() == coverage.pixelCount() && tracedSlots() > 1;
   std::vector<uint32_t> pixels;
   std::vector<int> missing;
   std::vector<float> landed;
   const float wanted = settings.topUp * static_cast<float>(framesGathered);
   for (size_t i = 0; i < coverage.pixelCount(); ++i) {
-    float count = coverage.rgba[4 * i] * static_cast<float>(framesGathered);
+    float weight = paths ? std::min(coverage.rgba[4 * i], pathWeight[i]) : coverage.rgba[4 * i];
+    float count = weight * static_cast<float>(framesGathered);
     if (!(count < wanted)) continue;
     pixels.push_back(static_cast<uint32_t>(i));
     missing.push_back(std::max(1, static_cast<int>(std::ceil(wanted - count))));
@@ -313,10 +321,14 @@ void PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& colour,
   }
   flows[0].resolve(fallback[0], colour, coverage, &surfaceClass, &share);
   if (edgeRays) flows[0].resolveEdges(edges, colour, &surfaceClass, &share);
+  pathWeight.assign(colour.pixelCount(), INFINITY);  // colour is sized by now
   for (uint32_t slot = 1; slot < slots; ++slot) {
     flows[slot].resolve(fallback[slot], pathColour, pathCoverage);
-    for (size_t i = 0; i < colour.pixelCount(); ++i)
+    for (size_t i = 0; i < colour.pixelCount(); ++i) {
       for (int c = 0; c < 3; ++c) colour.rgba[4 * i + c] += share[slot][i] * pathColour.rgba[4 * i + c];
+      // A path that shows through much of the pixel counts for its top-up with its own samples.
+      if (share[slot][i] > kTopUpPathShare) pathWeight[i] = std::min(pathWeight[i], pathCoverage.rgba[4 * i]);
+    }
   }
 }
 
