@@ -65,7 +65,7 @@ struct PixelTracingFilter::Impl {
   std::unique_ptr<RayScene> rays;  ///< For --shadows rays and --edge-rays: the scene at t0.
   EdgeVisibility edges;            ///< --edge-rays: what t0's visibility rays saw in edge pixels.
   std::unique_ptr<Renderer> renderer;  ///< --top-up: shades the missing samples at t0.
-  /// Blends full samples shaded at t0 into the pixels where fewer than settings.topUp landed.
+  /// Blends full samples shaded at t0 into the pixels where fewer than settings.topUp x T landed.
   void topUp(const FrameState& t0, int framesGathered, FilteredFrame& result);
   /// Casts the edge rays through the pixels where the primary flows hold several objects.
   void castEdgeRays(const FrameState& t0, FilterStats& stats);
@@ -372,6 +372,7 @@ void PixelTracingFilter::execute(int t0, FilteredFrame& result) {
   d.resolve(*target, result.color, result.coverage);
   if (d.settings.topUp > 0) d.topUp(*target->state, static_cast<int>(frames.size()), result);
   relighter.reset();
+  d.geometry.positionsT0 = nullptr;  // positionsT0 ends with this call
   if (shadowMaps) d.spareShadowMaps = shadowMaps->release();
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
