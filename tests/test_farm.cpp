@@ -37,10 +37,7 @@ namespace {
 
 constexpr int kFrames = 8, kWindow = 4;
 
-std::string fileBytes(const std::string& path) {
-  std::ifstream file(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()};
-}
+using test::fileBytes;
 
 // Every final file of a sequence or output directory (not logs, not summaries with timings).
 std::set<std::string> finalFiles(const std::string& dir) {

@@ -325,18 +325,20 @@ TEST(Hardening, NonFiniteMatrixInAFrameHeaderIsAnError) {
   expectErrorNaming([&] { readGBufferFrame(frameFilePath(dir, 0)); }, {"frame_000000.exr", "pixtrace.matrices[0].matrix[4]", "null"});
 }
 
-TEST(Hardening, HeaderAttributeLargerThanTheFileIsRefusedBeforeOpenExrAllocatesIt) {
-  // fuzz: OpenEXR allocated each attribute at its claimed size (up to 2 GB) before reading it.
-  std::string dir = test::scratchDir("hardening_attribute");
+// Writes a valid 2x2 one-slot G-buffer frame into a fresh folder; returns its bytes, to be
+// corrupted and written back to `path`.
+static std::string tinyFrameBytes(const std::string& folder, std::string& path) {
   GBufferFrame frame;
   frame.allocate(2, 2, 1, {0});
-  std::string path = frameFilePath(dir, 0);
+  path = frameFilePath(test::scratchDir(folder), 0);
   writeGBufferFrame(path, frame);
-  std::string bytes;
-  {
-    std::ifstream in(path, std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(in), {});
-  }
+  return test::fileBytes(path);
+}
+
+TEST(Hardening, HeaderAttributeLargerThanTheFileIsRefusedBeforeOpenExrAllocatesIt) {
+  // fuzz: OpenEXR allocated each attribute at its claimed size (up to 2 GB) before reading it.
+  std::string path;
+  std::string bytes = tinyFrameBytes("hardening_attribute", path);
   size_t type = bytes.find(std::string("chlist") + '\0');
   ASSERT_NE(type, std::string::npos);
   const char huge[4] = {'\xff', '\xff', '\xff', '\x7f'};
@@ -348,16 +350,8 @@ TEST(Hardening, HeaderAttributeLargerThanTheFileIsRefusedBeforeOpenExrAllocatesI
 // OpenEXR reads a preview as width, height and 4 bytes per pixel whatever its size field says:
 // one claiming 10^6 x 10^6 pixels in 12 bytes is refused before OpenEXR sizes it.
 TEST(Hardening, APreviewWhosePixelsDisagreeWithItsSizeIsRefused) {
-  std::string dir = test::scratchDir("hardening_preview");
-  GBufferFrame frame;
-  frame.allocate(2, 2, 1, {0});
-  std::string path = frameFilePath(dir, 0);
-  writeGBufferFrame(path, frame);
-  std::string bytes;
-  {
-    std::ifstream in(path, std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(in), {});
-  }
+  std::string path;
+  std::string bytes = tinyFrameBytes("hardening_preview", path);
   const char million[4] = {'\x40', '\x42', '\x0f', '\x00'};
   std::string preview = std::string("thumb\0preview\0", 14) + std::string("\x0c\0\0\0", 4) + std::string(million, 4) +
                         std::string(million, 4) + std::string(4, '\0');

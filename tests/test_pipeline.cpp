@@ -20,10 +20,7 @@ namespace fs = std::filesystem;
 namespace pixtrace {
 namespace {
 
-std::string fileBytes(const std::string& path) {
-  std::ifstream file(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()};
-}
+using test::fileBytes;
 
 bool sameBits(const Image& a, const Image& b) {
   return a.width == b.width && a.height == b.height && a.rgba == b.rgba;

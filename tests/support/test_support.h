@@ -12,6 +12,9 @@ namespace pixtrace::test {
 /// A fresh empty directory under the build tree, unique to the calling test.
 std::string scratchDir(const std::string& name);
 
+/// The whole content of a file (empty if it cannot be read).
+std::string fileBytes(const std::string& path);
+
 /// Result of running the pixtrace CLI.
 struct CliResult {
   int exitCode = -1;
