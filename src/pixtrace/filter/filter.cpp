@@ -243,7 +243,7 @@ void PixelTracingFilter::Impl::topUp(const FrameState& t0, int framesGathered, F
   // The coverage AOV's R is the pixel's total sample weight per gathered frame; a mirror's
   // or glass's image counts with its own samples where it shows through the pixel.
   const Image& coverage = result.coverage;
-  const bool paths = pathWeight.size() == coverage.pixelCount() && tracedSlots() > 1;
+  const bool paths = tracedSlots() > 1;  // resolve() filled pathWeight then
   std::vector<uint32_t> pixels;
   std::vector<int> missing;
   std::vector<float> landed;

@@ -21,10 +21,7 @@ uint32_t refractionLeaf(const GBufferFrame& frame, size_t i) {
 
 uint32_t pencilLeaf(const GBufferFrame& frame, size_t i, PencilPath path) {
   if (path == PencilPath::Refraction) return refractionLeaf(frame, i);
-  if (!frame.hasSlot(kMirrorSlot)) return kNone;
-  const NodeLayer& node = frame.nodes[kMirrorSlot];
-  if (node.weight[i] <= 0 || node.objectId[i] == kNone || isBeamTraced(frame, i)) return kNone;
-  return kMirrorSlot;
+  return reflectionHitsSurface(frame, i) && !isBeamTraced(frame, i) ? kMirrorSlot : kNone;
 }
 
 Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot) {

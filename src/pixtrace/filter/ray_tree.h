@@ -31,6 +31,10 @@ enum class PencilPath : uint8_t {
 
 /// True when pixel i's reflection node is traced through its mirror's beam matrix.
 bool isBeamTraced(const GBufferFrame& frame, size_t i);
+/// True when pixel i's primary hit reflects onto a surface (the reflection node exists and hit one).
+inline bool reflectionHitsSurface(const GBufferFrame& frame, size_t i) {
+  return frame.hasSlot(kMirrorSlot) && frame.nodes[kMirrorSlot].weight[i] > 0 && frame.nodes[kMirrorSlot].objectId[i] != kNone;
+}
 /// The deepest slot along pixel i's refraction chain that hit a surface, or kNone.
 uint32_t refractionLeaf(const GBufferFrame& frame, size_t i);
 /// The node pencil tracing follows for pixel i along `path` (a slot that hit a surface), or kNone.
@@ -46,8 +50,7 @@ inline bool isTracedSeparately(const GBufferFrame& frame, size_t i, uint32_t slo
   if (slot != kMirrorSlot) return isPencilTraced(frame, i);
   // Beam-traced, or else curve-traced (a reflection node that hit a surface), without
   // testing the beam matrix twice.
-  return isBeamTraced(frame, i) ||
-         (frame.hasSlot(kMirrorSlot) && frame.nodes[kMirrorSlot].weight[i] > 0 && frame.nodes[kMirrorSlot].objectId[i] != kNone);
+  return isBeamTraced(frame, i) || reflectionHitsSurface(frame, i);
 }
 /// Colour pixel i's refraction chain adds without the reflections off its nodes (internal
 /// reflections): the chain's nodes and the leaf's subtree. Zero when the chain reaches no surface.
