@@ -58,7 +58,7 @@ FrameState restState(const Scene& scene) {
 TEST(Pencil, FindsTheSamplePositionThatReachesAPoint) {
   Scene scene = twoObjectScene();
   GBufferFrame g = curvedReflection();
-  PencilMap map(g, restState(scene), FramePositions(scene, 0));
+  PencilMap map(g, restState(scene), FramePositions(scene, 0), true);
   ASSERT_TRUE(isCurveTraced(g, 5 * kSize + 5));
   PencilHit hit;
   Vec3 target{kWorldPerPixel * 10.3f, kWorldPerPixel * 7.6f, 0};
@@ -70,7 +70,7 @@ TEST(Pencil, FindsTheSamplePositionThatReachesAPoint) {
 TEST(Pencil, PixelAreaIsTheReachedSurfacesAreaPerSquarePixel) {
   Scene scene = twoObjectScene();
   GBufferFrame g = curvedReflection();
-  PencilMap map(g, restState(scene), FramePositions(scene, 0));
+  PencilMap map(g, restState(scene), FramePositions(scene, 0), true);
   const float expected = kWorldPerPixel * kWorldPerPixel;
   EXPECT_NEAR(map.pixelArea(PencilPath::Reflection, 8 * kSize + 3), expected, 1e-3f * expected);
   PencilHit hit;
@@ -81,7 +81,7 @@ TEST(Pencil, PixelAreaIsTheReachedSurfacesAreaPerSquarePixel) {
 TEST(Pencil, RefusesPointsOnAnotherSurfaceOrAPathNoPixelTakes) {
   Scene scene = twoObjectScene();
   GBufferFrame g = curvedReflection();
-  PencilMap map(g, restState(scene), FramePositions(scene, 0));
+  PencilMap map(g, restState(scene), FramePositions(scene, 0), true);
   PencilHit hit;
   EXPECT_FALSE(map.project(PencilPath::Reflection, {4.f, 4.f, 0}, kMirror, kMirror, 8.f, 8.f, hit));
   EXPECT_FALSE(map.reaches(PencilPath::Refraction, 0));

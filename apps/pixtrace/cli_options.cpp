@@ -105,6 +105,7 @@ void addFilterOptions(CLI::App* cmd, FilterOptions& o) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-optical-paths,--no-reflections", o.noOpticalPaths, settings_help::kNoOpticalPaths);
+  cmd->add_flag("--internal-reflections", o.settings.internalReflections, settings_help::kInternalReflections);
   o.maxMemoryBytes = *parseMemorySize(kDefaultMemoryLimit);
   cmd->add_option_function<std::string>(
          "--max-memory",

@@ -63,6 +63,7 @@ struct FilterOptions {
   size_t maxMemoryBytes = 0;  ///< --max-memory, resolved (0: no limit).
 };
 /// Adds -T/--window, --kernel, --reshade, --shadows, --shadow-map-size, --flow-depth-tolerance, --no-optical-paths,
+/// --internal-reflections,
 /// --max-memory.
 void addFilterOptions(CLI::App* cmd, FilterOptions& o);
 /// The settings the options give.

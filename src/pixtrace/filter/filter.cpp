@@ -25,6 +25,9 @@ namespace {
 constexpr float kTopUpPathShare = 0.25f;
 // Source pixels per tracing chunk.
 constexpr size_t kChunkPixels = 16384;
+// The surface class (flows.h) through whose share of the pixel each traced path shows:
+// reflections off mirrors and glass (1), what is seen into glass (2).
+constexpr int kPathSurfaceClass[kTracedPaths] = {0, 1, 2, 2};
 
 // The landed samples of one source frame, per tracing chunk and per band of kFlowBandRows
 // output rows (flows.h) that their kernel reaches. One task splats each band, taking the
@@ -58,10 +61,11 @@ struct PixelTracingFilter::Impl {
   bool committed = false;
   std::unique_ptr<FrameWindow> window;
   TraceGeometry geometry;
-  /// Per traced slot: 0 primary, kMirrorSlot reflections (beam- or pencil-traced), kRefractionSlot pencil-traced refractions.
-  std::array<FlowBuffer, kTracedSlots> flows;
+  /// Per traced path (kTracedPathSlot): the primary, reflections (beam- or pencil-traced),
+  /// refractions and internal reflections (pencil-traced).
+  std::array<FlowBuffer, kTracedPaths> flows;
   BandedSamples banded;
-  std::array<Image, kTracedSlots> fallback;  ///< t0's own sample per traced slot, where no sample landed.
+  std::array<Image, kTracedPaths> fallback;  ///< t0's own sample per traced path, where no sample landed.
   std::unique_ptr<RayScene> rays;  ///< For --shadows rays and --edge-rays: the scene at t0.
   EdgeVisibility edges;            ///< --edge-rays: what t0's visibility rays saw in edge pixels.
   std::unique_ptr<Renderer> renderer;  ///< --top-up: shades the missing samples at t0.
@@ -77,17 +81,17 @@ struct PixelTracingFilter::Impl {
   std::unique_ptr<Relighter> makeRelighter(const FrameState& t0, const FramePositions& positionsT0,
                                            std::unique_ptr<ShadowMapSet>& maps);
   void gatherFrame(const LoadedFrame& source, int frameIndex, const LoadedFrame& target, const Relighter* relighter,
-                   uint32_t slot, FilterStats& stats);
-  bool opticalPaths() const { return settings.opticalPaths && manifest().slots > kMirrorSlot; }
-  /// Slots traced separately: the primary, and the optical paths when they are on.
-  uint32_t tracedSlots() const { return opticalPaths() ? std::min<uint32_t>(manifest().slots, kTracedSlots) : 1; }
+                   uint32_t path, FilterStats& stats);
+  /// Paths traced separately (the first of kTracedPathSlot): the primary, and the optical
+  /// paths the settings turn on and the sequence's ray tree holds.
+  uint32_t tracedPaths() const { return tracedPathCount(settings, manifest().slots); }
   void fillFallback(const GBufferFrame& g);
   /// Fills frameWeights with the temporal weight of each of `frames` in `range`.
   void weighFrames(const std::vector<const LoadedFrame*>& frames, WindowRange range);
   std::vector<float> frameWeights;  ///< Per gathered frame of the current output frame.
   /// Blends the flows into t0's colour and coverage (their storage reused).
   void resolve(const LoadedFrame& target, Image& colour, Image& coverage);
-  Image pathColour, pathCoverage;                        ///< One optical path's image, before blending.
+  Image pathImage, pathCoverage;                         ///< One optical path's image, before blending.
   /// Per pixel: the least sample weight per gathered frame of the optical paths that show
   /// through more than kTopUpPathShare of it (infinity where none does); for --top-up.
   std::vector<float> pathWeight;
@@ -127,7 +131,10 @@ void PixelTracingFilter::commit() {
                 "--shadows stored: the sequence has no shadow buffers (render it with --shadow-buffers)");
   impl_->settings = s;
   impl_->resolveSettings();
-  if (!impl_->window) impl_->window = std::make_unique<FrameWindow>(*impl_->source);
+  // The frames' pencil maps depend on the internal-reflection path: new settings may need new ones.
+  const bool internal = impl_->tracedPaths() > kInternalPath;
+  if (!impl_->window || impl_->window->internalReflections() != internal)
+    impl_->window = std::make_unique<FrameWindow>(*impl_->source, internal);
   impl_->committed = true;
 }
 
@@ -193,10 +200,10 @@ std::unique_ptr<Relighter> PixelTracingFilter::Impl::makeRelighter(const FrameSt
 }
 
 void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameIndex, const LoadedFrame& target,
-                                           const Relighter* relighter, uint32_t slot, FilterStats& stats) {
+                                           const Relighter* relighter, uint32_t path, FilterStats& stats) {
   const size_t n = source.gbuffer.pixelCount();
   const FilterKernel kernel = settings.kernel;
-  NodeTracer tracer(geometry, source, target, relighter, slot, opticalPaths(), settings.hiddenTest);
+  NodeTracer tracer(geometry, source, target, relighter, kTracedPathSlot[path], tracedPaths(), settings.hiddenTest);
   size_t chunks = (n + kChunkPixels - 1) / kChunkPixels;
   banded.reset(chunks, (target.gbuffer.height + kFlowBandRows - 1) / kFlowBandRows);
   std::vector<TraceCounts> counts(chunks);
@@ -211,7 +218,7 @@ void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameI
   stats.samplesOffscreen += total.offscreen;
   stats.samplesHidden += total.hidden;
   stats.samplesReshaded += total.reshaded;
-  FlowBuffer& buffer = flows[slot];
+  FlowBuffer& buffer = flows[path];
   tbb::parallel_for(0, banded.bands, [&](int b) {
     int rowBegin = b * kFlowBandRows, rowEnd = rowBegin + kFlowBandRows;
     for (size_t c = 0; c < chunks; ++c) {
@@ -243,7 +250,7 @@ void PixelTracingFilter::Impl::topUp(const FrameState& t0, int framesGathered, F
   // The coverage AOV's R is the pixel's total sample weight per gathered frame; a mirror's
   // or glass's image counts with its own samples where it shows through the pixel.
   const Image& coverage = result.coverage;
-  const bool paths = tracedSlots() > 1;  // resolve() filled pathWeight then
+  const bool paths = tracedPaths() > 1;  // resolve() filled pathWeight then
   std::vector<uint32_t> pixels;
   std::vector<int> missing;
   std::vector<float> landed;
@@ -280,20 +287,19 @@ void PixelTracingFilter::Impl::weighFrames(const std::vector<const LoadedFrame*>
 // Where no sample landed, t0's own sample stands in, split like the traced nodes; its
 // alpha is whether it hit a surface.
 void PixelTracingFilter::Impl::fillFallback(const GBufferFrame& g) {
-  const uint32_t slots = tracedSlots();
-  for (uint32_t slot = 0; slot < slots; ++slot)
-    if (fallback[slot].width != g.width || fallback[slot].height != g.height) fallback[slot] = Image(g.width, g.height);
+  const uint32_t paths = tracedPaths();
+  for (uint32_t path = 0; path < paths; ++path)
+    if (fallback[path].width != g.width || fallback[path].height != g.height) fallback[path] = Image(g.width, g.height);
   tbb::parallel_for(0, g.height, [&](int y) {
     for (int x = 0; x < g.width; ++x) {
       size_t i = static_cast<size_t>(y) * g.width + x;
       Vec3 primary{g.r[i], g.g[i], g.b[i]};
-      for (uint32_t slot = 1; slot < slots; ++slot) {
-        // The split the tracer makes: internal reflections ride with the glass surface (slot 0).
-        Vec3 path = !isTracedSeparately(g, i, slot) ? Vec3{0, 0, 0}
-                    : slot == kRefractionSlot      ? refractionChainColour(g, i)
-                                                   : subtreeColour(g, i, slot);
-        fallback[slot].set(x, y, path);
-        primary = primary - path;
+      for (uint32_t path = 1; path < paths; ++path) {
+        // The split the tracer makes (NodeTracer::nodeColour): the rest rides with the primary.
+        uint32_t slot = kTracedPathSlot[path];
+        Vec3 colour = isTracedSeparately(g, i, slot) ? pathColour(g, i, slot) : Vec3{0, 0, 0};
+        fallback[path].set(x, y, colour);
+        primary = primary - colour;
       }
       fallback[0].set(x, y, primary, g.nodes[0].objectId[i] == kNone ? 0.f : 1.f);
     }
@@ -301,10 +307,10 @@ void PixelTracingFilter::Impl::fillFallback(const GBufferFrame& g) {
 }
 
 void PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& colour, Image& coverage) {
-  const uint32_t slots = tracedSlots();
+  const uint32_t paths = tracedPaths();
   fillFallback(target.gbuffer);
   const bool edgeRays = settings.edgeRays > 0;
-  if (slots == 1) {
+  if (paths == 1) {
     flows[0].resolve(fallback[0], colour, coverage);
     if (edgeRays) flows[0].resolveEdges(edges, colour);
     return;
@@ -316,18 +322,19 @@ void PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& colour,
   for (size_t o = 0; o < surfaceClass.size(); ++o) {
     const Material& m = scene.materials[scene.objects[o].material];
     // Glass reflects too (Fresnel, total internal reflection): its reflections are pencil-traced like a curved mirror's.
-    surfaceClass[o] = (m.mirror > 0 || m.transmission > 0 ? 1u << kMirrorSlot : 0u) |
-                      (m.transmission > 0 ? 1u << kRefractionSlot : 0u);
+    surfaceClass[o] = (m.mirror > 0 || m.transmission > 0 ? 1u << kPathSurfaceClass[1] : 0u) |
+                      (m.transmission > 0 ? 1u << kPathSurfaceClass[2] : 0u);
   }
   flows[0].resolve(fallback[0], colour, coverage, &surfaceClass, &share);
   if (edgeRays) flows[0].resolveEdges(edges, colour, &surfaceClass, &share);
   pathWeight.assign(colour.pixelCount(), INFINITY);  // colour is sized by now
-  for (uint32_t slot = 1; slot < slots; ++slot) {
-    flows[slot].resolve(fallback[slot], pathColour, pathCoverage);
+  for (uint32_t path = 1; path < paths; ++path) {
+    flows[path].resolve(fallback[path], pathImage, pathCoverage);
+    const std::vector<float>& through = share[kPathSurfaceClass[path]];
     for (size_t i = 0; i < colour.pixelCount(); ++i) {
-      for (int c = 0; c < 3; ++c) colour.rgba[4 * i + c] += share[slot][i] * pathColour.rgba[4 * i + c];
+      for (int c = 0; c < 3; ++c) colour.rgba[4 * i + c] += through[i] * pathImage.rgba[4 * i + c];
       // A path that shows through much of the pixel counts for its top-up with its own samples.
-      if (share[slot][i] > kTopUpPathShare) pathWeight[i] = std::min(pathWeight[i], pathCoverage.rgba[4 * i]);
+      if (through[i] > kTopUpPathShare) pathWeight[i] = std::min(pathWeight[i], pathCoverage.rgba[4 * i]);
     }
   }
 }
@@ -361,13 +368,13 @@ void PixelTracingFilter::execute(int t0, FilteredFrame& result) {
   result.stats.window = d.settings.window;
   result.stats.firstFrame = range.first;
   result.stats.lastFrame = range.last;
-  for (uint32_t slot = 0; slot < d.tracedSlots(); ++slot) {
-    d.flows[slot].reset(target->gbuffer.width, target->gbuffer.height, static_cast<int>(frames.size()),
+  for (uint32_t path = 0; path < d.tracedPaths(); ++path) {
+    d.flows[path].reset(target->gbuffer.width, target->gbuffer.height, static_cast<int>(frames.size()),
                         d.settings.maxFlows, d.settings.flowDepthTolerance, d.frameWeights, d.settings.strata,
                         d.settings.flowCoverage);
     for (size_t k = 0; k < frames.size(); ++k)
-      d.gatherFrame(*frames[k], static_cast<int>(k), *target, relighter.get(), slot, result.stats);
-    if (slot == 0 && d.settings.edgeRays > 0) d.castEdgeRays(*target->state, result.stats);
+      d.gatherFrame(*frames[k], static_cast<int>(k), *target, relighter.get(), path, result.stats);
+    if (path == 0 && d.settings.edgeRays > 0) d.castEdgeRays(*target->state, result.stats);
   }
   d.resolve(*target, result.color, result.coverage);
   if (d.settings.topUp > 0) d.topUp(*target->state, static_cast<int>(frames.size()), result);

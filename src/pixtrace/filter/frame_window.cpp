@@ -20,7 +20,8 @@ std::vector<Vec3> faceNormals(const Mesh& mesh, const std::vector<Vec3>& positio
   return normals;
 }
 
-FrameWindow::FrameWindow(GBufferSource& source) : source_(source), manifest_(source.manifest()) {}
+FrameWindow::FrameWindow(GBufferSource& source, bool internalReflections)
+    : source_(source), manifest_(source.manifest()), internalReflections_(internalReflections) {}
 
 WindowRange windowAround(int t0, int windowFrames, int sequenceFirst, int sequenceLast, WindowEnds ends) {
   WindowRange r{t0 - windowFrames / 2, t0 - windowFrames / 2 + windowFrames - 1};
@@ -137,7 +138,8 @@ std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) {
   mirroredDepth(g, *loaded->state, loaded->positions, depthScratch_);
   neighbourhoodMax(depthScratch_, g.width, g.height, loaded->depthMax3x3[1]);
   for (uint32_t slot = 0; slot < 2; ++slot) shadowUniformity(g, slot, loaded->shadowUniform3x3[slot]);
-  loaded->pencil = g.hasSlot(kMirrorSlot) ? PencilMap(g, *loaded->state, loaded->positions) : PencilMap();
+  loaded->pencil =
+      g.hasSlot(kMirrorSlot) ? PencilMap(g, *loaded->state, loaded->positions, internalReflections_) : PencilMap();
   return loaded;
 }
 

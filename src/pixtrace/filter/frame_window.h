@@ -51,8 +51,11 @@ WindowRange windowAround(int t0, int windowFrames, int sequenceFirst, int sequen
 /// Holds the frames of the current window; loading is strictly sequential.
 class FrameWindow {
  public:
-  /// Reads frames from `source`, whose manifest must outlive the window.
-  explicit FrameWindow(GBufferSource& source);
+  /// Reads frames from `source`, whose manifest must outlive the window; `internalReflections`:
+  /// the frames' pencil maps hold the internal-reflection path (FilterSettings::internalReflections).
+  FrameWindow(GBufferSource& source, bool internalReflections);
+  /// The internalReflections the window was made with.
+  bool internalReflections() const { return internalReflections_; }
   /// The window of T frames around t0 in this sequence (windowAround).
   WindowRange rangeFor(int t0, int windowFrames, WindowEnds ends) const;
   /// Makes exactly the frames of `range` resident (evicting others) and returns them in order.
@@ -73,6 +76,7 @@ class FrameWindow {
   std::vector<float> depthScratch_;  ///< Raw per-pixel depths before their 3x3 maximum.  ///< Evicted frames, whose storage the next read reuses.
   int peak_ = 0;
   int reads_ = 0;
+  bool internalReflections_ = false;
 };
 
 /// Unit object-space normal of every face of a mesh whose vertices are `positions`.

@@ -62,8 +62,7 @@ std::string MemoryEstimate::describe() const {
 
 MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, int framesAhead) {
   const size_t pixels = static_cast<size_t>(m.width) * static_cast<size_t>(m.height);
-  const bool optical = s.opticalPaths && m.slots > kMirrorSlot;
-  const size_t tracedSlots = optical ? std::min<size_t>(m.slots, kTracedSlots) : 1;
+  const size_t tracedSlots = tracedPathCount(s, m.slots);
   MemoryEstimate e;
   size_t perPixel = kTopLevelBytes + m.storedSlots.size() * kNodeBytes + kDerivedBytes;
   if (m.storedSlots.size() > 1) perPixel += 2 * sizeof(float) + kPencilBytes;  // sample positions + one path

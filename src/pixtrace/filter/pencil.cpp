@@ -8,13 +8,15 @@ namespace {
 constexpr int kMaxIterations = 6;          // Eq. 11 repeated; coherence makes 1-3 typical
 constexpr float kSettledPixels = 0.5f;     // the paper's threshold th
 constexpr float kResidualPixels = 0.75f;   // settled on the same surface point, in pixel footprints
-constexpr PencilPath kPaths[] = {PencilPath::Reflection, PencilPath::Refraction};
+constexpr PencilPath kPaths[kPencilPaths] = {PencilPath::Reflection, PencilPath::Refraction, PencilPath::Internal};
 }  // namespace
 
-PencilMap::PencilMap(const GBufferFrame& frame, const FrameState& state, const FramePositions& positions)
+PencilMap::PencilMap(const GBufferFrame& frame, const FrameState& state, const FramePositions& positions,
+                     bool internal)
     : width_(frame.width), height_(frame.height) {
   const size_t n = frame.pixelCount();
   for (PencilPath path : kPaths) {
+    if (path == PencilPath::Internal && !internal) continue;
     bool used = false;
     for (size_t i = 0; i < n && !used; ++i) used = pencilLeaf(frame, i, path) != kNone;
     if (!used) continue;  // most frames take one path or none: keep the other's memory

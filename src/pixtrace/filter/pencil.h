@@ -29,8 +29,9 @@ struct PencilHit {
 class PencilMap {
  public:
   PencilMap() = default;
-  /// Builds the maps of every pencil path some pixel of `frame` takes (paths no pixel takes stay empty).
-  PencilMap(const GBufferFrame& frame, const FrameState& state, const FramePositions& positions);
+  /// Builds the maps of every pencil path some pixel of `frame` takes (paths no pixel takes
+  /// stay empty); PencilPath::Internal only with `internal` (the filter traces it).
+  PencilMap(const GBufferFrame& frame, const FrameState& state, const FramePositions& positions, bool internal);
   /// True if pixel i's primary hit sends a ray along `path` onto a surface.
   bool reaches(PencilPath path, size_t i) const {
     const PathMap& p = paths_[index(path)];
@@ -58,7 +59,7 @@ class PencilMap {
 
   int width_ = 0, height_ = 0;
   std::vector<float> sampleX_, sampleY_;  ///< Raster position of each pixel's sample.
-  std::array<PathMap, 2> paths_;
+  std::array<PathMap, kPencilPaths> paths_;
 };
 
 }  // namespace pixtrace

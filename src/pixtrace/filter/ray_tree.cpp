@@ -1,6 +1,14 @@
 #include "pixtrace/filter/ray_tree.h"
 
+#include <algorithm>
+
 namespace pixtrace {
+
+uint32_t tracedPathCount(const FilterSettings& settings, uint32_t slots) {
+  if (!settings.opticalPaths || slots <= kMirrorSlot) return 1;
+  if (settings.internalReflections && slots > kInternalSlot) return kInternalPath + 1;
+  return std::min<uint32_t>(slots, 3);
+}
 
 bool isBeamTraced(const GBufferFrame& frame, size_t i) {
   if (!frame.hasSlot(kMirrorSlot)) return false;
@@ -9,9 +17,9 @@ bool isBeamTraced(const GBufferFrame& frame, size_t i) {
   return node.weight[i] > 0 && m < frame.matrices.size() && frame.matrices[m].kind == OpticalMatrix::Kind::Mirror;
 }
 
-uint32_t refractionLeaf(const GBufferFrame& frame, size_t i) {
+uint32_t chainLeaf(const GBufferFrame& frame, size_t i, uint32_t start) {
   uint32_t leaf = kNone;
-  for (uint32_t slot = kRefractionSlot; frame.hasSlot(slot); slot = refractionSlot(slot)) {
+  for (uint32_t slot = start; frame.hasSlot(slot); slot = refractionSlot(slot)) {
     const NodeLayer& node = frame.nodes[slot];
     if (node.weight[i] <= 0 || node.objectId[i] == kNone) break;
     leaf = slot;
@@ -19,8 +27,15 @@ uint32_t refractionLeaf(const GBufferFrame& frame, size_t i) {
   return leaf;
 }
 
+uint32_t internalLeaf(const GBufferFrame& frame, size_t i) {
+  uint32_t refraction = refractionLeaf(frame, i);
+  if (refraction == kNone || refraction == kRefractionSlot) return kNone;
+  return chainLeaf(frame, i, kInternalSlot);
+}
+
 uint32_t pencilLeaf(const GBufferFrame& frame, size_t i, PencilPath path) {
   if (path == PencilPath::Refraction) return refractionLeaf(frame, i);
+  if (path == PencilPath::Internal) return internalLeaf(frame, i);
   return reflectionHitsSurface(frame, i) && !isBeamTraced(frame, i) ? kMirrorSlot : kNone;
 }
 
@@ -36,11 +51,11 @@ Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot) {
 
 namespace pixtrace {
 
-Vec3 refractionChainColour(const GBufferFrame& frame, size_t i) {
-  uint32_t leaf = refractionLeaf(frame, i);
+Vec3 chainColour(const GBufferFrame& frame, size_t i, uint32_t start) {
+  uint32_t leaf = chainLeaf(frame, i, start);
   if (leaf == kNone) return {0, 0, 0};
   Vec3 sum = subtreeColour(frame, i, leaf);
-  for (uint32_t slot = kRefractionSlot; slot != leaf; slot = refractionSlot(slot)) {
+  for (uint32_t slot = start; slot != leaf; slot = refractionSlot(slot)) {
     const NodeLayer& node = frame.nodes[slot];
     sum = sum + Vec3{node.r[i], node.g[i], node.b[i]} * node.weight[i];
   }

@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "pixtrace/core/math.h"
+#include "pixtrace/filter/settings.h"
 #include "pixtrace/gbuffer/gbuffer.h"
 
 namespace pixtrace {
@@ -15,19 +16,36 @@ namespace pixtrace {
 constexpr uint32_t kMirrorSlot = 1;
 /// The refraction-chain slots below the primary hit start here: 2, 6, 14, ... (refraction of refraction).
 constexpr uint32_t kRefractionSlot = 2;
-/// Slots traced separately at most: primary, mirror, refraction. This is a cut-off at depth 1:
-/// every node below the primary's reflection rides with it, the refraction chain's nodes ride
-/// with its leaf, and the reflections off the chain (internal reflections) ride with the
-/// primary, the glass's surface, whose motion they share. Measured harmless (< 0.1 dB) where
-/// no mirror sees another (mirror, curved-mirror, pond), not on glass (docs/RESULTS.md,
-/// "Every ray-tree node").
-constexpr uint32_t kTracedSlots = 3;
+/// The internal reflection: the reflection child of the first refraction node (a ray that
+/// entered the glass, reflected off its far side). Its own refraction chain (5, 12, 26, ...)
+/// leaves the glass again.
+constexpr uint32_t kInternalSlot = 5;
+/// Paths traced separately at most: primary, mirror, refraction, internal reflection.
+constexpr uint32_t kTracedPaths = 4;
+/// The slot each traced path starts at (path 0 is the primary hit).
+constexpr uint32_t kTracedPathSlot[kTracedPaths] = {0, kMirrorSlot, kRefractionSlot, kInternalSlot};
+/// The internal reflection's index in kTracedPathSlot (the last: traced only when asked).
+constexpr uint32_t kInternalPath = 3;
+/// The cut-off: a node rides with the traced path whose start slot is its nearest ancestor
+/// along the tree (the refraction chains' nodes with their leaf), except that the
+/// reflections off a refraction chain other than kInternalSlot (second and later internal
+/// reflections) ride with the primary, the glass's surface, whose motion they share. With
+/// internal reflections off (FilterSettings::internalReflections), kInternalSlot's subtree
+/// rides with the primary too. Measured harmless (< 0.1 dB) where no mirror sees another
+/// (mirror, curved-mirror, pond; docs/RESULTS.md, "Every ray-tree node").
+
+/// How many of kTracedPathSlot's paths the filter traces for a ray tree of `slots` slots:
+/// 1 without optical paths, up to 3 with them, 4 with internal reflections too.
+uint32_t tracedPathCount(const FilterSettings& settings, uint32_t slots);
 
 /// The optical paths pencil tracing follows (Eq. 10-11).
 enum class PencilPath : uint8_t {
   Reflection,  ///< Off a curved or deforming mirror (or glass): the primary hit's reflection node without a beam matrix.
   Refraction,  ///< Through glass: the deepest surface node of the primary hit's refraction chain.
+  Internal,    ///< Into glass, off its far side and out: the deepest surface node of kInternalSlot's refraction chain.
 };
+/// How many pencil paths there are.
+constexpr size_t kPencilPaths = 3;
 
 /// True when pixel i's reflection node is traced through its mirror's beam matrix.
 bool isBeamTraced(const GBufferFrame& frame, size_t i);
@@ -35,8 +53,15 @@ bool isBeamTraced(const GBufferFrame& frame, size_t i);
 inline bool reflectionHitsSurface(const GBufferFrame& frame, size_t i) {
   return frame.hasSlot(kMirrorSlot) && frame.nodes[kMirrorSlot].weight[i] > 0 && frame.nodes[kMirrorSlot].objectId[i] != kNone;
 }
+/// The deepest slot along the refraction chain from `start` (start, its refraction child, ...)
+/// that hit a surface, or kNone.
+uint32_t chainLeaf(const GBufferFrame& frame, size_t i, uint32_t start);
 /// The deepest slot along pixel i's refraction chain that hit a surface, or kNone.
-uint32_t refractionLeaf(const GBufferFrame& frame, size_t i);
+inline uint32_t refractionLeaf(const GBufferFrame& frame, size_t i) { return chainLeaf(frame, i, kRefractionSlot); }
+/// The leaf of pixel i's internal-reflection path (chainLeaf from kInternalSlot), or kNone.
+/// kNone too when the refraction chain ends at kRefractionSlot itself (its ray leaves the
+/// glass into the background): the internal reflection is then part of that leaf's subtree.
+uint32_t internalLeaf(const GBufferFrame& frame, size_t i);
 /// The node pencil tracing follows for pixel i along `path` (a slot that hit a surface), or kNone.
 uint32_t pencilLeaf(const GBufferFrame& frame, size_t i, PencilPath path);
 /// True when pixel i's refraction chain is pencil-traced (it reaches a surface).
@@ -45,18 +70,26 @@ inline bool isPencilTraced(const GBufferFrame& frame, size_t i) { return refract
 inline bool isCurveTraced(const GBufferFrame& frame, size_t i) {
   return pencilLeaf(frame, i, PencilPath::Reflection) != kNone;
 }
-/// True when pixel i's subtree at `slot` (kMirrorSlot or kRefractionSlot) is traced on its own.
+/// True when pixel i's path at `slot` (kMirrorSlot, kRefractionSlot or kInternalSlot) is traced on its own.
 inline bool isTracedSeparately(const GBufferFrame& frame, size_t i, uint32_t slot) {
+  if (slot == kInternalSlot) return internalLeaf(frame, i) != kNone;
   if (slot != kMirrorSlot) return isPencilTraced(frame, i);
   // Beam-traced, or else curve-traced (a reflection node that hit a surface), without
   // testing the beam matrix twice.
   return isBeamTraced(frame, i) || reflectionHitsSurface(frame, i);
 }
-/// Colour pixel i's refraction chain adds without the reflections off its nodes (internal
-/// reflections): the chain's nodes and the leaf's subtree. Zero when the chain reaches no surface.
-Vec3 refractionChainColour(const GBufferFrame& frame, size_t i);
+/// Colour the refraction chain from `start` adds to pixel i without the reflections off its
+/// nodes: the chain's nodes and the leaf's subtree. Zero when the chain reaches no surface.
+Vec3 chainColour(const GBufferFrame& frame, size_t i, uint32_t start);
+/// chainColour of the primary hit's refraction chain (kRefractionSlot).
+inline Vec3 refractionChainColour(const GBufferFrame& frame, size_t i) { return chainColour(frame, i, kRefractionSlot); }
 /// Colour the subtree rooted at `slot` adds to pixel i (sum of weight x local radiance).
 Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot);
+/// Colour the traced path starting at `slot` (kMirrorSlot, kRefractionSlot, kInternalSlot)
+/// carries for pixel i when it is traced separately: the reflected subtree, or the chain.
+inline Vec3 pathColour(const GBufferFrame& frame, size_t i, uint32_t slot) {
+  return slot == kMirrorSlot ? subtreeColour(frame, i, slot) : chainColour(frame, i, slot);
+}
 
 /// What happened to the nodes of one traced chunk: the counters every tracing path keeps.
 struct TraceCounts {

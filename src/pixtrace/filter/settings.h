@@ -89,6 +89,11 @@ struct FilterSettings {
   /// Beam-trace mirrors and pencil-trace refractions (the optical paths of Section 3.3.2);
   /// false = SHINYA93, where reflections and refractions move with their surface.
   bool opticalPaths = true;
+  /// With opticalPaths: pencil-trace the reflections inside glass (the ray that entered,
+  /// reflected off the far side and left) as a path of their own; false = they ride with the
+  /// glass's surface (ray_tree.h, the cut-off). Off by default: on the glass scene it changed
+  /// PSNR by -0.04 dB for 12% more traced samples (docs/RESULTS.md, "Every ray-tree node").
+  bool internalReflections = false;
   int maxFlows = 4;                           ///< Occluding flows kept per pixel.
   float flowDepthTolerance = 0.03f;           ///< Relative depth gap that separates two flows of one object.
 };
@@ -124,6 +129,8 @@ inline constexpr const char* kReshade = "Re-shade gathered samples with t0's lig
 inline constexpr const char* kShadows = "Shadowing at t0 when re-shading";
 inline constexpr const char* kShadowMapSize = "Depth-map texels per side (0 = 4 per image pixel, 512..2048)";
 inline constexpr const char* kFlowDepthTolerance = "Relative depth gap that splits samples of one object into separate flows";
+inline constexpr const char* kInternalReflections =
+    "Also pencil-trace the reflections inside glass on their own (by default they move with the glass's surface)";
 inline constexpr const char* kNoOpticalPaths =
     "Do not beam/pencil-trace: reflections and refractions move with the mirror or glass (the previous method)";
 }  // namespace settings_help

@@ -30,9 +30,9 @@ Vec4 lastRow(const Mat4& m) { return {m(3, 0), m(3, 1), m(3, 2), m(3, 3)}; }
 }  // namespace
 
 NodeTracer::NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
-                       const Relighter* relighter, uint32_t slot, bool opticalPaths, HiddenTest hiddenTest)
+                       const Relighter* relighter, uint32_t slot, uint32_t tracedPaths, HiddenTest hiddenTest)
     : geometry_(geometry), source_(source), target_(target), relighter_(relighter), slot_(slot),
-      opticalPaths_(opticalPaths), hiddenTest_(hiddenTest) {
+      tracedPaths_(tracedPaths), hiddenTest_(hiddenTest) {
   float f0 = target.state->camera.focalPixels(), ft = source.state->camera.focalPixels();
   focalRatio2_ = (f0 * f0) / (ft * ft);
   const size_t objects = geometry.scene->objects.size();
@@ -113,9 +113,11 @@ Vec3 NodeTracer::nodeColour(size_t i) const {
   const GBufferFrame& g = source_.gbuffer;
   if (slot_ != 0) return subtreeColour(g, i, slot_);
   Vec3 colour{g.r[i], g.g[i], g.b[i]};
-  if (opticalPaths_ && isTracedSeparately(g, i, kMirrorSlot)) colour = colour - subtreeColour(g, i, kMirrorSlot);
-  // Reflections off the refraction chain (internal reflections) stay here: they move with the glass.
-  if (opticalPaths_ && isPencilTraced(g, i)) colour = colour - refractionChainColour(g, i);
+  // What the paths traced on their own carry is theirs; the rest (the cut-off, ray_tree.h) stays here.
+  for (uint32_t path = 1; path < tracedPaths_; ++path) {
+    uint32_t slot = kTracedPathSlot[path];
+    if (isTracedSeparately(g, i, slot)) colour = colour - pathColour(g, i, slot);
+  }
   return colour;
 }
 
@@ -135,7 +137,7 @@ TraceOutcome NodeTracer::tracePencil(size_t i, PencilPath path, TracedSample& ou
   // local maps (world area per square pixel is the inverse of that image area).
   float areaT = source_.pencil.pixelArea(path, i);
   float density = areaT > 0 && hit.pixelArea > 0 ? areaT / hit.pixelArea : 1.f;
-  Vec3 colour = path == PencilPath::Reflection ? subtreeColour(g, i, kMirrorSlot) : refractionChainColour(g, i);
+  Vec3 colour = pathColour(g, i, slot_);
   if (relighter_ && source_.frame != target_.frame) {
     size_t landing = static_cast<size_t>(hit.y) * g.width + static_cast<size_t>(hit.x);
     reshaded = reshadeLeaf(i, leaf, path, point, landing, colour);
@@ -176,6 +178,7 @@ bool NodeTracer::reshadeLeaf(size_t i, uint32_t leaf, PencilPath path, Vec3 poin
 TraceOutcome NodeTracer::traceSample(size_t i, TracedSample& out, bool& reshaded) const {
   const GBufferFrame& g = source_.gbuffer;
   if (slot_ == kRefractionSlot) return tracePencil(i, PencilPath::Refraction, out, reshaded);
+  if (slot_ == kInternalSlot) return tracePencil(i, PencilPath::Internal, out, reshaded);
   const NodeLayer& node = g.nodes[slot_];
   if (slot_ != 0 && !isBeamTraced(g, i)) return tracePencil(i, PencilPath::Reflection, out, reshaded);  // the mirror slot
   const int width = target_.gbuffer.width, height = target_.gbuffer.height;

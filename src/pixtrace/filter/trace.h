@@ -78,13 +78,13 @@ struct TraceGeometry {
 /// Traces the nodes of one slot of one source frame to t0.
 class NodeTracer {
  public:
-  /// slot 0: primary nodes, whose colour includes their reflections and refractions unless
-  /// `opticalPaths` (then the reflected subtree is traced separately as slot kMirrorSlot, by
-  /// beam tracing off planar mirrors and pencil tracing off curved ones, and the refraction
-  /// chain as slot kRefractionSlot by pencil tracing; reflections off the chain stay with
-  /// the primary node).
+  /// `slot` is the start slot of one of the first `tracedPaths` paths of kTracedPathSlot.
+  /// slot 0: primary nodes, whose colour includes what the other traced paths do not carry
+  /// (tracedPaths 1: everything). kMirrorSlot: the reflected subtree, by beam tracing off
+  /// planar mirrors and pencil tracing off curved ones. kRefractionSlot and kInternalSlot:
+  /// the refraction chain and the internal reflection's chain, by pencil tracing.
   NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
-             const Relighter* relighter, uint32_t slot, bool opticalPaths, HiddenTest hiddenTest);
+             const Relighter* relighter, uint32_t slot, uint32_t tracedPaths, HiddenTest hiddenTest);
   /// Traces source pixels [begin, end), hands each landed sample to `landed` in source order
   /// (a callable taking a const TracedSample&), and counts what happened.
   template <class Sink>
@@ -118,7 +118,7 @@ class NodeTracer {
   const LoadedFrame& target_;
   const Relighter* relighter_;
   uint32_t slot_;
-  bool opticalPaths_;
+  uint32_t tracedPaths_;
   HiddenTest hiddenTest_;
   std::vector<ObjectRoute> routes_;                  ///< One per object, under its own motion.
   std::vector<std::vector<ObjectRoute>> mirrorRoutes_;  ///< Slot 1, beam-traced: per source-frame matrix, per object.

@@ -521,6 +521,7 @@ nlohmann::json filterSettingsJson(const FilterSettings& s) {
           {"shadows", nameOf(shadowModeNames(), s.shadows)},
           {"shadowMapSize", s.shadowMapSize},
           {"opticalPaths", s.opticalPaths},
+          {"internalReflections", s.internalReflections},
           {"maxFlows", s.maxFlows},
           {"flowDepthTolerance", s.flowDepthTolerance}};
 }
