@@ -66,9 +66,11 @@ struct PixelTracingFilter::Impl {
   std::array<FlowBuffer, kTracedPaths> flows;
   BandedSamples banded;
   std::array<Image, kTracedPaths> fallback;  ///< t0's own sample per traced path, where no sample landed.
-  std::unique_ptr<RayScene> rays;  ///< For --shadows rays and --edge-rays: the scene at t0.
-  EdgeVisibility edges;            ///< --edge-rays: what t0's visibility rays saw in edge pixels.
-  std::unique_ptr<Renderer> renderer;  ///< --top-up: shades the missing samples at t0.
+  /// t0's scene for shadow rays, edge rays and top-up's shading: one ray scene for all three.
+  std::unique_ptr<Renderer> renderer;
+  /// The renderer's ray scene positioned at t0 (`positionsT0`: t0's vertices, when known).
+  const RayScene& raySceneAt(const FrameState& t0, const FramePositions* positionsT0 = nullptr);
+  EdgeVisibility edges;  ///< --edge-rays: what t0's visibility rays saw in edge pixels.
   /// Blends full samples shaded at t0 into the pixels where fewer than settings.topUp x T landed.
   void topUp(const FrameState& t0, int framesGathered, FilteredFrame& result);
   /// Casts the edge rays through the pixels where the primary flows hold several objects.
@@ -182,9 +184,7 @@ std::unique_ptr<Relighter> PixelTracingFilter::Impl::makeRelighter(const FrameSt
                                                                    std::unique_ptr<ShadowMapSet>& maps) {
   if (settings.reshade == ReshadeMode::Never) return nullptr;
   if (settings.shadows == ShadowMode::Rays) {
-    if (!rays) rays = std::make_unique<RayScene>(manifest().scene);
-    if (!rays->positionedAt(t0)) rays->setFrame(t0, &positionsT0);
-    const RayScene* scene = rays.get();
+    const RayScene* scene = &raySceneAt(t0, &positionsT0);
     const FrameState* state = &t0;
     auto query = [scene, state](Vec3 p, Vec3 n) { return unshadowedLights(*scene, p, n, state->lights); };
     return std::make_unique<Relighter>(manifest().scene, t0, positionsT0, settings.reshade, query);
@@ -234,15 +234,19 @@ void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameI
   });
 }
 
+const RayScene& PixelTracingFilter::Impl::raySceneAt(const FrameState& t0, const FramePositions* positionsT0) {
+  if (!renderer) renderer = std::make_unique<Renderer>(manifest().scene);
+  if (!renderer->positionedAt(t0)) renderer->setFrame(t0, positionsT0);
+  return renderer->rayScene();
+}
+
 void PixelTracingFilter::Impl::castEdgeRays(const FrameState& t0, FilterStats& stats) {
   const FlowBuffer& primary = flows[0];
   std::vector<uint32_t> pixels;
   const size_t count = static_cast<size_t>(t0.camera.width) * t0.camera.height;
   for (size_t i = 0; i < count; ++i)
     if (primary.holdsSeveralObjects(i)) pixels.push_back(static_cast<uint32_t>(i));
-  if (!rays) rays = std::make_unique<RayScene>(manifest().scene);
-  if (!rays->positionedAt(t0)) rays->setFrame(t0);
-  edges.cast(*rays, t0.camera, t0.frame, settings.edgeRays, std::move(pixels));
+  edges.cast(raySceneAt(t0), t0.camera, t0.frame, settings.edgeRays, std::move(pixels));
   stats.edgeRays += edges.rayCount();
 }
 
@@ -264,7 +268,7 @@ void PixelTracingFilter::Impl::topUp(const FrameState& t0, int framesGathered, F
     landed.push_back(std::max(count, 0.f));
   }
   if (pixels.empty()) return;
-  if (!renderer) renderer = std::make_unique<Renderer>(manifest().scene);
+  raySceneAt(t0);
   // Seeded apart from the sequence's own jitter, so the new samples are independent of it.
   std::vector<Vec4> shaded = renderer->renderReferencePixels(t0, pixels, missing, manifest().seed ^ 0x7f4a7c15u);
   for (size_t k = 0; k < pixels.size(); ++k) {

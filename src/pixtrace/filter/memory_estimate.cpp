@@ -43,8 +43,8 @@ constexpr size_t kRaySceneBytesPerTriangle = 128;
 
 size_t raySceneBytes(const Manifest& m, const FilterSettings& s) {
   bool shadowRays = s.reshade != ReshadeMode::Never && resolveShadowMode(s.shadows, m.shadowMapSize > 0) == ShadowMode::Rays;
-  // t0's ray scene for edge and shadow rays, and the top-up renderer's own.
-  size_t scenes = (s.edgeRays > 0 || shadowRays ? 1 : 0) + (s.topUp > 0 ? 1 : 0);
+  // t0's ray scene, for edge rays, shadow rays and top-up alike.
+  size_t scenes = s.edgeRays > 0 || shadowRays || s.topUp > 0 ? 1 : 0;
   size_t triangles = 0;
   for (const Object& o : m.scene.objects) triangles += m.scene.meshes[o.mesh].triangles.size();
   return scenes * triangles * kRaySceneBytesPerTriangle;

@@ -265,7 +265,7 @@ FrameState Renderer::frameState(int frame, int width, int height) const {
   return scene_.evaluate(scene_.frameTime(frame), width, height, frame);
 }
 
-void Renderer::setFrame(const FrameState& state) { rays_.setFrame(state); }
+void Renderer::setFrame(const FrameState& state, const FramePositions* positions) { rays_.setFrame(state, positions); }
 
 GBufferFrame Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_t seed, RenderStats* stats) {
   GBufferFrame frame;

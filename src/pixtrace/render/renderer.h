@@ -55,8 +55,13 @@ class Renderer {
   /// samples: each what renderReference would give it at that rate (rgb, alpha = coverage).
   std::vector<Vec4> renderReferencePixels(const FrameState& state, const std::vector<uint32_t>& pixels,
                                           const std::vector<int>& spp, uint64_t seed, RenderStats* stats = nullptr);
-  /// The ray-query structure, positioned at the state of the last render call.
+  /// The ray-query structure, positioned at the state of the last render or setFrame call.
   const RayScene& rayScene() const { return rays_; }
+  /// Positions the ray scene at `state` (with `positions`, that state's vertices, when the
+  /// caller has them), for rayScene() queries and the render calls that keep a position.
+  void setFrame(const FrameState& state, const FramePositions* positions = nullptr);
+  /// True when the ray scene already stands at `state` (renderAovs after renderGBuffer).
+  bool positionedAt(const FrameState& state) const;
 
   /// Mesh-space plane (unit normal n, offset d with n.p = d) of each mesh if it is planar.
   struct Plane {
@@ -69,9 +74,6 @@ class Renderer {
   class SurfaceTracker;
   /// The JitterMode::Tracked reference for a width x height image, built on first use.
   const SurfaceTracker& surfaceTracker(int width, int height);
-  void setFrame(const FrameState& state);
-  /// True when the ray scene already stands at `state` (renderAovs after renderGBuffer).
-  bool positionedAt(const FrameState& state) const;
 
   const Scene& scene_;
   RayScene rays_;
