@@ -126,6 +126,7 @@ TEST(BenchSpeedup, EveryMethodIsMeasuredOnEveryScene) {
   options.supersampling = {1, 4};
   options.referenceSpp = 16;
   options.frames = 2;
+  options.repetitions = 2;  // the fastest-of loop runs
   options.workDir = test::scratchDir("bench_speedup");
   long ticks = 0;
   SpeedupResult result = runSpeedup(options, [&] { ++ticks; });

@@ -204,7 +204,7 @@ nlohmann::json speedupJson(const SpeedupOptions& options, const SpeedupResult& r
                     {"supersamplingWallSecondsPerFrame", row.supersamplingWallSecondsPerFrame},
                     {"endToEndSpeedUp", row.endToEndSpeedUp}});
   return {{"size", options.size}, {"window", options.window}, {"referenceSpp", options.referenceSpp},
-          {"frames", options.frames}, {"points", points}, {"rows", rows}};
+          {"frames", options.frames}, {"repetitions", options.repetitions}, {"points", points}, {"rows", rows}};
 }
 
 void runSpeedupCommand(SpeedupArgs& args) {
@@ -236,6 +236,8 @@ void registerSpeedup(CLI::App* bench) {
   cmd->add_option("--reference-spp", o.referenceSpp, "Samples per pixel of the reference")
       ->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--frames", o.frames, "Output frames compared per method")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--repetitions", o.repetitions, "End-to-end wall times are the least of this many runs")
+      ->check(CLI::Range(1, 20))->capture_default_str();
   addBenchOptions(cmd, args->bench);
   cmd->callback([args] { runSpeedupCommand(*args); });
 }

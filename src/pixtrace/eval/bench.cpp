@@ -262,9 +262,19 @@ class SpeedupScene {
 
   double gbufferSecondsPerFrame() const { return gbufferSeconds_; }
 
+  // The least of options_.repetitions calls of `seconds` (a wall time): what the machine
+  // gives when nothing else runs.
+  template <class F>
+  double fastestOf(F&& seconds) const {
+    double best = seconds();
+    for (int k = 1; k < options_.repetitions; ++k) best = std::min(best, seconds());
+    return best;
+  }
+
   // What the user waits for per output frame of a long `pixtrace run`: the wall time of a run
-  // over T + 2n frames minus one over T + n (the faster of two), per frame: the window's fill
-  // and the start-up cancel out.
+  // over T + 2n frames minus one over T + n (each the fastest of the repetitions, the first
+  // of which also warms the allocator and the thread pool), per frame: the window's fill and
+  // the start-up cancel out.
   double runSecondsPerFrame(int window) {
     const int n = std::max(options_.frames, 8);
     auto wall = [&](int frames) {
@@ -280,20 +290,22 @@ class SpeedupScene {
       fs::remove_all(run.outDir);
       return seconds;
     };
-    double first = wall(window + n);  // also warms the allocator and the thread pool
-    double longer = wall(window + 2 * n);
-    double shorter = std::min(first, wall(window + n));
+    double shorter = fastestOf([&] { return wall(window + n); });
+    double longer = fastestOf([&] { return wall(window + 2 * n); });
     return std::max(longer - shorter, 0.0) / n;
   }
 
   // Wall seconds per frame of `pixtrace reference` at spp over the output frames, writes included.
   double supersamplingWallSecondsPerFrame(int spp) {
     std::string dir = path(fmt::format("ss-wall-{}", spp));
-    auto start = std::chrono::steady_clock::now();
-    renderReferenceSequence(scene_, FrameRange{outputs_.front(), outputs_.back() + 1}, options_.size, options_.size,
-                            spp, options_.seed + kSupersamplingSeedOffset + spp, dir);
-    double seconds = secondsSince(start);
-    fs::remove_all(dir);
+    double seconds = fastestOf([&] {
+      auto start = std::chrono::steady_clock::now();
+      renderReferenceSequence(scene_, FrameRange{outputs_.front(), outputs_.back() + 1}, options_.size, options_.size,
+                              spp, options_.seed + kSupersamplingSeedOffset + spp, dir);
+      double wall = secondsSince(start);
+      fs::remove_all(dir);
+      return wall;
+    });
     return seconds / (outputs_.back() + 1 - outputs_.front());
   }
 

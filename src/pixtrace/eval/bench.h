@@ -101,6 +101,9 @@ struct SpeedupOptions {
   std::vector<int> supersampling{1, 2, 4, 8, 16, 32, 64, 128};
   int referenceSpp = 1024;
   int frames = 4;                        ///< Output frames compared per method.
+  /// Each end-to-end wall time (`run`, supersampling's render and write) is the least of this
+  /// many runs: on a shared machine the spread of one run is up to 3x.
+  int repetitions = 3;
   uint64_t seed = 1;
   std::string workDir;                   ///< Sequences and every method's frames go here.
 };
