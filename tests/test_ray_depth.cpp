@@ -198,7 +198,7 @@ bool withinFootprint(const LoadedFrame& t0, int x, int y, float d) {
 TEST(RayDepth, TracedInternalReflectionsLandWhereT0sOwnInternalRaysReachTheirPoint) {
   Sequence seq = render("glass");
   DirectorySource source(seq.gbuffer);
-  FrameWindow window(source, true);
+  FrameWindow window(source, FrameNeeds{true, false});
   std::vector<const LoadedFrame*> frames = window.acquire(window.rangeFor(kFirst, 16, WindowEnds::Slide));
   const LoadedFrame* target = nullptr;
   for (const LoadedFrame* f : frames)

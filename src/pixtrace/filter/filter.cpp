@@ -133,10 +133,10 @@ void PixelTracingFilter::commit() {
                 "--shadows stored: the sequence has no shadow buffers (render it with --shadow-buffers)");
   impl_->settings = s;
   impl_->resolveSettings();
-  // The frames' pencil maps depend on the internal-reflection path: new settings may need new ones.
-  const bool internal = impl_->tracedPaths() > kInternalPath;
-  if (!impl_->window || impl_->window->internalReflections() != internal)
-    impl_->window = std::make_unique<FrameWindow>(*impl_->source, internal);
+  // What the frames derive depends on the settings: new settings may need new frames.
+  const FrameNeeds needs{impl_->tracedPaths() > kInternalPath, s.hiddenTest == HiddenTest::Neighbourhood9};
+  if (!impl_->window || !(impl_->window->needs() == needs))
+    impl_->window = std::make_unique<FrameWindow>(*impl_->source, needs);
   impl_->committed = true;
 }
 

@@ -20,8 +20,8 @@ std::vector<Vec3> faceNormals(const Mesh& mesh, const std::vector<Vec3>& positio
   return normals;
 }
 
-FrameWindow::FrameWindow(GBufferSource& source, bool internalReflections)
-    : source_(source), manifest_(source.manifest()), internalReflections_(internalReflections) {}
+FrameWindow::FrameWindow(GBufferSource& source, FrameNeeds needs)
+    : source_(source), manifest_(source.manifest()), needs_(needs) {}
 
 WindowRange windowAround(int t0, int windowFrames, int sequenceFirst, int sequenceLast, WindowEnds ends) {
   WindowRange r{t0 - windowFrames / 2, t0 - windowFrames / 2 + windowFrames - 1};
@@ -133,13 +133,20 @@ std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) {
     if (scene.objects[o].deformer.active())
       loaded->deformedFaceNormals[o] = faceNormals(scene.meshes[scene.objects[o].mesh], loaded->positions.of(o));
   primaryDepth(g, depthScratch_);
-  neighbourhoodMax(depthScratch_, g.width, g.height, loaded->depthMax3x3[0]);
+  loaded->depthMax3x3[0].clear();
+  if (needs_.primaryDepthMax3x3) neighbourhoodMax(depthScratch_, g.width, g.height, loaded->depthMax3x3[0]);
   blockMax2x2(depthScratch_, g.width, g.height, loaded->depthMax2x2);
-  mirroredDepth(g, *loaded->state, loaded->positions, depthScratch_);
-  neighbourhoodMax(depthScratch_, g.width, g.height, loaded->depthMax3x3[1]);
-  for (uint32_t slot = 0; slot < 2; ++slot) shadowUniformity(g, slot, loaded->shadowUniform3x3[slot]);
-  loaded->pencil =
-      g.hasSlot(kMirrorSlot) ? PencilMap(g, *loaded->state, loaded->positions, internalReflections_) : PencilMap();
+  shadowUniformity(g, 0, loaded->shadowUniform3x3[0]);
+  // The mirrored slot's data, and the pencil maps, only where the frames hold reflections.
+  loaded->depthMax3x3[1].clear();
+  loaded->shadowUniform3x3[1].clear();
+  loaded->pencil = PencilMap();
+  if (g.hasSlot(kMirrorSlot)) {
+    mirroredDepth(g, *loaded->state, loaded->positions, depthScratch_);
+    neighbourhoodMax(depthScratch_, g.width, g.height, loaded->depthMax3x3[1]);
+    shadowUniformity(g, kMirrorSlot, loaded->shadowUniform3x3[1]);
+    loaded->pencil = PencilMap(g, *loaded->state, loaded->positions, needs_.internalReflections);
+  }
   return loaded;
 }
 

@@ -27,12 +27,15 @@ struct LoadedFrame {
   std::vector<std::vector<Vec3>> deformedFaceNormals;  ///< Per object: unit object-space face normals at this frame (deforming objects only).
   /// Per traced slot (0: primary, 1: mirrored): view depth (virtual, through the mirror, for
   /// slot 1), max over each pixel's 3x3 neighbourhood; +inf near misses and absent nodes.
+  /// Slot 0's only for HiddenTest::Neighbourhood9, slot 1's only when frames store slot 1
+  /// (FrameNeeds); empty otherwise.
   std::array<std::vector<float>, 2> depthMax3x3;
   /// Primary view depth, max over the 2x2 pixels (x..x+1, y..y+1) at each (x, y), clamped at
   /// the borders: the four t0 samples around a raster position (HiddenTest::Nearest4).
   std::vector<float> depthMax2x2;
   /// Per traced slot: 1 where every node of the pixel's own object in its 3x3 neighbourhood
-  /// has the pixel's shadow bits (no shadow boundary there at this frame).
+  /// has the pixel's shadow bits (no shadow boundary there at this frame); slot 1's empty
+  /// when frames do not store slot 1.
   std::array<std::vector<uint8_t>, 2> shadowUniform3x3;
   /// Where this frame's curved reflections and refractions reach (for pencil tracing into this frame).
   PencilMap pencil;
@@ -48,14 +51,21 @@ struct WindowRange {
 /// sequence's frame numbers [sequenceFirst, sequenceLast]: slid inward (Slide) or cut (Clip).
 WindowRange windowAround(int t0, int windowFrames, int sequenceFirst, int sequenceLast, WindowEnds ends);
 
+/// What the filter's settings need derived from every frame it loads, beyond what every
+/// setting needs: the rest is neither computed nor held.
+struct FrameNeeds {
+  bool internalReflections = false;  ///< Pencil maps of the internal-reflection path (FilterSettings::internalReflections).
+  bool primaryDepthMax3x3 = false;   ///< depthMax3x3[0], for HiddenTest::Neighbourhood9.
+  bool operator==(const FrameNeeds&) const = default;
+};
+
 /// Holds the frames of the current window; loading is strictly sequential.
 class FrameWindow {
  public:
-  /// Reads frames from `source`, whose manifest must outlive the window; `internalReflections`:
-  /// the frames' pencil maps hold the internal-reflection path (FilterSettings::internalReflections).
-  FrameWindow(GBufferSource& source, bool internalReflections);
-  /// The internalReflections the window was made with.
-  bool internalReflections() const { return internalReflections_; }
+  /// Reads frames from `source`, whose manifest must outlive the window, deriving `needs` for each.
+  FrameWindow(GBufferSource& source, FrameNeeds needs);
+  /// What the window derives for each frame.
+  const FrameNeeds& needs() const { return needs_; }
   /// The window of T frames around t0 in this sequence (windowAround).
   WindowRange rangeFor(int t0, int windowFrames, WindowEnds ends) const;
   /// Makes exactly the frames of `range` resident (evicting others) and returns them in order.
@@ -76,7 +86,7 @@ class FrameWindow {
   std::vector<float> depthScratch_;  ///< Raw per-pixel depths before their 3x3 maximum.  ///< Evicted frames, whose storage the next read reuses.
   int peak_ = 0;
   int reads_ = 0;
-  bool internalReflections_ = false;
+  FrameNeeds needs_;
 };
 
 /// Unit object-space normal of every face of a mesh whose vertices are `positions`.

@@ -15,7 +15,9 @@ namespace {
 // Per pixel, as GBufferFrame and LoadedFrame hold them (see gbuffer.h, frame_window.h, pencil.h).
 constexpr size_t kTopLevelBytes = 5 * sizeof(float);   // derived RGB, sample offsets
 constexpr size_t kNodeBytes = 11 * sizeof(float);      // r g b z u v weight, object face shadow matrix ids
-constexpr size_t kDerivedBytes = 3 * sizeof(float) + 2;  // depthMax3x3 (two slots), depthMax2x2, shadowUniform3x3
+constexpr size_t kDerivedBytes = sizeof(float) + 1;       // depthMax2x2, shadowUniform3x3 of slot 0
+constexpr size_t kMirroredBytes = sizeof(float) + 1;      // depthMax3x3 and shadowUniform3x3 of slot 1
+constexpr size_t kNeighbourhoodBytes = sizeof(float);     // depthMax3x3 of slot 0 (HiddenTest::Neighbourhood9)
 constexpr size_t kPencilBytes = 2 * sizeof(float) + sizeof(Vec3) + 2 * sizeof(uint32_t);  // one path's map
 // Traced samples (x y depth weight r g b object), bins, fallback RGBA per slot, output colour and coverage.
 constexpr size_t kTracedBytes = 8 * sizeof(float) + sizeof(uint32_t);
@@ -65,7 +67,8 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   const size_t tracedSlots = tracedPathCount(s, m.slots);
   MemoryEstimate e;
   size_t perPixel = kTopLevelBytes + m.storedSlots.size() * kNodeBytes + kDerivedBytes;
-  if (m.storedSlots.size() > 1) perPixel += 2 * sizeof(float) + kPencilBytes;  // sample positions + one path
+  if (s.hiddenTest == HiddenTest::Neighbourhood9) perPixel += kNeighbourhoodBytes;
+  if (m.storedSlots.size() > 1) perPixel += kMirroredBytes + 2 * sizeof(float) + kPencilBytes;  // sample positions + one path
   e.frameBytes = pixels * perPixel + meshBytesPerFrame(m.scene);
   int window = s.window > 0 ? s.window : autoWindow(m.fps);
   e.frames = std::min(window, static_cast<int>(m.frames.size())) + std::max(framesAhead, 0);
