@@ -8,19 +8,22 @@
 # then the same for supersampling at 8, 16 and 32 spp. The reference is 1024 spp with a
 # seed of its own (1001); the G-buffer is rendered with $JITTER jitter (default: the
 # renderer's default, tracked), seed 3. The filter
-# runs at its default window (T = 16) unless a variant sets --window.
+# runs at its default window (T = 16) unless a variant sets --window. The references and
+# the supersampled images do not depend on the jitter, so every jitter of one scene and
+# size shares them ($REFS); the G-buffer, masks and filtered frames live in $WORK.
 set -euo pipefail
 scene="$1"; size="${2:-128}"; shift 2 || shift $#
 variants=("$@"); [ ${#variants[@]} -gt 0 ] || variants=("")
 P="${PIXTRACE:-build/bin/pixtrace}"
 jitter="${JITTER:-tracked}"
 work="${WORK:-build/experiments/beat-ss/$scene-$size-$jitter}"
+refs="${REFS:-build/experiments/beat-ss/$scene-$size-refs}"
 mid=16:20; starts=0:2; ends=38:40
 common=(--width "$size" --height "$size" --quiet)
-mkdir -p "$work"
+mkdir -p "$work" "$refs"
 [ -f "$work/gbuffer/manifest.json" ] || "$P" render "$scene" --frames 0:40 --jitter "$jitter" --seed 3 "${common[@]}" --out "$work/gbuffer" >/dev/null
 for r in "$mid" "$starts" "$ends"; do
-  d="$work/ref-${r/:/-}"
+  d="$refs/ref-${r/:/-}"
   [ -f "$d/reference.json" ] || "$P" reference "$scene" --frames "$r" --spp 1024 --seed 1001 "${common[@]}" --out "$d" >/dev/null
 done
 for f in 16 17 18 19; do
@@ -34,7 +37,7 @@ psnr() {  # psnr OUT REF FRAMES -> PSNR of the mean MSE
 band() {  # band OUT -> PSNR of the mean MSE over the silhouette band of frames 16-19
   local mses=()
   for f in 16 17 18 19; do
-    "$P" eval "$1" "$work/ref-16-20" --frames "$f:$((f + 1))" --mask "$work/mask-$f.png" --json "$work/eval.json" 2>/dev/null >/dev/null
+    "$P" eval "$1" "$refs/ref-16-20" --frames "$f:$((f + 1))" --mask "$work/mask-$f.png" --json "$work/eval.json" 2>/dev/null >/dev/null
     mses+=("$(python3 -c "import json;print(json.load(open('$work/eval.json'))['overall']['meanMse'])")")
   done
   python3 -c "import math,sys;m=sum(map(float,sys.argv[1:]))/4;print('%.2f' % (10*math.log10(1/m)))" "${mses[@]}"
@@ -50,18 +53,18 @@ for v in "${variants[@]}"; do
   secs=$(python3 -c "print('%.3f' % (($(date +%s.%N) - $start) / 4))")
   "$P" filter "$work/gbuffer" --frames "$starts" "${args[@]}" --quiet --out "$out-start" >/dev/null
   "$P" filter "$work/gbuffer" --frames "$ends" "${args[@]}" --quiet --out "$out-end" >/dev/null
-  echo "| filter $name | $(psnr "$out-mid" "$work/ref-16-20" "$mid") | $(psnr "$out-start" "$work/ref-0-2" "$starts") |" \
-       "$(psnr "$out-end" "$work/ref-38-40" "$ends") | $(band "$out-mid") | $secs |"
+  echo "| filter $name | $(psnr "$out-mid" "$refs/ref-16-20" "$mid") | $(psnr "$out-start" "$refs/ref-0-2" "$starts") |" \
+       "$(psnr "$out-end" "$refs/ref-38-40" "$ends") | $(band "$out-mid") | $secs |"
 done
 for N in 8 16 32; do
-  d="$work/ss-$N"
+  d="$refs/ss-$N"
   [ -f "$d/reference.json" ] || "$P" reference "$scene" --frames "$mid" --spp "$N" "${common[@]}" --out "$d" >/dev/null
   s8=; e8=
   if [ "$N" = 8 ]; then  # the end frames' own difficulty, to compare the filter's ends with
     for r in "$starts" "$ends"; do
       [ -f "$d-${r/:/-}/reference.json" ] || "$P" reference "$scene" --frames "$r" --spp 8 "${common[@]}" --out "$d-${r/:/-}" >/dev/null
     done
-    s8=$(psnr "$d-0-2" "$work/ref-0-2" "$starts"); e8=$(psnr "$d-38-40" "$work/ref-38-40" "$ends")
+    s8=$(psnr "$d-0-2" "$refs/ref-0-2" "$starts"); e8=$(psnr "$d-38-40" "$refs/ref-38-40" "$ends")
   fi
-  echo "| SS $N spp | $(psnr "$d" "$work/ref-16-20" "$mid") | $s8 | $e8 | $(band "$d") | |"
+  echo "| SS $N spp | $(psnr "$d" "$refs/ref-16-20" "$mid") | $s8 | $e8 | $(band "$d") | |"
 done

@@ -9,11 +9,12 @@ variants=("$@"); [ ${#variants[@]} -gt 0 ] || variants=("")
 P="${PIXTRACE:-build/bin/pixtrace}"
 jitter="${JITTER:-tracked}"  # the renderer's default
 work="${WORK:-build/experiments/fresnel-flicker-$jitter}"
+refs="${REFS:-build/experiments/fresnel-flicker-refs}"  # supersampling, shared by every jitter
 size=(--width 128 --height 64)
-mkdir -p "$work"
+mkdir -p "$work" "$refs"
 [ -f "$work/gb/manifest.json" ] || "$P" render fresnel "${size[@]}" --jitter "$jitter" --quiet --out "$work/gb" >/dev/null
 [ -d "$work/truthbl" ] || "$P" fresnel-truth "$work/gb" --band-limited --out "$work/truthbl" >/dev/null
-[ -f "$work/ss64/reference.json" ] || "$P" reference fresnel --frames 0:48 "${size[@]}" --spp 64 --quiet --out "$work/ss64" >/dev/null
+[ -f "$refs/ss64/reference.json" ] || "$P" reference fresnel --frames 0:48 "${size[@]}" --spp 64 --quiet --out "$refs/ss64" >/dev/null
 row() {  # row NAME DIR
   "$P" eval "$2" "$work/truthbl" --frames 12:36 --json "$work/eval.json" >/dev/null
   python3 - "$1" "$work/eval.json" <<'EOF'
@@ -24,7 +25,7 @@ EOF
 }
 echo "| fresnel 128x64, frames 12-35 | PSNR dB | mean abs. frame-to-frame error change | 3-8 Hz error energy |"
 echo "|---|---:|---:|---:|"
-row "SS 64 spp" "$work/ss64"
+row "SS 64 spp" "$refs/ss64"
 for v in "${variants[@]}"; do
   name="${v:-default}"; out="$work/filter-T$T-$(echo "$name" | tr -c 'a-zA-Z0-9' '_')"
   read -r -a args <<<"$v"

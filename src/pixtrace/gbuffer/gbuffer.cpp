@@ -92,6 +92,12 @@ const std::vector<NamedValue<JitterMode>>& jitterModeNames() {
       {"tracked", JitterMode::Tracked,
        "Halton (2,3) over frames, fixed to the surface seen at the pixel centre: shifted by that surface's screen "
        "motion since frame 0, so the samples a moving surface leaves in one pixel of t0 stay stratified"},
+      {"lattice16", JitterMode::Lattice16,
+       "as tracked, over a 16-point rank-1 lattice (period 16): any 16 consecutive frames fill all 4x4 strata"},
+      {"lattice64", JitterMode::Lattice64,
+       "as tracked, over a 64-point rank-1 lattice: runs of 16-32 frames spread better than Halton's"},
+      {"r2", JitterMode::R2, "as tracked, over the R2 (plastic number) Kronecker sequence"},
+      {"sobol", JitterMode::Sobol, "as tracked, over Owen-scrambled Sobol (0,2) points"},
       {"random", JitterMode::Random, "uniform per frame and pixel"},
       {"none", JitterMode::None, "pixel centres (regular sampling)"}};
   return names;

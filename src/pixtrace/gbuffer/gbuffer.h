@@ -106,7 +106,7 @@ struct GBufferFrame {
 };
 
 /// How the per-frame sub-pixel jitter was chosen.
-enum class JitterMode { None, Random, Halton, Tracked };
+enum class JitterMode { None, Random, Halton, Tracked, R2, Sobol, Lattice16, Lattice64 };
 /// The names of the jitter modes, for parsing, printing and help.
 const std::vector<NamedValue<JitterMode>>& jitterModeNames();
 

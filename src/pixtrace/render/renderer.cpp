@@ -291,7 +291,7 @@ void Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_
                               static_cast<uint32_t>(o)});
   }
   TreeTracer tracer(scene_, rays_, mirrorMatrixOf);
-  const SurfaceTracker* tracker = jitter == JitterMode::Tracked ? &surfaceTracker(width, height) : nullptr;
+  const SurfaceTracker* tracker = tracksSurfaces(jitter) ? &surfaceTracker(width, height) : nullptr;
   uint64_t rays = forEachTile(width, height, [&](int x0, int y0, int x1, int y1, uint64_t& tileRays) {
     std::vector<TreeNode> nodes(slots);
     for (int y = y0; y < y1; ++y)
