@@ -140,6 +140,24 @@ TEST_F(FilterQuality, TrackedJitterKeepsAMovingSurfacesSamplesStratified) {
   EXPECT_GE(tracked, supersampled("checker", 8)) << "tracked jitter at T=16 should reach 8-spp supersampling";
 }
 
+TEST_F(FilterQuality, Lattice64JitterSpreadsEveryWindowBetterThanTrackedHalton) {
+  // Both follow the surface; lattice64's runs of 16-32 consecutive frames are all shifted
+  // copies of one well-spread set, where Halton's runs change with their start. Measured at
+  // 64x64 over seeds 1, 2, 3, 5: T=16 +0.45 to +0.66 dB, T=32 -0.10 to +0.37 dB; at
+  // 128x128 in docs/RESULTS.md ("Jitter sequences across frames").
+  auto ref = reference("checker");
+  double halton = meanPsnr(filtered(rendered("checker", "gbuffer-tracked"), 16), ref);
+  double lattice = meanPsnr(filtered(rendered("checker", "gbuffer-lattice64"), 16), ref);
+  double halton32 = meanPsnr(filtered(rendered("checker", "gbuffer-tracked"), 32), ref);
+  double lattice32 = meanPsnr(filtered(rendered("checker", "gbuffer-lattice64"), 32), ref);
+  RecordProperty("psnr_tracked", fmt::format("{:.2f}", halton));
+  RecordProperty("psnr_lattice64", fmt::format("{:.2f}", lattice));
+  RecordProperty("psnr_tracked_T32", fmt::format("{:.2f}", halton32));
+  RecordProperty("psnr_lattice64_T32", fmt::format("{:.2f}", lattice32));
+  EXPECT_GT(lattice, halton + 0.25) << "T=16: lattice64 " << lattice << " dB, tracked Halton " << halton << " dB";
+  EXPECT_GT(lattice32, halton32 - 0.3) << "T=32 must not lose: lattice64 " << lattice32 << " dB, tracked Halton " << halton32 << " dB";
+}
+
 TEST_F(FilterQuality, CheckerLargerWindowIsBetter) {
   std::string gbuffer = rendered("checker", "gbuffer-halton");
   auto ref = reference("checker");

@@ -127,6 +127,11 @@ TEST(JitterSequences, R2AndSobolRunsAreNoBetterSpreadThanHaltonRuns) {
   double halton = edgeError(JitterMode::Tracked, 16);
   EXPECT_GT(edgeError(JitterMode::R2, 16), halton);
   EXPECT_GT(edgeError(JitterMode::Sobol, 16), halton);
+  // The whole table of docs/RESULTS.md, for the record.
+  for (const auto& named : jitterModeNames())
+    for (int length : {8, 16, 24, 32})
+      if (tracksSurfaces(named.value))
+        RecordProperty(std::string(named.name) + "_" + std::to_string(length), std::to_string(edgeError(named.value, length)));
 }
 
 TEST(JitterSequences, SobolIsAScrambledNetAtAlignedRuns) {
