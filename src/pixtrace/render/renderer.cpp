@@ -206,7 +206,7 @@ Renderer::Plane planeOf(const Mesh& mesh) {
 
 }  // namespace
 
-/// Where frame 0 saw the surface a pixel centre sees now (JitterMode::Tracked). Built once per
+/// Where frame 0 saw the surface a pixel centre sees now (tracksSurfaces). Built once per
 /// image size: the reference is the scene's frame 0, whatever frames a render (or a farm
 /// shard) covers, so every shard of a sequence jitters alike.
 class Renderer::SurfaceTracker {

@@ -67,7 +67,7 @@ class Renderer {
 
  private:
   class SurfaceTracker;
-  /// The JitterMode::Tracked reference for a width x height image, built on first use.
+  /// The surface tracker (for every mode of tracksSurfaces) of a width x height image, built on first use.
   const SurfaceTracker& surfaceTracker(int width, int height);
   void setFrame(const FrameState& state);
   /// True when the ray scene already stands at `state` (renderAovs after renderGBuffer).
@@ -77,7 +77,7 @@ class Renderer {
   RayScene rays_;
   std::vector<Plane> meshPlanes_;
   std::vector<uint32_t> storedSlots_;  ///< producibleSlots of the scene: the slots frames allocate.
-  std::unique_ptr<SurfaceTracker> tracker_;  ///< Frame 0's view, for JitterMode::Tracked.
+  std::unique_ptr<SurfaceTracker> tracker_;  ///< Frame 0's view, for the surface-tracked jitter modes.
 };
 
 /// The world-space beam matrix (Eq. 9) of planar object o at `state`, given its mesh plane.
