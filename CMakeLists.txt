@@ -39,6 +39,7 @@ find_package(tinyobjloader REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 find_package(PNG REQUIRED)
+find_package(hwy 1.0 REQUIRED)  # Google Highway: the filter's SIMD block tracer, dispatched at run time
 
 # The library: one static target per pipeline stage, in the order of the stack; a stage
 # links only the stages below it, and its third-party libraries PRIVATE unless its

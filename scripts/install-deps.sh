@@ -8,6 +8,7 @@ PACKAGES=(
   libembree-dev libtbb-dev libopenexr-dev libimath-dev
   libtinygltf-dev libtinyobjloader-dev nlohmann-json3-dev libcli11-dev libfmt-dev libstb-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libhwy-dev
   clang-14 libclang-rt-14-dev
   gnuplot-nox
   ffmpeg chromium

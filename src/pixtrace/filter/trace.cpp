@@ -10,13 +10,6 @@ namespace pixtrace {
 
 namespace {
 
-// Density correction bounds: beyond these the local linearisation (Eq. 2's dchi/dx) is
-// unreliable (grazing views), and a single sample must not dominate a pixel.
-constexpr float kMinDensity = 1.f / 16.f;
-constexpr float kMaxDensity = 16.f;
-// A sample is hidden at t0 when it lies this much (relative) behind every t0 surface near it.
-constexpr float kHiddenDepthTolerance = 0.02f;
-
 float uniformScale(const Mat4& m) {
   float det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1)) - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0)) +
               m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
@@ -38,6 +31,7 @@ NodeTracer::NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source,
   const size_t objects = geometry.scene->objects.size();
   // Primary and pencil-traced nodes start from the object's own motion.
   for (uint32_t o = 0; o < objects; ++o) routes_.push_back(makeRoute(o, Mat4{}, Mat4{}, kNone));
+  prepareSimd();
   if (slot != kMirrorSlot) return;
   // A mirror's beam matrix at t0 follows its rigid motion: M(t0) = Xm(t0) Xm(t)^-1 M(t) Xm(t) Xm(t0)^-1.
   for (const OpticalMatrix& m : source.gbuffer.matrices) {

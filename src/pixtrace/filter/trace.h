@@ -12,6 +12,7 @@
 // a pencil-traced leaf is lit as seen from its parent's point at t0.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -19,6 +20,7 @@
 #include "pixtrace/filter/frame_window.h"
 #include "pixtrace/filter/ray_tree.h"
 #include "pixtrace/filter/settings.h"
+#include "pixtrace/filter/trace_simd.h"
 #include "pixtrace/scene/scene.h"
 
 namespace pixtrace {
@@ -87,8 +89,14 @@ class NodeTracer {
              const Relighter* relighter, uint32_t slot, bool opticalPaths, HiddenTest hiddenTest);
   /// Traces source pixels [begin, end), hands each landed sample to `landed` in source order
   /// (a callable taking a const TracedSample&), and counts what happened.
+  /// Takes the SIMD block tracer where it applies (simdApplies), else the scalar path.
   template <class Sink>
   TraceCounts trace(size_t begin, size_t end, Sink&& landed) const {
+    return simd_ ? traceBlocks(begin, end, landed) : traceScalar(begin, end, landed);
+  }
+  /// trace on the scalar path alone: the reference the block tracer matches bit for bit.
+  template <class Sink>
+  TraceCounts traceScalar(size_t begin, size_t end, Sink&& landed) const {
     TraceCounts counts;
     TracedSample sample;
     for (size_t i = begin; i < end; ++i) {
@@ -99,8 +107,60 @@ class NodeTracer {
     }
     return counts;
   }
+  /// trace with the block tracer (trace_simd.h), whose lanes that are not the common case
+  /// are traced by traceSample in their turn, so samples still reach `landed` in source order.
+  template <class Sink>
+  TraceCounts traceBlocks(size_t begin, size_t end, Sink&& landed) const {
+    TraceCounts counts;
+    TracedSample sample;
+    SimdTraceBlock block;
+    for (size_t first = begin; first < end; first += kSimdBlockPixels) {
+      size_t count = std::min(kSimdBlockPixels, end - first);
+      traceBlockSimd(simdInput_, first, count, block);
+      for (size_t k = 0; k < count; ++k) {
+        bool reshaded = false;
+        TraceOutcome outcome = block.status[k] == kTraceScalar ? traceSample(first + k, sample, reshaded)
+                                                               : blockSample(block, k, first + k, sample);
+        countOutcome(counts, outcome, reshaded);
+        if (outcome == TraceOutcome::Landed) landed(sample);
+      }
+    }
+    return counts;
+  }
+  /// True when this tracer's slot and frame pair can take the block tracer: slot 0, no
+  /// re-shading, and PIXTRACE_SCALAR_TRACE unset (set, it forces the scalar path everywhere).
+  bool simdApplies() const { return simdApplies_; }
+  /// How many of source pixels [begin, end) the block tracer's lanes trace themselves
+  /// (the rest go to traceSample); 0 where it does not apply. For tests and diagnostics.
+  size_t simdTraced(size_t begin, size_t end) const {
+    size_t lanes = 0;
+    SimdTraceBlock block;
+    for (size_t first = begin; simd_ && first < end; first += kSimdBlockPixels) {
+      size_t count = std::min(kSimdBlockPixels, end - first);
+      traceBlockSimd(simdInput_, first, count, block);
+      lanes += count - static_cast<size_t>(std::count(block.status.begin(), block.status.begin() + count, kTraceScalar));
+    }
+    return lanes;
+  }
+  /// Turns the block tracer on or off for trace() (off is the scalar path); on only where it applies.
+  void useSimd(bool on) { simd_ = on && simdApplies_; }
 
  private:
+  /// Fills simdRoutes_ and simdInput_ and decides simdApplies_ (called by the constructor).
+  void prepareSimd();
+  /// The record of block pixel k (source pixel i) that the lanes traced.
+  TraceOutcome blockSample(const SimdTraceBlock& block, size_t k, size_t i, TracedSample& out) const {
+    auto outcome = static_cast<TraceOutcome>(block.status[k]);
+    if (outcome != TraceOutcome::Landed) return outcome;
+    Vec3 colour = nodeColour(i);
+    out.x = block.x[k];
+    out.y = block.y[k];
+    out.depth = block.depth[k];
+    out.weight = block.weight[k];
+    out.object = source_.gbuffer.nodes[0].objectId[i];
+    out.r = colour.x; out.g = colour.y; out.b = colour.z;
+    return outcome;
+  }
   TraceOutcome traceSample(size_t i, TracedSample& out, bool& reshaded) const;
   TraceOutcome tracePencil(size_t i, PencilPath path, TracedSample& out, bool& reshaded) const;
   /// Step 2.2.2 for a pencil-traced leaf landing in pixel `landing`: re-shades its own part of
@@ -123,6 +183,9 @@ class NodeTracer {
   std::vector<ObjectRoute> routes_;                  ///< One per object, under its own motion.
   std::vector<std::vector<ObjectRoute>> mirrorRoutes_;  ///< Slot 1, beam-traced: per source-frame matrix, per object.
   float focalRatio2_ = 1;
+  std::vector<SimdRoute> simdRoutes_;  ///< routes_ as the block tracer reads them.
+  SimdTraceInput simdInput_;
+  bool simdApplies_ = false, simd_ = false;
 };
 
 }  // namespace pixtrace

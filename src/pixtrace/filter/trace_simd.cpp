@@ -1,0 +1,239 @@
+// The block tracer (trace_simd.h): Highway compiles this file once per x86 target (SSSE3
+// to AVX-512) and picks the best one at run time. It must be compiled with
+// -ffp-contract=off: a fused multiply-add would round once where traceSample rounds twice.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "pixtrace/filter/trace_simd.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+
+#include <hwy/highway.h>
+
+#include "pixtrace/filter/trace.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace pixtrace {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+// Each helper below is the lane-wise twin of one expression of traceSample, in its order.
+
+// row . (p, 1): ((r0 px + r1 py) + r2 pz) + r3, as Mat4's row products and Vec4 rows.
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE V affineRow(D d, const float* row, V px, V py, V pz) {
+  V sum = hn::Add(hn::Mul(hn::Set(d, row[0]), px), hn::Mul(hn::Set(d, row[1]), py));
+  return hn::Add(hn::Add(sum, hn::Mul(hn::Set(d, row[2]), pz)), hn::Set(d, row[3]));
+}
+
+// dot(a, b) of Vec3.
+template <class V>
+HWY_INLINE V dot3(V ax, V ay, V az, V bx, V by, V bz) {
+  return hn::Add(hn::Add(hn::Mul(ax, bx), hn::Mul(ay, by)), hn::Mul(az, bz));
+}
+
+// trace.cpp's cube.
+template <class V>
+HWY_INLINE V cube(V x) {
+  return hn::Mul(hn::Mul(x, x), x);
+}
+
+// One coordinate of barycentricPoint: p0 (1 - u - v) + p1 u + p2 v, corners given as
+// indices of the coordinate's float in the positions array.
+template <class D, class VI, class V = hn::Vec<D>>
+HWY_INLINE V barycentricCoordinate(D d, const float* positions, VI c0, VI c1, VI c2, V w0, V u, V v) {
+  V sum = hn::Add(hn::Mul(hn::GatherIndex(d, positions, c0), w0), hn::Mul(hn::GatherIndex(d, positions, c1), u));
+  return hn::Add(sum, hn::Mul(hn::GatherIndex(d, positions, c2), v));
+}
+
+// hidingDepth's table index for raster (x, y): the 2x2 maximum at the four samples around
+// it (Nearest4), or the 3x3 maximum at the landing pixel.
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE hn::Vec<hn::RebindToSigned<D>> hidingIndex(D d, const SimdTraceInput& in, V x, V y) {
+  const hn::RebindToSigned<D> di;
+  const auto width = hn::Set(di, in.width);
+  if (!in.nearest4) return hn::Add(hn::Mul(hn::ConvertTo(di, y), width), hn::ConvertTo(di, x));
+  const auto half = hn::Set(d, 0.5f);
+  const auto zero = hn::Zero(di);
+  auto ix = hn::Min(hn::Max(hn::ConvertTo(di, hn::Floor(hn::Sub(x, half))), zero), hn::Set(di, in.width - 1));
+  auto iy = hn::Min(hn::Max(hn::ConvertTo(di, hn::Floor(hn::Sub(y, half))), zero), hn::Set(di, in.height - 1));
+  return hn::Add(hn::Mul(iy, width), ix);
+}
+
+// What the lanes of one vector found; lanes not yet traced keep status kTraceScalar.
+template <class D>
+struct LaneResults {
+  hn::Vec<D> x, y, depth, weight;
+  hn::Vec<hn::RebindToSigned<D>> status;
+};
+
+// traceSample's rigid primary-node path for the lanes `mine` of pixels [i, i + lanes),
+// whose nodes all lie on `route`'s object.
+template <class D>
+HWY_INLINE void traceObjectLanes(D d, const SimdTraceInput& in, const SimdRoute& route, size_t i, hn::Mask<D> mine,
+                                 LaneResults<D>& out) {
+  const hn::RebindToSigned<D> di;
+  const hn::RebindToUnsigned<D> du;
+  const auto mineI = hn::RebindMask(di, mine);
+  // Other objects' lanes may name faces this mesh lacks: they read face 0 instead.
+  const auto face3 = hn::Mul(hn::IfThenElseZero(mineI, hn::BitCast(di, hn::LoadU(du, in.faceId + i))), hn::Set(di, 3));
+  const auto one = hn::Set(di, 1), two = hn::Set(di, 2), three = hn::Set(di, 3);
+  const auto c0 = hn::Mul(hn::GatherIndex(di, route.triangles, face3), three);
+  const auto c1 = hn::Mul(hn::GatherIndex(di, route.triangles, hn::Add(face3, one)), three);
+  const auto c2 = hn::Mul(hn::GatherIndex(di, route.triangles, hn::Add(face3, two)), three);
+  const auto u = hn::LoadU(d, in.u + i), v = hn::LoadU(d, in.v + i);
+  const auto w0 = hn::Sub(hn::Sub(hn::Set(d, 1.f), u), v);
+  const float* pos = route.positions;
+  const auto px = barycentricCoordinate(d, pos, c0, c1, c2, w0, u, v);
+  const auto py = barycentricCoordinate(d, pos, hn::Add(c0, one), hn::Add(c1, one), hn::Add(c2, one), w0, u, v);
+  const auto pz = barycentricCoordinate(d, pos, hn::Add(c0, two), hn::Add(c1, two), hn::Add(c2, two), w0, u, v);
+
+  const auto zero = hn::Zero(d);
+  const auto depth = affineRow(d, &route.rows[8], px, py, pz);
+  const auto inverseDepth = hn::Div(hn::Set(d, 1.f), depth);
+  const auto x = hn::Mul(affineRow(d, &route.rows[0], px, py, pz), inverseDepth);
+  const auto y = hn::Mul(affineRow(d, &route.rows[4], px, py, pz), inverseDepth);
+  const auto inside = hn::And(hn::And(hn::Ge(x, zero), hn::Ge(y, zero)),
+                              hn::And(hn::Lt(x, hn::Set(d, static_cast<float>(in.width))),
+                                      hn::Lt(y, hn::Set(d, static_cast<float>(in.height)))));
+  const auto onscreen = hn::And(mine, hn::And(hn::Gt(depth, hn::Set(d, 1e-6f)), inside));
+  // Off-screen lanes would look up outside the table: they read entry 0 instead.
+  const auto lookup = hn::IfThenElseZero(hn::RebindMask(di, onscreen), hidingIndex(d, in, x, y));
+  const auto hiding = hn::GatherIndex(d, in.hidingDepth, lookup);
+  const auto behind = hn::Gt(depth, hn::Mul(hiding, hn::Set(d, 1.f + kHiddenDepthTolerance)));
+
+  const auto nx = hn::GatherIndex(d, route.faceNormals, face3);
+  const auto ny = hn::GatherIndex(d, route.faceNormals, hn::Add(face3, one));
+  const auto nz = hn::GatherIndex(d, route.faceNormals, hn::Add(face3, two));
+  const auto facingT0 = dot3(nx, ny, nz, hn::Sub(px, hn::Set(d, route.eyeT0[0])), hn::Sub(py, hn::Set(d, route.eyeT0[1])),
+                             hn::Sub(pz, hn::Set(d, route.eyeT0[2])));
+  const auto facingT = dot3(nx, ny, nz, hn::Sub(px, hn::Set(d, route.eyeT[0])), hn::Sub(py, hn::Set(d, route.eyeT[1])),
+                            hn::Sub(pz, hn::Set(d, route.eyeT[2])));
+  const auto turned = hn::Xor(hn::Gt(facingT0, zero), hn::Gt(facingT, zero));
+
+  const auto zT = affineRow(d, route.depthRowT.data(), px, py, pz);
+  const auto areaT0 = hn::Mul(hn::Mul(cube(hn::Set(d, route.scaleT0)), hn::Abs(facingT0)), cube(inverseDepth));
+  const auto areaT = hn::Div(hn::Mul(cube(hn::Set(d, route.scaleT)), hn::Abs(facingT)), cube(zT));
+  const auto unit = hn::Set(d, 1.f);
+  auto density = hn::IfThenElse(hn::Gt(areaT, zero), hn::Div(hn::Mul(hn::Set(d, in.focalRatio2), areaT0), areaT), unit);
+  density = hn::IfThenElse(hn::IsFinite(density), density, unit);
+  density = hn::Min(hn::Max(density, hn::Set(d, kMinDensity)), hn::Set(d, kMaxDensity));
+
+  auto status = hn::IfThenElse(hn::RebindMask(di, hn::Or(behind, turned)), hn::Set(di, int32_t(TraceOutcome::Hidden)),
+                               hn::Set(di, int32_t(TraceOutcome::Landed)));
+  status = hn::IfThenElse(hn::RebindMask(di, onscreen), status, hn::Set(di, int32_t(TraceOutcome::Offscreen)));
+  out.status = hn::IfThenElse(mineI, status, out.status);
+  out.x = hn::IfThenElse(mine, x, out.x);
+  out.y = hn::IfThenElse(mine, y, out.y);
+  out.depth = hn::IfThenElse(mine, depth, out.depth);
+  out.weight = hn::IfThenElse(mine, density, out.weight);
+}
+
+// Pixels [i, i + lanes) into block entries [k, k + lanes): one pass per object among the
+// lanes (usually one), so every pass reads one route and one mesh.
+template <class D>
+HWY_INLINE void traceLanes(D d, const SimdTraceInput& in, size_t i, size_t k, SimdTraceBlock& block) {
+  const hn::RebindToSigned<D> di;
+  const hn::RebindToUnsigned<D> du;
+  const auto objects = hn::LoadU(du, in.objectId + i);
+  uint32_t ids[HWY_MAX_BYTES / sizeof(uint32_t)];
+  hn::StoreU(objects, du, ids);
+  LaneResults<D> out{hn::Zero(d), hn::Zero(d), hn::Zero(d), hn::Zero(d), hn::Set(di, kTraceScalar)};
+  auto pending = hn::Ne(objects, hn::Set(du, kNone));  // misses take the scalar path
+  while (!hn::AllFalse(du, pending)) {
+    uint32_t object = ids[hn::FindFirstTrue(du, pending)];
+    auto mine = hn::And(pending, hn::Eq(objects, hn::Set(du, object)));
+    pending = hn::AndNot(mine, pending);
+    if (object < in.objectCount && in.routes[object].simd)
+      traceObjectLanes(d, in, in.routes[object], i, hn::RebindMask(d, mine), out);
+  }
+  hn::StoreU(out.status, di, block.status.data() + k);
+  hn::StoreU(out.x, d, block.x.data() + k);
+  hn::StoreU(out.y, d, block.y.data() + k);
+  hn::StoreU(out.depth, d, block.depth.data() + k);
+  hn::StoreU(out.weight, d, block.weight.data() + k);
+}
+
+void TraceBlock(const SimdTraceInput& in, size_t begin, size_t count, SimdTraceBlock& block) {
+  const hn::ScalableTag<float> d;
+  const size_t lanes = hn::Lanes(d);
+  size_t k = 0;
+  for (; k + lanes <= count; k += lanes) traceLanes(d, in, begin + k, k, block);
+  for (; k < count; ++k) block.status[k] = kTraceScalar;  // a range's last pixels short of a vector
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace pixtrace
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+#include <cstdlib>
+#include <cstring>
+
+namespace pixtrace {
+
+HWY_EXPORT(TraceBlock);
+
+void traceBlockSimd(const SimdTraceInput& input, size_t begin, size_t count, SimdTraceBlock& out) {
+  HWY_DYNAMIC_DISPATCH(TraceBlock)(input, begin, count, out);
+}
+
+namespace {
+
+// PIXTRACE_SCALAR_TRACE set (and not "0") keeps every tracer on the scalar path, for
+// comparing the two paths' outputs file by file.
+bool scalarForced() {
+  static const bool forced = [] {
+    const char* value = std::getenv("PIXTRACE_SCALAR_TRACE");
+    return value && *value && std::strcmp(value, "0") != 0;
+  }();
+  return forced;
+}
+
+static_assert(sizeof(Vec3) == 3 * sizeof(float), "the lanes read Vec3 arrays as floats");
+static_assert(sizeof(std::array<uint32_t, 3>) == 3 * sizeof(uint32_t), "the lanes read triangles as int32 triples");
+
+SimdRoute simdRoute(const ObjectRoute& route, const Mesh& mesh) {
+  SimdRoute s;
+  const Mat4& m = route.toRasterT0;
+  for (int c = 0; c < 4; ++c) {
+    s.rows[c] = m(0, c);
+    s.rows[4 + c] = m(1, c);
+    s.rows[8 + c] = m(3, c);
+  }
+  s.depthRowT = {route.depthRowT.x, route.depthRowT.y, route.depthRowT.z, route.depthRowT.w};
+  s.eyeT0 = {route.eyeObjectT0.x, route.eyeObjectT0.y, route.eyeObjectT0.z};
+  s.eyeT = {route.eyeObjectT.x, route.eyeObjectT.y, route.eyeObjectT.z};
+  s.scaleT0 = route.scaleT0;
+  s.scaleT = route.scaleT;
+  // Deformed objects (their own vertices at t0) and mirrored routes keep the scalar path.
+  s.simd = !route.positionsT0 && route.mirror == kNone && !mesh.triangles.empty();
+  if (!s.simd) return s;
+  s.triangles = reinterpret_cast<const int32_t*>(mesh.triangles.data());
+  s.positions = &route.positionsT->data()->x;
+  s.faceNormals = &route.faceNormalsT0->data()->x;
+  return s;
+}
+
+}  // namespace
+
+void NodeTracer::prepareSimd() {
+  // Re-shaded nodes need the relighter per lane: that stays scalar, so such pairs do too.
+  simdApplies_ = slot_ == 0 && !(relighter_ && source_.frame != target_.frame) && !scalarForced();
+  simd_ = simdApplies_;
+  if (!simdApplies_) return;
+  const Scene& scene = *geometry_.scene;
+  for (uint32_t o = 0; o < routes_.size(); ++o) simdRoutes_.push_back(simdRoute(routes_[o], scene.meshes[scene.objects[o].mesh]));
+  const NodeLayer& node = source_.gbuffer.nodes[0];
+  simdInput_.objectId = node.objectId.data();
+  simdInput_.faceId = node.faceId.data();
+  simdInput_.u = node.u.data();
+  simdInput_.v = node.v.data();
+  simdInput_.routes = simdRoutes_.data();
+  simdInput_.objectCount = static_cast<uint32_t>(simdRoutes_.size());
+  simdInput_.width = target_.gbuffer.width;
+  simdInput_.height = target_.gbuffer.height;
+  simdInput_.focalRatio2 = focalRatio2_;
+  simdInput_.nearest4 = hiddenTest_ != HiddenTest::Neighbourhood9;
+  simdInput_.hidingDepth = simdInput_.nearest4 ? target_.depthMax2x2.data() : target_.depthMax3x3[0].data();
+}
+
+}  // namespace pixtrace
+#endif  // HWY_ONCE

@@ -1,0 +1,66 @@
+// The block tracer's interface: primary nodes of rigid objects traced in SIMD lanes of
+// consecutive source pixels (trace_simd.cpp, Google Highway with runtime dispatch). Every
+// other node (misses, deformed objects, mirror and refraction slots, re-shading) is
+// flagged for NodeTracer::traceSample, so each special case keeps one implementation.
+// The lanes repeat traceSample's arithmetic operation for operation (separate multiplies
+// and adds, exact division), so a lane's result is the same bits as the scalar path's.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+namespace pixtrace {
+
+// Density correction bounds: beyond these the local linearisation (Eq. 2's dchi/dx) is
+// unreliable (grazing views), and a single sample must not dominate a pixel.
+constexpr float kMinDensity = 1.f / 16.f;
+constexpr float kMaxDensity = 16.f;
+// A sample is hidden at t0 when it lies this much (relative) behind every t0 surface near it.
+constexpr float kHiddenDepthTolerance = 0.02f;
+
+/// Pixels per call of the block tracer: enough to amortise the dispatch, small enough for L1.
+constexpr size_t kSimdBlockPixels = 256;
+
+/// A block pixel's status meaning "trace this node with the scalar traceSample".
+constexpr int32_t kTraceScalar = -1;
+
+/// One object's route as the lanes read it: the X, Y and W rows of S(t0) O(t0) X(t0) and
+/// the mesh arrays; `simd` is false where the object needs the scalar path (it deforms).
+struct SimdRoute {
+  std::array<float, 12> rows{};      ///< Rows 0, 1 and 3 of ObjectRoute::toRasterT0.
+  std::array<float, 4> depthRowT{};  ///< ObjectRoute::depthRowT.
+  std::array<float, 3> eyeT0{}, eyeT{};  ///< ObjectRoute::eyeObjectT0 and eyeObjectT.
+  float scaleT0 = 1, scaleT = 1;     ///< ObjectRoute::scaleT0 and scaleT.
+  const int32_t* triangles = nullptr;  ///< Three vertex indices per face.
+  const float* positions = nullptr;    ///< x, y, z per vertex (at t = at t0: the object is rigid).
+  const float* faceNormals = nullptr;  ///< x, y, z per face (the same at t and t0).
+  bool simd = false;
+};
+
+/// What the block tracer reads: slot 0 of the source frame, the routes, and t0's depth maxima.
+struct SimdTraceInput {
+  const uint32_t* objectId = nullptr;  ///< Slot 0's NodeLayer channels.
+  const uint32_t* faceId = nullptr;
+  const float* u = nullptr;
+  const float* v = nullptr;
+  const SimdRoute* routes = nullptr;  ///< One per object.
+  uint32_t objectCount = 0;
+  int width = 0, height = 0;          ///< t0's raster.
+  float focalRatio2 = 1;              ///< (f(t0) / f(t))^2.
+  const float* hidingDepth = nullptr; ///< depthMax2x2 (Nearest4) or depthMax3x3[0] (Neighbourhood9).
+  bool nearest4 = true;               ///< HiddenTest::Nearest4: look up at the raster position, else at the landing pixel.
+};
+
+/// The block tracer's result per pixel: a TraceOutcome (as int32), or kTraceScalar; where
+/// Landed, the landed sample's raster position, depth and density weight.
+struct SimdTraceBlock {
+  std::array<int32_t, kSimdBlockPixels> status;
+  std::array<float, kSimdBlockPixels> x, y, depth, weight;
+};
+
+/// Traces source pixels [begin, begin + count) (count <= kSimdBlockPixels) on the best SIMD
+/// target of this CPU.
+void traceBlockSimd(const SimdTraceInput& input, size_t begin, size_t count, SimdTraceBlock& out);
+
+}  // namespace pixtrace

@@ -1,0 +1,117 @@
+// The SIMD block tracer (trace_simd.h) against the scalar traceSample on real rendered
+// frames: the same outcomes and the same TracedSample bits, in the same order.
+#include <cstring>
+#include <filesystem>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "pixtrace/eval/bench.h"
+#include "pixtrace/filter/frame_window.h"
+#include "pixtrace/filter/trace.h"
+#include "pixtrace/gbuffer/source.h"
+#include "pixtrace/scene/scene_io.h"
+#include "support/test_support.h"
+
+using namespace pixtrace;
+
+namespace {
+
+// wave-flag: a rigid ground and pole (the lanes' case), a deforming flag and the sky (both
+// traced by traceSample), object boundaries inside a vector. checker: a camera pan and
+// moving boxes, so lanes leave the screen and get hidden.
+class TraceSimd : public ::testing::TestWithParam<const char*> {
+ protected:
+  void SetUp() override {
+    std::string dir = test::scratchDir(std::string("trace-simd-") + GetParam());
+    if (!std::filesystem::exists(dir + "/manifest.json"))
+      renderBenchSequence(builtinScene(GetParam()), 64, 48, 3, JitterMode::Halton, 1, dir);
+    source_ = std::make_unique<DirectorySource>(dir, false);
+    window_ = std::make_unique<FrameWindow>(*source_);
+    frames_ = window_->acquire({0, 2});
+    const Scene& scene = source_->manifest().scene;
+    geometry_.scene = &scene;
+    for (const Mesh& mesh : scene.meshes) geometry_.restFaceNormals.push_back(faceNormals(mesh, mesh.positions));
+    positionsT0_ = FramePositions(scene, frames_[2]->state->time);
+    geometry_.positionsT0 = &positionsT0_;
+    geometry_.faceNormalsT0.assign(scene.objects.size(), {});
+    for (uint32_t o = 0; o < scene.objects.size(); ++o)
+      if (scene.objects[o].deformer.active())
+        geometry_.faceNormalsT0[o] = faceNormals(scene.meshes[scene.objects[o].mesh], positionsT0_.of(o));
+  }
+
+  std::unique_ptr<DirectorySource> source_;
+  std::unique_ptr<FrameWindow> window_;
+  std::vector<const LoadedFrame*> frames_;
+  TraceGeometry geometry_;
+  FramePositions positionsT0_;
+};
+
+struct Traced {
+  TraceCounts counts;
+  std::vector<TracedSample> samples;
+};
+
+template <class Trace>
+Traced collect(Trace&& trace) {
+  Traced t;
+  t.counts = trace([&](const TracedSample& s) { t.samples.push_back(s); });
+  return t;
+}
+
+}  // namespace
+
+TEST_P(TraceSimd, BlockTracerGivesTheScalarPathsSamplesBitForBit) {
+  const size_t n = frames_[0]->gbuffer.pixelCount();
+  for (HiddenTest hidden : {HiddenTest::Nearest4, HiddenTest::Neighbourhood9}) {
+    NodeTracer tracer(geometry_, *frames_[0], *frames_[2], nullptr, 0, false, hidden);
+    ASSERT_TRUE(tracer.simdApplies());
+    // Both paths must be exercised: the lanes for the rigid objects, traceSample for the rest.
+    size_t lanes = tracer.simdTraced(0, n);
+    EXPECT_GT(lanes, n / 4);
+    EXPECT_LT(lanes, n);
+    // An odd range: a partial block and a tail shorter than a vector.
+    for (auto [begin, end] : {std::pair<size_t, size_t>{0, n}, {5, n - 3}}) {
+      Traced scalar = collect([&](auto&& sink) { return tracer.traceScalar(begin, end, sink); });
+      Traced blocks = collect([&](auto&& sink) { return tracer.traceBlocks(begin, end, sink); });
+      EXPECT_EQ(blocks.counts.landed, scalar.counts.landed);
+      EXPECT_EQ(blocks.counts.offscreen, scalar.counts.offscreen);
+      EXPECT_EQ(blocks.counts.hidden, scalar.counts.hidden);
+      EXPECT_EQ(blocks.counts.absent, scalar.counts.absent);
+      ASSERT_EQ(blocks.samples.size(), scalar.samples.size());
+      ASSERT_GT(scalar.samples.size(), n / 2);
+      size_t differing = 0;
+      for (size_t k = 0; k < scalar.samples.size(); ++k)
+        differing += std::memcmp(&blocks.samples[k], &scalar.samples[k], sizeof(TracedSample)) != 0;
+      EXPECT_EQ(differing, 0u) << "of " << scalar.samples.size() << " samples";
+    }
+  }
+}
+
+TEST_P(TraceSimd, BlockTracerStandsAsideWhereItDoesNotApply) {
+  // The mirror slot and re-shading take the scalar path only (their one implementation).
+  NodeTracer mirror(geometry_, *frames_[0], *frames_[2], nullptr, kMirrorSlot, false, HiddenTest::Nearest4);
+  EXPECT_FALSE(mirror.simdApplies());
+  EXPECT_EQ(mirror.simdTraced(0, frames_[0]->gbuffer.pixelCount()), 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, TraceSimd, ::testing::Values("wave-flag", "checker"),
+                         [](const auto& info) { return std::string(info.param) == "checker" ? "checker" : "waveFlag"; });
+
+TEST(TraceSimdScenes, CheckerPairHasEveryOutcome) {
+  // The bit-for-bit test above covers offscreen and hidden lanes only if the pair has them.
+  std::string dir = test::scratchDir("trace-simd-checker");
+  if (!std::filesystem::exists(dir + "/manifest.json"))
+    renderBenchSequence(builtinScene("checker"), 64, 48, 3, JitterMode::Halton, 1, dir);
+  DirectorySource source(dir, false);
+  FrameWindow window(source);
+  std::vector<const LoadedFrame*> frames = window.acquire({0, 2});
+  TraceGeometry geometry;
+  geometry.scene = &source.manifest().scene;
+  for (const Mesh& mesh : geometry.scene->meshes) geometry.restFaceNormals.push_back(faceNormals(mesh, mesh.positions));
+  NodeTracer tracer(geometry, *frames[0], *frames[2], nullptr, 0, false, HiddenTest::Nearest4);
+  TraceCounts counts = tracer.traceBlocks(0, frames[0]->gbuffer.pixelCount(), [](const TracedSample&) {});
+  EXPECT_GT(counts.landed, 0u);
+  EXPECT_GT(counts.offscreen, 0u);
+  EXPECT_GT(counts.hidden, 0u);
+}
