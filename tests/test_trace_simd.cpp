@@ -61,9 +61,14 @@ Traced collect(Trace&& trace) {
 
 }  // namespace
 
-TEST_P(TraceSimd, BlockTracerGivesTheScalarPathsSamplesBitForBit) {
+TEST_P(TraceSimd, BlockTracerGivesTheScalarPathsSamplesBitForBitOnEveryTarget) {
   const size_t n = frames_[0]->gbuffer.pixelCount();
+  std::vector<std::string> targets = simdTargetNames();
+  ASSERT_FALSE(targets.empty());
+  for (int target = 0; target < static_cast<int>(targets.size()); ++target)
   for (HiddenTest hidden : {HiddenTest::Nearest4, HiddenTest::Neighbourhood9}) {
+    SCOPED_TRACE(targets[target]);
+    pinSimdTarget(target);
     NodeTracer tracer(geometry_, *frames_[0], *frames_[2], nullptr, 0, false, hidden);
     ASSERT_TRUE(tracer.simdApplies());
     // Both paths must be exercised: the lanes for the rigid objects, traceSample for the rest.
@@ -86,6 +91,7 @@ TEST_P(TraceSimd, BlockTracerGivesTheScalarPathsSamplesBitForBit) {
       EXPECT_EQ(differing, 0u) << "of " << scalar.samples.size() << " samples";
     }
   }
+  pinSimdTarget(-1);
 }
 
 TEST_P(TraceSimd, BlockTracerStandsAsideWhereItDoesNotApply) {

@@ -175,6 +175,19 @@ void traceBlockSimd(const SimdTraceInput& input, size_t begin, size_t count, Sim
   HWY_DYNAMIC_DISPATCH(TraceBlock)(input, begin, count, out);
 }
 
+std::vector<std::string> simdTargetNames() {
+  std::vector<std::string> names;
+  for (int64_t target : hwy::SupportedAndGeneratedTargets()) names.emplace_back(hwy::TargetName(target));
+  return names;
+}
+
+void pinSimdTarget(int k) {
+  hwy::SetSupportedTargetsForTest(0);  // back to every target, the best chosen at the next call
+  if (k < 0) return;
+  std::vector<int64_t> targets = hwy::SupportedAndGeneratedTargets();
+  if (static_cast<size_t>(k) < targets.size()) hwy::SetSupportedTargetsForTest(targets[k]);
+}
+
 namespace {
 
 // PIXTRACE_SCALAR_TRACE set (and not "0") keeps every tracer on the scalar path, for

@@ -9,6 +9,8 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <string>
+#include <vector>
 
 namespace pixtrace {
 
@@ -62,5 +64,13 @@ struct SimdTraceBlock {
 /// Traces source pixels [begin, begin + count) (count <= kSimdBlockPixels) on the best SIMD
 /// target of this CPU.
 void traceBlockSimd(const SimdTraceInput& input, size_t begin, size_t count, SimdTraceBlock& out);
+
+/// The SIMD targets (Highway's names) the block tracer was compiled for that this CPU runs,
+/// best first; while one is pinned, that one alone.
+std::vector<std::string> simdTargetNames();
+
+/// Makes traceBlockSimd run target k of simdTargetNames(), or the best again for k < 0
+/// (for tests: every target must give the scalar path's bits). Not for use while tracing.
+void pinSimdTarget(int k);
 
 }  // namespace pixtrace
