@@ -8,6 +8,7 @@
 
 #include "pixtrace/eval/bench.h"
 #include "pixtrace/filter/frame_window.h"
+#include "pixtrace/filter/relight.h"
 #include "pixtrace/filter/trace.h"
 #include "pixtrace/gbuffer/source.h"
 #include "pixtrace/scene/scene_io.h"
@@ -65,11 +66,17 @@ TEST_P(TraceSimd, BlockTracerGivesTheScalarPathsSamplesBitForBitOnEveryTarget) {
   const size_t n = frames_[0]->gbuffer.pixelCount();
   std::vector<std::string> targets = simdTargetNames();
   ASSERT_FALSE(targets.empty());
+  // Re-shading with a shadow query that splits the scene, so Auto re-shades some nodes.
+  const Scene& scene = source_->manifest().scene;
+  ShadowQuery half = [](Vec3 p, Vec3) { return p.x > 0 ? ~0u : 0u; };
+  const Relighter automatic(scene, *frames_[2]->state, positionsT0_, ReshadeMode::Auto, half);
+  const Relighter always(scene, *frames_[2]->state, positionsT0_, ReshadeMode::Always, half);
   for (int target = 0; target < static_cast<int>(targets.size()); ++target)
-  for (HiddenTest hidden : {HiddenTest::Nearest4, HiddenTest::Neighbourhood9}) {
-    SCOPED_TRACE(targets[target]);
+  for (HiddenTest hidden : {HiddenTest::Nearest4, HiddenTest::Neighbourhood9})
+  for (const Relighter* relighter : {static_cast<const Relighter*>(nullptr), &automatic, &always}) {
+    SCOPED_TRACE(targets[target] + (relighter == &always ? " always" : relighter ? " auto" : " never"));
     pinSimdTarget(target);
-    NodeTracer tracer(geometry_, *frames_[0], *frames_[2], nullptr, 0, false, hidden);
+    NodeTracer tracer(geometry_, *frames_[0], *frames_[2], relighter, 0, false, hidden);
     ASSERT_TRUE(tracer.simdApplies());
     // Both paths must be exercised: the lanes for the rigid objects, traceSample for the rest.
     size_t lanes = tracer.simdTraced(0, n);
@@ -83,6 +90,8 @@ TEST_P(TraceSimd, BlockTracerGivesTheScalarPathsSamplesBitForBitOnEveryTarget) {
       EXPECT_EQ(blocks.counts.offscreen, scalar.counts.offscreen);
       EXPECT_EQ(blocks.counts.hidden, scalar.counts.hidden);
       EXPECT_EQ(blocks.counts.absent, scalar.counts.absent);
+      EXPECT_EQ(blocks.counts.reshaded, scalar.counts.reshaded);
+      if (relighter) EXPECT_GT(scalar.counts.reshaded, 0u);
       ASSERT_EQ(blocks.samples.size(), scalar.samples.size());
       ASSERT_GT(scalar.samples.size(), n / 2);
       size_t differing = 0;
@@ -95,7 +104,7 @@ TEST_P(TraceSimd, BlockTracerGivesTheScalarPathsSamplesBitForBitOnEveryTarget) {
 }
 
 TEST_P(TraceSimd, BlockTracerStandsAsideWhereItDoesNotApply) {
-  // The mirror slot and re-shading take the scalar path only (their one implementation).
+  // The mirror slot takes the scalar path only (beam and pencil tracing have one implementation).
   NodeTracer mirror(geometry_, *frames_[0], *frames_[2], nullptr, kMirrorSlot, false, HiddenTest::Nearest4);
   EXPECT_FALSE(mirror.simdApplies());
   EXPECT_EQ(mirror.simdTraced(0, frames_[0]->gbuffer.pixelCount()), 0u);

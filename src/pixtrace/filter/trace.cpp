@@ -167,6 +167,21 @@ bool NodeTracer::reshadeLeaf(size_t i, uint32_t leaf, PencilPath path, Vec3 poin
   return true;
 }
 
+bool NodeTracer::reshadeNode(size_t i, uint32_t object, const ObjectRoute& route, size_t landing, Vec3 pointT0,
+                             Vec3& colour) const {
+  // t0's own samples were shaded under t0's lighting already.
+  if (!relighter_ || source_.frame == target_.frame) return false;
+  const NodeLayer& node = source_.gbuffer.nodes[slot_];
+  if (!relighter_->needsReshade(object, node.shadowBits[i], route.changedLights, target_, slot_, landing,
+                                route.eyeObjectT, route.eyeObjectT0, pointT0))
+    return false;
+  // Keep what the node's children added; only its own shading is redone at t0.
+  Vec3 local{node.r[i], node.g[i], node.b[i]};
+  Vec3 relit = relighter_->shade(object, node.faceId[i], node.u[i], node.v[i], route.eyeWorldT0);
+  colour = colour + (relit - local) * node.weight[i];
+  return true;
+}
+
 TraceOutcome NodeTracer::traceSample(size_t i, TracedSample& out, bool& reshaded) const {
   const GBufferFrame& g = source_.gbuffer;
   if (slot_ == kRefractionSlot) return tracePencil(i, PencilPath::Refraction, out, reshaded);
@@ -223,17 +238,7 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSample& out, bool& reshaded
   float density = areaT > 0 ? focalRatio2_ * areaT0 / areaT : 1.f;
   density = std::clamp(std::isfinite(density) ? density : 1.f, kMinDensity, kMaxDensity);
 
-  // t0's own samples were shaded under t0's lighting already.
-  if (relighter_ && source_.frame != target_.frame) {
-    reshaded = relighter_->needsReshade(object, node.shadowBits[i], route->changedLights, target_, slot_, landing,
-                                        route->eyeObjectT, route->eyeObjectT0, pointT0);
-    if (reshaded) {
-      // Keep what the node's children added; only its own shading is redone at t0.
-      Vec3 local{node.r[i], node.g[i], node.b[i]};
-      Vec3 relit = relighter_->shade(object, face, node.u[i], node.v[i], route->eyeWorldT0);
-      colour = colour + (relit - local) * node.weight[i];
-    }
-  }
+  reshaded = reshadeNode(i, object, *route, landing, pointT0, colour);
   out.x = x;
   out.y = y;
   out.depth = depth;

@@ -120,15 +120,15 @@ class NodeTracer {
       for (size_t k = 0; k < count; ++k) {
         bool reshaded = false;
         TraceOutcome outcome = block.status[k] == kTraceScalar ? traceSample(first + k, sample, reshaded)
-                                                               : blockSample(block, k, first + k, sample);
+                                                               : blockSample(block, k, first + k, sample, reshaded);
         countOutcome(counts, outcome, reshaded);
         if (outcome == TraceOutcome::Landed) landed(sample);
       }
     }
     return counts;
   }
-  /// True when this tracer's slot and frame pair can take the block tracer: slot 0, no
-  /// re-shading, and PIXTRACE_SCALAR_TRACE unset (set, it forces the scalar path everywhere).
+  /// True when this tracer can take the block tracer: slot 0, and PIXTRACE_SCALAR_TRACE
+  /// unset (set, it forces the scalar path everywhere).
   bool simdApplies() const { return simdApplies_; }
   /// How many of source pixels [begin, end) the block tracer's lanes trace themselves
   /// (the rest go to traceSample); 0 where it does not apply. For tests and diagnostics.
@@ -148,19 +148,30 @@ class NodeTracer {
  private:
   /// Fills simdRoutes_ and simdInput_ and decides simdApplies_ (called by the constructor).
   void prepareSimd();
-  /// The record of block pixel k (source pixel i) that the lanes traced.
-  TraceOutcome blockSample(const SimdTraceBlock& block, size_t k, size_t i, TracedSample& out) const {
+  /// The record of block pixel k (source pixel i) that the lanes traced, re-shaded as
+  /// traceSample would.
+  TraceOutcome blockSample(const SimdTraceBlock& block, size_t k, size_t i, TracedSample& out, bool& reshaded) const {
     auto outcome = static_cast<TraceOutcome>(block.status[k]);
     if (outcome != TraceOutcome::Landed) return outcome;
+    uint32_t object = source_.gbuffer.nodes[0].objectId[i];
     Vec3 colour = nodeColour(i);
+    if (reshadePair_) {
+      size_t landing = static_cast<size_t>(block.y[k]) * target_.gbuffer.width + static_cast<size_t>(block.x[k]);
+      reshaded = reshadeNode(i, object, routes_[object], landing, {block.px[k], block.py[k], block.pz[k]}, colour);
+    }
     out.x = block.x[k];
     out.y = block.y[k];
     out.depth = block.depth[k];
     out.weight = block.weight[k];
-    out.object = source_.gbuffer.nodes[0].objectId[i];
+    out.object = object;
     out.r = colour.x; out.g = colour.y; out.b = colour.z;
     return outcome;
   }
+  /// Step 2.2.2 for a node of `object` (slot_, source pixel i) landing in pixel `landing`
+  /// with object-space point pointT0: re-shades its own part of `colour` with t0's lights
+  /// when needed; true if it did.
+  bool reshadeNode(size_t i, uint32_t object, const ObjectRoute& route, size_t landing, Vec3 pointT0,
+                   Vec3& colour) const;
   TraceOutcome traceSample(size_t i, TracedSample& out, bool& reshaded) const;
   TraceOutcome tracePencil(size_t i, PencilPath path, TracedSample& out, bool& reshaded) const;
   /// Step 2.2.2 for a pencil-traced leaf landing in pixel `landing`: re-shades its own part of
@@ -186,6 +197,7 @@ class NodeTracer {
   std::vector<SimdRoute> simdRoutes_;  ///< routes_ as the block tracer reads them.
   SimdTraceInput simdInput_;
   bool simdApplies_ = false, simd_ = false;
+  bool reshadePair_ = false;  ///< Landed nodes may need re-shading: a relighter, and t != t0.
 };
 
 }  // namespace pixtrace

@@ -60,7 +60,7 @@ HWY_INLINE hn::Vec<hn::RebindToSigned<D>> hidingIndex(D d, const SimdTraceInput&
 // What the lanes of one vector found; lanes not yet traced keep status kTraceScalar.
 template <class D>
 struct LaneResults {
-  hn::Vec<D> x, y, depth, weight;
+  hn::Vec<D> x, y, depth, weight, px, py, pz;
   hn::Vec<hn::RebindToSigned<D>> status;
 };
 
@@ -124,6 +124,9 @@ HWY_INLINE void traceObjectLanes(D d, const SimdTraceInput& in, const SimdRoute&
   out.y = hn::IfThenElse(mine, y, out.y);
   out.depth = hn::IfThenElse(mine, depth, out.depth);
   out.weight = hn::IfThenElse(mine, density, out.weight);
+  out.px = hn::IfThenElse(mine, px, out.px);
+  out.py = hn::IfThenElse(mine, py, out.py);
+  out.pz = hn::IfThenElse(mine, pz, out.pz);
 }
 
 // Pixels [i, i + lanes) into block entries [k, k + lanes): one pass per object among the
@@ -135,7 +138,8 @@ HWY_INLINE void traceLanes(D d, const SimdTraceInput& in, size_t i, size_t k, Si
   const auto objects = hn::LoadU(du, in.objectId + i);
   uint32_t ids[HWY_MAX_BYTES / sizeof(uint32_t)];
   hn::StoreU(objects, du, ids);
-  LaneResults<D> out{hn::Zero(d), hn::Zero(d), hn::Zero(d), hn::Zero(d), hn::Set(di, kTraceScalar)};
+  const auto zero = hn::Zero(d);
+  LaneResults<D> out{zero, zero, zero, zero, zero, zero, zero, hn::Set(di, kTraceScalar)};
   auto pending = hn::Ne(objects, hn::Set(du, kNone));  // misses take the scalar path
   while (!hn::AllFalse(du, pending)) {
     uint32_t object = ids[hn::FindFirstTrue(du, pending)];
@@ -149,6 +153,9 @@ HWY_INLINE void traceLanes(D d, const SimdTraceInput& in, size_t i, size_t k, Si
   hn::StoreU(out.y, d, block.y.data() + k);
   hn::StoreU(out.depth, d, block.depth.data() + k);
   hn::StoreU(out.weight, d, block.weight.data() + k);
+  hn::StoreU(out.px, d, block.px.data() + k);
+  hn::StoreU(out.py, d, block.py.data() + k);
+  hn::StoreU(out.pz, d, block.pz.data() + k);
 }
 
 void TraceBlock(const SimdTraceInput& in, size_t begin, size_t count, SimdTraceBlock& block) {
@@ -228,9 +235,9 @@ SimdRoute simdRoute(const ObjectRoute& route, const Mesh& mesh) {
 }  // namespace
 
 void NodeTracer::prepareSimd() {
-  // Re-shaded nodes need the relighter per lane: that stays scalar, so such pairs do too.
-  simdApplies_ = slot_ == 0 && !(relighter_ && source_.frame != target_.frame) && !scalarForced();
+  simdApplies_ = slot_ == 0 && !scalarForced();
   simd_ = simdApplies_;
+  reshadePair_ = relighter_ && source_.frame != target_.frame;
   if (!simdApplies_) return;
   const Scene& scene = *geometry_.scene;
   for (uint32_t o = 0; o < routes_.size(); ++o) simdRoutes_.push_back(simdRoute(routes_[o], scene.meshes[scene.objects[o].mesh]));

@@ -1,7 +1,8 @@
 // The block tracer's interface: primary nodes of rigid objects traced in SIMD lanes of
 // consecutive source pixels (trace_simd.cpp, Google Highway with runtime dispatch). Every
-// other node (misses, deformed objects, mirror and refraction slots, re-shading) is
-// flagged for NodeTracer::traceSample, so each special case keeps one implementation.
+// other node (misses, deformed objects, mirror and refraction slots) is flagged for
+// NodeTracer::traceSample, and landed lanes are re-shaded by the scalar reshadeNode, so
+// each special case keeps one implementation.
 // The lanes repeat traceSample's arithmetic operation for operation (separate multiplies
 // and adds, exact division), so a lane's result is the same bits as the scalar path's.
 #pragma once
@@ -55,10 +56,12 @@ struct SimdTraceInput {
 };
 
 /// The block tracer's result per pixel: a TraceOutcome (as int32), or kTraceScalar; where
-/// Landed, the landed sample's raster position, depth and density weight.
+/// Landed, the landed sample's raster position, depth and density weight, and its
+/// object-space point (for re-shading).
 struct SimdTraceBlock {
   std::array<int32_t, kSimdBlockPixels> status;
   std::array<float, kSimdBlockPixels> x, y, depth, weight;
+  std::array<float, kSimdBlockPixels> px, py, pz;
 };
 
 /// Traces source pixels [begin, begin + count) (count <= kSimdBlockPixels) on the best SIMD
