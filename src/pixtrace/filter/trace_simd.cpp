@@ -35,12 +35,52 @@ HWY_INLINE V cube(V x) {
   return hn::Mul(hn::Mul(x, x), x);
 }
 
-// One coordinate of barycentricPoint: p0 (1 - u - v) + p1 u + p2 v, corners given as
-// indices of the coordinate's float in the positions array.
+// A Vec3 per lane.
+template <class D>
+struct Lanes3 {
+  hn::Vec<D> x, y, z;
+};
+
+// The lanes' Vec3s at indices 3 c, 3 c + 1, 3 c + 2 of a float array of Vec3 (c: lane's item).
+template <class D, class VI>
+HWY_INLINE Lanes3<D> gather3(D d, const float* base, VI item3) {
+  const hn::RebindToSigned<D> di;
+  return {hn::GatherIndex(d, base, item3), hn::GatherIndex(d, base, hn::Add(item3, hn::Set(di, 1))),
+          hn::GatherIndex(d, base, hn::Add(item3, hn::Set(di, 2)))};
+}
+
+// barycentricPoint: p0 (1 - u - v) + p1 u + p2 v, for faces 3 x face3 / 3 of the route's mesh.
 template <class D, class VI, class V = hn::Vec<D>>
-HWY_INLINE V barycentricCoordinate(D d, const float* positions, VI c0, VI c1, VI c2, V w0, V u, V v) {
-  V sum = hn::Add(hn::Mul(hn::GatherIndex(d, positions, c0), w0), hn::Mul(hn::GatherIndex(d, positions, c1), u));
-  return hn::Add(sum, hn::Mul(hn::GatherIndex(d, positions, c2), v));
+HWY_INLINE Lanes3<D> objectPoint(D d, const SimdRoute& route, VI face3, V u, V v) {
+  const hn::RebindToSigned<D> di;
+  const auto one = hn::Set(di, 1), two = hn::Set(di, 2), three = hn::Set(di, 3);
+  Lanes3<D> p0 = gather3(d, route.positions, hn::Mul(hn::GatherIndex(di, route.triangles, face3), three));
+  Lanes3<D> p1 = gather3(d, route.positions, hn::Mul(hn::GatherIndex(di, route.triangles, hn::Add(face3, one)), three));
+  Lanes3<D> p2 = gather3(d, route.positions, hn::Mul(hn::GatherIndex(di, route.triangles, hn::Add(face3, two)), three));
+  const V w0 = hn::Sub(hn::Sub(hn::Set(d, 1.f), u), v);
+  auto coordinate = [&](V a, V b, V c) { return hn::Add(hn::Add(hn::Mul(a, w0), hn::Mul(b, u)), hn::Mul(c, v)); };
+  return {coordinate(p0.x, p1.x, p2.x), coordinate(p0.y, p1.y, p2.y), coordinate(p0.z, p1.z, p2.z)};
+}
+
+// dot(n, p - eye): which side of the face the eye sees.
+template <class D>
+HWY_INLINE hn::Vec<D> facing(D d, const Lanes3<D>& n, const Lanes3<D>& p, const std::array<float, 3>& eye) {
+  return dot3(n.x, n.y, n.z, hn::Sub(p.x, hn::Set(d, eye[0])), hn::Sub(p.y, hn::Set(d, eye[1])),
+              hn::Sub(p.z, hn::Set(d, eye[2])));
+}
+
+// The density correction dchi/dx, clamped: (f0/ft)^2 areaT0 / areaT, each area
+// s^3 |n.(p - c)| / z^3.
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE V densityWeight(D d, const SimdTraceInput& in, const SimdRoute& route, const Lanes3<D>& p, V facingT0,
+                           V facingT, V inverseDepth) {
+  const V zT = affineRow(d, route.depthRowT.data(), p.x, p.y, p.z);
+  const V areaT0 = hn::Mul(hn::Mul(cube(hn::Set(d, route.scaleT0)), hn::Abs(facingT0)), cube(inverseDepth));
+  const V areaT = hn::Div(hn::Mul(cube(hn::Set(d, route.scaleT)), hn::Abs(facingT)), cube(zT));
+  const V unit = hn::Set(d, 1.f);
+  V density = hn::IfThenElse(hn::Gt(areaT, hn::Zero(d)), hn::Div(hn::Mul(hn::Set(d, in.focalRatio2), areaT0), areaT), unit);
+  density = hn::IfThenElse(hn::IsFinite(density), density, unit);
+  return hn::Min(hn::Max(density, hn::Set(d, kMinDensity)), hn::Set(d, kMaxDensity));
 }
 
 // hidingDepth's table index for raster (x, y): the 2x2 maximum at the four samples around
@@ -60,7 +100,8 @@ HWY_INLINE hn::Vec<hn::RebindToSigned<D>> hidingIndex(D d, const SimdTraceInput&
 // What the lanes of one vector found; lanes not yet traced keep status kTraceScalar.
 template <class D>
 struct LaneResults {
-  hn::Vec<D> x, y, depth, weight, px, py, pz;
+  hn::Vec<D> x, y, depth, weight;
+  Lanes3<D> point;
   hn::Vec<hn::RebindToSigned<D>> status;
 };
 
@@ -74,47 +115,23 @@ HWY_INLINE void traceObjectLanes(D d, const SimdTraceInput& in, const SimdRoute&
   const auto mineI = hn::RebindMask(di, mine);
   // Other objects' lanes may name faces this mesh lacks: they read face 0 instead.
   const auto face3 = hn::Mul(hn::IfThenElseZero(mineI, hn::BitCast(di, hn::LoadU(du, in.faceId + i))), hn::Set(di, 3));
-  const auto one = hn::Set(di, 1), two = hn::Set(di, 2), three = hn::Set(di, 3);
-  const auto c0 = hn::Mul(hn::GatherIndex(di, route.triangles, face3), three);
-  const auto c1 = hn::Mul(hn::GatherIndex(di, route.triangles, hn::Add(face3, one)), three);
-  const auto c2 = hn::Mul(hn::GatherIndex(di, route.triangles, hn::Add(face3, two)), three);
-  const auto u = hn::LoadU(d, in.u + i), v = hn::LoadU(d, in.v + i);
-  const auto w0 = hn::Sub(hn::Sub(hn::Set(d, 1.f), u), v);
-  const float* pos = route.positions;
-  const auto px = barycentricCoordinate(d, pos, c0, c1, c2, w0, u, v);
-  const auto py = barycentricCoordinate(d, pos, hn::Add(c0, one), hn::Add(c1, one), hn::Add(c2, one), w0, u, v);
-  const auto pz = barycentricCoordinate(d, pos, hn::Add(c0, two), hn::Add(c1, two), hn::Add(c2, two), w0, u, v);
+  const Lanes3<D> p = objectPoint(d, route, face3, hn::LoadU(d, in.u + i), hn::LoadU(d, in.v + i));
 
   const auto zero = hn::Zero(d);
-  const auto depth = affineRow(d, &route.rows[8], px, py, pz);
+  const auto depth = affineRow(d, &route.rows[8], p.x, p.y, p.z);
   const auto inverseDepth = hn::Div(hn::Set(d, 1.f), depth);
-  const auto x = hn::Mul(affineRow(d, &route.rows[0], px, py, pz), inverseDepth);
-  const auto y = hn::Mul(affineRow(d, &route.rows[4], px, py, pz), inverseDepth);
+  const auto x = hn::Mul(affineRow(d, &route.rows[0], p.x, p.y, p.z), inverseDepth);
+  const auto y = hn::Mul(affineRow(d, &route.rows[4], p.x, p.y, p.z), inverseDepth);
   const auto inside = hn::And(hn::And(hn::Ge(x, zero), hn::Ge(y, zero)),
                               hn::And(hn::Lt(x, hn::Set(d, static_cast<float>(in.width))),
                                       hn::Lt(y, hn::Set(d, static_cast<float>(in.height)))));
   const auto onscreen = hn::And(mine, hn::And(hn::Gt(depth, hn::Set(d, 1e-6f)), inside));
   // Off-screen lanes would look up outside the table: they read entry 0 instead.
   const auto lookup = hn::IfThenElseZero(hn::RebindMask(di, onscreen), hidingIndex(d, in, x, y));
-  const auto hiding = hn::GatherIndex(d, in.hidingDepth, lookup);
-  const auto behind = hn::Gt(depth, hn::Mul(hiding, hn::Set(d, 1.f + kHiddenDepthTolerance)));
-
-  const auto nx = hn::GatherIndex(d, route.faceNormals, face3);
-  const auto ny = hn::GatherIndex(d, route.faceNormals, hn::Add(face3, one));
-  const auto nz = hn::GatherIndex(d, route.faceNormals, hn::Add(face3, two));
-  const auto facingT0 = dot3(nx, ny, nz, hn::Sub(px, hn::Set(d, route.eyeT0[0])), hn::Sub(py, hn::Set(d, route.eyeT0[1])),
-                             hn::Sub(pz, hn::Set(d, route.eyeT0[2])));
-  const auto facingT = dot3(nx, ny, nz, hn::Sub(px, hn::Set(d, route.eyeT[0])), hn::Sub(py, hn::Set(d, route.eyeT[1])),
-                            hn::Sub(pz, hn::Set(d, route.eyeT[2])));
+  const auto behind = hn::Gt(depth, hn::Mul(hn::GatherIndex(d, in.hidingDepth, lookup), hn::Set(d, 1.f + kHiddenDepthTolerance)));
+  const Lanes3<D> normal = gather3(d, route.faceNormals, face3);
+  const auto facingT0 = facing(d, normal, p, route.eyeT0), facingT = facing(d, normal, p, route.eyeT);
   const auto turned = hn::Xor(hn::Gt(facingT0, zero), hn::Gt(facingT, zero));
-
-  const auto zT = affineRow(d, route.depthRowT.data(), px, py, pz);
-  const auto areaT0 = hn::Mul(hn::Mul(cube(hn::Set(d, route.scaleT0)), hn::Abs(facingT0)), cube(inverseDepth));
-  const auto areaT = hn::Div(hn::Mul(cube(hn::Set(d, route.scaleT)), hn::Abs(facingT)), cube(zT));
-  const auto unit = hn::Set(d, 1.f);
-  auto density = hn::IfThenElse(hn::Gt(areaT, zero), hn::Div(hn::Mul(hn::Set(d, in.focalRatio2), areaT0), areaT), unit);
-  density = hn::IfThenElse(hn::IsFinite(density), density, unit);
-  density = hn::Min(hn::Max(density, hn::Set(d, kMinDensity)), hn::Set(d, kMaxDensity));
 
   auto status = hn::IfThenElse(hn::RebindMask(di, hn::Or(behind, turned)), hn::Set(di, int32_t(TraceOutcome::Hidden)),
                                hn::Set(di, int32_t(TraceOutcome::Landed)));
@@ -123,10 +140,9 @@ HWY_INLINE void traceObjectLanes(D d, const SimdTraceInput& in, const SimdRoute&
   out.x = hn::IfThenElse(mine, x, out.x);
   out.y = hn::IfThenElse(mine, y, out.y);
   out.depth = hn::IfThenElse(mine, depth, out.depth);
-  out.weight = hn::IfThenElse(mine, density, out.weight);
-  out.px = hn::IfThenElse(mine, px, out.px);
-  out.py = hn::IfThenElse(mine, py, out.py);
-  out.pz = hn::IfThenElse(mine, pz, out.pz);
+  out.weight = hn::IfThenElse(mine, densityWeight(d, in, route, p, facingT0, facingT, inverseDepth), out.weight);
+  out.point = {hn::IfThenElse(mine, p.x, out.point.x), hn::IfThenElse(mine, p.y, out.point.y),
+               hn::IfThenElse(mine, p.z, out.point.z)};
 }
 
 // Pixels [i, i + lanes) into block entries [k, k + lanes): one pass per object among the
@@ -139,7 +155,7 @@ HWY_INLINE void traceLanes(D d, const SimdTraceInput& in, size_t i, size_t k, Si
   uint32_t ids[HWY_MAX_BYTES / sizeof(uint32_t)];
   hn::StoreU(objects, du, ids);
   const auto zero = hn::Zero(d);
-  LaneResults<D> out{zero, zero, zero, zero, zero, zero, zero, hn::Set(di, kTraceScalar)};
+  LaneResults<D> out{zero, zero, zero, zero, {zero, zero, zero}, hn::Set(di, kTraceScalar)};
   auto pending = hn::Ne(objects, hn::Set(du, kNone));  // misses take the scalar path
   while (!hn::AllFalse(du, pending)) {
     uint32_t object = ids[hn::FindFirstTrue(du, pending)];
@@ -153,9 +169,9 @@ HWY_INLINE void traceLanes(D d, const SimdTraceInput& in, size_t i, size_t k, Si
   hn::StoreU(out.y, d, block.y.data() + k);
   hn::StoreU(out.depth, d, block.depth.data() + k);
   hn::StoreU(out.weight, d, block.weight.data() + k);
-  hn::StoreU(out.px, d, block.px.data() + k);
-  hn::StoreU(out.py, d, block.py.data() + k);
-  hn::StoreU(out.pz, d, block.pz.data() + k);
+  hn::StoreU(out.point.x, d, block.px.data() + k);
+  hn::StoreU(out.point.y, d, block.py.data() + k);
+  hn::StoreU(out.point.z, d, block.pz.data() + k);
 }
 
 void TraceBlock(const SimdTraceInput& in, size_t begin, size_t count, SimdTraceBlock& block) {
