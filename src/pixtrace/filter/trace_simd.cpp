@@ -223,6 +223,19 @@ bool scalarForced() {
   return forced;
 }
 
+// PIXTRACE_SIMD_TARGET=NAME (one of simdTargetNames(), e.g. AVX2) runs that target instead
+// of the best, for measuring the targets against each other.
+void pinTargetFromEnvironment() {
+  static const bool once = [] {
+    const char* name = std::getenv("PIXTRACE_SIMD_TARGET");
+    std::vector<std::string> names = simdTargetNames();
+    for (size_t k = 0; name && k < names.size(); ++k)
+      if (names[k] == name) pinSimdTarget(static_cast<int>(k));
+    return true;
+  }();
+  (void)once;
+}
+
 static_assert(sizeof(Vec3) == 3 * sizeof(float), "the lanes read Vec3 arrays as floats");
 static_assert(sizeof(std::array<uint32_t, 3>) == 3 * sizeof(uint32_t), "the lanes read triangles as int32 triples");
 
@@ -251,6 +264,7 @@ SimdRoute simdRoute(const ObjectRoute& route, const Mesh& mesh) {
 }  // namespace
 
 void NodeTracer::prepareSimd() {
+  pinTargetFromEnvironment();
   simdApplies_ = slot_ == 0 && !scalarForced();
   simd_ = simdApplies_;
   reshadePair_ = relighter_ && source_.frame != target_.frame;

@@ -72,8 +72,9 @@ void traceBlockSimd(const SimdTraceInput& input, size_t begin, size_t count, Sim
 /// best first; while one is pinned, that one alone.
 std::vector<std::string> simdTargetNames();
 
-/// Makes traceBlockSimd run target k of simdTargetNames(), or the best again for k < 0
-/// (for tests: every target must give the scalar path's bits). Not for use while tracing.
+/// Makes traceBlockSimd run target k of simdTargetNames() (as PIXTRACE_SIMD_TARGET=NAME does
+/// for a whole process), or the best again for k < 0 (for tests: every target must give the
+/// scalar path's bits). Not for use while tracing.
 void pinSimdTarget(int k);
 
 }  // namespace pixtrace
