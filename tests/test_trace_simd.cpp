@@ -28,7 +28,7 @@ class TraceSimd : public ::testing::TestWithParam<const char*> {
     if (!std::filesystem::exists(dir + "/manifest.json"))
       renderBenchSequence(builtinScene(GetParam()), 64, 48, 3, JitterMode::Halton, 1, dir);
     source_ = std::make_unique<DirectorySource>(dir, false);
-    window_ = std::make_unique<FrameWindow>(*source_);
+    window_ = std::make_unique<FrameWindow>(*source_, false);
     frames_ = window_->acquire({0, 2});
     const Scene& scene = source_->manifest().scene;
     geometry_.scene = &scene;
@@ -76,7 +76,7 @@ TEST_P(TraceSimd, BlockTracerGivesTheScalarPathsSamplesBitForBitOnEveryTarget) {
   for (const Relighter* relighter : {static_cast<const Relighter*>(nullptr), &automatic, &always}) {
     SCOPED_TRACE(targets[target] + (relighter == &always ? " always" : relighter ? " auto" : " never"));
     pinSimdTarget(target);
-    NodeTracer tracer(geometry_, *frames_[0], *frames_[2], relighter, 0, false, hidden);
+    NodeTracer tracer(geometry_, *frames_[0], *frames_[2], relighter, 0, 1, hidden);
     ASSERT_TRUE(tracer.simdApplies());
     // Both paths must be exercised: the lanes for the rigid objects, traceSample for the rest.
     size_t lanes = tracer.simdTraced(0, n);
@@ -105,7 +105,7 @@ TEST_P(TraceSimd, BlockTracerGivesTheScalarPathsSamplesBitForBitOnEveryTarget) {
 
 TEST_P(TraceSimd, BlockTracerStandsAsideWhereItDoesNotApply) {
   // The mirror slot takes the scalar path only (beam and pencil tracing have one implementation).
-  NodeTracer mirror(geometry_, *frames_[0], *frames_[2], nullptr, kMirrorSlot, false, HiddenTest::Nearest4);
+  NodeTracer mirror(geometry_, *frames_[0], *frames_[2], nullptr, kMirrorSlot, 2, HiddenTest::Nearest4);
   EXPECT_FALSE(mirror.simdApplies());
   EXPECT_EQ(mirror.simdTraced(0, frames_[0]->gbuffer.pixelCount()), 0u);
 }
@@ -119,12 +119,12 @@ TEST(TraceSimdScenes, CheckerPairHasEveryOutcome) {
   if (!std::filesystem::exists(dir + "/manifest.json"))
     renderBenchSequence(builtinScene("checker"), 64, 48, 3, JitterMode::Halton, 1, dir);
   DirectorySource source(dir, false);
-  FrameWindow window(source);
+  FrameWindow window(source, false);
   std::vector<const LoadedFrame*> frames = window.acquire({0, 2});
   TraceGeometry geometry;
   geometry.scene = &source.manifest().scene;
   for (const Mesh& mesh : geometry.scene->meshes) geometry.restFaceNormals.push_back(faceNormals(mesh, mesh.positions));
-  NodeTracer tracer(geometry, *frames[0], *frames[2], nullptr, 0, false, HiddenTest::Nearest4);
+  NodeTracer tracer(geometry, *frames[0], *frames[2], nullptr, 0, 1, HiddenTest::Nearest4);
   TraceCounts counts = tracer.traceBlocks(0, frames[0]->gbuffer.pixelCount(), [](const TracedSample&) {});
   EXPECT_GT(counts.landed, 0u);
   EXPECT_GT(counts.offscreen, 0u);

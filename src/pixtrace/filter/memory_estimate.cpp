@@ -43,8 +43,8 @@ constexpr size_t kRaySceneBytesPerTriangle = 128;
 
 size_t raySceneBytes(const Manifest& m, const FilterSettings& s) {
   bool shadowRays = s.reshade != ReshadeMode::Never && resolveShadowMode(s.shadows, m.shadowMapSize > 0) == ShadowMode::Rays;
-  // t0's ray scene for edge and shadow rays, and the top-up renderer's own.
-  size_t scenes = (s.edgeRays > 0 || shadowRays ? 1 : 0) + (s.topUp > 0 ? 1 : 0);
+  // t0's ray scene, for edge rays, shadow rays and top-up alike.
+  size_t scenes = s.edgeRays > 0 || shadowRays || s.topUp > 0 ? 1 : 0;
   size_t triangles = 0;
   for (const Object& o : m.scene.objects) triangles += m.scene.meshes[o.mesh].triangles.size();
   return scenes * triangles * kRaySceneBytesPerTriangle;
@@ -62,8 +62,7 @@ std::string MemoryEstimate::describe() const {
 
 MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, int framesAhead) {
   const size_t pixels = static_cast<size_t>(m.width) * static_cast<size_t>(m.height);
-  const bool optical = s.opticalPaths && m.slots > kMirrorSlot;
-  const size_t tracedSlots = optical ? std::min<size_t>(m.slots, kTracedSlots) : 1;
+  const size_t tracedSlots = tracedPathCount(s, m.slots);
   MemoryEstimate e;
   size_t perPixel = kTopLevelBytes + m.storedSlots.size() * kNodeBytes + kDerivedBytes;
   if (m.storedSlots.size() > 1) perPixel += 2 * sizeof(float) + kPencilBytes;  // sample positions + one path
