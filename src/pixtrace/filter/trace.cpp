@@ -10,13 +10,6 @@ namespace pixtrace {
 
 namespace {
 
-// Density correction bounds: beyond these the local linearisation (Eq. 2's dchi/dx) is
-// unreliable (grazing views), and a single sample must not dominate a pixel.
-constexpr float kMinDensity = 1.f / 16.f;
-constexpr float kMaxDensity = 16.f;
-// A sample is hidden at t0 when it lies this much (relative) behind every t0 surface near it.
-constexpr float kHiddenDepthTolerance = 0.02f;
-
 float uniformScale(const Mat4& m) {
   float det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1)) - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0)) +
               m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
@@ -38,6 +31,7 @@ NodeTracer::NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source,
   const size_t objects = geometry.scene->objects.size();
   // Primary and pencil-traced nodes start from the object's own motion.
   for (uint32_t o = 0; o < objects; ++o) routes_.push_back(makeRoute(o, Mat4{}, Mat4{}, kNone));
+  prepareSimd();
   if (slot != kMirrorSlot) return;
   // A mirror's beam matrix at t0 follows its rigid motion: M(t0) = Xm(t0) Xm(t)^-1 M(t) Xm(t) Xm(t0)^-1.
   for (const OpticalMatrix& m : source.gbuffer.matrices) {
@@ -175,6 +169,21 @@ bool NodeTracer::reshadeLeaf(size_t i, uint32_t leaf, PencilPath path, Vec3 poin
   return true;
 }
 
+bool NodeTracer::reshadeNode(size_t i, uint32_t object, const ObjectRoute& route, size_t landing, Vec3 pointT0,
+                             Vec3& colour) const {
+  // t0's own samples were shaded under t0's lighting already.
+  if (!relighter_ || source_.frame == target_.frame) return false;
+  const NodeLayer& node = source_.gbuffer.nodes[slot_];
+  if (!relighter_->needsReshade(object, node.shadowBits[i], route.changedLights, target_, slot_, landing,
+                                route.eyeObjectT, route.eyeObjectT0, pointT0))
+    return false;
+  // Keep what the node's children added; only its own shading is redone at t0.
+  Vec3 local{node.r[i], node.g[i], node.b[i]};
+  Vec3 relit = relighter_->shade(object, node.faceId[i], node.u[i], node.v[i], route.eyeWorldT0);
+  colour = colour + (relit - local) * node.weight[i];
+  return true;
+}
+
 TraceOutcome NodeTracer::traceSample(size_t i, TracedSample& out, bool& reshaded) const {
   const GBufferFrame& g = source_.gbuffer;
   if (slot_ == kRefractionSlot) return tracePencil(i, PencilPath::Refraction, out, reshaded);
@@ -232,17 +241,7 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSample& out, bool& reshaded
   float density = areaT > 0 ? focalRatio2_ * areaT0 / areaT : 1.f;
   density = std::clamp(std::isfinite(density) ? density : 1.f, kMinDensity, kMaxDensity);
 
-  // t0's own samples were shaded under t0's lighting already.
-  if (relighter_ && source_.frame != target_.frame) {
-    reshaded = relighter_->needsReshade(object, node.shadowBits[i], route->changedLights, target_, slot_, landing,
-                                        route->eyeObjectT, route->eyeObjectT0, pointT0);
-    if (reshaded) {
-      // Keep what the node's children added; only its own shading is redone at t0.
-      Vec3 local{node.r[i], node.g[i], node.b[i]};
-      Vec3 relit = relighter_->shade(object, face, node.u[i], node.v[i], route->eyeWorldT0);
-      colour = colour + (relit - local) * node.weight[i];
-    }
-  }
+  reshaded = reshadeNode(i, object, *route, landing, pointT0, colour);
   out.x = x;
   out.y = y;
   out.depth = depth;
