@@ -28,7 +28,7 @@ class TraceSimd : public ::testing::TestWithParam<const char*> {
     if (!std::filesystem::exists(dir + "/manifest.json"))
       renderBenchSequence(builtinScene(GetParam()), 64, 48, 3, JitterMode::Halton, 1, dir);
     source_ = std::make_unique<DirectorySource>(dir, false);
-    window_ = std::make_unique<FrameWindow>(*source_, false);
+    window_ = std::make_unique<FrameWindow>(*source_, FrameNeeds{false, true});  // both hidden tests run
     frames_ = window_->acquire({0, 2});
     const Scene& scene = source_->manifest().scene;
     geometry_.scene = &scene;
@@ -119,7 +119,7 @@ TEST(TraceSimdScenes, CheckerPairHasEveryOutcome) {
   if (!std::filesystem::exists(dir + "/manifest.json"))
     renderBenchSequence(builtinScene("checker"), 64, 48, 3, JitterMode::Halton, 1, dir);
   DirectorySource source(dir, false);
-  FrameWindow window(source, false);
+  FrameWindow window(source, FrameNeeds{});
   std::vector<const LoadedFrame*> frames = window.acquire({0, 2});
   TraceGeometry geometry;
   geometry.scene = &source.manifest().scene;
