@@ -300,8 +300,8 @@ void PixelTracingFilter::Impl::fillFallback(const GBufferFrame& g) {
       Vec3 primary{g.r[i], g.g[i], g.b[i]};
       for (uint32_t path = 1; path < paths; ++path) {
         // The split the tracer makes (NodeTracer::nodeColour): the rest rides with the primary.
-        uint32_t slot = kTracedPathSlot[path];
-        Vec3 colour = isTracedSeparately(g, i, slot) ? pathColour(g, i, slot) : Vec3{0, 0, 0};
+        Vec3 colour{0, 0, 0};
+        tracedPathColour(g, i, kTracedPathSlot[path], colour);
         fallback[path].set(x, y, colour);
         primary = primary - colour;
       }

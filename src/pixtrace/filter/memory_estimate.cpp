@@ -64,7 +64,7 @@ std::string MemoryEstimate::describe() const {
 
 MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, int framesAhead) {
   const size_t pixels = static_cast<size_t>(m.width) * static_cast<size_t>(m.height);
-  const size_t tracedSlots = tracedPathCount(s, m.slots);
+  const size_t tracedPaths = tracedPathCount(s, m.slots);
   MemoryEstimate e;
   size_t perPixel = kTopLevelBytes + m.storedSlots.size() * kNodeBytes + kDerivedBytes;
   if (s.hiddenTest == HiddenTest::Neighbourhood9) perPixel += kNeighbourhoodBytes;
@@ -76,10 +76,10 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   // Cells with a second surface take a block of the overflow pool: edges and what shows
   // through them, measured at 2-20% of the pixels; a quarter keeps the estimate an upper bound.
   size_t overflowBytes = sizeof(FlowOverflow) / 4;
-  e.flowBytes = pixels * (sizeof(FlowCell) + overflowBytes + fineBytes) * tracedSlots;
+  e.flowBytes = pixels * (sizeof(FlowCell) + overflowBytes + fineBytes) * tracedPaths;
   e.shadowMapBytes = shadowMapBytes(m, s);
   e.raySceneBytes = raySceneBytes(m, s);
-  e.workBytes = pixels * (kTracedBytes + sizeof(uint32_t) + tracedSlots * kImageBytes + 2 * kImageBytes);
+  e.workBytes = pixels * (kTracedBytes + sizeof(uint32_t) + tracedPaths * kImageBytes + 2 * kImageBytes);
   return e;
 }
 

@@ -51,8 +51,7 @@ Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot) {
 
 namespace pixtrace {
 
-Vec3 chainColour(const GBufferFrame& frame, size_t i, uint32_t start) {
-  uint32_t leaf = chainLeaf(frame, i, start);
+Vec3 chainColour(const GBufferFrame& frame, size_t i, uint32_t start, uint32_t leaf) {
   if (leaf == kNone) return {0, 0, 0};
   Vec3 sum = subtreeColour(frame, i, leaf);
   for (uint32_t slot = start; slot != leaf; slot = refractionSlot(slot)) {
@@ -60,6 +59,18 @@ Vec3 chainColour(const GBufferFrame& frame, size_t i, uint32_t start) {
     sum = sum + Vec3{node.r[i], node.g[i], node.b[i]} * node.weight[i];
   }
   return sum;
+}
+
+bool tracedPathColour(const GBufferFrame& frame, size_t i, uint32_t slot, Vec3& colour) {
+  if (slot == kMirrorSlot) {
+    if (!isTracedSeparately(frame, i, slot)) return false;
+    colour = subtreeColour(frame, i, slot);
+    return true;
+  }
+  uint32_t leaf = slot == kInternalSlot ? internalLeaf(frame, i) : chainLeaf(frame, i, slot);
+  if (leaf == kNone) return false;
+  colour = chainColour(frame, i, slot, leaf);
+  return true;
 }
 
 }  // namespace pixtrace

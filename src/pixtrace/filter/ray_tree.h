@@ -78,18 +78,20 @@ inline bool isTracedSeparately(const GBufferFrame& frame, size_t i, uint32_t slo
   // testing the beam matrix twice.
   return isBeamTraced(frame, i) || reflectionHitsSurface(frame, i);
 }
-/// Colour the refraction chain from `start` adds to pixel i without the reflections off its
-/// nodes: the chain's nodes and the leaf's subtree. Zero when the chain reaches no surface.
-Vec3 chainColour(const GBufferFrame& frame, size_t i, uint32_t start);
+/// Colour the refraction chain from `start` down to `leaf` (its chainLeaf, or kNone) adds to
+/// pixel i without the reflections off its nodes: the chain's nodes and the leaf's subtree.
+/// Zero when the chain reaches no surface (leaf kNone).
+Vec3 chainColour(const GBufferFrame& frame, size_t i, uint32_t start, uint32_t leaf);
 /// chainColour of the primary hit's refraction chain (kRefractionSlot).
-inline Vec3 refractionChainColour(const GBufferFrame& frame, size_t i) { return chainColour(frame, i, kRefractionSlot); }
+inline Vec3 refractionChainColour(const GBufferFrame& frame, size_t i) {
+  return chainColour(frame, i, kRefractionSlot, refractionLeaf(frame, i));
+}
 /// Colour the subtree rooted at `slot` adds to pixel i (sum of weight x local radiance).
 Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot);
-/// Colour the traced path starting at `slot` (kMirrorSlot, kRefractionSlot, kInternalSlot)
-/// carries for pixel i when it is traced separately: the reflected subtree, or the chain.
-inline Vec3 pathColour(const GBufferFrame& frame, size_t i, uint32_t slot) {
-  return slot == kMirrorSlot ? subtreeColour(frame, i, slot) : chainColour(frame, i, slot);
-}
+/// True when pixel i's path at `slot` (kMirrorSlot, kRefractionSlot, kInternalSlot) is traced
+/// on its own (isTracedSeparately); then `colour` is what it carries: the reflected subtree,
+/// or the chain to its leaf. One search of the leaf serves both.
+bool tracedPathColour(const GBufferFrame& frame, size_t i, uint32_t slot, Vec3& colour);
 
 /// What happened to the nodes of one traced chunk: the counters every tracing path keeps.
 struct TraceCounts {

@@ -108,10 +108,8 @@ Vec3 NodeTracer::nodeColour(size_t i) const {
   if (slot_ != 0) return subtreeColour(g, i, slot_);
   Vec3 colour{g.r[i], g.g[i], g.b[i]};
   // What the paths traced on their own carry is theirs; the rest (the cut-off, ray_tree.h) stays here.
-  for (uint32_t path = 1; path < tracedPaths_; ++path) {
-    uint32_t slot = kTracedPathSlot[path];
-    if (isTracedSeparately(g, i, slot)) colour = colour - pathColour(g, i, slot);
-  }
+  for (uint32_t path = 1; path < tracedPaths_; ++path)
+    if (Vec3 carried; tracedPathColour(g, i, kTracedPathSlot[path], carried)) colour = colour - carried;
   return colour;
 }
 
@@ -131,7 +129,7 @@ TraceOutcome NodeTracer::tracePencil(size_t i, PencilPath path, TracedSample& ou
   // local maps (world area per square pixel is the inverse of that image area).
   float areaT = source_.pencil.pixelArea(path, i);
   float density = areaT > 0 && hit.pixelArea > 0 ? areaT / hit.pixelArea : 1.f;
-  Vec3 colour = pathColour(g, i, slot_);
+  Vec3 colour = slot_ == kMirrorSlot ? subtreeColour(g, i, slot_) : chainColour(g, i, slot_, leaf);
   if (relighter_ && source_.frame != target_.frame) {
     size_t landing = static_cast<size_t>(hit.y) * g.width + static_cast<size_t>(hit.x);
     reshaded = reshadeLeaf(i, leaf, path, point, landing, colour);
