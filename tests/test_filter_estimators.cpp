@@ -14,6 +14,7 @@
 #include "pixtrace/filter/flows.h"
 #include "pixtrace/filter/frame_window.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/pipeline/sequence.h"
 #include "support/test_support.h"
 
 using namespace pixtrace;
@@ -196,7 +197,7 @@ TEST(FilterAlpha, WrittenFilteredFrameKeepsItsAlpha) {
   Image written = readImage(sequenceFilePath(out, 16, "exr"));
   PixelTracingFilter filter(gbuffer);
   configured(filter, FilterSettings{});
-  Image direct = filter.execute(16).color;
+  Image direct = roundedTo(kFilteredExrPixels, filter.execute(16).color);
   ASSERT_EQ(written.rgba.size(), direct.rgba.size());
   int transparent = 0;
   for (size_t i = 0; i < direct.pixelCount(); ++i) {

@@ -55,7 +55,7 @@ void expectRunMatchesRenderThenFilter(const std::string& sceneName, int shadowMa
   for (int t0 = 0; t0 < 8; ++t0) {
     FilteredFrame fromDisk = filter.execute(t0);
     Image fromRun = readImage(sequenceFilePath(run.outDir, t0, "exr"));
-    EXPECT_TRUE(sameBits(fromRun, fromDisk.color)) << sceneName << " frame " << t0;
+    EXPECT_TRUE(sameBits(fromRun, roundedTo(kFilteredExrPixels, fromDisk.color))) << sceneName << " frame " << t0;
     EXPECT_EQ(fileBytes(frameFilePath(sequence, t0)), fileBytes(frameFilePath(run.keepGBufferDir, t0)))
         << "kept G-buffer frame " << t0 << " differs from `render`'s";
   }

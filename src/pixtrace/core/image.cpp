@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include <half.h>
 #include <ImfChannelList.h>
 #include <ImfFloatAttribute.h>
 #include <ImfFrameBuffer.h>
@@ -153,7 +154,7 @@ void insertStandardExrAttributes(Imf::Header& header, double framesPerSecond) {
 }
 
 void writeExr(const std::string& path, const Image& image, const std::vector<ExrAttribute>& attributes,
-              double framesPerSecond) {
+              double framesPerSecond, ExrPixels pixels) {
   writeAtomically(path, [&](const std::string& tmp) {
     Imf::Header header(image.width, image.height);
     header.compression() = Imf::ZIP_COMPRESSION;
@@ -162,16 +163,28 @@ void writeExr(const std::string& path, const Image& image, const std::vector<Exr
     for (const ExrAttribute& attribute : attributes) insertAttribute(header, attribute);
     const char* names[4] = {"R", "G", "B", "A"};
     Imf::FrameBuffer fb;
-    char* base = reinterpret_cast<char*>(const_cast<float*>(image.rgba.data()));
+    // A scanline file's slices must have its channels' type: half channels are written from a half copy.
+    std::vector<half> halves;
+    if (pixels == ExrPixels::Half) halves.assign(image.rgba.begin(), image.rgba.end());
+    const Imf::PixelType type = pixels == ExrPixels::Half ? Imf::HALF : Imf::FLOAT;
+    const size_t bytes = pixels == ExrPixels::Half ? sizeof(half) : sizeof(float);
+    char* base = pixels == ExrPixels::Half ? reinterpret_cast<char*>(halves.data())
+                                           : reinterpret_cast<char*>(const_cast<float*>(image.rgba.data()));
     for (int c = 0; c < 4; ++c) {
-      header.channels().insert(names[c], Imf::Channel(Imf::FLOAT));
-      fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), 4 * sizeof(float),
-                                     4 * sizeof(float) * image.width));
+      header.channels().insert(names[c], Imf::Channel(type));
+      fb.insert(names[c], Imf::Slice(type, base + c * bytes, 4 * bytes, 4 * bytes * image.width));
     }
     Imf::OutputFile file(tmp.c_str(), header);
     file.setFrameBuffer(fb);
     file.writePixels(image.height);
   });
+}
+
+Image roundedTo(ExrPixels pixels, const Image& image) {
+  Image rounded = image;
+  if (pixels == ExrPixels::Half)
+    for (float& v : rounded.rgba) v = static_cast<float>(half(v));
+  return rounded;
 }
 
 void writePng(const std::string& path, const Image& image) {

@@ -49,11 +49,15 @@ struct ExrAttribute {
   std::variant<std::string, int, float> value;
 };
 
-/// Writes a float RGBA EXR (temporary name, then rename). Besides `attributes` every file carries
+/// How an output EXR stores its channels: 32-bit float, or 16-bit half (relative error below
+/// 2^-11, about 70 dB of PSNR headroom; a quarter of float's write time and a ninth of its size
+/// at 720p: docs/RESULTS.md, issue 8).
+enum class ExrPixels { Float, Half };
+/// Writes an RGBA EXR (temporary name, then rename). Besides `attributes` every file carries
 /// `software` (kSoftwareName), Rec. 709/sRGB `chromaticities` and, when framesPerSecond > 0, the
 /// rational `framesPerSecond` (docs/FORMAT.md, "Output images").
 void writeExr(const std::string& path, const Image& image, const std::vector<ExrAttribute>& attributes = {},
-              double framesPerSecond = 0);
+              double framesPerSecond = 0, ExrPixels pixels = ExrPixels::Float);
 /// The same with string-valued attributes only, for callers that have not typed theirs yet. A
 /// template only so that a braced list of pairs picks the typed overload above instead.
 template <typename = void>
@@ -63,6 +67,10 @@ void writeExr(const std::string& path, const Image& image,
   for (const auto& [name, value] : attributes) typed.push_back({name, value});
   writeExr(path, image, typed, framesPerSecond);
 }
+/// `image` as an EXR written with `pixels` stores it: each value rounded to the nearest half
+/// for Half, unchanged for Float (what readImage gives back; for tests that compare files
+/// with results in memory).
+Image roundedTo(ExrPixels pixels, const Image& image);
 /// Writes an 8-bit sRGB PNG (temporary name, then rename).
 void writePng(const std::string& path, const Image& image);
 /// Reads an EXR (RGB[A]) or PNG/JPEG (sRGB, converted to linear). Throws Error naming the file.

@@ -208,9 +208,10 @@ SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange frames, i
 
 void writeFilteredFrame(const std::string& dir, const FilteredFrame& result, double fps) {
   const FilterStats& s = result.stats;
-  writeExr(sequenceFilePath(dir, s.outputFrame, "exr"), result.color, filteredAttributes(s), fps);
+  writeExr(sequenceFilePath(dir, s.outputFrame, "exr"), result.color, filteredAttributes(s), fps, kFilteredExrPixels);
   writePng(sequenceFilePath(dir, s.outputFrame, "png"), result.color);
-  writeExr(sequenceFilePath(dir, s.outputFrame, "exr", "coverage"), result.coverage, filteredAttributes(s), fps);
+  writeExr(sequenceFilePath(dir, s.outputFrame, "exr", "coverage"), result.coverage, filteredAttributes(s), fps,
+           kFilteredExrPixels);
 }
 
 std::vector<int> outputFramesIn(const Manifest& manifest, FrameRange frames) {

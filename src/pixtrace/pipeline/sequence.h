@@ -85,7 +85,11 @@ SequenceSummary renderGBufferSequence(const Scene& scene, const GBufferRenderSet
 SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange frames, int width, int height, int spp,
                                         uint64_t seed, const std::string& dir, const ProgressTick& tick = {});
 
-/// Writes one filtered frame: frame_*.exr (linear) and .png (sRGB), and coverage_*.exr, at `fps`.
+/// How filtered frames store their EXR channels: half floats, as renderers' beauty passes do
+/// (the write stage runs on the filter's cores; at 720p half is 4x faster than float).
+constexpr ExrPixels kFilteredExrPixels = ExrPixels::Half;
+/// Writes one filtered frame: frame_*.exr (linear, kFilteredExrPixels) and .png (sRGB), and
+/// coverage_*.exr, at `fps`.
 void writeFilteredFrame(const std::string& dir, const FilteredFrame& result, double fps);
 
 /// The output frames a filter run produces over `frames` of a sequence: every listed frame in the range.
