@@ -87,6 +87,29 @@ TEST(FilterStream, OutputDoesNotDependOnTheThreadCount) {
   EXPECT_EQ(one.stats.samplesReshaded, two.stats.samplesReshaded);
 }
 
+// Tracing several frames before splatting them (a cache tuning at large sizes) adds every
+// sample to its cell in the order a frame-by-frame gather does: the same bits.
+TEST(FilterStream, GatheringFramesInGroupsLeavesTheOutputUnchanged) {
+  for (const char* scene : {"teapot-shadow", "mirror"}) {
+    // 136x136 pixels: two tracing chunks per frame (filter.cpp), whose samples meet in the cells between them.
+    std::string dir = renderSequence(scene, "18:30", 136, "tracked");
+    auto run = [&](size_t group) {
+      PixelTracingFilter filter(dir);
+      filter.setGatherGroup(group);
+      configured(filter, 8);
+      return filter.execute(24);
+    };
+    FilteredFrame single = run(1);
+    for (size_t group : {3, 8}) {
+      FilteredFrame grouped = run(group);
+      EXPECT_TRUE(single.color.rgba == grouped.color.rgba) << scene << ": colour differs with groups of " << group;
+      EXPECT_TRUE(single.coverage.rgba == grouped.coverage.rgba) << scene << ": coverage differs, groups of " << group;
+      EXPECT_EQ(single.stats.samplesSplatted, grouped.stats.samplesSplatted);
+      EXPECT_EQ(single.stats.samplesReshaded, grouped.stats.samplesReshaded);
+    }
+  }
+}
+
 TEST(FilterStream, RegularSamplingOfAStaticSceneReproducesTheOneSampleImage) {
   // Section 3.1's correlated case: nothing moves and the sample points never change, so
   // every frame contributes the same sample and the filter can only return it.

@@ -1,5 +1,6 @@
 #include "pixtrace/filter/filter.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -64,7 +65,8 @@ struct PixelTracingFilter::Impl {
   /// Per traced path (kTracedPathSlot): the primary, reflections (beam- or pencil-traced),
   /// refractions and internal reflections (pencil-traced).
   std::array<FlowBuffer, kTracedPaths> flows;
-  BandedSamples banded;
+  /// Per frame of the group being gathered: its landed samples (storage kept across frames).
+  std::vector<BandedSamples> banded;
   std::array<Image, kTracedPaths> fallback;  ///< t0's own sample per traced path, where no sample landed.
   /// t0's scene for shadow rays, edge rays and top-up's shading: one ray scene for all three.
   std::unique_ptr<Renderer> renderer;
@@ -82,8 +84,9 @@ struct PixelTracingFilter::Impl {
   void prepareGeometryAt(const FrameState& t0, FramePositions& positionsT0);
   std::unique_ptr<Relighter> makeRelighter(const FrameState& t0, const FramePositions& positionsT0,
                                            std::unique_ptr<ShadowMapSet>& maps);
-  void gatherFrame(const LoadedFrame& source, int frameIndex, const LoadedFrame& target, const Relighter* relighter,
-                   uint32_t path, FilterStats& stats);
+  /// Traces `path`'s nodes of frames[first, first + count) (window indices) to t0 and splats them.
+  void gatherFrames(const std::vector<const LoadedFrame*>& frames, size_t first, size_t count,
+                    const LoadedFrame& target, const Relighter* relighter, uint32_t path, FilterStats& stats);
   /// Paths traced separately (the first of kTracedPathSlot): the primary, and the optical
   /// paths the settings turn on and the sequence's ray tree holds.
   uint32_t tracedPaths() const { return tracedPathCount(settings, manifest().slots); }
@@ -91,6 +94,7 @@ struct PixelTracingFilter::Impl {
   /// Fills frameWeights with the temporal weight of each of `frames` in `range`.
   void weighFrames(const std::vector<const LoadedFrame*>& frames, WindowRange range);
   std::vector<float> frameWeights;  ///< Per gathered frame of the current output frame.
+  size_t gatherGroup = 0;           ///< setGatherGroup's value; 0 = gatherGroupSize.
   /// Blends the flows into t0's colour and coverage (their storage reused).
   void resolve(const LoadedFrame& target, Image& colour, Image& coverage);
   Image pathImage, pathCoverage;                         ///< One optical path's image, before blending.
@@ -166,6 +170,8 @@ WindowRange PixelTracingFilter::windowFor(int t0) const {
   return windowAround(t0, settings().window, m.frames.front(), m.frames.back(), impl_->settings.windowEnds);
 }
 
+void PixelTracingFilter::setGatherGroup(size_t frames) { impl_->gatherGroup = frames; }
+
 int PixelTracingFilter::peakFramesResident() const { return impl_->window ? impl_->window->peakResident() : 0; }
 
 void PixelTracingFilter::Impl::prepareGeometryAt(const FrameState& t0, FramePositions& positionsT0) {
@@ -199,17 +205,31 @@ std::unique_ptr<Relighter> PixelTracingFilter::Impl::makeRelighter(const FrameSt
                                      [set](Vec3 p, Vec3 n) { return set->visibleLights(p, n); });
 }
 
-void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameIndex, const LoadedFrame& target,
-                                           const Relighter* relighter, uint32_t path, FilterStats& stats) {
-  const size_t n = source.gbuffer.pixelCount();
+void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*>& frames, size_t first,
+                                            size_t count, const LoadedFrame& target, const Relighter* relighter,
+                                            uint32_t path, FilterStats& stats) {
   const FilterKernel kernel = settings.kernel;
-  NodeTracer tracer(geometry, source, target, relighter, kTracedPathSlot[path], tracedPaths(), settings.hiddenTest);
-  size_t chunks = (n + kChunkPixels - 1) / kChunkPixels;
-  banded.reset(chunks, (target.gbuffer.height + kFlowBandRows - 1) / kFlowBandRows);
-  std::vector<TraceCounts> counts(chunks);
-  tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
-    counts[c] = tracer.trace(c * kChunkPixels, std::min(n, (c + 1) * kChunkPixels),
-                             [&](const TracedSample& s) { banded.add(c, kernel, s); });
+  const int bands = (target.gbuffer.height + kFlowBandRows - 1) / kFlowBandRows;
+  if (banded.size() < count) banded.resize(count);
+  std::vector<NodeTracer> tracers;
+  tracers.reserve(count);
+  std::vector<size_t> pixels(count), firstChunk(count + 1, 0);
+  for (size_t g = 0; g < count; ++g) {
+    const LoadedFrame& source = *frames[first + g];
+    tracers.emplace_back(geometry, source, target, relighter, kTracedPathSlot[path], tracedPaths(), settings.hiddenTest);
+    pixels[g] = source.gbuffer.pixelCount();
+    const size_t chunks = (pixels[g] + kChunkPixels - 1) / kChunkPixels;
+    banded[g].reset(chunks, bands);
+    firstChunk[g + 1] = firstChunk[g] + chunks;
+  }
+  // Every chunk of every frame of the group is one task.
+  std::vector<TraceCounts> counts(firstChunk[count]);
+  tbb::parallel_for(size_t(0), firstChunk[count], [&](size_t task) {
+    const size_t g = std::upper_bound(firstChunk.begin(), firstChunk.end(), task) - firstChunk.begin() - 1;
+    const size_t c = task - firstChunk[g];
+    BandedSamples& lists = banded[g];
+    counts[task] = tracers[g].trace(c * kChunkPixels, std::min(pixels[g], (c + 1) * kChunkPixels),
+                                    [&](const TracedSample& s) { lists.add(c, kernel, s); });
   });
   TraceCounts total;
   for (const TraceCounts& c : counts) total += c;
@@ -218,18 +238,24 @@ void PixelTracingFilter::Impl::gatherFrame(const LoadedFrame& source, int frameI
   stats.samplesOffscreen += total.offscreen;
   stats.samplesHidden += total.hidden;
   stats.samplesReshaded += total.reshaded;
+  // One task per band adds the group's frames in window order, each frame's chunks in order:
+  // every cell sees its samples in the order a frame-by-frame gather gives, whatever the
+  // group size, and keeps its band's cells in cache across the group's frames.
   FlowBuffer& buffer = flows[path];
-  tbb::parallel_for(0, banded.bands, [&](int b) {
+  tbb::parallel_for(0, bands, [&](int b) {
     int rowBegin = b * kFlowBandRows, rowEnd = rowBegin + kFlowBandRows;
-    for (size_t c = 0; c < chunks; ++c) {
-      const std::vector<TracedSample>& samples = banded.of(c, b);
-      if (kernel == FilterKernel::Box) {  // its one pixel lies in this band by construction
-        buffer.splatBoxes(samples.data(), samples.size(), frameIndex);
-        continue;
+    for (size_t g = 0; g < count; ++g) {
+      const int frameIndex = static_cast<int>(first + g);
+      for (size_t c = 0; c < banded[g].chunks; ++c) {
+        const std::vector<TracedSample>& samples = banded[g].of(c, b);
+        if (kernel == FilterKernel::Box) {  // its one pixel lies in this band by construction
+          buffer.splatBoxes(samples.data(), samples.size(), frameIndex);
+          continue;
+        }
+        for (const TracedSample& s : samples)
+          buffer.splat(kernelFootprint(kernel, s.x, s.y), s.weight, s.object, s.depth, {s.r, s.g, s.b}, frameIndex,
+                       rowBegin, rowEnd);
       }
-      for (const TracedSample& s : samples)
-        buffer.splat(kernelFootprint(kernel, s.x, s.y), s.weight, s.object, s.depth, {s.r, s.g, s.b}, frameIndex,
-                     rowBegin, rowEnd);
     }
   });
 }
@@ -376,8 +402,9 @@ void PixelTracingFilter::execute(int t0, FilteredFrame& result) {
     d.flows[path].reset(target->gbuffer.width, target->gbuffer.height, static_cast<int>(frames.size()),
                         d.settings.maxFlows, d.settings.flowDepthTolerance, d.frameWeights, d.settings.strata,
                         d.settings.flowCoverage);
-    for (size_t k = 0; k < frames.size(); ++k)
-      d.gatherFrame(*frames[k], static_cast<int>(k), *target, relighter.get(), path, result.stats);
+    const size_t group = d.gatherGroup > 0 ? d.gatherGroup : gatherGroupSize(target->gbuffer.pixelCount());
+    for (size_t k = 0; k < frames.size(); k += group)
+      d.gatherFrames(frames, k, std::min(group, frames.size() - k), *target, relighter.get(), path, result.stats);
     if (path == 0 && d.settings.edgeRays > 0) d.castEdgeRays(*target->state, result.stats);
   }
   d.resolve(*target, result.color, result.coverage);

@@ -62,6 +62,10 @@ class PixelTracingFilter {
   /// The same into `out`, reusing its images' storage (no allocation frame after frame).
   void execute(int t0, FilteredFrame& out);
 
+  /// Frames traced together before their samples are splatted (a cache tuning that leaves the
+  /// output unchanged; flows.h, gatherGroupSize); 0 = by image size, the default.
+  void setGatherGroup(size_t frames);
+
   /// The frames output t0 gathers under the committed settings (what execute(t0) will read).
   WindowRange windowFor(int t0) const;
   /// The sequence's manifest.

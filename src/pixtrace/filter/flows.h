@@ -63,6 +63,16 @@ struct FlowCell {
 /// The extra flows of one cell.
 using FlowOverflow = std::array<Flow, kMaxFlows - 1>;
 
+/// Frames of the window whose samples the filter traces before it splats them, band by band
+/// in window order (the sums do not depend on it): a band's cells then stay in cache for the
+/// whole group instead of being swept from memory once per frame. That pays only where the
+/// cells outgrow the cache: at 1280x720 (88 MB of cells) a group of 4 cut the one-thread
+/// resident filter by 12%, at 256x256 (6 MB) it cost 8% (docs/RESULTS.md, issue 8).
+inline size_t gatherGroupSize(size_t pixels) {
+  constexpr size_t kCacheResidentCellBytes = size_t(32) << 20;
+  return pixels * sizeof(FlowCell) > kCacheResidentCellBytes ? 4 : 1;
+}
+
 /// The kernel footprint of a sample: the pixels it touches and their weights w(x0 - x).
 struct KernelFootprint {
   int x0 = 0, y0 = 0, size = 1;  ///< Top-left pixel and side length (1, 2 or 4).

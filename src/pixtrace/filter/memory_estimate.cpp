@@ -19,7 +19,7 @@ constexpr size_t kDerivedBytes = sizeof(float) + 1;       // depthMax2x2, shadow
 constexpr size_t kMirroredBytes = sizeof(float) + 1;      // depthMax3x3 and shadowUniform3x3 of slot 1
 constexpr size_t kNeighbourhoodBytes = sizeof(float);     // depthMax3x3 of slot 0 (HiddenTest::Neighbourhood9)
 constexpr size_t kPencilBytes = 2 * sizeof(float) + sizeof(Vec3) + 2 * sizeof(uint32_t);  // one path's map
-// Traced samples (x y depth weight r g b object), bins, fallback RGBA per slot, output colour and coverage.
+// Traced samples (x y depth weight r g b object) of each frame of a gathered group, bins, fallback RGBA per slot, output colour and coverage.
 constexpr size_t kTracedBytes = 8 * sizeof(float) + sizeof(uint32_t);
 constexpr size_t kImageBytes = 4 * sizeof(float);
 
@@ -79,7 +79,8 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   e.flowBytes = pixels * (sizeof(FlowCell) + overflowBytes + fineBytes) * tracedPaths;
   e.shadowMapBytes = shadowMapBytes(m, s);
   e.raySceneBytes = raySceneBytes(m, s);
-  e.workBytes = pixels * (kTracedBytes + sizeof(uint32_t) + tracedPaths * kImageBytes + 2 * kImageBytes);
+  e.workBytes = pixels * (kTracedBytes * gatherGroupSize(pixels) + sizeof(uint32_t) + tracedPaths * kImageBytes +
+                          2 * kImageBytes);
   return e;
 }
 
