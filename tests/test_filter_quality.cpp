@@ -7,6 +7,7 @@
 // errors are means over 4 frames x 4096 pixels; their run-to-run spread (different seeds,
 // measured while writing this test) is below 0.3 dB, hence the 0.5 dB margins.
 #include <filesystem>
+#include <fstream>
 #include <map>
 
 #include <fmt/format.h>
@@ -16,6 +17,7 @@
 #include "pixtrace/eval/metrics.h"
 #include "pixtrace/filter/filter.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/scene/scene_io.h"
 #include "support/test_support.h"
 
 using namespace pixtrace;
@@ -30,7 +32,8 @@ std::string framePath(const std::string& dir, int f) { return fmt::format("{}/fr
 
 // Renders each (scene, kind) once per test process and caches the directory. ctest runs
 // every test in its own process, possibly at the same time, so each test has its own folder.
-std::string rendered(const std::string& scene, const std::string& what) {
+// `file`, when given, is the scene file to render under the name `scene`.
+std::string rendered(const std::string& scene, const std::string& what, const std::string& file = "") {
   static std::map<std::string, std::string> cache;
   std::string key = scene + "/" + what;
   if (cache.count(key)) return cache[key];
@@ -39,11 +42,12 @@ std::string rendered(const std::string& scene, const std::string& what) {
   std::filesystem::remove_all(dir);
   std::string size = fmt::format("--width {0} --height {0} --quiet", kSize);
   std::string eval = fmt::format("{}:{}", kFirstEvaluated, kFirstEvaluated + kEvaluatedFrames);
+  const std::string& source = file.empty() ? scene : file;
   std::string args;
   if (what.rfind("gbuffer-", 0) == 0)
-    args = fmt::format("render {} --frames {} {} --jitter {} --seed 3 --out {}", scene, kFrames, size, what.substr(8), dir);
+    args = fmt::format("render {} --frames {} {} --jitter {} --seed 3 --out {}", source, kFrames, size, what.substr(8), dir);
   else
-    args = fmt::format("reference {} --frames {} {} --spp {} --out {}", scene, eval, size, what.substr(3), dir);
+    args = fmt::format("reference {} --frames {} {} --spp {} --out {}", source, eval, size, what.substr(3), dir);
   test::CliResult r = test::runCli(args);
   EXPECT_EQ(r.exitCode, 0) << args << "\n" << r.output;
   cache[key] = dir;
@@ -138,6 +142,68 @@ TEST_F(FilterQuality, TrackedJitterKeepsAMovingSurfacesSamplesStratified) {
   RecordProperty("psnr_tracked", fmt::format("{:.2f}", tracked));
   EXPECT_GT(tracked, halton + 0.5) << "tracked " << tracked << " dB, halton " << halton << " dB";
   EXPECT_GE(tracked, supersampled("checker", 8)) << "tracked jitter at T=16 should reach 8-spp supersampling";
+}
+
+// The mirror scene with its checkered wall sliding sideways: most of the mirror floor then
+// shows a moving texture (the tube alone is too thin to measure stratification on), written
+// as a scene file into the test's folder.
+std::string movingWallMirrorScene() {
+  Scene scene = builtinScene("mirror");
+  for (Object& o : scene.objects)
+    if (o.name == "wall") {
+      TransformKey end = o.motion.keys.front();
+      end.time = static_cast<float>(scene.frameCount - 1) / scene.fps;
+      end.translation.x += 1.3f;
+      o.motion.keys.push_back(end);
+    }
+  std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  std::filesystem::path dir = std::filesystem::path(PIXTRACE_TEST_OUTPUT_DIR) / "quality" / test;
+  std::filesystem::create_directories(dir);
+  std::string path = (dir / "mirror-moving-wall.json").string();
+  std::ofstream(path) << sceneToJson(scene).dump();
+  return path;
+}
+
+// Pixels of the evaluated frames inside the image of object `reflected` in mirror `mirror`:
+// the pixel and its 8 neighbours see it through the mirror (away from reflected silhouettes).
+std::vector<PixelMask> reflectedInteriors(const std::string& gbuffer, uint32_t mirror, uint32_t reflected) {
+  std::vector<PixelMask> masks;
+  for (int f = kFirstEvaluated; f < kFirstEvaluated + kEvaluatedFrames; ++f) {
+    GBufferFrame g = readGBufferFrame(frameFilePath(gbuffer, f));
+    const NodeLayer &primary = g.nodes[0], &reflection = g.nodes[reflectionSlot(0)];
+    auto seen = [&](int x, int y) {
+      size_t i = static_cast<size_t>(y) * g.width + x;
+      return primary.objectId[i] == mirror && reflection.objectId[i] == reflected;
+    };
+    PixelMask m{g.width, g.height, std::vector<unsigned char>(g.pixelCount(), 0)};
+    for (int y = 1; y + 1 < g.height; ++y)
+      for (int x = 1; x + 1 < g.width; ++x) {
+        bool inside = true;
+        for (int d = 0; d < 9; ++d) inside = inside && seen(x + d % 3 - 1, y + d / 3 - 1);
+        m.selected[static_cast<size_t>(y) * g.width + x] = inside;
+      }
+    masks.push_back(m);
+  }
+  return masks;
+}
+
+TEST_F(FilterQuality, TrackedJitterKeepsTheSamplesOfAnImageMovingInAMirrorStratified) {
+  // Most of a mirror pixel's colour is the reflected image, which the filter gathers as a
+  // path of its own. Following the static mirror (tracked-primary) leaves a moving reflected
+  // texture's samples at unrelated positions (random sampling); following the reflected
+  // surface keeps them T consecutive Halton points under one shift. Measured at 64x64 over
+  // seeds 1, 2, 3, 5: +1.6 to +4.1 dB in this region (docs/RESULTS.md, "Tracked jitter in
+  // mirrors").
+  std::string file = movingWallMirrorScene();
+  constexpr uint32_t kMirror = 0, kWall = 1;  // the scene's first two objects
+  auto ref = readFrames(rendered("mirror-moving-wall", "ss-1024", file));
+  std::string primaryGbuffer = rendered("mirror-moving-wall", "gbuffer-tracked-primary", file);
+  auto region = reflectedInteriors(primaryGbuffer, kMirror, kWall);
+  double primary = meanPsnr(filtered(primaryGbuffer, 16), ref, region);
+  double tracked = meanPsnr(filtered(rendered("mirror-moving-wall", "gbuffer-tracked", file), 16), ref, region);
+  RecordProperty("reflected_wall_psnr_tracked_primary", fmt::format("{:.2f}", primary));
+  RecordProperty("reflected_wall_psnr_tracked", fmt::format("{:.2f}", tracked));
+  EXPECT_GT(tracked, primary + 1.0) << "reflected wall: tracked " << tracked << " dB, tracked-primary " << primary << " dB";
 }
 
 TEST_F(FilterQuality, Lattice64JitterSpreadsEveryWindowBetterThanTrackedHalton) {

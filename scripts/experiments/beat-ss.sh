@@ -5,12 +5,13 @@
 #   scripts/experiments/beat-ss.sh checker 128 "" "--temporal-weight tent" "--window-ends clip"
 # Prints one Markdown row per variant: PSNR over the mid frames 16-19, over the end frames
 # 0-1 and 38-39 of a 40-frame sequence, and over the silhouette band of the mid frames;
-# then the same for supersampling at 8, 16 and 32 spp. The reference is 1024 spp with a
+# then the same for supersampling at 8, 16 and 32 spp. The reference is $REF_SPP spp with a
 # seed of its own (1001); the G-buffer is rendered with $JITTER jitter (default: the
 # renderer's default, tracked), seed $SEED (default 3). The filter
 # runs at its default window (T = 16) unless a variant sets --window. The references and
 # the supersampled images do not depend on the jitter, so every jitter of one scene and
 # size shares them ($REFS); the G-buffer, masks and filtered frames live in $WORK.
+# REF_SPP (default 1024) lowers the reference's rate for expensive scenes (pond: 256).
 set -euo pipefail
 scene="$1"; size="${2:-128}"; shift 2 || shift $#
 variants=("$@"); [ ${#variants[@]} -gt 0 ] || variants=("")
@@ -18,14 +19,15 @@ P="${PIXTRACE:-build/bin/pixtrace}"
 jitter="${JITTER:-tracked}"
 seed="${SEED:-3}"  # the G-buffer's; another seed gets a work dir of its own
 work="${WORK:-build/experiments/beat-ss/$scene-$size-$jitter${SEED:+-seed$SEED}}"
-refs="${REFS:-build/experiments/beat-ss/$scene-$size-refs}"
+refspp="${REF_SPP:-1024}"
+refs="${REFS:-build/experiments/beat-ss/$scene-$size-refs${REF_SPP:+-$REF_SPP}}"
 mid=16:20; starts=0:2; ends=38:40
 common=(--width "$size" --height "$size" --quiet)
 mkdir -p "$work" "$refs"
 [ -f "$work/gbuffer/manifest.json" ] || "$P" render "$scene" --frames 0:40 --jitter "$jitter" --seed "$seed" "${common[@]}" --out "$work/gbuffer" >/dev/null
 for r in "$mid" "$starts" "$ends"; do
   d="$refs/ref-${r/:/-}"
-  [ -f "$d/reference.json" ] || "$P" reference "$scene" --frames "$r" --spp 1024 --seed 1001 "${common[@]}" --out "$d" >/dev/null
+  [ -f "$d/reference.json" ] || "$P" reference "$scene" --frames "$r" --spp "$refspp" --seed 1001 "${common[@]}" --out "$d" >/dev/null
 done
 for f in 16 17 18 19; do
   [ -f "$work/mask-$f.png" ] || "$P" mask "$work/gbuffer" --frame "$f" --kind silhouette --out "$work/mask-$f.png" >/dev/null

@@ -106,7 +106,7 @@ struct GBufferFrame {
 };
 
 /// How the per-frame sub-pixel jitter was chosen.
-enum class JitterMode { None, Random, Halton, Tracked, R2, Sobol, Lattice16, Lattice64 };
+enum class JitterMode { None, Random, Halton, Tracked, R2, Sobol, Lattice16, Lattice64, TrackedPrimary };
 /// The names of the jitter modes, for parsing, printing and help.
 const std::vector<NamedValue<JitterMode>>& jitterModeNames();
 

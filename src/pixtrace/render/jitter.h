@@ -88,8 +88,13 @@ inline Vec2 trackedSequencePoint(JitterMode mode, uint64_t seed, int frame) {
 /// Whether the mode shifts its points by the screen motion of the surface (needs the tracker).
 inline bool tracksSurfaces(JitterMode mode) {
   return mode == JitterMode::Tracked || mode == JitterMode::R2 || mode == JitterMode::Sobol ||
-         mode == JitterMode::Lattice16 || mode == JitterMode::Lattice64;
+         mode == JitterMode::Lattice16 || mode == JitterMode::Lattice64 || mode == JitterMode::TrackedPrimary;
 }
+
+/// Whether a surface-tracked mode follows, in a pixel whose centre sees a planar mirror, the
+/// surface the mirror reflects there (its image carries most of such a pixel's colour and is
+/// filtered as a path of its own) rather than the mirror itself.
+inline bool tracksReflections(JitterMode mode) { return tracksSurfaces(mode) && mode != JitterMode::TrackedPrimary; }
 
 /// The per-pixel Cranley-Patterson rotation of the Halton sequence: a hash of (seed, px, py).
 inline Vec2 pixelRotation(uint64_t seed, int px, int py) {
@@ -111,8 +116,10 @@ inline float wrapUnit(float v) {
 /// centre sees: the samples then sit at Halton positions on the moving surface, so the ones
 /// the filter gathers into a pixel of t0 from T frames are T consecutive Halton points under
 /// one common shift (stratified), where a per-pixel rotation would change with the source
-/// pixel as the surface moves and leave them random. r2, sobol, lattice16, lattice64: as
-/// tracked, with the points of trackedSequencePoint in place of Halton's.
+/// pixel as the surface moves and leave them random; in a planar mirror the surface is the one
+/// reflected there (tracksReflections). r2, sobol, lattice16, lattice64: as tracked, with the
+/// points of trackedSequencePoint in place of Halton's. tracked-primary: as tracked, following
+/// the mirror itself in mirror pixels.
 inline Vec2 jitterOffset(JitterMode mode, uint64_t seed, int frame, int px, int py, Vec2 surfaceShift = {0, 0}) {
   switch (mode) {
     case JitterMode::None:
@@ -129,7 +136,8 @@ inline Vec2 jitterOffset(JitterMode mode, uint64_t seed, int frame, int px, int 
     case JitterMode::R2:
     case JitterMode::Sobol:
     case JitterMode::Lattice16:
-    case JitterMode::Lattice64: {
+    case JitterMode::Lattice64:
+    case JitterMode::TrackedPrimary: {
       // One rotation for the whole sequence (from the seed alone) keeps the stratification.
       Vec2 h = trackedSequencePoint(mode, seed, frame), r = pixelRotation(seed, -1, -1);
       return {wrapUnit(h.x + r.x + surfaceShift.x), wrapUnit(h.y + r.y + surfaceShift.y)};

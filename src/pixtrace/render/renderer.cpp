@@ -3,6 +3,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <optional>
+#include <utility>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -46,6 +48,26 @@ struct PendingRay {
   int depth;         ///< 1 for the primary ray.
   uint32_t matrixId;
 };
+
+/// The two normals of a hit as a ray arriving along unit direction d sees them: the face
+/// normal turned against the ray, and the shading normal turned to the same side.
+struct FacingNormals {
+  Vec3 geometric, shading;
+  bool entering;  ///< The ray arrives on the side the face normal points to.
+};
+
+FacingNormals facingNormals(Vec3 d, const SurfacePoint& sp) {
+  bool entering = dot(d, sp.geometricNormal) < 0;
+  Vec3 ng = entering ? sp.geometricNormal : -sp.geometricNormal;
+  return {ng, dot(sp.normal, ng) >= 0 ? sp.normal : -sp.normal, entering};
+}
+
+/// The mirror ray leaving hit sp for a ray arriving along unit direction d (origin, direction).
+std::pair<Vec3, Vec3> reflectedRay(Vec3 d, const SurfacePoint& sp, const FacingNormals& f) {
+  Vec3 reflected = reflect(d, f.shading);
+  if (dot(reflected, f.geometric) <= 0) reflected = reflect(d, f.geometric);  // shading normal bent it below the surface
+  return {sp.position + f.geometric * rayEpsilon(sp.position), reflected};
+}
 
 /// Traces the Whitted ray tree of one camera sample at the RayScene's current frame.
 class TreeTracer {
@@ -108,13 +130,12 @@ class TreeTracer {
   void spawnChildren(const PendingRay& ray, const SurfacePoint& sp, const Material& material,
                      std::vector<TreeNode>& nodes, uint64_t& rayCount) const {
     Vec3 d = normalize(ray.direction);
-    bool entering = dot(d, sp.geometricNormal) < 0;
-    Vec3 ng = entering ? sp.geometricNormal : -sp.geometricNormal;  // faces the incoming ray
-    Vec3 n = dot(sp.normal, ng) >= 0 ? sp.normal : -sp.normal;
+    FacingNormals facing = facingNormals(d, sp);
+    Vec3 ng = facing.geometric, n = facing.shading;
     float eps = rayEpsilon(sp.position);
     float reflectance = material.mirror;
     if (material.transmission > 0) {
-      float eta = entering ? 1.f / material.ior : material.ior;
+      float eta = facing.entering ? 1.f / material.ior : material.ior;
       float cosIn = std::clamp(-dot(d, n), 0.f, 1.f);
       float k = 1.f - eta * eta * (1.f - cosIn * cosIn);
       if (k < 0) {
@@ -127,10 +148,9 @@ class TreeTracer {
       }
     }
     if (reflectance > 0 && ray.weight * reflectance >= kMinWeight) {
-      Vec3 reflected = reflect(d, n);
-      if (dot(reflected, ng) <= 0) reflected = reflect(d, ng);  // shading normal bent it below the surface
+      auto [origin, reflected] = reflectedRay(d, sp, facing);
       uint32_t matrixId = material.mirror > 0 ? mirrorMatrixOf_[sp.object] : kNone;
-      trace({reflectionSlot(ray.slot), sp.position + ng * eps, reflected, sp.position, NodeKind::Reflection,
+      trace({reflectionSlot(ray.slot), origin, reflected, sp.position, NodeKind::Reflection,
              ray.weight * reflectance, ray.depth + 1, matrixId},
             nodes, rayCount);
     }
@@ -208,45 +228,88 @@ Renderer::Plane planeOf(const Mesh& mesh) {
 
 /// Where frame 0 saw the surface a pixel centre sees now (tracksSurfaces). Built once per
 /// image size: the reference is the scene's frame 0, whatever frames a render (or a farm
-/// shard) covers, so every shard of a sequence jitters alike.
+/// shard) covers, so every shard of a sequence jitters alike. In a pixel whose centre sees a
+/// beam-traced mirror the surface followed is the one in the mirror: most of such a pixel's
+/// colour is the reflected image, which the filter gathers as a path of its own, so that is
+/// where the samples must sit at fixed positions to stay stratified.
 class Renderer::SurfaceTracker {
  public:
-  SurfaceTracker(const Scene& scene, const RayScene& rays, int width, int height)
-      : rays_(rays), reference_(scene.evaluate(scene.frameTime(0), width, height, 0)),
-        referencePositions_(scene, reference_.time), referenceToRaster_(reference_.camera.worldToRaster()) {}
+  SurfaceTracker(const Renderer& renderer, int width, int height)
+      : scene_(renderer.scene_), rays_(renderer.rays_),
+        reference_(scene_.evaluate(scene_.frameTime(0), width, height, 0)),
+        referencePositions_(scene_, reference_.time), referenceToRaster_(reference_.camera.worldToRaster()) {
+    for (uint32_t o = 0; o < scene_.objects.size(); ++o)
+      if (renderer.beamTraced(o))
+        referenceMirror_.emplace_back(worldMirrorMatrix(renderer.meshPlanes_[scene_.objects[o].mesh], reference_.objectToWorld[o]));
+      else
+        referenceMirror_.emplace_back();
+  }
 
   /// The raster shift, since frame 0, of the surface point at the centre of pixel (x, y) in the
-  /// ray scene's current frame; zero for a miss or a point behind frame 0's camera.
-  Vec2 shift(int x, int y, uint64_t& rayCount) const {
+  /// ray scene's current frame (with `followReflections`, of its reflection in a beam-traced
+  /// mirror); zero for a miss or a point behind frame 0's camera.
+  Vec2 shift(int x, int y, bool followReflections, uint64_t& rayCount) const {
     const CameraState& camera = rays_.state().camera;
     Vec2 centre{x + 0.5f, y + 0.5f};
+    Vec3 direction = camera.rayDirection(centre);
     ++rayCount;
-    RayHit hit = rays_.intersect(camera.eye, camera.rayDirection(centre));
+    RayHit hit = rays_.intersect(camera.eye, direction);
     if (!hit.hit()) return {0, 0};
-    // The same (face, u, v) at frame 0: the exact animation, deformers included.
-    Vec3 then = reference_.objectToWorld[hit.object].point(referencePositions_.point(hit.object, hit.face, hit.u, hit.v));
-    Vec4 raster = referenceToRaster_ * Vec4(then, 1.f);
-    if (!(raster.w > 1e-6f)) return {0, 0};
-    return {centre.x - raster.x / raster.w, centre.y - raster.y / raster.w};
+    if (followReflections && referenceMirror_[hit.object])
+      if (auto reflected = reflectedShift(centre, normalize(direction), hit, rayCount)) return *reflected;
+    return shiftTo(centre, thenPoint(hit));
   }
 
   int width() const { return reference_.camera.width; }
   int height() const { return reference_.camera.height; }
 
  private:
+  /// The same (face, u, v) at frame 0: the exact animation, deformers included.
+  Vec3 thenPoint(const RayHit& hit) const {
+    return reference_.objectToWorld[hit.object].point(referencePositions_.point(hit.object, hit.face, hit.u, hit.v));
+  }
+
+  /// Pixel centre minus frame 0's raster position of world point `then`; zero behind the camera.
+  Vec2 shiftTo(Vec2 centre, Vec3 then) const {
+    Vec4 raster = referenceToRaster_ * Vec4(then, 1.f);
+    if (!(raster.w > 1e-6f)) return {0, 0};
+    return {centre.x - raster.x / raster.w, centre.y - raster.y / raster.w};
+  }
+
+  /// The shift of the point the mirror hit `mirror` shows: the reflected ray's hit placed at
+  /// frame 0 and mirrored through frame 0's plane of the mirror (where frame 0 saw its image).
+  /// None when the reflected ray misses (the primary shift is kept).
+  std::optional<Vec2> reflectedShift(Vec2 centre, Vec3 d, const RayHit& mirror, uint64_t& rayCount) const {
+    SurfacePoint sp = surfacePoint(scene_, mirror.object, rays_.objectPositions(mirror.object),
+                                   rays_.objectToWorld(mirror.object), rays_.normalMatrix(mirror.object), mirror.face,
+                                   mirror.u, mirror.v);
+    auto [origin, reflected] = reflectedRay(d, sp, facingNormals(d, sp));
+    ++rayCount;
+    RayHit hit = rays_.intersect(origin, reflected);
+    if (!hit.hit()) return std::nullopt;
+    return shiftTo(centre, referenceMirror_[mirror.object]->point(thenPoint(hit)));
+  }
+
+  const Scene& scene_;
   const RayScene& rays_;
   FrameState reference_;
   FramePositions referencePositions_;
   Mat4 referenceToRaster_;
+  std::vector<std::optional<Mat4>> referenceMirror_;  ///< Per object: frame 0's mirror matrix, if beam-traced.
 };
 
 const Renderer::SurfaceTracker& Renderer::surfaceTracker(int width, int height) {
   if (!tracker_ || tracker_->width() != width || tracker_->height() != height)
-    tracker_ = std::make_unique<SurfaceTracker>(scene_, rays_, width, height);
+    tracker_ = std::make_unique<SurfaceTracker>(*this, width, height);
   return *tracker_;
 }
 
 Renderer::~Renderer() = default;
+
+bool Renderer::beamTraced(uint32_t o) const {
+  const Object& obj = scene_.objects[o];
+  return scene_.materials[obj.material].mirror > 0 && meshPlanes_[obj.mesh].planar && !obj.deformer.active();
+}
 
 Mat4 worldMirrorMatrix(const Renderer::Plane& meshPlane, const Mat4& objectToWorld) {
   Vec3 n = objectToWorld.normal(meshPlane.normal);
@@ -282,22 +345,20 @@ void Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_
   frame.allocate(width, height, slots, storedSlots_);
   // One beam matrix per planar mirror object per frame, referenced by its reflection nodes.
   std::vector<uint32_t> mirrorMatrixOf(scene_.objects.size(), kNone);
-  for (size_t o = 0; o < scene_.objects.size(); ++o) {
-    const Object& obj = scene_.objects[o];
-    const Plane& plane = meshPlanes_[obj.mesh];
-    if (scene_.materials[obj.material].mirror <= 0 || !plane.planar || obj.deformer.active()) continue;
+  for (uint32_t o = 0; o < scene_.objects.size(); ++o) {
+    if (!beamTraced(o)) continue;
     mirrorMatrixOf[o] = static_cast<uint32_t>(frame.matrices.size());
-    frame.matrices.push_back({OpticalMatrix::Kind::Mirror, worldMirrorMatrix(plane, state.objectToWorld[o]),
-                              static_cast<uint32_t>(o)});
+    frame.matrices.push_back({OpticalMatrix::Kind::Mirror, worldMirrorMatrix(meshPlanes_[scene_.objects[o].mesh], state.objectToWorld[o]), o});
   }
   TreeTracer tracer(scene_, rays_, mirrorMatrixOf);
   const SurfaceTracker* tracker = tracksSurfaces(jitter) ? &surfaceTracker(width, height) : nullptr;
+  const bool followReflections = tracksReflections(jitter);
   uint64_t rays = forEachTile(width, height, [&](int x0, int y0, int x1, int y1, uint64_t& tileRays) {
     std::vector<TreeNode> nodes(slots);
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
         size_t i = static_cast<size_t>(y) * width + x;
-        Vec2 offset = jitterOffset(jitter, seed, state.frame, x, y, tracker ? tracker->shift(x, y, tileRays) : Vec2{0, 0});
+        Vec2 offset = jitterOffset(jitter, seed, state.frame, x, y, tracker ? tracker->shift(x, y, followReflections, tileRays) : Vec2{0, 0});
         tracer.traceSample({x + offset.x, y + offset.y}, nodes, tileRays);
         frame.sampleX[i] = offset.x;
         frame.sampleY[i] = offset.y;

@@ -72,6 +72,8 @@ class Renderer {
 
  private:
   class SurfaceTracker;
+  /// Whether object o's reflections get a beam matrix (a planar, rigid mirror: Section 3.3.2).
+  bool beamTraced(uint32_t o) const;
   /// The surface tracker (for every mode of tracksSurfaces) of a width x height image, built on first use.
   const SurfaceTracker& surfaceTracker(int width, int height);
 

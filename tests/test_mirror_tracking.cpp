@@ -1,0 +1,101 @@
+// Tracked jitter in planar mirrors (issue 11): a pixel that sees a mirror follows the surface
+// reflected there, so a moving object's reflected samples stay at fixed positions on its
+// reflected image, as the samples of a surface seen directly stay on the surface.
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "pixtrace/render/jitter.h"
+#include "pixtrace/render/renderer.h"
+#include "pixtrace/scene/frame_positions.h"
+#include "pixtrace/scene/scene_io.h"
+
+namespace pixtrace {
+namespace {
+
+constexpr int kSize = 128;
+constexpr uint64_t kSeed = 3;
+
+/// The index of the scene's object called `name`.
+uint32_t objectNamed(const Scene& scene, const std::string& name) {
+  for (uint32_t o = 0; o < scene.objects.size(); ++o)
+    if (scene.objects[o].name == name) return o;
+  ADD_FAILURE() << "no object " << name;
+  return kNone;
+}
+
+/// Distance of v from the nearest integer (in [0, 0.5]).
+float wrappedDistance(float v) { return std::abs(v - std::round(v)); }
+
+/// Of the pixels of frame `frame` inside the tube's image in the mirror floor: how many
+/// there are, and the fraction whose reflected point, placed where frame 0 showed it in the
+/// mirror, lies within `tolerance` px of the sequence's unshifted point (mod 1). Following
+/// the reflected image puts every such sample at the frame's Halton point on that image.
+struct ReflectedSamples {
+  int count = 0;
+  double onTheirPoint = 0;
+};
+
+ReflectedSamples reflectedTubeSamples(JitterMode mode, int frame, float tolerance) {
+  Scene scene = builtinScene("mirror");
+  uint32_t mirror = objectNamed(scene, "mirror"), tube = objectNamed(scene, "tube");
+  Renderer renderer(scene);
+  GBufferFrame then = renderer.renderGBuffer(renderer.frameState(0, kSize, kSize), mode, kSeed);
+  GBufferFrame now = renderer.renderGBuffer(renderer.frameState(frame, kSize, kSize), mode, kSeed);
+  // Frame 0's mirror plane, as the renderer records it for the filter's beam tracing.
+  Mat4 mirrorThen;
+  for (const OpticalMatrix& m : then.matrices)
+    if (m.objectId == mirror) mirrorThen = m.matrix;
+  FrameState state0 = renderer.frameState(0, kSize, kSize);
+  FramePositions positions0(scene, state0.time);
+  Mat4 toRaster0 = state0.camera.worldToRaster();
+  Vec2 point = jitterOffset(mode, kSeed, frame, 0, 0);  // the frame's point before any shift
+  const NodeLayer &primary = now.nodes[0], &reflected = now.nodes[reflectionSlot(0)];
+  ReflectedSamples out;
+  int close = 0;
+  auto seesTubeInMirror = [&](size_t i) { return primary.objectId[i] == mirror && reflected.objectId[i] == tube; };
+  for (size_t i = kSize; i + kSize < now.pixelCount(); ++i) {
+    // Inside the reflected image: where the pixel centre sees something else (its edge), the
+    // shift follows that instead.
+    if (!seesTubeInMirror(i) || !seesTubeInMirror(i - 1) || !seesTubeInMirror(i + 1) ||
+        !seesTubeInMirror(i - kSize) || !seesTubeInMirror(i + kSize))
+      continue;
+    Vec3 p = state0.objectToWorld[tube].point(positions0.point(tube, reflected.faceId[i], reflected.u[i], reflected.v[i]));
+    Vec4 r = toRaster0 * Vec4(mirrorThen.point(p), 1.f);
+    ++out.count;
+    close += wrappedDistance(r.x / r.w - point.x) < tolerance && wrappedDistance(r.y / r.w - point.y) < tolerance;
+  }
+  out.onTheirPoint = out.count ? static_cast<double>(close) / out.count : 0;
+  return out;
+}
+
+TEST(MirrorTracking, AMovingObjectsReflectedSamplesStayOnTheirPointsOfItsReflectedImage) {
+  // Frame 6: the tube has moved several pixels in the mirror and turned a few degrees, so
+  // the shift taken at the pixel centre is off by at most a few hundredths of a pixel at
+  // the sample. Unrelated positions would fall within 0.1 px on both axes 4% of the time.
+  ReflectedSamples tracked = reflectedTubeSamples(JitterMode::Tracked, 6, 0.1f);
+  ReflectedSamples primary = reflectedTubeSamples(JitterMode::TrackedPrimary, 6, 0.1f);
+  RecordProperty("reflected_tube_samples", tracked.count);
+  RecordProperty("on_point_tracked", std::to_string(tracked.onTheirPoint));
+  RecordProperty("on_point_tracked_primary", std::to_string(primary.onTheirPoint));
+  ASSERT_GT(tracked.count, 30) << "the tube must show in the mirror";
+  EXPECT_GT(tracked.onTheirPoint, 0.95) << "tracked: the reflected samples must sit on the image's Halton point";
+  EXPECT_LT(primary.onTheirPoint, 0.5) << "tracked-primary follows the static mirror, not the image moving in it";
+}
+
+TEST(MirrorTracking, ScenesWithoutMirrorsJitterExactlyAsTrackingTheMirrorItself) {
+  // The mirror rule only applies where a pixel centre sees a planar mirror: elsewhere the
+  // two modes must write the same offsets to the last bit.
+  Scene scene = builtinScene("checker");
+  Renderer renderer(scene);
+  FrameState state = renderer.frameState(9, 40, 32);
+  GBufferFrame a = renderer.renderGBuffer(state, JitterMode::Tracked, kSeed);
+  GBufferFrame b = renderer.renderGBuffer(state, JitterMode::TrackedPrimary, kSeed);
+  EXPECT_EQ(a.sampleX, b.sampleX);
+  EXPECT_EQ(a.sampleY, b.sampleY);
+}
+
+}  // namespace
+}  // namespace pixtrace
