@@ -23,6 +23,10 @@ constexpr int kTileSize = 16;
 /// Children whose weight in the pixel falls below this are not traced (they cannot show).
 constexpr float kMinWeight = 1e-4f;
 
+/// Mirrors reflecting at least this much have the tracker follow their image: below it the
+/// surface's own shading (a glossy textured floor, a glass pane) may carry most of the colour.
+constexpr float kFollowedMirrorWeight = 0.5f;
+
 /// One node of a pixel's ray tree while it is being traced.
 struct TreeNode {
   bool reached = false;
@@ -229,9 +233,9 @@ Renderer::Plane planeOf(const Mesh& mesh) {
 /// Where frame 0 saw the surface a pixel centre sees now (tracksSurfaces). Built once per
 /// image size: the reference is the scene's frame 0, whatever frames a render (or a farm
 /// shard) covers, so every shard of a sequence jitters alike. In a pixel whose centre sees a
-/// beam-traced mirror the surface followed is the one in the mirror: most of such a pixel's
-/// colour is the reflected image, which the filter gathers as a path of its own, so that is
-/// where the samples must sit at fixed positions to stay stratified.
+/// beam-traced mirror (reflecting at least kFollowedMirrorWeight) the surface followed is the
+/// one in the mirror: most of such a pixel's colour is the reflected image, which the filter
+/// gathers as a path of its own, so that is where the samples must sit at fixed positions.
 class Renderer::SurfaceTracker {
  public:
   SurfaceTracker(const Renderer& renderer, int width, int height)
@@ -239,7 +243,7 @@ class Renderer::SurfaceTracker {
         reference_(scene_.evaluate(scene_.frameTime(0), width, height, 0)),
         referencePositions_(scene_, reference_.time), referenceToRaster_(reference_.camera.worldToRaster()) {
     for (uint32_t o = 0; o < scene_.objects.size(); ++o)
-      if (renderer.beamTraced(o))
+      if (renderer.beamTraced(o) && scene_.materials[scene_.objects[o].material].mirror >= kFollowedMirrorWeight)
         referenceMirror_.emplace_back(worldMirrorMatrix(renderer.meshPlanes_[scene_.objects[o].mesh], reference_.objectToWorld[o]));
       else
         referenceMirror_.emplace_back();
