@@ -284,5 +284,23 @@ TEST(CliFresnel, AnalyticTruthIsWhatSupersamplingConvergesTo) {
   expectError("xt " + shellQuoted(truth) + " --row 40 --out " + shellQuoted(xt), "has no row 40");
 }
 
+// `mask --kind reflection --object NAME`: the pixels where the object shows in a mirror, and
+// a clear error naming the scene's objects for a name it does not have.
+TEST(CliMask, ReflectionMaskSelectsWhereTheObjectShowsInTheMirror) {
+  std::string dir = scratchDir("mask-reflection");
+  test::CliResult r = runCli("render mirror --frames 0:1 --width 64 --height 64 --quiet --out " + shellQuoted(dir));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  std::string png = dir + "/tube.png";
+  r = runCli("mask " + shellQuoted(dir) + " --frame 0 --kind reflection --object tube --quiet --out " + shellQuoted(png));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  Image mask = readImage(png);
+  int selected = 0;
+  for (size_t i = 0; i < mask.pixelCount(); ++i) selected += mask.rgba[4 * i] > 0.5f;
+  EXPECT_GT(selected, 10) << "the tube's reflection";
+  EXPECT_LT(selected, static_cast<int>(mask.pixelCount()) / 4) << "only around the tube's reflection";
+  expectError("mask " + shellQuoted(dir) + " --frame 0 --kind reflection --object teapot --out " + shellQuoted(png),
+              "--object 'teapot': the scene's objects are mirror, wall, tube");
+}
+
 }  // namespace
 }  // namespace pixtrace

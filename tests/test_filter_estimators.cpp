@@ -207,6 +207,34 @@ TEST(FilterAlpha, WrittenFilteredFrameKeepsItsAlpha) {
   EXPECT_GT(transparent, 20) << "the frame shows background";
 }
 
+// The same test for mirrored nodes, on virtual depths (the points seen in the mirror, placed
+// behind it): judged against the 3x3 pixels, the reflected wall behind the thin reflected tube
+// always finds a wall depth among the nine and leaks into the tube's reflection, which then
+// comes out too bright and stays biased whatever T (issue 11). Measured on mirror at 128x128
+// (scripts/experiments/beat-ss.sh, tracked jitter): the pixels around the tube's reflection
+// 25.9 -> 27.5 dB, the whole frame 40.60 -> 41.46 dB (seed 5: 40.96 -> 41.86).
+TEST(FilterHiddenTest, TheFourNearestVirtualDepthsKeepTheReflectedWallOutOfTheReflectedTube) {
+  constexpr int kSize128 = 128;
+  const std::string gbuffer = renderGBuffer("mirror", "8:24", kSize128);
+  const std::string reference = renderReference("mirror", "15:17", 256, "ref-hidden-mirror", kSize128);
+  const uint32_t tube = 2;  // mirrorScene: mirror, wall, tube
+  auto regionPsnr = [&](HiddenTest test) {
+    PixelTracingFilter filter(gbuffer);
+    FilterSettings settings;
+    settings.hiddenTest = test;
+    settings.topUp = 0;  // t0's own shading would stand in for the traced samples
+    configured(filter, settings);
+    double mse = 0;
+    for (int f : {15, 16})
+      mse += meanSquaredErrorSrgb(filter.execute(f).color, readImage(frameFilePath(reference, f)),
+                                  reflectionMask(readGBufferFrame(frameFilePath(gbuffer, f)), tube));
+    return psnrFromMse(mse / 2);
+  };
+  double nearest = regionPsnr(HiddenTest::Nearest4), wide = regionPsnr(HiddenTest::Neighbourhood9);
+  RecordProperty("tube_reflection_db", fmt::format("3x3 {:.2f} -> 2x2 {:.2f}", wide, nearest));
+  EXPECT_GT(nearest, wide + 0.5) << "3x3 " << wide << " dB, 2x2 " << nearest << " dB";
+}
+
 namespace {
 // Resolves a one-pixel buffer into its colour.
 Vec3 resolvedColour(const FlowBuffer& buffer) {

@@ -1,5 +1,7 @@
 #include "pixtrace/eval/masks.h"
 
+#include "pixtrace/filter/ray_tree.h"
+
 namespace pixtrace {
 
 namespace {
@@ -37,6 +39,12 @@ PixelMask shadowMask(const GBufferFrame& frame, uint32_t lightCount) {
   return neighbourhoodMask(frame, [&](size_t, size_t n) {
     return primary.objectId[n] != kNone && (primary.shadowBits[n] & allLit) != allLit;
   });
+}
+
+PixelMask reflectionMask(const GBufferFrame& frame, uint32_t object) {
+  if (!frame.hasSlot(kMirrorSlot)) return PixelMask{frame.width, frame.height, std::vector<unsigned char>(frame.pixelCount(), 0)};
+  const auto& id = frame.nodes[kMirrorSlot].objectId;
+  return neighbourhoodMask(frame, [&](size_t, size_t n) { return id[n] == object; });
 }
 
 Image maskImage(const PixelMask& mask) {

@@ -14,6 +14,10 @@ PixelMask silhouetteMask(const GBufferFrame& frame);
 /// from at least one light (a shadow bit cleared): the shadow and its boundary.
 PixelMask shadowMask(const GBufferFrame& frame, uint32_t lightCount);
 
+/// Pixels whose 3x3 neighbourhood shows `object` in a mirror: the reflected node of a primary
+/// hit (ray-tree slot 1) hit it. Empty of pixels when the frame stores no reflections.
+PixelMask reflectionMask(const GBufferFrame& frame, uint32_t object);
+
 /// A mask as a black-and-white image (white = selected), for `pixtrace eval --mask`.
 Image maskImage(const PixelMask& mask);
 

@@ -133,17 +133,21 @@ std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) {
     if (scene.objects[o].deformer.active())
       loaded->deformedFaceNormals[o] = faceNormals(scene.meshes[scene.objects[o].mesh], loaded->positions.of(o));
   primaryDepth(g, depthScratch_);
-  loaded->depthMax3x3[0].clear();
-  if (needs_.primaryDepthMax3x3) neighbourhoodMax(depthScratch_, g.width, g.height, loaded->depthMax3x3[0]);
-  blockMax2x2(depthScratch_, g.width, g.height, loaded->depthMax2x2);
+  for (auto& maxima : loaded->depthMax3x3) maxima.clear();
+  for (auto& maxima : loaded->depthMax2x2) maxima.clear();
+  // The depths that hide a traced node at t0: the 2x2 maxima, and the 3x3 ones for that test.
+  auto hidingMaxima = [&](int slot) {
+    if (needs_.depthMax3x3) neighbourhoodMax(depthScratch_, g.width, g.height, loaded->depthMax3x3[slot]);
+    blockMax2x2(depthScratch_, g.width, g.height, loaded->depthMax2x2[slot]);
+  };
+  hidingMaxima(0);
   shadowUniformity(g, 0, loaded->shadowUniform3x3[0]);
   // The mirrored slot's data, and the pencil maps, only where the frames hold reflections.
-  loaded->depthMax3x3[1].clear();
   loaded->shadowUniform3x3[1].clear();
   loaded->pencil = PencilMap();
   if (g.hasSlot(kMirrorSlot)) {
     mirroredDepth(g, *loaded->state, loaded->positions, depthScratch_);
-    neighbourhoodMax(depthScratch_, g.width, g.height, loaded->depthMax3x3[1]);
+    hidingMaxima(kMirrorSlot);
     shadowUniformity(g, kMirrorSlot, loaded->shadowUniform3x3[1]);
     loaded->pencil = PencilMap(g, *loaded->state, loaded->positions, needs_.internalReflections);
   }

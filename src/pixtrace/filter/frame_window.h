@@ -27,12 +27,13 @@ struct LoadedFrame {
   std::vector<std::vector<Vec3>> deformedFaceNormals;  ///< Per object: unit object-space face normals at this frame (deforming objects only).
   /// Per traced slot (0: primary, 1: mirrored): view depth (virtual, through the mirror, for
   /// slot 1), max over each pixel's 3x3 neighbourhood; +inf near misses and absent nodes.
-  /// Slot 0's only for HiddenTest::Neighbourhood9, slot 1's only when frames store slot 1
-  /// (FrameNeeds); empty otherwise.
+  /// Only for HiddenTest::Neighbourhood9, slot 1's only when frames store slot 1 (FrameNeeds);
+  /// empty otherwise.
   std::array<std::vector<float>, 2> depthMax3x3;
-  /// Primary view depth, max over the 2x2 pixels (x..x+1, y..y+1) at each (x, y), clamped at
-  /// the borders: the four t0 samples around a raster position (HiddenTest::Nearest4).
-  std::vector<float> depthMax2x2;
+  /// Per traced slot: the same depths, max over the 2x2 pixels (x..x+1, y..y+1) at each
+  /// (x, y), clamped at the borders: the four t0 samples around a raster position
+  /// (HiddenTest::Nearest4). Slot 1's only when frames store slot 1.
+  std::array<std::vector<float>, 2> depthMax2x2;
   /// Per traced slot: 1 where every node of the pixel's own object in its 3x3 neighbourhood
   /// has the pixel's shadow bits (no shadow boundary there at this frame); slot 1's empty
   /// when frames do not store slot 1.
@@ -55,7 +56,7 @@ WindowRange windowAround(int t0, int windowFrames, int sequenceFirst, int sequen
 /// setting needs: the rest is neither computed nor held.
 struct FrameNeeds {
   bool internalReflections = false;  ///< Pencil maps of the internal-reflection path (FilterSettings::internalReflections).
-  bool primaryDepthMax3x3 = false;   ///< depthMax3x3[0], for HiddenTest::Neighbourhood9.
+  bool depthMax3x3 = false;          ///< depthMax3x3 (besides depthMax2x2), for HiddenTest::Neighbourhood9.
   bool operator==(const FrameNeeds&) const = default;
 };
 

@@ -16,8 +16,8 @@ namespace {
 constexpr size_t kTopLevelBytes = 5 * sizeof(float);   // derived RGB, sample offsets
 constexpr size_t kNodeBytes = 11 * sizeof(float);      // r g b z u v weight, object face shadow matrix ids
 constexpr size_t kDerivedBytes = sizeof(float) + 1;       // depthMax2x2, shadowUniform3x3 of slot 0
-constexpr size_t kMirroredBytes = sizeof(float) + 1;      // depthMax3x3 and shadowUniform3x3 of slot 1
-constexpr size_t kNeighbourhoodBytes = sizeof(float);     // depthMax3x3 of slot 0 (HiddenTest::Neighbourhood9)
+constexpr size_t kMirroredBytes = sizeof(float) + 1;      // depthMax2x2 and shadowUniform3x3 of slot 1
+constexpr size_t kNeighbourhoodBytes = sizeof(float);     // depthMax3x3 per slot (HiddenTest::Neighbourhood9)
 constexpr size_t kPencilBytes = 2 * sizeof(float) + sizeof(Vec3) + 2 * sizeof(uint32_t);  // one path's map
 // Traced samples (x y depth weight r g b object) of each frame of a gathered group, bins, fallback RGBA per slot, output colour and coverage.
 constexpr size_t kTracedBytes = 8 * sizeof(float) + sizeof(uint32_t);
@@ -67,7 +67,7 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   const size_t tracedPaths = tracedPathCount(s, m.slots);
   MemoryEstimate e;
   size_t perPixel = kTopLevelBytes + m.storedSlots.size() * kNodeBytes + kDerivedBytes;
-  if (s.hiddenTest == HiddenTest::Neighbourhood9) perPixel += kNeighbourhoodBytes;
+  if (s.hiddenTest == HiddenTest::Neighbourhood9) perPixel += kNeighbourhoodBytes * (m.storedSlots.size() > 1 ? 2 : 1);
   if (m.storedSlots.size() > 1) perPixel += kMirroredBytes + 2 * sizeof(float) + kPencilBytes;  // sample positions + one path
   e.frameBytes = pixels * perPixel + meshBytesPerFrame(m.scene);
   int window = s.window > 0 ? s.window : autoWindow(m.fps);

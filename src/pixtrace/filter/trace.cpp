@@ -95,12 +95,12 @@ bool NodeTracer::mirrorVisibleAt(uint32_t mirror, size_t landing) const {
 }
 
 [[gnu::always_inline]] inline float NodeTracer::hidingDepth(float x, float y, size_t landing) const {
-  // Mirrored nodes compare virtual depths, which only the 3x3 maxima hold.
-  if (slot_ != 0 || hiddenTest_ == HiddenTest::Neighbourhood9) return target_.depthMax3x3[slot_][landing];
+  // Mirrored nodes compare virtual depths: slot 1's maxima hold those.
+  if (hiddenTest_ == HiddenTest::Neighbourhood9) return target_.depthMax3x3[slot_][landing];
   const int width = target_.gbuffer.width, height = target_.gbuffer.height;
   int ix = std::clamp(static_cast<int>(std::floor(x - 0.5f)), 0, width - 1);
   int iy = std::clamp(static_cast<int>(std::floor(y - 0.5f)), 0, height - 1);
-  return target_.depthMax2x2[static_cast<size_t>(iy) * width + ix];
+  return target_.depthMax2x2[slot_][static_cast<size_t>(iy) * width + ix];
 }
 
 Vec3 NodeTracer::nodeColour(size_t i) const {

@@ -282,7 +282,7 @@ void NodeTracer::prepareSimd() {
   simdInput_.height = target_.gbuffer.height;
   simdInput_.focalRatio2 = focalRatio2_;
   simdInput_.nearest4 = hiddenTest_ != HiddenTest::Neighbourhood9;
-  simdInput_.hidingDepth = simdInput_.nearest4 ? target_.depthMax2x2.data() : target_.depthMax3x3[0].data();
+  simdInput_.hidingDepth = simdInput_.nearest4 ? target_.depthMax2x2[0].data() : target_.depthMax3x3[0].data();
 }
 
 }  // namespace pixtrace

@@ -51,7 +51,7 @@ struct SimdTraceInput {
   uint32_t objectCount = 0;
   int width = 0, height = 0;          ///< t0's raster.
   float focalRatio2 = 1;              ///< (f(t0) / f(t))^2.
-  const float* hidingDepth = nullptr; ///< depthMax2x2 (Nearest4) or depthMax3x3[0] (Neighbourhood9).
+  const float* hidingDepth = nullptr; ///< depthMax2x2[0] (Nearest4) or depthMax3x3[0] (Neighbourhood9).
   bool nearest4 = true;               ///< HiddenTest::Nearest4: look up at the raster position, else at the landing pixel.
 };
 
