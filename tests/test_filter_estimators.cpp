@@ -222,7 +222,8 @@ TEST(FilterHiddenTest, TheFourNearestVirtualDepthsKeepTheReflectedWallOutOfTheRe
     PixelTracingFilter filter(gbuffer);
     FilterSettings settings;
     settings.hiddenTest = test;
-    settings.topUp = 0;  // t0's own shading would stand in for the traced samples
+    settings.topUp = 0;     // t0's own shading would stand in for the traced samples
+    settings.edgeRays = 0;  // t0's rays through the mirror would decide these pixels' shares instead
     configured(filter, settings);
     double mse = 0;
     for (int f : {15, 16})
@@ -233,6 +234,40 @@ TEST(FilterHiddenTest, TheFourNearestVirtualDepthsKeepTheReflectedWallOutOfTheRe
   double nearest = regionPsnr(HiddenTest::Nearest4), wide = regionPsnr(HiddenTest::Neighbourhood9);
   RecordProperty("tube_reflection_db", fmt::format("3x3 {:.2f} -> 2x2 {:.2f}", wide, nearest));
   EXPECT_GT(nearest, wide + 0.5) << "3x3 " << wide << " dB, 2x2 " << nearest << " dB";
+}
+
+// Edge rays through planar mirrors: where the reflected image's flows hold several objects
+// (a reflected silhouette), t0's rays through the mirror give each reflected surface its
+// exact share, as the edge rays do for direct silhouettes. In the pixels around the tube's
+// reflection no primary flow holds a second object, so only the mirror's rays act there.
+// Measured on mirror at 128x128 (beat-ss.sh, tracked jitter): that region 27.5 -> 32.2 dB,
+// the whole frame 41.46 -> 43.42 dB (seed 5: 41.86 -> 43.44; SS 16: 43.37).
+TEST(FilterEdgeRays, RaysThroughTheMirrorGiveReflectedSilhouettesTheirExactShare) {
+  constexpr int kSize128 = 128;
+  const std::string gbuffer = renderGBuffer("mirror", "8:24", kSize128);
+  const std::string reference = renderReference("mirror", "15:17", 256, "ref-edges-mirror", kSize128);
+  const std::string ss8 = renderReference("mirror", "15:17", 8, "ss8-edges-mirror", kSize128);
+  const uint32_t tube = 2;  // mirrorScene: mirror, wall, tube
+  auto regionMse = [&](auto frameAt) {
+    double mse = 0;
+    for (int f : {15, 16})
+      mse += meanSquaredErrorSrgb(frameAt(f), readImage(frameFilePath(reference, f)),
+                                  reflectionMask(readGBufferFrame(frameFilePath(gbuffer, f)), tube));
+    return mse / 2;
+  };
+  auto filtered = [&](int edgeRays) {
+    PixelTracingFilter filter(gbuffer);
+    FilterSettings settings;
+    settings.edgeRays = edgeRays;
+    settings.topUp = 0;
+    configured(filter, settings);
+    return psnrFromMse(regionMse([&](int f) { return filter.execute(f).color; }));
+  };
+  const double with = filtered(16), without = filtered(0);
+  const double supersampled = psnrFromMse(regionMse([&](int f) { return readImage(frameFilePath(ss8, f)); }));
+  RecordProperty("tube_reflection_db", fmt::format("no edge rays {:.2f}, 16 {:.2f}, SS 8 {:.2f}", without, with, supersampled));
+  EXPECT_GT(with, without + 2.0) << "edge rays " << with << " dB, none " << without << " dB";
+  EXPECT_GT(with, supersampled) << "edge rays " << with << " dB, SS 8 " << supersampled << " dB";
 }
 
 namespace {

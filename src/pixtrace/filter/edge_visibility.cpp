@@ -15,13 +15,13 @@ bool validEdgeRayCount(int n) {
   return n > 0 && n <= 64 && side * side == n;
 }
 
-void EdgeVisibility::cast(const RayScene& rays, const CameraState& camera, int frame, int raysPerPixel,
-                          std::vector<uint32_t> pixels) {
+template <class Probe>
+void EdgeVisibility::castEach(const CameraState& camera, int frame, int raysPerPixel, std::vector<uint32_t> pixels,
+                              Probe&& probe) {
   raysPerPixel_ = raysPerPixel;
   pixels_ = std::move(pixels);
   probes_.resize(pixels_.size() * raysPerPixel);
   const int side = static_cast<int>(std::lround(std::sqrt(static_cast<double>(raysPerPixel))));
-  const Mat4& worldToCamera = camera.worldToCamera;
   tbb::parallel_for(size_t(0), pixels_.size(), [&](size_t n) {
     const uint32_t pixel = pixels_[n];
     const float px = static_cast<float>(pixel % camera.width), py = static_cast<float>(pixel / camera.width);
@@ -29,18 +29,39 @@ void EdgeVisibility::cast(const RayScene& rays, const CameraState& camera, int f
       uint64_t h = hashCombine(0xED6Eu, static_cast<uint64_t>(frame), pixel, static_cast<uint64_t>(k));
       float sx = (static_cast<float>(k % side) + toUnitFloat(h)) / side;
       float sy = (static_cast<float>(k / side) + toUnitFloat(mix64(h))) / side;
-      Vec3 direction = camera.rayDirection({px + sx, py + sy});
-      RayHit hit = rays.intersect(camera.eye, direction);
-      EdgeProbe& probe = probes_[n * raysPerPixel + k];
-      probe.quadrant = static_cast<uint8_t>((sx < 0.5f ? 0 : 1) + (sy < 0.5f ? 0 : 2));
-      if (!hit.hit()) {
-        probe.object = kBackgroundObject;
-        probe.depth = INFINITY;
-        continue;
-      }
-      probe.object = hit.object;
-      probe.depth = -worldToCamera.point(camera.eye + direction * hit.t).z;
+      EdgeProbe& p = probes_[n * raysPerPixel + k];
+      p.quadrant = static_cast<uint8_t>((sx < 0.5f ? 0 : 1) + (sy < 0.5f ? 0 : 2));
+      probe(camera.rayDirection({px + sx, py + sy}), p);
     }
+  });
+}
+
+void EdgeVisibility::cast(const RayScene& rays, const CameraState& camera, int frame, int raysPerPixel,
+                          std::vector<uint32_t> pixels) {
+  const Mat4& worldToCamera = camera.worldToCamera;
+  castEach(camera, frame, raysPerPixel, std::move(pixels), [&](Vec3 direction, EdgeProbe& probe) {
+    RayHit hit = rays.intersect(camera.eye, direction);
+    probe.object = hit.hit() ? hit.object : kBackgroundObject;
+    probe.depth = hit.hit() ? -worldToCamera.point(camera.eye + direction * hit.t).z : INFINITY;
+  });
+}
+
+void EdgeVisibility::castThroughMirrors(const RayScene& rays, const CameraState& camera, int frame, int raysPerPixel,
+                                        std::vector<uint32_t> pixels, const std::vector<uint8_t>& planarMirror) {
+  const Mat4& worldToCamera = camera.worldToCamera;
+  castEach(camera, frame, raysPerPixel, std::move(pixels), [&](Vec3 direction, EdgeProbe& probe) {
+    probe.object = kNone;
+    probe.depth = INFINITY;
+    RayHit mirror = rays.intersect(camera.eye, direction);
+    if (!mirror.hit() || mirror.object >= planarMirror.size() || !planarMirror[mirror.object]) return;
+    Vec3 point = camera.eye + direction * mirror.t;
+    Vec3 normal = dot(direction, mirror.geometricNormal) < 0 ? mirror.geometricNormal : -mirror.geometricNormal;
+    // A reflection keeps the direction's length, so the reflected ray's t continues the
+    // primary one's: the virtual point lies at eye + direction (t1 + t2).
+    Vec3 reflected = direction - normal * (2 * dot(direction, normal));
+    RayHit seen = rays.intersect(point + normal * rayEpsilon(point), reflected);
+    probe.object = seen.hit() ? seen.object : kBackgroundObject;
+    probe.depth = seen.hit() ? -worldToCamera.point(camera.eye + direction * (mirror.t + seen.t)).z : INFINITY;
   });
 }
 

@@ -5,6 +5,8 @@
 // few primary visibility rays at t0 through those pixels only (no shading, no secondary
 // rays) gives each surface's exact share; the colours still come from the traced samples.
 // This goes beyond the paper, which estimates coverage from the flows alone (Section 2).
+// The same holds in planar mirrors: where the reflected image's flows hold several objects,
+// rays cast through the mirror (castThroughMirrors) give each reflected surface its share.
 #pragma once
 
 #include <cstdint>
@@ -30,6 +32,12 @@ class EdgeVisibility {
   /// jitter hashes (t0, pixel, ray).
   void cast(const RayScene& rays, const CameraState& camera, int frame, int raysPerPixel,
             std::vector<uint32_t> pixels);
+  /// The same through planar mirrors: a ray that hits an object with `planarMirror[object]`
+  /// set is reflected there, and its probe is what the reflected ray saw, at the virtual depth
+  /// (along the ray, through the mirror) that the beam-traced reflected samples carry; a ray
+  /// that hits anything else probes nothing (object kNone).
+  void castThroughMirrors(const RayScene& rays, const CameraState& camera, int frame, int raysPerPixel,
+                          std::vector<uint32_t> pixels, const std::vector<uint8_t>& planarMirror);
   /// The pixels cast through, ascending.
   const std::vector<uint32_t>& pixels() const { return pixels_; }
   /// The rays of the n-th pixel of pixels().
@@ -40,6 +48,11 @@ class EdgeVisibility {
   size_t rayCount() const { return probes_.size(); }
 
  private:
+  /// Casts the stratified rays of every pixel; `probe` fills an EdgeProbe's object and depth
+  /// from a ray (origin, direction).
+  template <class Probe>
+  void castEach(const CameraState& camera, int frame, int raysPerPixel, std::vector<uint32_t> pixels, Probe&& probe);
+
   int raysPerPixel_ = 0;
   std::vector<uint32_t> pixels_;
   std::vector<EdgeProbe> probes_;

@@ -73,10 +73,16 @@ struct PixelTracingFilter::Impl {
   /// The renderer's ray scene positioned at t0 (`positionsT0`: t0's vertices, when known).
   const RayScene& raySceneAt(const FrameState& t0, const FramePositions* positionsT0 = nullptr);
   EdgeVisibility edges;  ///< --edge-rays: what t0's visibility rays saw in edge pixels.
+  /// --edge-rays in planar mirrors: what t0's rays saw through the mirror where the reflected
+  /// image's flows hold several objects (its own edges: a reflected silhouette).
+  EdgeVisibility mirrorEdges;
   /// Blends full samples shaded at t0 into the pixels where fewer than settings.topUp x T landed.
   void topUp(const FrameState& t0, int framesGathered, FilteredFrame& result);
   /// Casts the edge rays through the pixels where the primary flows hold several objects.
   void castEdgeRays(const FrameState& t0, FilterStats& stats);
+  /// Casts edge rays through the planar mirrors of `target` (t0) where the reflected
+  /// image's flows hold several objects.
+  void castMirrorEdgeRays(const LoadedFrame& target, FilterStats& stats);
   std::vector<ShadowMap> spareShadowMaps;  ///< The last output frame's maps, whose storage the next reuses.
 
   const Manifest& manifest() const { return source->manifest(); }
@@ -276,6 +282,22 @@ void PixelTracingFilter::Impl::castEdgeRays(const FrameState& t0, FilterStats& s
   stats.edgeRays += edges.rayCount();
 }
 
+void PixelTracingFilter::Impl::castMirrorEdgeRays(const LoadedFrame& target, FilterStats& stats) {
+  // The planar mirrors are the objects t0's frame holds a mirror matrix for (beam-traced).
+  std::vector<uint8_t> planarMirror(manifest().scene.objects.size(), 0);
+  for (const OpticalMatrix& m : target.gbuffer.matrices)
+    if (m.kind == OpticalMatrix::Kind::Mirror && m.objectId < planarMirror.size()) planarMirror[m.objectId] = 1;
+  mirrorEdges = EdgeVisibility{};  // none: curved mirrors and glass are pencil-traced, without a planar image
+  if (std::find(planarMirror.begin(), planarMirror.end(), 1) == planarMirror.end()) return;
+  std::vector<uint32_t> pixels;
+  const FlowBuffer& reflected = flows[1];
+  for (size_t i = 0; i < target.gbuffer.pixelCount(); ++i)
+    if (reflected.holdsSeveralObjects(i)) pixels.push_back(static_cast<uint32_t>(i));
+  const FrameState& t0 = *target.state;
+  mirrorEdges.castThroughMirrors(raySceneAt(t0), t0.camera, t0.frame, settings.edgeRays, std::move(pixels), planarMirror);
+  stats.edgeRays += mirrorEdges.rayCount();
+}
+
 void PixelTracingFilter::Impl::topUp(const FrameState& t0, int framesGathered, FilteredFrame& result) {
   // The coverage AOV's R is the pixel's total sample weight per gathered frame; a mirror's
   // or glass's image counts with its own samples where it shows through the pixel.
@@ -360,6 +382,7 @@ void PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& colour,
   pathWeight.assign(colour.pixelCount(), INFINITY);  // colour is sized by now
   for (uint32_t path = 1; path < paths; ++path) {
     flows[path].resolve(fallback[path], pathImage, pathCoverage);
+    if (path == 1 && edgeRays) flows[path].resolveEdges(mirrorEdges, pathImage);
     const std::vector<float>& through = share[kPathSurfaceClass[path]];
     for (size_t i = 0; i < colour.pixelCount(); ++i) {
       for (int c = 0; c < 3; ++c) colour.rgba[4 * i + c] += through[i] * pathImage.rgba[4 * i + c];
@@ -406,6 +429,7 @@ void PixelTracingFilter::execute(int t0, FilteredFrame& result) {
     for (size_t k = 0; k < frames.size(); k += group)
       d.gatherFrames(frames, k, std::min(group, frames.size() - k), *target, relighter.get(), path, result.stats);
     if (path == 0 && d.settings.edgeRays > 0) d.castEdgeRays(*target->state, result.stats);
+    if (path == 1 && d.settings.edgeRays > 0) d.castMirrorEdgeRays(*target, result.stats);
   }
   d.resolve(*target, result.color, result.coverage);
   if (d.settings.topUp > 0) d.topUp(*target->state, static_cast<int>(frames.size()), result);

@@ -119,7 +119,7 @@ inline constexpr const char* kHiddenTest = "Which of t0's samples decide that a 
 inline constexpr const char* kEdgeRays =
     "Visibility rays cast at t0 through each pixel where samples of several surfaces landed (0 = off; 1, 4, 9, "
     "16 ... 64): the surfaces' shares of the pixel then come from t0's exact geometry, their colours from the "
-    "traced samples";
+    "traced samples; likewise through planar mirrors where the reflected image's samples of several surfaces landed";
 inline constexpr const char* kTopUp =
     "Pixels where fewer than F x T samples landed (surfaces hidden in most of the window: disocclusions, the "
     "sequence's ends) get the missing samples shaded at t0 by the renderer (F in [0, 1]; 0 = off)";
