@@ -29,7 +29,8 @@ int main(int argc, char** argv) {
     filter.commit();
     pixtrace::FilteredFrame fromDisk = filter.execute(3);
     pixtrace::Image fromRun = pixtrace::readImage(run.outDir + "/frame_000003.exr");
-    bool same = fromRun.rgba == fromDisk.color.rgba;
+    // The file stores half floats (kFilteredExrPixels): compare with the result rounded alike.
+    bool same = fromRun.rgba == pixtrace::roundedTo(pixtrace::kFilteredExrPixels, fromDisk.color).rgba;
     std::printf("consumer: %d frames filtered, T=%d, frame 3 %s\n", report.framesFiltered, report.window,
                 same ? "identical from memory and from disk" : "DIFFERS");
     return same && report.framesFiltered == 6 ? 0 : 1;
