@@ -58,7 +58,7 @@ void EdgeVisibility::castThroughMirrors(const RayScene& rays, const CameraState&
     Vec3 normal = dot(direction, mirror.geometricNormal) < 0 ? mirror.geometricNormal : -mirror.geometricNormal;
     // A reflection keeps the direction's length, so the reflected ray's t continues the
     // primary one's: the virtual point lies at eye + direction (t1 + t2).
-    Vec3 reflected = direction - normal * (2 * dot(direction, normal));
+    Vec3 reflected = reflect(direction, normal);
     RayHit seen = rays.intersect(point + normal * rayEpsilon(point), reflected);
     probe.object = seen.hit() ? seen.object : kBackgroundObject;
     probe.depth = seen.hit() ? -worldToCamera.point(camera.eye + direction * (mirror.t + seen.t)).z : INFINITY;

@@ -72,17 +72,14 @@ struct PixelTracingFilter::Impl {
   std::unique_ptr<Renderer> renderer;
   /// The renderer's ray scene positioned at t0 (`positionsT0`: t0's vertices, when known).
   const RayScene& raySceneAt(const FrameState& t0, const FramePositions* positionsT0 = nullptr);
-  EdgeVisibility edges;  ///< --edge-rays: what t0's visibility rays saw in edge pixels.
-  /// --edge-rays in planar mirrors: what t0's rays saw through the mirror where the reflected
-  /// image's flows hold several objects (its own edges: a reflected silhouette).
-  EdgeVisibility mirrorEdges;
+  /// --edge-rays, per traced path: what t0's rays saw in the pixels where the path's flows hold
+  /// several objects: directly (the primary), through planar mirrors (the reflected image, at
+  /// its own silhouettes); none for the pencil-traced paths.
+  std::array<EdgeVisibility, kTracedPaths> edges;
   /// Blends full samples shaded at t0 into the pixels where fewer than settings.topUp x T landed.
   void topUp(const FrameState& t0, int framesGathered, FilteredFrame& result);
-  /// Casts the edge rays through the pixels where the primary flows hold several objects.
-  void castEdgeRays(const FrameState& t0, FilterStats& stats);
-  /// Casts edge rays through the planar mirrors of `target` (t0) where the reflected
-  /// image's flows hold several objects.
-  void castMirrorEdgeRays(const LoadedFrame& target, FilterStats& stats);
+  /// Casts `path`'s edge rays at t0 (`target`) through the pixels where its flows hold several objects.
+  void castEdgeRays(uint32_t path, const LoadedFrame& target, FilterStats& stats);
   std::vector<ShadowMap> spareShadowMaps;  ///< The last output frame's maps, whose storage the next reuses.
 
   const Manifest& manifest() const { return source->manifest(); }
@@ -272,30 +269,29 @@ const RayScene& PixelTracingFilter::Impl::raySceneAt(const FrameState& t0, const
   return renderer->rayScene();
 }
 
-void PixelTracingFilter::Impl::castEdgeRays(const FrameState& t0, FilterStats& stats) {
-  const FlowBuffer& primary = flows[0];
+void PixelTracingFilter::Impl::castEdgeRays(uint32_t path, const LoadedFrame& target, FilterStats& stats) {
+  EdgeVisibility& cast = edges[path];
+  cast = EdgeVisibility{};
+  const bool throughMirrors = kTracedPathSlot[path] == kMirrorSlot;
+  if (path != 0 && !throughMirrors) return;  // the pencil-traced paths have no rays of their own yet
+  // The reflected image splits only where it is beam-traced: off the planar mirrors, the
+  // objects t0's frame holds a mirror matrix for.
+  std::vector<uint8_t> planarMirror;
+  if (throughMirrors) {
+    planarMirror.assign(manifest().scene.objects.size(), 0);
+    for (const OpticalMatrix& m : target.gbuffer.matrices)
+      if (m.kind == OpticalMatrix::Kind::Mirror && m.objectId < planarMirror.size()) planarMirror[m.objectId] = 1;
+    if (std::find(planarMirror.begin(), planarMirror.end(), 1) == planarMirror.end()) return;
+  }
   std::vector<uint32_t> pixels;
-  const size_t count = static_cast<size_t>(t0.camera.width) * t0.camera.height;
-  for (size_t i = 0; i < count; ++i)
-    if (primary.holdsSeveralObjects(i)) pixels.push_back(static_cast<uint32_t>(i));
-  edges.cast(raySceneAt(t0), t0.camera, t0.frame, settings.edgeRays, std::move(pixels));
-  stats.edgeRays += edges.rayCount();
-}
-
-void PixelTracingFilter::Impl::castMirrorEdgeRays(const LoadedFrame& target, FilterStats& stats) {
-  // The planar mirrors are the objects t0's frame holds a mirror matrix for (beam-traced).
-  std::vector<uint8_t> planarMirror(manifest().scene.objects.size(), 0);
-  for (const OpticalMatrix& m : target.gbuffer.matrices)
-    if (m.kind == OpticalMatrix::Kind::Mirror && m.objectId < planarMirror.size()) planarMirror[m.objectId] = 1;
-  mirrorEdges = EdgeVisibility{};  // none: curved mirrors and glass are pencil-traced, without a planar image
-  if (std::find(planarMirror.begin(), planarMirror.end(), 1) == planarMirror.end()) return;
-  std::vector<uint32_t> pixels;
-  const FlowBuffer& reflected = flows[1];
   for (size_t i = 0; i < target.gbuffer.pixelCount(); ++i)
-    if (reflected.holdsSeveralObjects(i)) pixels.push_back(static_cast<uint32_t>(i));
+    if (flows[path].holdsSeveralObjects(i)) pixels.push_back(static_cast<uint32_t>(i));
   const FrameState& t0 = *target.state;
-  mirrorEdges.castThroughMirrors(raySceneAt(t0), t0.camera, t0.frame, settings.edgeRays, std::move(pixels), planarMirror);
-  stats.edgeRays += mirrorEdges.rayCount();
+  if (throughMirrors)
+    cast.castThroughMirrors(raySceneAt(t0), t0.camera, t0.frame, settings.edgeRays, std::move(pixels), planarMirror);
+  else
+    cast.cast(raySceneAt(t0), t0.camera, t0.frame, settings.edgeRays, std::move(pixels));
+  stats.edgeRays += cast.rayCount();
 }
 
 void PixelTracingFilter::Impl::topUp(const FrameState& t0, int framesGathered, FilteredFrame& result) {
@@ -364,7 +360,7 @@ void PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& colour,
   const bool edgeRays = settings.edgeRays > 0;
   if (paths == 1) {
     flows[0].resolve(fallback[0], colour, coverage);
-    if (edgeRays) flows[0].resolveEdges(edges, colour);
+    if (edgeRays) flows[0].resolveEdges(edges[0], colour);
     return;
   }
   // The reflected (refracted) image shows through the part of the pixel the mirror
@@ -378,11 +374,11 @@ void PixelTracingFilter::Impl::resolve(const LoadedFrame& target, Image& colour,
                       (m.transmission > 0 ? 1u << kPathSurfaceClass[2] : 0u);
   }
   flows[0].resolve(fallback[0], colour, coverage, &surfaceClass, &share);
-  if (edgeRays) flows[0].resolveEdges(edges, colour, &surfaceClass, &share);
+  if (edgeRays) flows[0].resolveEdges(edges[0], colour, &surfaceClass, &share);
   pathWeight.assign(colour.pixelCount(), INFINITY);  // colour is sized by now
   for (uint32_t path = 1; path < paths; ++path) {
     flows[path].resolve(fallback[path], pathImage, pathCoverage);
-    if (path == 1 && edgeRays) flows[path].resolveEdges(mirrorEdges, pathImage);
+    if (edgeRays) flows[path].resolveEdges(edges[path], pathImage);
     const std::vector<float>& through = share[kPathSurfaceClass[path]];
     for (size_t i = 0; i < colour.pixelCount(); ++i) {
       for (int c = 0; c < 3; ++c) colour.rgba[4 * i + c] += through[i] * pathImage.rgba[4 * i + c];
@@ -428,8 +424,7 @@ void PixelTracingFilter::execute(int t0, FilteredFrame& result) {
     const size_t group = d.gatherGroup > 0 ? d.gatherGroup : gatherGroupSize(target->gbuffer.pixelCount());
     for (size_t k = 0; k < frames.size(); k += group)
       d.gatherFrames(frames, k, std::min(group, frames.size() - k), *target, relighter.get(), path, result.stats);
-    if (path == 0 && d.settings.edgeRays > 0) d.castEdgeRays(*target->state, result.stats);
-    if (path == 1 && d.settings.edgeRays > 0) d.castMirrorEdgeRays(*target, result.stats);
+    if (d.settings.edgeRays > 0) d.castEdgeRays(path, *target, result.stats);
   }
   d.resolve(*target, result.color, result.coverage);
   if (d.settings.topUp > 0) d.topUp(*target->state, static_cast<int>(frames.size()), result);

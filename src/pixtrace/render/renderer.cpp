@@ -352,7 +352,8 @@ void Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_
   for (uint32_t o = 0; o < scene_.objects.size(); ++o) {
     if (!beamTraced(o)) continue;
     mirrorMatrixOf[o] = static_cast<uint32_t>(frame.matrices.size());
-    frame.matrices.push_back({OpticalMatrix::Kind::Mirror, worldMirrorMatrix(meshPlanes_[scene_.objects[o].mesh], state.objectToWorld[o]), o});
+    const Mat4 mirror = worldMirrorMatrix(meshPlanes_[scene_.objects[o].mesh], state.objectToWorld[o]);
+    frame.matrices.push_back({OpticalMatrix::Kind::Mirror, mirror, o});
   }
   TreeTracer tracer(scene_, rays_, mirrorMatrixOf);
   const SurfaceTracker* tracker = tracksSurfaces(jitter) ? &surfaceTracker(width, height) : nullptr;
