@@ -7,6 +7,7 @@
 
 #include "pixtrace/core/image.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/render/jitter.h"
 #include "support/test_support.h"
 
 namespace fs = std::filesystem;
@@ -50,6 +51,7 @@ TEST(CliRender, RenderWritesAReadableSequence) {
   EXPECT_EQ(m.frames, (std::vector<int>{2, 3, 4}));
   EXPECT_EQ(m.seed, 9u);
   EXPECT_EQ(m.jitter, JitterMode::Halton);
+  EXPECT_EQ(m.trackingEpoch, kTrackingEpochFrames) << "the default epoch, recorded";
   EXPECT_EQ(m.scene.objects.size(), 4u);
   EXPECT_FALSE(m.scene.meshes.empty());
   GBufferFrame f = readGBufferFrame(frameFilePath(dir, 3));
@@ -85,6 +87,7 @@ TEST(CliRender, BadInputGivesOneLineAndNoFinalFiles) {
       {"render checker --frames 40:9999 --width 16 --height 16 --out " + base + "/o4", base + "/o4", "--frames"},
       {"reference checker --frames 0:2 --spp 0 --out " + base + "/o5", base + "/o5", "spp"},
       {"render checker --jitter wobbly --out " + base + "/o6", base + "/o6", "wobbly"},
+      {"render checker --tracking-epoch -4 --out " + base + "/o7", base + "/o7", "--tracking-epoch"},
   };
   for (const Case& c : cases) {
     test::CliResult r = test::runCli(c.args);

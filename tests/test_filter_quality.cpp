@@ -17,6 +17,7 @@
 #include "pixtrace/eval/metrics.h"
 #include "pixtrace/filter/filter.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/render/jitter.h"
 #include "pixtrace/scene/scene_io.h"
 #include "support/test_support.h"
 
@@ -144,6 +145,50 @@ TEST_F(FilterQuality, TrackedJitterKeepsAMovingSurfacesSamplesStratified) {
   EXPECT_GE(tracked, supersampled("checker", 8)) << "tracked jitter at T=16 should reach 8-spp supersampling";
 }
 
+// Renders `cli` (a command line without --out) into `name` under the test's folder; returns the folder.
+std::string renderedInto(const std::string& name, const std::string& cli) {
+  std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  std::string dir = (std::filesystem::path(PIXTRACE_TEST_OUTPUT_DIR) / "quality" / test / name).string();
+  std::filesystem::remove_all(dir);
+  test::CliResult r = test::runCli(cli + " --out " + dir);
+  EXPECT_EQ(r.exitCode, 0) << cli << "\n" << r.output;
+  return dir;
+}
+
+std::vector<Image> framesOf(const std::string& dir, int first, int count) {
+  std::vector<Image> frames;
+  for (int f = first; f < first + count; ++f) frames.push_back(readImage(framePath(dir, f)));
+  return frames;
+}
+
+TEST_F(FilterQuality, TrackingEpochsKeepFramesFarFromTheFirstStratified) {
+  // Tracked jitter fixes the points to where an anchor frame saw the surface. The camera of
+  // checker pans and turns, so the further a window lies from its anchor, the more the
+  // anchor's pixel grid is scaled and sheared there and the less one shifted run the
+  // gathered points are. One anchor at frame 0 (--tracking-epoch 0, the tracking before
+  // epochs) against one per 32 frames, at frames 60-63: measured +1.2 dB at 64x64 (seeds 3
+  // and 5), +2.0 to +2.2 dB at 128x128 (frames 44-45 and 84-85; docs/RESULTS.md, "Tracking
+  // epochs").
+  const std::string size = fmt::format("--width {0} --height {0} --quiet", kSize);
+  const int first = 60;
+  const std::string frames = fmt::format("--frames {}:{}", first, first + kEvaluatedFrames);
+  auto ref = framesOf(renderedInto("ref", fmt::format("reference checker {} {} --spp 1024 --seed 1001", frames, size)),
+                      first, kEvaluatedFrames);
+  auto ss8 = framesOf(renderedInto("ss8", fmt::format("reference checker {} {} --spp 8", frames, size)), first,
+                      kEvaluatedFrames);
+  auto filteredLate = [&](const std::string& epoch) {
+    std::string gbuffer = renderedInto("gbuffer-epoch" + epoch,
+                                       fmt::format("render checker --frames 0:72 {} --seed 3 --tracking-epoch {}", size, epoch));
+    return meanPsnr(filtered(gbuffer, FilterSettings{}, first, kEvaluatedFrames), ref);
+  };
+  double oneAnchor = filteredLate("0");
+  double epochs = filteredLate(std::to_string(kTrackingEpochFrames));
+  RecordProperty("psnr_one_anchor", fmt::format("{:.2f}", oneAnchor));
+  RecordProperty("psnr_epochs", fmt::format("{:.2f}", epochs));
+  EXPECT_GT(epochs, oneAnchor + 0.5) << "frames 60-63: epochs " << epochs << " dB, one anchor " << oneAnchor << " dB";
+  EXPECT_GT(epochs, meanPsnr(ss8, ref) + 1.0) << "frames 60-63 with epochs should clearly beat 8-spp supersampling";
+}
+
 // The mirror scene with its checkered wall sliding sideways: most of the mirror floor then
 // shows a moving texture (the tube alone is too thin to measure stratification on), written
 // as a scene file into the test's folder.
@@ -265,6 +310,8 @@ TEST_F(FilterQuality, TopUpGivesTheFirstFramesTheSamplesTheSlidWindowHid) {
   // about to cover is hidden in most of the window and collects few samples; top-up shades
   // the missing ones at t0. Measured at 128x128 (frames 0-1): +1.4 dB on checker, +1.3 on
   // teapot-shadow, with about 0.2 extra samples per pixel; at 64x64 here see the record.
+  // The middle gained more than the first frames from tracking epochs (their anchor is frame
+  // 16, no longer frame 0: start 36.38 -> 36.82, middle 36.57 -> 37.87 dB), hence 1.5 dB.
   std::string gbuffer = rendered("checker", "gbuffer-tracked");
   std::string dir = (std::filesystem::path(PIXTRACE_TEST_OUTPUT_DIR) / "quality" / "top-up").string();
   test::CliResult r = test::runCli(fmt::format("reference checker --frames 0:2 --width {0} --height {0} --spp 1024 "
@@ -280,7 +327,7 @@ TEST_F(FilterQuality, TopUpGivesTheFirstFramesTheSamplesTheSlidWindowHid) {
   RecordProperty("start_with", fmt::format("{:.2f}", with));
   RecordProperty("mid", fmt::format("{:.2f}", mid));
   EXPECT_GT(with, without + 0.5) << "first frames: " << with << " dB with top-up, " << without << " dB without";
-  EXPECT_GT(with, mid - 1.0) << "first frames " << with << " dB against the middle's " << mid << " dB";
+  EXPECT_GT(with, mid - 1.5) << "first frames " << with << " dB against the middle's " << mid << " dB";
 }
 
 TEST_F(FilterQuality, SteadySceneNeedsJitter) {

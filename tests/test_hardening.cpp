@@ -158,6 +158,24 @@ TEST(Hardening, NegativeSeedIsAnError) {
   expectErrorNaming([] { decodeEdited([](json& d) { d["seed"] = -1; }); }, {"seed", "-1"});
 }
 
+TEST(Hardening, NegativeTrackingEpochIsAnError) {
+  expectErrorNaming([] { decodeEdited([](json& d) { d["trackingEpoch"] = -32; }); }, {"trackingEpoch", "-32"});
+}
+
+TEST(Hardening, ManifestWithoutATrackingEpochReadsAsOneAnchorAtFrameZero) {
+  // Sequences written before tracking epochs were all anchored at frame 0: resuming one
+  // must go on jittering the way its first frames were.
+  EncodedManifest encoded = validManifest();
+  json doc = json::parse(encoded.json);
+  EXPECT_EQ(doc["trackingEpoch"], 0) << "a manifest records its epoch";
+  doc["trackingEpoch"] = 32;
+  encoded.json = doc.dump();
+  EXPECT_EQ(decodeManifest(encoded, "seq", "seq/manifest.json").trackingEpoch, 32);
+  doc.erase("trackingEpoch");
+  encoded.json = doc.dump();
+  EXPECT_EQ(decodeManifest(encoded, "seq", "seq/manifest.json").trackingEpoch, 0);
+}
+
 TEST(Hardening, ShadowMapSizeOutOfRangeIsAnError) {
   expectErrorNaming([] { decodeEdited([](json& d) { d["shadowMapSize"] = 100000; }); }, {"shadowMapSize", "100000"});
 }

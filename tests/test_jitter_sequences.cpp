@@ -153,10 +153,12 @@ TEST(JitterSequences, R2StepsByThePlasticNumber) {
 
 TEST(JitterSequences, RendererShiftsEverySurfaceTrackedSequenceWithTheSurface) {
   // One rotation per sequence: unshifted, every pixel of a frame would get the same offset.
-  // Frame 0 is the tracker's reference (no shift); later frames of moving checker are not.
+  // An epoch's anchor frame is the tracker's reference (no shift); other frames of moving
+  // checker are not.
   Scene scene = builtinScene("checker");
   Renderer renderer(scene);
   constexpr int kSize = 24;
+  const int anchor = trackingAnchorFrame(0, kTrackingEpochFrames);
   for (JitterMode mode : {JitterMode::R2, JitterMode::Sobol, JitterMode::Lattice16, JitterMode::Lattice64}) {
     auto shiftedPixels = [&](int frame) {  // pixels whose offset is not the unshifted point
       GBufferFrame f = renderer.renderGBuffer(renderer.frameState(frame, kSize, kSize), mode, 4);
@@ -168,8 +170,8 @@ TEST(JitterSequences, RendererShiftsEverySurfaceTrackedSequenceWithTheSurface) {
       }
       return shifted;
     };
-    EXPECT_EQ(shiftedPixels(0), 0) << "frame 0 is the tracker's reference";
-    EXPECT_GT(shiftedPixels(12), kSize * kSize / 10) << "checker moves by frame 12";
+    EXPECT_EQ(shiftedPixels(anchor), 0) << "the anchor frame is the tracker's reference";
+    EXPECT_GT(shiftedPixels(anchor - 12), kSize * kSize / 10) << "checker moves in 12 frames";
   }
 }
 

@@ -30,8 +30,8 @@ uint32_t objectNamed(const Scene& scene, const std::string& name) {
 float wrappedDistance(float v) { return std::abs(v - std::round(v)); }
 
 /// Of the pixels of frame `frame` inside the tube's image in the mirror floor: how many
-/// there are, and the fraction whose reflected point, placed where frame 0 showed it in the
-/// mirror, lies within `tolerance` px of the sequence's unshifted point (mod 1). Following
+/// there are, and the fraction whose reflected point, placed where the frame's tracking anchor
+/// showed it in the mirror, lies within `tolerance` px of the sequence's unshifted point (mod 1). Following
 /// the reflected image puts every such sample at the frame's Halton point on that image.
 struct ReflectedSamples {
   int count = 0;
@@ -42,13 +42,14 @@ ReflectedSamples reflectedTubeSamples(JitterMode mode, int frame, float toleranc
   Scene scene = builtinScene("mirror");
   uint32_t mirror = objectNamed(scene, "mirror"), tube = objectNamed(scene, "tube");
   Renderer renderer(scene);
-  GBufferFrame then = renderer.renderGBuffer(renderer.frameState(0, kSize, kSize), mode, kSeed);
+  const int anchor = trackingAnchorFrame(frame, kTrackingEpochFrames);
+  GBufferFrame then = renderer.renderGBuffer(renderer.frameState(anchor, kSize, kSize), mode, kSeed);
   GBufferFrame now = renderer.renderGBuffer(renderer.frameState(frame, kSize, kSize), mode, kSeed);
-  // Frame 0's mirror plane, as the renderer records it for the filter's beam tracing.
+  // The anchor's mirror plane, as the renderer records it for the filter's beam tracing.
   Mat4 mirrorThen;
   for (const OpticalMatrix& m : then.matrices)
     if (m.objectId == mirror) mirrorThen = m.matrix;
-  FrameState state0 = renderer.frameState(0, kSize, kSize);
+  FrameState state0 = renderer.frameState(anchor, kSize, kSize);
   FramePositions positions0(scene, state0.time);
   Mat4 toRaster0 = state0.camera.worldToRaster();
   Vec2 point = jitterOffset(mode, kSeed, frame, 0, 0);  // the frame's point before any shift
@@ -72,11 +73,13 @@ ReflectedSamples reflectedTubeSamples(JitterMode mode, int frame, float toleranc
 }
 
 TEST(MirrorTracking, AMovingObjectsReflectedSamplesStayOnTheirPointsOfItsReflectedImage) {
-  // Frame 6: the tube has moved several pixels in the mirror and turned a few degrees, so
-  // the shift taken at the pixel centre is off by at most a few hundredths of a pixel at
-  // the sample. Unrelated positions would fall within 0.1 px on both axes 4% of the time.
-  ReflectedSamples tracked = reflectedTubeSamples(JitterMode::Tracked, 6, 0.1f);
-  ReflectedSamples primary = reflectedTubeSamples(JitterMode::TrackedPrimary, 6, 0.1f);
+  // Six frames after its epoch's anchor the tube has moved several pixels in the mirror and
+  // turned a few degrees, so the shift taken at the pixel centre is off by at most a few
+  // hundredths of a pixel at the sample. Unrelated positions would fall within 0.1 px on
+  // both axes 4% of the time.
+  const int frame = trackingAnchorFrame(0, kTrackingEpochFrames) + 6;
+  ReflectedSamples tracked = reflectedTubeSamples(JitterMode::Tracked, frame, 0.1f);
+  ReflectedSamples primary = reflectedTubeSamples(JitterMode::TrackedPrimary, frame, 0.1f);
   RecordProperty("reflected_tube_samples", tracked.count);
   RecordProperty("on_point_tracked", std::to_string(tracked.onTheirPoint));
   RecordProperty("on_point_tracked_primary", std::to_string(primary.onTheirPoint));

@@ -46,6 +46,11 @@ void addSceneOptions(CLI::App* cmd, SceneOptions& o) {
 
 void addGBufferOptions(CLI::App* cmd, GBufferOptions& o) {
   addChoice(cmd, "--jitter", o.settings.jitter, jitterModeNames(), "Sub-pixel jitter over frames", "jitter mode");
+  cmd->add_option("--tracking-epoch", o.settings.trackingEpoch,
+                  "Frames per epoch of the surface-tracked jitter: each frame's points are fixed to where its "
+                  "epoch's middle frame saw the surface (0 = one epoch anchored at frame 0)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, kMaxTrackingEpoch));
   addChoice(cmd, "--compression", o.settings.compression, gbufferCompressionNames(), "G-buffer EXR codec, all lossless", "compression");
   cmd->add_flag("--shadow-buffers", o.shadowBuffers,
                 "Also store each frame's shadow depth maps (filter re-shading then costs no scene work)");

@@ -595,6 +595,7 @@ PipelineBenchResult runPipelineBench(const PipelineBenchOptions& options, const 
   r.compactFrameMegabytes = frameBytes(frame) / 1e6;
 
   Renderer renderer(scene);
+  renderer.setTrackingEpoch(render.trackingEpoch);
   double renderSeconds = 0;
   for (int f = 0; f < options.outputs; ++f) {
     RenderStats stats;

@@ -91,8 +91,8 @@ const std::vector<NamedValue<JitterMode>>& jitterModeNames() {
       {"halton", JitterMode::Halton, "Halton (2,3) over frames, rotated per pixel"},
       {"tracked", JitterMode::Tracked,
        "Halton (2,3) over frames, fixed to the surface seen at the pixel centre: shifted by that surface's screen "
-       "motion since frame 0, so the samples a moving surface leaves in one pixel of t0 stay stratified; in a "
-       "planar mirror, fixed to the reflected surface's mirror image instead"},
+       "motion since the middle frame of its tracking epoch (32 frames), so the samples a moving surface leaves in "
+       "one pixel of t0 stay stratified; in a planar mirror, fixed to the reflected surface's mirror image instead"},
       {"tracked-primary", JitterMode::TrackedPrimary,
        "as tracked, but fixed to the mirror itself in mirror pixels too (tracked before issue 11's mirror tracking)"},
       {"lattice16", JitterMode::Lattice16,

@@ -110,6 +110,9 @@ enum class JitterMode { None, Random, Halton, Tracked, R2, Sobol, Lattice16, Lat
 /// The names of the jitter modes, for parsing, printing and help.
 const std::vector<NamedValue<JitterMode>>& jitterModeNames();
 
+/// The longest tracking epoch a manifest may record (frames; Manifest::trackingEpoch).
+constexpr int kMaxTrackingEpoch = 1 << 20;
+
 /// What a G-buffer sequence directory records besides the per-frame EXR files.
 struct Manifest {
   int width = 0, height = 0;
@@ -118,6 +121,9 @@ struct Manifest {
   std::vector<uint32_t> storedSlots{0};  ///< The slots every frame stores (producibleSlots of the scene).
   JitterMode jitter = JitterMode::Halton;
   uint64_t seed = 0;
+  /// Frames per tracking epoch of the surface-tracked jitter modes (render/jitter.h); 0 = one
+  /// epoch anchored at frame 0, as every sequence written before the field was.
+  int trackingEpoch = 0;
   int shadowMapSize = 0;              ///< Texels per side of stored shadow buffers; 0 = none stored.
   std::vector<int> frames;            ///< Frame numbers present, ascending.
   std::vector<FrameState> states;     ///< Exact animation state of each listed frame.

@@ -272,6 +272,7 @@ EncodedManifest encodeManifest(const Manifest& m) {
               {"storedSlots", m.storedSlots},
               {"jitter", nameOf(jitterModeNames(), m.jitter)},
               {"seed", m.seed},
+              {"trackingEpoch", m.trackingEpoch},
               {"shadowMapSize", m.shadowMapSize},
               {"frames", frames},
               {"geometry", {{"file", "geometry.bin"}, {"bytes", blob.size()}, {"meshes", geometry}}},
@@ -333,6 +334,9 @@ Manifest decodeManifest(const EncodedManifest& encoded, const std::string& dir, 
     if (m.storedSlots.empty() || m.storedSlots.front() != 0) badField("storedSlots", "must start with slot 0");
     m.jitter = parseNamed(jitterModeNames(), text(member(doc, "jitter", ""), "jitter"), "jitter mode");
     m.seed = unsignedInteger(member(doc, "seed", ""), "seed");
+    m.trackingEpoch = doc.contains("trackingEpoch")
+                          ? static_cast<int>(integerIn(doc["trackingEpoch"], "trackingEpoch", 0, kMaxTrackingEpoch))
+                          : 0;
     m.shadowMapSize = doc.contains("shadowMapSize") ? static_cast<int>(integerIn(doc["shadowMapSize"], "shadowMapSize", 0, kMaxSide)) : 0;
     m.scene = sceneFromJson(member(doc, "scene", ""), dir, path);
     const std::string& blob = encoded.geometry;

@@ -125,6 +125,7 @@ Manifest makeManifest(const Scene& scene, const GBufferRenderSettings& settings)
   manifest.storedSlots = producibleSlots(scene);
   manifest.jitter = settings.jitter;
   manifest.seed = settings.seed;
+  manifest.trackingEpoch = settings.trackingEpoch;
   manifest.scene = scene;
   manifest.shadowMapSize = settings.shadowMapSize;
   for (int f = listed.begin; f < listed.end; ++f) {
@@ -149,6 +150,7 @@ SequenceSummary renderGBufferSequence(const Scene& scene, const GBufferRenderSet
   writeManifestUnlessIdentical(dir, encoded);
   InterruptGuard interrupts;
   Renderer renderer(manifest.scene);
+  renderer.setTrackingEpoch(manifest.trackingEpoch);
   SequenceSummary summary{0, 0, settings.width, settings.height};
   GBufferFrame frame;  // reused: its node channels are allocated once
   for (int f : frames) {
@@ -414,6 +416,7 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
   const int window = filter.settings().window;
   const Scene& sequenceScene = source->manifest().scene;
   Renderer renderer(sequenceScene);
+  renderer.setTrackingEpoch(manifest.trackingEpoch);
   const RunPlan plan = planRun(manifest, sequenceId, settings, filter.settings());
   InterruptGuard interrupts;
 
@@ -562,6 +565,7 @@ std::string runReportJson(const RunReport& r, const RunSettings& settings, const
       {"frames", {settings.render.frames.begin, settings.render.frames.end}},
       {"jitter", nameOf(jitterModeNames(), settings.render.jitter)},
       {"seed", settings.render.seed},
+      {"trackingEpoch", settings.render.trackingEpoch},
       {"window", r.window},
       {"filter", filterSettingsJson(r.filter)},
       {"seconds", {{"render", r.renderSeconds}, {"filter", r.filterSeconds}, {"write", r.writeSeconds},

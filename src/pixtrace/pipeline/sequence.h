@@ -21,6 +21,7 @@
 #include "pixtrace/filter/filter.h"
 #include "pixtrace/gbuffer/gbuffer.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/render/jitter.h"
 #include "pixtrace/scene/scene.h"
 
 namespace pixtrace {
@@ -42,6 +43,7 @@ struct GBufferRenderSettings {
   int width = 0, height = 0;         ///< Image size in pixels.
   JitterMode jitter = kDefaultJitter;
   uint64_t seed = 1;                 ///< Seed of every random choice (jitter).
+  int trackingEpoch = kTrackingEpochFrames;  ///< Frames per tracking epoch of the surface-tracked jitter (render/jitter.h).
   int shadowMapSize = 0;             ///< > 0: also store each frame's shadow buffers at this size.
   GBufferCompression compression = GBufferCompression::Rle;  ///< EXR codec of stored frames (the fastest to write; docs/RESULTS.md).
   /// The whole sequence the manifest lists when `frames` is one shard of it (farm jobs);

@@ -85,6 +85,22 @@ inline Vec2 trackedSequencePoint(JitterMode mode, uint64_t seed, int frame) {
   }
 }
 
+/// Frames per tracking epoch of the surface-tracked modes. Frame f's points are placed where
+/// its epoch's anchor frame saw the surface, so a window's points are one shifted run only
+/// while the view changes little between the anchor and the window: a camera that pans or
+/// dollies scales and shears the anchor's pixel grid more the further apart they are. Frame 0
+/// as the one anchor lost 2-3 dB against 16-spp supersampling by frame 44 on checker; epochs
+/// of 32 frames (twice the default window: most windows fall in one or two epochs) kept every
+/// frame within 0.3-1.0 dB of it (docs/RESULTS.md, "Tracking epochs").
+constexpr int kTrackingEpochFrames = 32;
+/// The anchor frame of frame `frame` in tracking epochs of `epochFrames` frames: the epoch's
+/// middle frame; frame 0 for every frame if `epochFrames` is 0 (one epoch, the first frame).
+inline int trackingAnchorFrame(int frame, int epochFrames) {
+  if (epochFrames <= 0) return 0;
+  const int k = epochFrames;
+  const int epoch = frame >= 0 ? frame / k : -((k - 1 - frame) / k);
+  return epoch * k + k / 2;
+}
 /// Whether the mode shifts its points by the screen motion of the surface (needs the tracker).
 inline bool tracksSurfaces(JitterMode mode) {
   return mode == JitterMode::Tracked || mode == JitterMode::R2 || mode == JitterMode::Sobol ||
@@ -112,8 +128,8 @@ inline float wrapUnit(float v) {
 /// none: the pixel centre. random: hashed uniform per (seed, frame, pixel). halton: the
 /// Halton (2,3) point of the frame index, rotated per pixel, so each pixel's offsets are
 /// stratified over frames while neighbouring pixels are decorrelated. tracked: the Halton
-/// point shifted by `surfaceShift`, the raster motion since frame 0 of the surface the pixel
-/// centre sees: the samples then sit at Halton positions on the moving surface, so the ones
+/// point shifted by `surfaceShift`, the raster motion of the surface the pixel centre sees
+/// since its epoch's anchor frame (trackingAnchorFrame): the samples then sit at Halton positions on the moving surface, so the ones
 /// the filter gathers into a pixel of t0 from T frames are T consecutive Halton points under
 /// one common shift (stratified), where a per-pixel rotation would change with the source
 /// pixel as the surface moves and leave them random; in a planar mirror the surface is the one

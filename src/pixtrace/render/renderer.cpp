@@ -230,17 +230,18 @@ Renderer::Plane planeOf(const Mesh& mesh) {
 
 }  // namespace
 
-/// Where frame 0 saw the surface a pixel centre sees now (tracksSurfaces). Built once per
-/// image size: the reference is the scene's frame 0, whatever frames a render (or a farm
-/// shard) covers, so every shard of a sequence jitters alike. In a pixel whose centre sees a
+/// Where a tracking epoch's anchor frame saw the surface a pixel centre sees now
+/// (tracksSurfaces, trackingAnchorFrame). Built once per image size and epoch: the anchor
+/// depends on the frame alone, whatever frames a render (or a farm shard) covers, so every
+/// shard of a sequence jitters alike. In a pixel whose centre sees a
 /// beam-traced mirror (reflecting at least kFollowedMirrorWeight) the surface followed is the
 /// one in the mirror: most of such a pixel's colour is the reflected image, which the filter
 /// gathers as a path of its own, so that is where the samples must sit at fixed positions.
 class Renderer::SurfaceTracker {
  public:
-  SurfaceTracker(const Renderer& renderer, int width, int height)
+  SurfaceTracker(const Renderer& renderer, int width, int height, int anchorFrame)
       : scene_(renderer.scene_), rays_(renderer.rays_),
-        reference_(scene_.evaluate(scene_.frameTime(0), width, height, 0)),
+        reference_(scene_.evaluate(scene_.frameTime(anchorFrame), width, height, anchorFrame)),
         referencePositions_(scene_, reference_.time), referenceToRaster_(reference_.camera.worldToRaster()) {
     for (uint32_t o = 0; o < scene_.objects.size(); ++o)
       if (renderer.beamTraced(o) && scene_.materials[scene_.objects[o].material].mirror >= kFollowedMirrorWeight)
@@ -249,9 +250,9 @@ class Renderer::SurfaceTracker {
         referenceMirror_.emplace_back();
   }
 
-  /// The raster shift, since frame 0, of the surface point at the centre of pixel (x, y) in the
+  /// The raster shift, since the anchor frame, of the surface point at the centre of pixel (x, y) in the
   /// ray scene's current frame (with `followReflections`, of its reflection in a beam-traced
-  /// mirror); zero for a miss or a point behind frame 0's camera.
+  /// mirror); zero for a miss or a point behind the anchor's camera.
   Vec2 shift(int x, int y, bool followReflections, uint64_t& rayCount) const {
     const CameraState& camera = rays_.state().camera;
     Vec2 centre{x + 0.5f, y + 0.5f};
@@ -266,14 +267,15 @@ class Renderer::SurfaceTracker {
 
   int width() const { return reference_.camera.width; }
   int height() const { return reference_.camera.height; }
+  int anchorFrame() const { return reference_.frame; }
 
  private:
-  /// The same (face, u, v) at frame 0: the exact animation, deformers included.
+  /// The same (face, u, v) at the anchor frame: the exact animation, deformers included.
   Vec3 thenPoint(const RayHit& hit) const {
     return reference_.objectToWorld[hit.object].point(referencePositions_.point(hit.object, hit.face, hit.u, hit.v));
   }
 
-  /// Pixel centre minus frame 0's raster position of world point `then`; zero behind the camera.
+  /// Pixel centre minus the anchor's raster position of world point `then`; zero behind its camera.
   Vec2 shiftTo(Vec2 centre, Vec3 then) const {
     Vec4 raster = referenceToRaster_ * Vec4(then, 1.f);
     if (!(raster.w > 1e-6f)) return {0, 0};
@@ -281,7 +283,7 @@ class Renderer::SurfaceTracker {
   }
 
   /// The shift of the point the mirror hit `mirror` shows: the reflected ray's hit placed at
-  /// frame 0 and mirrored through frame 0's plane of the mirror (where frame 0 saw its image).
+  /// the anchor frame and mirrored through its plane of the mirror (where the anchor saw its image).
   /// None when the reflected ray misses (the primary shift is kept).
   std::optional<Vec2> reflectedShift(Vec2 centre, Vec3 d, const RayHit& mirror, uint64_t& rayCount) const {
     SurfacePoint sp = surfacePoint(scene_, mirror.object, rays_.objectPositions(mirror.object),
@@ -299,12 +301,13 @@ class Renderer::SurfaceTracker {
   FrameState reference_;
   FramePositions referencePositions_;
   Mat4 referenceToRaster_;
-  std::vector<std::optional<Mat4>> referenceMirror_;  ///< Per object: frame 0's mirror matrix, if beam-traced.
+  std::vector<std::optional<Mat4>> referenceMirror_;  ///< Per object: the anchor's mirror matrix, if beam-traced.
 };
 
-const Renderer::SurfaceTracker& Renderer::surfaceTracker(int width, int height) {
-  if (!tracker_ || tracker_->width() != width || tracker_->height() != height)
-    tracker_ = std::make_unique<SurfaceTracker>(*this, width, height);
+const Renderer::SurfaceTracker& Renderer::surfaceTracker(int width, int height, int frame) {
+  const int anchor = trackingAnchorFrame(frame, trackingEpoch_);
+  if (!tracker_ || tracker_->width() != width || tracker_->height() != height || tracker_->anchorFrame() != anchor)
+    tracker_ = std::make_unique<SurfaceTracker>(*this, width, height, anchor);
   return *tracker_;
 }
 
@@ -356,7 +359,7 @@ void Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_
     frame.matrices.push_back({OpticalMatrix::Kind::Mirror, mirror, o});
   }
   TreeTracer tracer(scene_, rays_, mirrorMatrixOf);
-  const SurfaceTracker* tracker = tracksSurfaces(jitter) ? &surfaceTracker(width, height) : nullptr;
+  const SurfaceTracker* tracker = tracksSurfaces(jitter) ? &surfaceTracker(width, height, state.frame) : nullptr;
   const bool followReflections = tracksReflections(jitter);
   uint64_t rays = forEachTile(width, height, [&](int x0, int y0, int x1, int y1, uint64_t& tileRays) {
     std::vector<TreeNode> nodes(slots);

@@ -10,6 +10,7 @@
 #include "pixtrace/core/image.h"
 #include "pixtrace/gbuffer/gbuffer.h"
 #include "pixtrace/render/embree_scene.h"
+#include "pixtrace/render/jitter.h"
 #include "pixtrace/scene/scene.h"
 
 namespace pixtrace {
@@ -60,6 +61,9 @@ class Renderer {
   /// Positions the ray scene at `state` (with `positions`, that state's vertices, when the
   /// caller has them), for rayScene() queries and the render calls that keep a position.
   void setFrame(const FrameState& state, const FramePositions* positions = nullptr);
+  /// Frames per tracking epoch of the surface-tracked jitter modes (trackingAnchorFrame in
+  /// render/jitter.h; 0 = one epoch anchored at frame 0). Default kTrackingEpochFrames.
+  void setTrackingEpoch(int frames) { trackingEpoch_ = frames; }
   /// True when the ray scene already stands at `state` (renderAovs after renderGBuffer).
   bool positionedAt(const FrameState& state) const;
 
@@ -74,14 +78,16 @@ class Renderer {
   class SurfaceTracker;
   /// Whether object o's reflections get a beam matrix (a planar, rigid mirror: Section 3.3.2).
   bool beamTraced(uint32_t o) const;
-  /// The surface tracker (for every mode of tracksSurfaces) of a width x height image, built on first use.
-  const SurfaceTracker& surfaceTracker(int width, int height);
+  /// The surface tracker (for every mode of tracksSurfaces) of a width x height image and the
+  /// tracking epoch of `frame`, built on first use.
+  const SurfaceTracker& surfaceTracker(int width, int height, int frame);
 
   const Scene& scene_;
   RayScene rays_;
   std::vector<Plane> meshPlanes_;
   std::vector<uint32_t> storedSlots_;  ///< producibleSlots of the scene: the slots frames allocate.
-  std::unique_ptr<SurfaceTracker> tracker_;  ///< Frame 0's view, for the surface-tracked jitter modes.
+  int trackingEpoch_ = kTrackingEpochFrames;
+  std::unique_ptr<SurfaceTracker> tracker_;  ///< The current epoch's anchor view, for the surface-tracked jitter modes.
 };
 
 /// The world-space beam matrix (Eq. 9) of planar object o at `state`, given its mesh plane.
