@@ -34,8 +34,9 @@ struct FrameRange {
 };
 
 /// The jitter a render uses unless told otherwise: the best measured on moving scenes
-/// (docs/RESULTS.md, issue 11).
-constexpr JitterMode kDefaultJitter = JitterMode::Tracked;
+/// (docs/RESULTS.md, issue 11: lattice64 over tracked Halton once both were anchored per
+/// tracking epoch, "Tracking epochs").
+constexpr JitterMode kDefaultJitter = JitterMode::Lattice64;
 
 /// How the 1-spp G-buffer of a sequence is rendered and stored.
 struct GBufferRenderSettings {
