@@ -7,7 +7,7 @@
 # 0-1 and 38-39 of a 40-frame sequence, and over the silhouette band of the mid frames;
 # then the same for supersampling at 8, 16 and 32 spp. The reference is $REF_SPP spp with a
 # seed of its own (1001); the G-buffer is rendered with $JITTER jitter (default: the
-# renderer's default, tracked), seed $SEED (default 3). The filter
+# renderer's default, lattice64), seed $SEED (default 3). The filter
 # runs at its default window (T = 16) unless a variant sets --window. The references and
 # the supersampled images do not depend on the jitter, so every jitter of one scene and
 # size shares them ($REFS); the G-buffer, masks and filtered frames live in $WORK.
@@ -16,7 +16,7 @@ set -euo pipefail
 scene="$1"; size="${2:-128}"; shift 2 || shift $#
 variants=("$@"); [ ${#variants[@]} -gt 0 ] || variants=("")
 P="${PIXTRACE:-build/bin/pixtrace}"
-jitter="${JITTER:-tracked}"
+jitter="${JITTER:-lattice64}"
 seed="${SEED:-3}"  # the G-buffer's; another seed gets a work dir of its own
 work="${WORK:-build/experiments/beat-ss/$scene-$size-$jitter${SEED:+-seed$SEED}}"
 refspp="${REF_SPP:-1024}"

@@ -7,7 +7,7 @@ set -euo pipefail
 T="${1:-48}"; shift || true
 variants=("$@"); [ ${#variants[@]} -gt 0 ] || variants=("")
 P="${PIXTRACE:-build/bin/pixtrace}"
-jitter="${JITTER:-tracked}"  # the renderer's default
+jitter="${JITTER:-lattice64}"  # the renderer's default
 work="${WORK:-build/experiments/fresnel-flicker-$jitter}"
 refs="${REFS:-build/experiments/fresnel-flicker-refs}"  # supersampling, shared by every jitter
 size=(--width 128 --height 64)
