@@ -255,12 +255,17 @@ TEST_F(FilterQuality, Lattice64JitterSpreadsEveryWindowBetterThanTrackedHalton) 
   // Both follow the surface; lattice64's runs of 16-32 consecutive frames are all shifted
   // copies of one well-spread set, where Halton's runs change with their start. Measured at
   // 64x64 over seeds 1, 2, 3, 5: T=16 +0.45 to +0.66 dB, T=32 -0.10 to +0.37 dB; at
-  // 128x128 in docs/RESULTS.md ("Jitter sequences across frames").
+  // 128x128 in docs/RESULTS.md ("Jitter sequences across frames"). Measured off the
+  // silhouettes, where edge rays, not the jitter, decide the error: with tracking epochs and
+  // 36 edge rays, seed 3, T=16 38.63 -> 39.13 dB there (the whole frame only +0.23).
   auto ref = reference("checker");
-  double halton = meanPsnr(filtered(rendered("checker", "gbuffer-tracked"), 16), ref);
-  double lattice = meanPsnr(filtered(rendered("checker", "gbuffer-lattice64"), 16), ref);
-  double halton32 = meanPsnr(filtered(rendered("checker", "gbuffer-tracked"), 32), ref);
-  double lattice32 = meanPsnr(filtered(rendered("checker", "gbuffer-lattice64"), 32), ref);
+  auto interiors = silhouetteBands(rendered("checker", "gbuffer-tracked"));
+  for (PixelMask& m : interiors)
+    for (unsigned char& v : m.selected) v = !v;
+  double halton = meanPsnr(filtered(rendered("checker", "gbuffer-tracked"), 16), ref, interiors);
+  double lattice = meanPsnr(filtered(rendered("checker", "gbuffer-lattice64"), 16), ref, interiors);
+  double halton32 = meanPsnr(filtered(rendered("checker", "gbuffer-tracked"), 32), ref, interiors);
+  double lattice32 = meanPsnr(filtered(rendered("checker", "gbuffer-lattice64"), 32), ref, interiors);
   RecordProperty("psnr_tracked", fmt::format("{:.2f}", halton));
   RecordProperty("psnr_lattice64", fmt::format("{:.2f}", lattice));
   RecordProperty("psnr_tracked_T32", fmt::format("{:.2f}", halton32));

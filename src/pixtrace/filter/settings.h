@@ -77,7 +77,7 @@ struct FilterSettings {
   HiddenTest hiddenTest = HiddenTest::Nearest4;          ///< Which t0 samples hide a traced primary node.
   /// Visibility rays cast at t0 through each pixel where several surfaces landed (a square,
   /// 0 = off): their coverage then comes from t0's geometry (edge_visibility.h).
-  int edgeRays = 16;
+  int edgeRays = 36;
   /// Pixels where fewer than topUp x T samples landed (a surface the window hid in most of
   /// its frames: disocclusions, and the window slid at the sequence's ends) get the missing
   /// ones as full samples shaded at t0 by the renderer, blended by sample count (0 = off).
