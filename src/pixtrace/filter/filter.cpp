@@ -11,6 +11,7 @@
 #include "pixtrace/filter/pencil.h"
 #include "pixtrace/filter/frame_window.h"
 #include "pixtrace/filter/relight.h"
+#include "pixtrace/filter/sample_lists.h"
 #include "pixtrace/filter/ray_tree.h"
 #include "pixtrace/filter/trace.h"
 #include "pixtrace/render/embree_scene.h"
@@ -37,7 +38,7 @@ constexpr int kPathSurfaceClass[kTracedPaths] = {0, 1, 2, 2};
 struct BandedSamples {
   size_t chunks = 0;
   int bands = 0;
-  std::vector<std::vector<TracedSample>> lists;  ///< chunk * bands + band; storage kept across frames.
+  std::vector<SampleList> lists;  ///< chunk * bands + band; their blocks come from one pool.
 
   void reset(size_t chunkCount, int bandCount) {
     chunks = chunkCount;
@@ -46,12 +47,12 @@ struct BandedSamples {
     for (auto& list : lists) list.clear();
   }
   // Files sample s, traced in chunk c, under every band its kernel reaches.
-  void add(size_t c, FilterKernel kernel, const TracedSample& s) {
+  void add(size_t c, FilterKernel kernel, const TracedSample& s, SampleBlockPool& pool) {
     auto [first, last] = kernelRows(kernel, s.y);
     int b0 = std::clamp(first / kFlowBandRows, 0, bands - 1), b1 = std::clamp(last / kFlowBandRows, 0, bands - 1);
-    for (int b = b0; b <= b1; ++b) lists[c * bands + b].push_back(s);
+    for (int b = b0; b <= b1; ++b) lists[c * bands + b].push(s, pool);
   }
-  const std::vector<TracedSample>& of(size_t c, int band) const { return lists[c * bands + band]; }
+  const SampleList& of(size_t c, int band) const { return lists[c * bands + band]; }
 };
 
 }  // namespace
@@ -65,8 +66,9 @@ struct PixelTracingFilter::Impl {
   /// Per traced path (kTracedPathSlot): the primary, reflections (beam- or pencil-traced),
   /// refractions and internal reflections (pencil-traced).
   std::array<FlowBuffer, kTracedPaths> flows;
-  /// Per frame of the group being gathered: its landed samples (storage kept across frames).
+  /// Per frame of the group being gathered: its landed samples, in blocks of samplePool.
   std::vector<BandedSamples> banded;
+  SampleBlockPool samplePool;  ///< Recycled at each gather: holds one gather's samples at most.
   std::array<Image, kTracedPaths> fallback;  ///< t0's own sample per traced path, where no sample landed.
   /// t0's scene for shadow rays, edge rays and top-up's shading: one ray scene for all three.
   std::unique_ptr<Renderer> renderer;
@@ -214,6 +216,7 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
   const FilterKernel kernel = settings.kernel;
   const int bands = (target.gbuffer.height + kFlowBandRows - 1) / kFlowBandRows;
   if (banded.size() < count) banded.resize(count);
+  samplePool.recycle();  // the last gather's lists are splatted: their blocks are free
   std::vector<NodeTracer> tracers;
   tracers.reserve(count);
   std::vector<size_t> pixels(count), firstChunk(count + 1, 0);
@@ -232,7 +235,7 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
     const size_t c = task - firstChunk[g];
     BandedSamples& lists = banded[g];
     counts[task] = tracers[g].trace(c * kChunkPixels, std::min(pixels[g], (c + 1) * kChunkPixels),
-                                    [&](const TracedSample& s) { lists.add(c, kernel, s); });
+                                    [&](const TracedSample& s) { lists.add(c, kernel, s, samplePool); });
   });
   TraceCounts total;
   for (const TraceCounts& c : counts) total += c;
@@ -250,14 +253,15 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
     for (size_t g = 0; g < count; ++g) {
       const int frameIndex = static_cast<int>(first + g);
       for (size_t c = 0; c < banded[g].chunks; ++c) {
-        const std::vector<TracedSample>& samples = banded[g].of(c, b);
-        if (kernel == FilterKernel::Box) {  // its one pixel lies in this band by construction
-          buffer.splatBoxes(samples.data(), samples.size(), frameIndex);
-          continue;
-        }
-        for (const TracedSample& s : samples)
-          buffer.splat(kernelFootprint(kernel, s.x, s.y), s.weight, s.object, s.depth, {s.r, s.g, s.b}, frameIndex,
-                       rowBegin, rowEnd);
+        banded[g].of(c, b).forEachRun([&](const TracedSample* samples, size_t n) {
+          if (kernel == FilterKernel::Box) {  // its one pixel lies in this band by construction
+            buffer.splatBoxes(samples, n, frameIndex);
+            return;
+          }
+          for (const TracedSample* s = samples; s != samples + n; ++s)
+            buffer.splat(kernelFootprint(kernel, s->x, s->y), s->weight, s->object, s->depth, {s->r, s->g, s->b},
+                         frameIndex, rowBegin, rowEnd);
+        });
       }
     }
   });
