@@ -16,9 +16,9 @@
 
 namespace pixtrace {
 
-/// Samples per block: 32 KB, so the unused tails of a 720p gather's few hundred live lists
-/// stay near 10 MB, and a block is taken (under a lock) once per 1024 samples.
-inline constexpr size_t kSampleBlockSamples = 1024;
+/// Samples per block: 8 KB, so the unused tails of a 720p gather's few hundred live lists stay
+/// near 6 MB (32 KB blocks left 25 MB), and a block is taken (under a lock) once per 256 samples.
+inline constexpr size_t kSampleBlockSamples = 256;
 
 /// The blocks every list of a gather takes from; they are reused, never freed, until the pool is.
 class SampleBlockPool {

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <filesystem>
 #include <future>
+#include <limits>
 #include <mutex>
 
 #include <fmt/format.h>
@@ -305,14 +306,25 @@ struct RenderedFrame {
   std::vector<ShadowMap> shadows;
 };
 
-using FilteredBatch = std::vector<std::unique_ptr<FilteredFrame>>;
+/// One token of the run's pipeline: the frame rendered for it (if any), then the output frame
+/// filtered with it (if any). A token carries at most one output, so the run holds at most
+/// kTokensInFlight filtered frames: where one frame completes the windows of several outputs
+/// (the sequence's ends, where windows slide), the next tokens take them and render nothing.
+struct RunToken {
+  std::unique_ptr<RenderedFrame> rendered;
+  int output = -1;  ///< Index in RunPlan::outputs, or -1.
+  std::unique_ptr<FilteredFrame> filtered;
+};
 
 /// Output frames whose images the writer is done with, for the filter to fill again.
 class FilteredFramePool {
  public:
   std::unique_ptr<FilteredFrame> take() {
     std::lock_guard lock(mutex_);
-    if (spare_.empty()) return std::make_unique<FilteredFrame>();
+    if (spare_.empty()) {
+      ++made_;
+      return std::make_unique<FilteredFrame>();
+    }
     std::unique_ptr<FilteredFrame> frame = std::move(spare_.back());
     spare_.pop_back();
     return frame;
@@ -321,10 +333,16 @@ class FilteredFramePool {
     std::lock_guard lock(mutex_);
     spare_.push_back(std::move(frame));
   }
+  /// Frames made so far: the most that were in use at once.
+  int made() {
+    std::lock_guard lock(mutex_);
+    return made_;
+  }
 
  private:
   std::mutex mutex_;
   std::vector<std::unique_ptr<FilteredFrame>> spare_;
+  int made_ = 0;
 };
 
 // At most this many frames are in flight between the stages (one rendering, one filtering,
@@ -425,71 +443,85 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
   report.framesSkipped = static_cast<int>(manifest.frames.size() - plan.outputs.size());
   for (int i = 0; i < report.framesSkipped; ++i) tickOnce(tick);
   size_t nextFrame = 0, nextOutput = 0;
+  int lastRendered = std::numeric_limits<int>::min();  // frames are rendered in increasing order
   FilteredFramePool spareOutputs;
   const std::vector<int>& frames = manifest.frames;
+  auto outputReady = [&] {
+    return nextOutput < plan.outputs.size() && filter.windowFor(plan.outputs[nextOutput]).last <= lastRendered;
+  };
+  auto render = [&](size_t k) {
+    auto rendered = std::make_unique<RenderedFrame>(RenderedFrame{frames[k], source->spareFrame(), {}});
+    RenderStats stats;
+    renderer.renderGBuffer(manifest.states[k], settings.render.jitter, settings.render.seed, rendered->gbuffer, &stats);
+    if (settings.render.shadowMapSize > 0)
+      rendered->shadows = buildShadowMaps(sequenceScene, manifest.states[k], settings.render.shadowMapSize);
+    report.renderSeconds += stats.seconds;
+    report.rays += stats.rays;
+    report.framesRendered++;
+    if (plan.keep[k]) {
+      if (settings.render.aovs) renderer.renderAovs(manifest.states[k], rendered->gbuffer);
+      auto writeStart = Clock::now();
+      keepGBufferFrame(settings, sequenceId, *rendered, manifest.fps);
+      report.writeSeconds += secondsSince(writeStart);
+    }
+    return rendered;
+  };
   tbb::parallel_pipeline(
       kTokensInFlight,
-      tbb::make_filter<void, RenderedFrame*>(
+      tbb::make_filter<void, RunToken*>(
           tbb::filter_mode::serial_in_order,
-          [&](tbb::flow_control& control) -> RenderedFrame* {
+          [&](tbb::flow_control& control) -> RunToken* {
             while (nextFrame < frames.size() && !plan.render[nextFrame]) nextFrame++;
-            if (nextFrame == frames.size() || pendingInterrupt()) {
+            if (pendingInterrupt() || (!outputReady() && nextFrame == frames.size())) {
               control.stop();
               return nullptr;
             }
-            size_t k = nextFrame++;
-            auto rendered = new RenderedFrame{frames[k], source->spareFrame(), {}};
-            RenderStats stats;
-            renderer.renderGBuffer(manifest.states[k], settings.render.jitter, settings.render.seed, rendered->gbuffer, &stats);
-            if (settings.render.shadowMapSize > 0)
-              rendered->shadows = buildShadowMaps(sequenceScene, manifest.states[k], settings.render.shadowMapSize);
-            report.renderSeconds += stats.seconds;
-            report.rays += stats.rays;
-            report.framesRendered++;
-            if (plan.keep[k]) {
-              if (settings.render.aovs) renderer.renderAovs(manifest.states[k], rendered->gbuffer);
-              auto writeStart = Clock::now();
-              keepGBufferFrame(settings, sequenceId, *rendered, manifest.fps);
-              report.writeSeconds += secondsSince(writeStart);
+            auto token = std::make_unique<RunToken>();
+            if (!outputReady()) {  // a waiting output goes before the next frame is rendered
+              token->rendered = render(nextFrame++);
+              lastRendered = token->rendered->frame;
             }
-            return rendered;
+            if (outputReady()) token->output = static_cast<int>(nextOutput++);
+            return token.release();
           }) &
-          tbb::make_filter<RenderedFrame*, FilteredBatch*>(
+          tbb::make_filter<RunToken*, RunToken*>(
               tbb::filter_mode::serial_in_order,
-              [&](RenderedFrame* rendered) {
-                std::unique_ptr<RenderedFrame> owned(rendered);
-                source->put(owned->frame, std::move(owned->gbuffer), std::move(owned->shadows));
-                auto outputs = std::make_unique<FilteredBatch>();
-                while (nextOutput < plan.outputs.size() &&
-                       filter.windowFor(plan.outputs[nextOutput]).last <= owned->frame) {
-                  outputs->push_back(spareOutputs.take());
-                  filter.execute(plan.outputs[nextOutput++], *outputs->back());
-                  report.filterSeconds += outputs->back()->stats.seconds;
+              [&](RunToken* token) {
+                if (token->rendered) {
+                  RenderedFrame& r = *token->rendered;
+                  source->put(r.frame, std::move(r.gbuffer), std::move(r.shadows));
+                  token->rendered.reset();
                 }
-                return outputs.release();
+                if (token->output >= 0) {
+                  token->filtered = spareOutputs.take();
+                  filter.execute(plan.outputs[token->output], *token->filtered);
+                  report.filterSeconds += token->filtered->stats.seconds;
+                }
+                return token;
               }) &
-          tbb::make_filter<FilteredBatch*, void>(
-              tbb::filter_mode::serial_in_order, [&](FilteredBatch* batch) {
-                std::unique_ptr<FilteredBatch> owned(batch);
+          tbb::make_filter<RunToken*, void>(
+              tbb::filter_mode::serial_in_order, [&](RunToken* token) {
+                std::unique_ptr<RunToken> owned(token);
+                if (!owned->filtered) return;
                 auto writeStart = Clock::now();
-                for (std::unique_ptr<FilteredFrame>& result : *owned) {
-                  const int f = result->stats.outputFrame;
-                  forgetFrame(settings.outDir, f, filteredFrameFiles(f));
-                  writeFilteredFrame(settings.outDir, *result, manifest.fps);
-                  writeFrameRecord(settings.outDir, f, runFrameKey(sequenceId, settings, filter.settings(), f),
-                                   sequenceId, filteredFrameFiles(f), recordedCounters(result->stats));
-                  report.frames.push_back(result->stats);
-                  report.samplesTraced += result->stats.samplesTraced;
-                  report.samplesReshaded += result->stats.samplesReshaded;
-                  report.framesFiltered++;
-                  tickOnce(tick);
-                  spareOutputs.give(std::move(result));
-                }
+                FilteredFrame& result = *owned->filtered;
+                const int f = result.stats.outputFrame;
+                forgetFrame(settings.outDir, f, filteredFrameFiles(f));
+                writeFilteredFrame(settings.outDir, result, manifest.fps);
+                writeFrameRecord(settings.outDir, f, runFrameKey(sequenceId, settings, filter.settings(), f), sequenceId,
+                                 filteredFrameFiles(f), recordedCounters(result.stats));
+                report.frames.push_back(result.stats);
+                report.samplesTraced += result.stats.samplesTraced;
+                report.samplesReshaded += result.stats.samplesReshaded;
+                report.framesFiltered++;
+                tickOnce(tick);
+                spareOutputs.give(std::move(owned->filtered));
                 report.writeSeconds += secondsSince(writeStart);
               }));
   throwIfInterrupted(settings.outDir);
   addSkippedOutputs(report, settings.outDir, manifest.frames);
   report.peakFramesResident = filter.peakFramesResident();
+  report.peakOutputsResident = spareOutputs.made();
   report.wallSeconds = secondsSince(wallStart);
   writeFileAtomically((fs::path(settings.outDir) / "run.json").string(), runReportJson(report, settings, scene));
   return report;
@@ -571,6 +603,7 @@ std::string runReportJson(const RunReport& r, const RunSettings& settings, const
       {"samplesTraced", r.samplesTraced},
       {"samplesReshaded", r.samplesReshaded},
       {"peakFramesResident", r.peakFramesResident},
+      {"peakOutputsResident", r.peakOutputsResident},
       {"framesSkipped", r.framesSkipped},
       {"keptGBuffer", settings.keepGBufferDir},
       {"outputFrames", frames}};

@@ -134,6 +134,7 @@ struct RunReport {
   double wallSeconds = 0;        ///< The whole run, as the user waits for it.
   uint64_t rays = 0, samplesTraced = 0, samplesReshaded = 0;
   int peakFramesResident = 0;    ///< G-buffer frames held by the filter's window at once.
+  int peakOutputsResident = 0;   ///< Filtered frames held at once (being filtered or waiting to be written).
   std::vector<FilterStats> frames;  ///< Per output frame (a skipped one as its record has it).
 };
 
