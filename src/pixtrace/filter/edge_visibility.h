@@ -19,7 +19,7 @@ namespace pixtrace {
 
 /// What one visibility ray at t0 saw.
 struct EdgeProbe {
-  uint32_t object;  ///< The hit object, or kBackgroundObject (trace.h) for a miss.
+  uint32_t object;  ///< The hit object, or kBackgroundObject (flows.h) for a miss.
   float depth;      ///< View depth of the hit (as traced primary samples carry), +inf for a miss.
   uint8_t quadrant; ///< The 2x2 quadrant of the pixel the ray passed through.
 };

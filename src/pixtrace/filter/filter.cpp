@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include <tbb/parallel_for.h>
 
@@ -51,6 +52,13 @@ struct BandedSamples {
     auto [first, last] = kernelRows(kernel, s.y);
     int b0 = std::clamp(first / kFlowBandRows, 0, bands - 1), b1 = std::clamp(last / kFlowBandRows, 0, bands - 1);
     for (int b = b0; b <= b1; ++b) lists[c * bands + b].push(s, pool);
+  }
+  // Files box-kernel sample s, traced in chunk c, packed under the band of its pixel.
+  void addBox(size_t c, const BoxSampleLayout& layout, const TracedSample& s, SampleBlockPool& pool) {
+    int band = 0;
+    uint32_t key = 0;
+    if (layout.pack(s.x, s.y, s.object, band, key))
+      lists[c * bands + band].push(PackedBoxSample{s.depth, s.weight, s.r, s.g, s.b, key}, pool);
   }
   const SampleList& of(size_t c, int band) const { return lists[c * bands + band]; }
 };
@@ -214,7 +222,11 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
                                             size_t count, const LoadedFrame& target, const Relighter* relighter,
                                             uint32_t path, FilterStats& stats) {
   const FilterKernel kernel = settings.kernel;
-  const int bands = (target.gbuffer.height + kFlowBandRows - 1) / kFlowBandRows;
+  const int width = target.gbuffer.width, height = target.gbuffer.height;
+  const int bands = (height + kFlowBandRows - 1) / kFlowBandRows;
+  // The box kernel's samples are packed (24 bytes, not 32) wherever their keys fit.
+  const std::optional<BoxSampleLayout> box =
+      kernel == FilterKernel::Box ? BoxSampleLayout::of(width, height, manifest().scene.objects.size()) : std::nullopt;
   if (banded.size() < count) banded.resize(count);
   samplePool.recycle();  // the last gather's lists are splatted: their blocks are free
   std::vector<NodeTracer> tracers;
@@ -234,8 +246,11 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
     const size_t g = std::upper_bound(firstChunk.begin(), firstChunk.end(), task) - firstChunk.begin() - 1;
     const size_t c = task - firstChunk[g];
     BandedSamples& lists = banded[g];
-    counts[task] = tracers[g].trace(c * kChunkPixels, std::min(pixels[g], (c + 1) * kChunkPixels),
-                                    [&](const TracedSample& s) { lists.add(c, kernel, s, samplePool); });
+    const size_t begin = c * kChunkPixels, end = std::min(pixels[g], (c + 1) * kChunkPixels);
+    if (box)
+      counts[task] = tracers[g].trace(begin, end, [&](const TracedSample& s) { lists.addBox(c, *box, s, samplePool); });
+    else
+      counts[task] = tracers[g].trace(begin, end, [&](const TracedSample& s) { lists.add(c, kernel, s, samplePool); });
   });
   TraceCounts total;
   for (const TraceCounts& c : counts) total += c;
@@ -253,11 +268,14 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
     for (size_t g = 0; g < count; ++g) {
       const int frameIndex = static_cast<int>(first + g);
       for (size_t c = 0; c < banded[g].chunks; ++c) {
-        banded[g].of(c, b).forEachRun([&](const TracedSample* samples, size_t n) {
-          if (kernel == FilterKernel::Box) {  // its one pixel lies in this band by construction
-            buffer.splatBoxes(samples, n, frameIndex);
-            return;
-          }
+        const SampleList& list = banded[g].of(c, b);
+        if (box) {
+          list.forEachRun<PackedBoxSample>([&](const PackedBoxSample* samples, size_t n) {
+            buffer.splatBoxes(samples, n, frameIndex, b, *box);
+          });
+          continue;
+        }
+        list.forEachRun<TracedSample>([&](const TracedSample* samples, size_t n) {
           for (const TracedSample* s = samples; s != samples + n; ++s)
             buffer.splat(kernelFootprint(kernel, s->x, s->y), s->weight, s->object, s->depth, {s->r, s->g, s->b},
                          frameIndex, rowBegin, rowEnd);

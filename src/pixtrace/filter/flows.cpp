@@ -137,14 +137,6 @@ void FlowBuffer::add(size_t cellIndex, int stratum, uint32_t object, float depth
   }
 }
 
-namespace {
-// Column (row) of the 4x4 stratum of pixel column (row) p that raster coordinate v falls in,
-// or faces (for kernels wider than a pixel): the nearest column inside the pixel.
-int stratumColumn(float v, int p) { return std::clamp(static_cast<int>((v - static_cast<float>(p)) * 4.f), 0, 3); }
-// The 4x4 stratum (0..15, row-major) of pixel (px, py) that the sample at (x, y) falls in or faces.
-int stratumOf(float x, float y, int px, int py) { return stratumColumn(x, px) + 4 * stratumColumn(y, py); }
-}  // namespace
-
 void FlowBuffer::setFrameWeights(const std::vector<float>& weights) {
   // Normalised to a mean of 1 so the coverage AOV keeps its unit (weight per gathered frame).
   frameWeight_.assign(frames_, 1.f);
@@ -159,20 +151,35 @@ void FlowBuffer::setFrameWeights(const std::vector<float>& weights) {
 }
 
 void FlowBuffer::splatBox(float x, float y, float density, uint32_t object, float depth, Vec3 colour, int frameIndex) {
-  TracedSample sample{x, y, depth, density, colour.x, colour.y, colour.z, object};
-  splatBoxes(&sample, 1, frameIndex);
+  int px = static_cast<int>(x), py = static_cast<int>(y);  // >= 0: the tracer dropped off-screen samples
+  if (px >= width_ || py >= height_) return;
+  add(static_cast<size_t>(py) * width_ + px, stratumOf(x, y, px, py), object, depth, density * frameWeight_[frameIndex],
+      colour, frameBit(frameIndex));
 }
 
-void FlowBuffer::splatBoxes(const TracedSample* samples, size_t count, int frameIndex) {
+void FlowBuffer::splatBoxes(const PackedBoxSample* samples, size_t count, int frameIndex, int band,
+                            const BoxSampleLayout& layout) {
   const float frameWeight = frameWeight_[frameIndex];
   const uint64_t bit = frameBit(frameIndex);
+  const size_t firstCell = static_cast<size_t>(band) * kFlowBandRows * width_;
   for (size_t k = 0; k < count; ++k) {
-    const TracedSample& s = samples[k];
-    int px = static_cast<int>(s.x), py = static_cast<int>(s.y);  // >= 0: the tracer dropped off-screen samples
-    if (px >= width_ || py >= height_) continue;
-    add(static_cast<size_t>(py) * width_ + px, stratumOf(s.x, s.y, px, py), s.object, s.depth, s.weight * frameWeight,
-        {s.r, s.g, s.b}, bit);
+    const PackedBoxSample& s = samples[k];
+    add(firstCell + layout.cellOf(s.key), BoxSampleLayout::stratumOfKey(s.key), layout.objectOf(s.key), s.depth,
+        s.weight * frameWeight, {s.r, s.g, s.b}, bit);
   }
+}
+
+std::optional<BoxSampleLayout> BoxSampleLayout::of(int width, int height, size_t objects) {
+  BoxSampleLayout layout;
+  layout.width = width;
+  layout.height = height;
+  const uint64_t cells = static_cast<uint64_t>(std::max(width, 1)) * kFlowBandRows;
+  layout.cellBits = std::bit_width(cells - 1);
+  const int objectBits = 32 - 4 - layout.cellBits;
+  if (objectBits < 1) return std::nullopt;
+  layout.background = (uint32_t(1) << objectBits) - 1;
+  if (objects >= layout.background) return std::nullopt;  // every id and the background need a code
+  return layout;
 }
 
 void FlowBuffer::splat(const KernelFootprint& f, float density, uint32_t object, float depth, Vec3 colour,

@@ -15,6 +15,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "pixtrace/core/image.h"
@@ -24,6 +25,9 @@
 namespace pixtrace {
 
 struct TracedSample;
+
+/// Marks background (ray misses) in traced samples; sorts behind every surface.
+constexpr uint32_t kBackgroundObject = 0xFFFFFFFEu;
 
 /// Most flows one pixel can hold (FilterSettings::maxFlows is clamped to it).
 constexpr int kMaxFlows = 4;
@@ -73,6 +77,55 @@ inline size_t gatherGroupSize(size_t pixels) {
   return pixels * sizeof(FlowCell) > kCacheResidentCellBytes ? 4 : 1;
 }
 
+/// Column (row) of the 4x4 stratum of pixel column (row) p that raster coordinate v falls in,
+/// or faces (for kernels wider than a pixel): the nearest column inside the pixel.
+inline int stratumColumn(float v, int p) { return std::clamp(static_cast<int>((v - static_cast<float>(p)) * 4.f), 0, 3); }
+/// The 4x4 stratum (0..15, row-major) of pixel (px, py) that the sample at (x, y) falls in or faces.
+inline int stratumOf(float x, float y, int px, int py) { return stratumColumn(x, px) + 4 * stratumColumn(y, py); }
+
+/// A box-kernel sample as its band's list holds it: 24 bytes where a TracedSample takes 32
+/// (issue 8: a gathered group's samples are the filter's largest buffer after the frames).
+/// The box kernel needs only the sample's pixel and 4x4 stratum of its raster position, so
+/// those and the object share one word; the splat sums exactly what it would from the floats.
+struct PackedBoxSample {
+  float depth, weight;  ///< View depth at t0, density weight.
+  float r, g, b;        ///< Colour at t0.
+  uint32_t key;         ///< Object code, pixel within the band, stratum (BoxSampleLayout).
+};
+
+/// How PackedBoxSample::key packs, for images of one size and a scene's objects:
+/// object code << (cellBits + 4) | pixel within the band (row in band x width + column) << 4 | stratum.
+struct BoxSampleLayout {
+  int width = 0, height = 0;
+  int cellBits = 0;         ///< Bits of the pixel index within a band of kFlowBandRows rows.
+  uint32_t background = 0;  ///< The object code of kBackgroundObject: the largest code.
+
+  /// The layout for images of `width` x `height` showing objects 0..objects-1, or nullopt
+  /// where the pixel and object indices do not fit in one word together (the filter then
+  /// keeps TracedSample).
+  static std::optional<BoxSampleLayout> of(int width, int height, size_t objects);
+  /// The band and key of a sample of `object` (an id, or kBackgroundObject) at raster (x, y),
+  /// both >= 0; false where it lies past the image's far edges, where splatting drops it.
+  bool pack(float x, float y, uint32_t object, int& band, uint32_t& key) const {
+    const int px = static_cast<int>(x), py = static_cast<int>(y);
+    if (px >= width || py >= height) return false;
+    band = py / kFlowBandRows;
+    const auto cell = static_cast<uint32_t>((py - band * kFlowBandRows) * width + px);
+    const uint32_t code = object == kBackgroundObject ? background : object;
+    key = code << (cellBits + 4) | cell << 4 | static_cast<uint32_t>(stratumOf(x, y, px, py));
+    return true;
+  }
+  /// The object id (or kBackgroundObject) of `key`.
+  uint32_t objectOf(uint32_t key) const {
+    const uint32_t code = key >> (cellBits + 4);
+    return code == background ? kBackgroundObject : code;
+  }
+  /// The pixel within its band of `key`.
+  uint32_t cellOf(uint32_t key) const { return (key >> 4) & ((uint32_t(1) << cellBits) - 1); }
+  /// The 4x4 stratum of `key`.
+  static int stratumOfKey(uint32_t key) { return static_cast<int>(key & 15); }
+};
+
 /// The kernel footprint of a sample: the pixels it touches and their weights w(x0 - x).
 struct KernelFootprint {
   int x0 = 0, y0 = 0, size = 1;  ///< Top-left pixel and side length (1, 2 or 4).
@@ -117,8 +170,9 @@ class FlowBuffer {
              int frameIndex, int rowBegin, int rowEnd);
   /// The box kernel's splat (one pixel, weight 1), without building a footprint: the hot path.
   void splatBox(float x, float y, float density, uint32_t object, float depth, Vec3 colour, int frameIndex);
-  /// splatBox for each of `count` samples of gathered frame `frameIndex`, in order.
-  void splatBoxes(const TracedSample* samples, size_t count, int frameIndex);
+  /// splatBox for each of `count` packed samples of gathered frame `frameIndex` in band `band`
+  /// (of kFlowBandRows rows), in order.
+  void splatBoxes(const PackedBoxSample* samples, size_t count, int frameIndex, int band, const BoxSampleLayout& layout);
   /// Normalises each flow and blends them front to back. A flow's coverage is its weight
   /// over the weight a fully covered pixel collects in the frames where that surface was
   /// seen at or next to the pixel (one unit per frame): frames in which it was off screen

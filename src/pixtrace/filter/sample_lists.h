@@ -8,68 +8,78 @@
 #pragma once
 
 #include <cstddef>
+#include <cstring>
 #include <memory>
 #include <mutex>
 #include <vector>
 
-#include "pixtrace/filter/trace.h"
-
 namespace pixtrace {
 
-/// Samples per block: 8 KB, so the unused tails of a 720p gather's few hundred live lists stay
-/// near 6 MB (32 KB blocks left 25 MB), and a block is taken (under a lock) once per 256 samples.
-inline constexpr size_t kSampleBlockSamples = 256;
+/// Bytes per block: 8 KB (256 traced samples, 341 packed box samples), so the unused tails of a
+/// 720p gather's few hundred live lists stay near 6 MB (32 KB blocks left 25 MB), and a block
+/// is taken (under a lock) once per few hundred samples.
+inline constexpr size_t kSampleBlockBytes = 8192;
 
 /// The blocks every list of a gather takes from; they are reused, never freed, until the pool is.
 class SampleBlockPool {
  public:
-  /// An unused block of kSampleBlockSamples samples (uninitialised); safe to call from any thread.
-  TracedSample* take();
+  /// An unused block of kSampleBlockBytes (uninitialised); safe to call from any thread.
+  std::byte* take();
   /// Marks every block unused again; only while no list holds or fills one.
   void recycle() { next_ = 0; }
   /// Bytes the pool's blocks occupy (used or not).
-  size_t bytes() const { return blocks_.size() * kSampleBlockSamples * sizeof(TracedSample); }
+  size_t bytes() const { return blocks_.size() * kSampleBlockBytes; }
 
  private:
   std::mutex mutex_;
-  std::vector<std::unique_ptr<TracedSample[]>> blocks_;
+  std::vector<std::unique_ptr<std::byte[]>> blocks_;
   size_t next_ = 0;  ///< blocks_[0, next_) are in use.
 };
 
-/// One list of samples in the order they were pushed, held in blocks of a SampleBlockPool.
+/// One list of samples of one type (TracedSample, or PackedBoxSample for the box kernel) in the
+/// order they were pushed, held in blocks of a SampleBlockPool.
 class SampleList {
  public:
+  /// Samples of type T one block holds.
+  template <class T>
+  static constexpr size_t kPerBlock = kSampleBlockBytes / sizeof(T);
+
   /// Empties the list; its blocks belong to the pool again once the pool is recycled.
   void clear() {
     blocks_.clear();
     cursor_ = end_ = nullptr;
   }
-  /// Appends `s`, taking a block from `pool` when the last one is full.
-  void push(const TracedSample& s, SampleBlockPool& pool) {
-    if (cursor_ == end_) [[unlikely]] grow(pool);
-    *cursor_++ = s;
+  /// Appends `s`, taking a block from `pool` when the last one is full. Every sample pushed
+  /// between two clear() calls is of one type T.
+  template <class T>
+  void push(const T& s, SampleBlockPool& pool) {
+    if (cursor_ == end_) [[unlikely]] grow(pool, kPerBlock<T> * sizeof(T));
+    std::memcpy(cursor_, &s, sizeof(T));
+    cursor_ += sizeof(T);
   }
-  /// Number of samples pushed since the last clear().
+  /// Number of samples of type T pushed since the last clear().
+  template <class T>
   size_t size() const {
-    return blocks_.empty() ? 0 : (blocks_.size() - 1) * kSampleBlockSamples + static_cast<size_t>(cursor_ - blocks_.back());
+    return blocks_.empty() ? 0 : (blocks_.size() - 1) * kPerBlock<T> + static_cast<size_t>(cursor_ - blocks_.back()) / sizeof(T);
   }
-  /// Calls run(const TracedSample* first, size_t count) for each block's samples, in push order.
-  template <class Run>
+  /// Calls run(const T* first, size_t count) for each block's samples, in push order.
+  template <class T, class Run>
   void forEachRun(Run&& run) const {
-    for (size_t k = 0; k + 1 < blocks_.size(); ++k) run(static_cast<const TracedSample*>(blocks_[k]), kSampleBlockSamples);
-    if (!blocks_.empty()) run(static_cast<const TracedSample*>(blocks_.back()), static_cast<size_t>(cursor_ - blocks_.back()));
+    for (size_t k = 0; k + 1 < blocks_.size(); ++k) run(reinterpret_cast<const T*>(blocks_[k]), kPerBlock<T>);
+    if (!blocks_.empty())
+      run(reinterpret_cast<const T*>(blocks_.back()), static_cast<size_t>(cursor_ - blocks_.back()) / sizeof(T));
   }
 
  private:
-  void grow(SampleBlockPool& pool) {
+  void grow(SampleBlockPool& pool, size_t usable) {
     cursor_ = pool.take();
-    end_ = cursor_ + kSampleBlockSamples;
+    end_ = cursor_ + usable;
     blocks_.push_back(cursor_);
   }
 
-  std::vector<TracedSample*> blocks_;  ///< In push order; capacity kept (a pointer per block).
-  TracedSample* cursor_ = nullptr;     ///< Next free sample of the last block.
-  TracedSample* end_ = nullptr;        ///< End of the last block.
+  std::vector<std::byte*> blocks_;  ///< In push order; capacity kept (a pointer per block).
+  std::byte* cursor_ = nullptr;     ///< Next free byte of the last block.
+  std::byte* end_ = nullptr;        ///< End of the last block's whole samples.
 };
 
 }  // namespace pixtrace

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "pixtrace/filter/flows.h"
 #include "pixtrace/filter/frame_window.h"
 #include "pixtrace/filter/ray_tree.h"
 #include "pixtrace/filter/settings.h"
@@ -26,9 +27,6 @@
 namespace pixtrace {
 
 class Relighter;
-
-/// Marks background (ray misses) in traced samples; sorts behind every surface.
-constexpr uint32_t kBackgroundObject = 0xFFFFFFFEu;
 
 /// Per-object data to take a node of frame t to t0's raster.
 struct ObjectRoute {
