@@ -7,6 +7,7 @@
 #include "pixtrace/core/error.h"
 #include "pixtrace/filter/flows.h"
 #include "pixtrace/filter/ray_tree.h"
+#include "pixtrace/filter/trace.h"
 
 namespace pixtrace {
 
@@ -19,9 +20,13 @@ constexpr size_t kDerivedBytes = sizeof(float) + 1;       // depthMax2x2, shadow
 constexpr size_t kMirroredBytes = sizeof(float) + 1;      // depthMax2x2 and shadowUniform3x3 of slot 1
 constexpr size_t kNeighbourhoodBytes = sizeof(float);     // depthMax3x3 per slot (HiddenTest::Neighbourhood9)
 constexpr size_t kPencilBytes = 2 * sizeof(float) + sizeof(Vec3) + 2 * sizeof(uint32_t);  // one path's map
-// Traced samples (x y depth weight r g b object) of each frame of a gathered group, bins, fallback RGBA per slot, output colour and coverage.
-constexpr size_t kTracedBytes = 8 * sizeof(float) + sizeof(uint32_t);
 constexpr size_t kImageBytes = 4 * sizeof(float);
+
+// A landed sample as the filter's lists hold it (sample_lists.h: their blocks' unused tails
+// are a few MB at most): packed for the box kernel, whole for the wider ones.
+size_t tracedSampleBytes(FilterKernel kernel) {
+  return kernel == FilterKernel::Box ? sizeof(PackedBoxSample) : sizeof(TracedSample);
+}
 
 size_t meshBytesPerFrame(const Scene& scene) {
   size_t bytes = 0;  // deforming objects: positions and face normals at every resident frame
@@ -79,8 +84,10 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   e.flowBytes = pixels * (sizeof(FlowCell) + overflowBytes + fineBytes) * tracedPaths;
   e.shadowMapBytes = shadowMapBytes(m, s);
   e.raySceneBytes = raySceneBytes(m, s);
-  e.workBytes = pixels * (kTracedBytes * gatherGroupSize(pixels) + sizeof(uint32_t) + tracedPaths * kImageBytes +
-                          2 * kImageBytes);
+  // Traced samples of each frame of a gathered group (and a word per pixel for the lists' spare
+  // blocks), fallback RGBA per slot, output colour and coverage.
+  e.workBytes = pixels * (tracedSampleBytes(s.kernel) * gatherGroupSize(pixels) + sizeof(uint32_t) +
+                          tracedPaths * kImageBytes + 2 * kImageBytes);
   return e;
 }
 

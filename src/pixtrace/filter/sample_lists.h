@@ -8,8 +8,8 @@
 #pragma once
 
 #include <cstddef>
-#include <cstring>
 #include <memory>
+#include <new>
 #include <mutex>
 #include <vector>
 
@@ -54,7 +54,9 @@ class SampleList {
   template <class T>
   void push(const T& s, SampleBlockPool& pool) {
     if (cursor_ == end_) [[unlikely]] grow(pool, kPerBlock<T> * sizeof(T));
-    std::memcpy(cursor_, &s, sizeof(T));
+    // Constructed in place, not copied bytewise: the compiler then stores the fields from
+    // registers instead of building the record on the stack and reloading it (a stall).
+    new (cursor_) T(s);
     cursor_ += sizeof(T);
   }
   /// Number of samples of type T pushed since the last clear().

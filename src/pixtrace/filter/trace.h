@@ -117,10 +117,18 @@ class NodeTracer {
       traceBlockSimd(simdInput_, first, count, block);
       for (size_t k = 0; k < count; ++k) {
         bool reshaded = false;
-        TraceOutcome outcome = block.status[k] == kTraceScalar ? traceSample(first + k, sample, reshaded)
-                                                               : blockSample(block, k, first + k, sample, reshaded);
+        TraceOutcome outcome;
+        if (block.status[k] == kTraceScalar) {
+          outcome = traceSample(first + k, sample, reshaded);
+          if (outcome == TraceOutcome::Landed) landed(sample);
+        } else {
+          // A record of its own, never passed by address: the compiler keeps it in registers, so
+          // the sink does not reload from the stack what was just stored there (a stall).
+          TracedSample lane;
+          outcome = blockSample(block, k, first + k, lane, reshaded);
+          if (outcome == TraceOutcome::Landed) landed(lane);
+        }
         countOutcome(counts, outcome, reshaded);
-        if (outcome == TraceOutcome::Landed) landed(sample);
       }
     }
     return counts;
