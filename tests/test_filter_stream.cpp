@@ -8,6 +8,8 @@
 
 #include "pixtrace/core/image.h"
 #include "pixtrace/filter/filter.h"
+#include "pixtrace/filter/frame_window.h"
+#include "pixtrace/gbuffer/source.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
 #include "support/test_support.h"
 
@@ -39,6 +41,31 @@ TEST(FilterStream, MemoryIsBoundedByTheWindowNotTheSequence) {
   configured(filter, 4);
   for (int t0 = 0; t0 < 40; ++t0) filter.execute(t0);
   EXPECT_LE(filter.peakFramesResident(), 4);
+}
+
+// The hiding maps are read at t0 only, so the window holds them for its target alone (5 MB a
+// frame at 720p); a frame that was the target, evicted and read again, or the target again
+// after another, gets its own maps back: outputs in any order match outputs made afresh.
+TEST(FilterStream, TheWindowHoldsHidingMapsForItsTargetAloneAndOutputsInAnyOrderMatch) {
+  std::string dir = renderSequence("mirror", "0:12", 24, "tracked");
+  DirectorySource source(dir, false);
+  FrameWindow window(source, FrameNeeds{});
+  std::vector<const LoadedFrame*> frames = window.acquire({0, 3}, 2);
+  for (const LoadedFrame* f : frames) {
+    EXPECT_EQ(f->depthMax2x2[0].empty(), f->frame != 2) << "frame " << f->frame;
+    EXPECT_EQ(f->shadowUniform3x3[0].empty(), f->frame != 2) << "frame " << f->frame;
+  }
+  EXPECT_EQ(frames[2]->depthMax2x2[1].size(), frames[2]->gbuffer.pixelCount()) << "mirror: slot 1's maps too";
+
+  PixelTracingFilter shuffled(dir);
+  configured(shuffled, 4);
+  for (int t0 : {9, 2, 10, 9, 1}) shuffled.execute(t0);  // back and forth: frames evicted and read again
+  for (int t0 : {9, 1, 6}) {
+    PixelTracingFilter fresh(dir);
+    configured(fresh, 4);
+    FilteredFrame a = shuffled.execute(t0), b = fresh.execute(t0);
+    EXPECT_EQ(a.color.rgba, b.color.rgba) << "frame " << t0;
+  }
 }
 
 TEST(FilterStream, WindowSlidesInwardAtTheEndsAndSaysSo) {

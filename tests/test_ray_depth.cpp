@@ -199,7 +199,7 @@ TEST(RayDepth, TracedInternalReflectionsLandWhereT0sOwnInternalRaysReachTheirPoi
   Sequence seq = render("glass");
   DirectorySource source(seq.gbuffer);
   FrameWindow window(source, FrameNeeds{true, false});
-  std::vector<const LoadedFrame*> frames = window.acquire(window.rangeFor(kFirst, 16, WindowEnds::Slide));
+  std::vector<const LoadedFrame*> frames = window.acquire(window.rangeFor(kFirst, 16, WindowEnds::Slide), kFirst);
   const LoadedFrame* target = nullptr;
   for (const LoadedFrame* f : frames)
     if (f->frame == kFirst) target = f;

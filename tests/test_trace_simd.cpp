@@ -29,7 +29,7 @@ class TraceSimd : public ::testing::TestWithParam<const char*> {
       renderBenchSequence(builtinScene(GetParam()), 64, 48, 3, JitterMode::Halton, 1, dir);
     source_ = std::make_unique<DirectorySource>(dir, false);
     window_ = std::make_unique<FrameWindow>(*source_, FrameNeeds{false, true});  // both hidden tests run
-    frames_ = window_->acquire({0, 2});
+    frames_ = window_->acquire({0, 2}, 2);
     const Scene& scene = source_->manifest().scene;
     geometry_.scene = &scene;
     for (const Mesh& mesh : scene.meshes) geometry_.restFaceNormals.push_back(faceNormals(mesh, mesh.positions));
@@ -120,7 +120,7 @@ TEST(TraceSimdScenes, CheckerPairHasEveryOutcome) {
     renderBenchSequence(builtinScene("checker"), 64, 48, 3, JitterMode::Halton, 1, dir);
   DirectorySource source(dir, false);
   FrameWindow window(source, FrameNeeds{});
-  std::vector<const LoadedFrame*> frames = window.acquire({0, 2});
+  std::vector<const LoadedFrame*> frames = window.acquire({0, 2}, 2);
   TraceGeometry geometry;
   geometry.scene = &source.manifest().scene;
   for (const Mesh& mesh : geometry.scene->meshes) geometry.restFaceNormals.push_back(faceNormals(mesh, mesh.positions));

@@ -423,7 +423,7 @@ void PixelTracingFilter::execute(int t0, FilteredFrame& result) {
   if (d.manifest().indexOf(t0) < 0)
     throw Error(d.source->name(), "output frame " + std::to_string(t0) + " is not in the sequence");
   WindowRange range = d.window->rangeFor(t0, d.settings.window, d.settings.windowEnds);
-  std::vector<const LoadedFrame*> frames = d.window->acquire(range);
+  std::vector<const LoadedFrame*> frames = d.window->acquire(range, t0);
   d.weighFrames(frames, range);
   const LoadedFrame* target = nullptr;
   for (const LoadedFrame* f : frames)

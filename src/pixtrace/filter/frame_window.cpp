@@ -132,29 +132,45 @@ std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) {
   for (uint32_t o = 0; o < scene.objects.size(); ++o)
     if (scene.objects[o].deformer.active())
       loaded->deformedFaceNormals[o] = faceNormals(scene.meshes[scene.objects[o].mesh], loaded->positions.of(o));
-  primaryDepth(g, depthScratch_);
-  for (auto& maxima : loaded->depthMax3x3) maxima.clear();
-  for (auto& maxima : loaded->depthMax2x2) maxima.clear();
-  // The depths that hide a traced node at t0: the 2x2 maxima, and the 3x3 ones for that test.
-  auto hidingMaxima = [&](int slot) {
-    if (needs_.depthMax3x3) neighbourhoodMax(depthScratch_, g.width, g.height, loaded->depthMax3x3[slot]);
-    blockMax2x2(depthScratch_, g.width, g.height, loaded->depthMax2x2[slot]);
-  };
-  hidingMaxima(0);
-  shadowUniformity(g, 0, loaded->shadowUniform3x3[0]);
-  // The mirrored slot's data, and the pencil maps, only where the frames hold reflections.
-  loaded->shadowUniform3x3[1].clear();
+  // The pencil maps only where the frames hold reflections.
   loaded->pencil = PencilMap();
-  if (g.hasSlot(kMirrorSlot)) {
-    mirroredDepth(g, *loaded->state, loaded->positions, depthScratch_);
-    hidingMaxima(kMirrorSlot);
-    shadowUniformity(g, kMirrorSlot, loaded->shadowUniform3x3[1]);
-    loaded->pencil = PencilMap(g, *loaded->state, loaded->positions, needs_.internalReflections);
-  }
+  if (g.hasSlot(kMirrorSlot)) loaded->pencil = PencilMap(g, *loaded->state, loaded->positions, needs_.internalReflections);
   return loaded;
 }
 
-std::vector<const LoadedFrame*> FrameWindow::acquire(WindowRange range) {
+void FrameWindow::deriveTargetMaps(LoadedFrame& frame) {
+  if (target_ && target_ != &frame) {  // the last target's storage serves this one
+    for (int slot = 0; slot < 2; ++slot) {
+      frame.depthMax3x3[slot] = std::move(target_->depthMax3x3[slot]);
+      frame.depthMax2x2[slot] = std::move(target_->depthMax2x2[slot]);
+      frame.shadowUniform3x3[slot] = std::move(target_->shadowUniform3x3[slot]);
+      target_->depthMax3x3[slot].clear();
+      target_->depthMax2x2[slot].clear();
+      target_->shadowUniform3x3[slot].clear();
+    }
+  }
+  target_ = &frame;
+  targetFrame_ = frame.frame;
+  const GBufferFrame& g = frame.gbuffer;
+  for (auto& maxima : frame.depthMax3x3) maxima.clear();
+  for (auto& maxima : frame.depthMax2x2) maxima.clear();
+  frame.shadowUniform3x3[1].clear();
+  // The depths that hide a traced node at t0: the 2x2 maxima, and the 3x3 ones for that test.
+  auto hidingMaxima = [&](int slot) {
+    if (needs_.depthMax3x3) neighbourhoodMax(depthScratch_, g.width, g.height, frame.depthMax3x3[slot]);
+    blockMax2x2(depthScratch_, g.width, g.height, frame.depthMax2x2[slot]);
+  };
+  primaryDepth(g, depthScratch_);
+  hidingMaxima(0);
+  shadowUniformity(g, 0, frame.shadowUniform3x3[0]);
+  if (g.hasSlot(kMirrorSlot)) {  // the mirrored slot's maps only where the frames hold reflections
+    mirroredDepth(g, *frame.state, frame.positions, depthScratch_);
+    hidingMaxima(kMirrorSlot);
+    shadowUniformity(g, kMirrorSlot, frame.shadowUniform3x3[1]);
+  }
+}
+
+std::vector<const LoadedFrame*> FrameWindow::acquire(WindowRange range, int target) {
   for (auto it = resident_.begin(); it != resident_.end();) {
     if (it->first >= range.first && it->first <= range.last) {
       ++it;
@@ -174,6 +190,11 @@ std::vector<const LoadedFrame*> FrameWindow::acquire(WindowRange range) {
     }
     frames.push_back(it->second.get());
   }
+  auto t0 = resident_.find(target);
+  if (t0 == resident_.end() || target < range.first || target > range.last)
+    throw Error(source_.name(), "frame " + std::to_string(target) + " is not in the window it should be the target of");
+  // Derived again when the frame is new or its storage was reloaded with another frame.
+  if (target_ != t0->second.get() || targetFrame_ != target) deriveTargetMaps(*t0->second);
   return frames;
 }
 

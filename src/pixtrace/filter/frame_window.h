@@ -25,6 +25,9 @@ struct LoadedFrame {
   const FrameState* state = nullptr;             ///< Points into the manifest.
   FramePositions positions;                      ///< Every object's vertices at this frame (for hit points).
   std::vector<std::vector<Vec3>> deformedFaceNormals;  ///< Per object: unit object-space face normals at this frame (deforming objects only).
+  // The three maps below are read at t0 only, so the window derives them for its target
+  // frame alone (FrameWindow::acquire) and they are empty on every other frame: at 1280x720
+  // that is 5 MB per frame, 70 MB of a window of 16 (issue 8).
   /// Per traced slot (0: primary, 1: mirrored): view depth (virtual, through the mirror, for
   /// slot 1), max over each pixel's 3x3 neighbourhood; +inf near misses and absent nodes.
   /// Only for HiddenTest::Neighbourhood9, slot 1's only when frames store slot 1 (FrameNeeds);
@@ -69,22 +72,28 @@ class FrameWindow {
   const FrameNeeds& needs() const { return needs_; }
   /// The window of T frames around t0 in this sequence (windowAround).
   WindowRange rangeFor(int t0, int windowFrames, WindowEnds ends) const;
-  /// Makes exactly the frames of `range` resident (evicting others) and returns them in order.
-  std::vector<const LoadedFrame*> acquire(WindowRange range);
+  /// Makes exactly the frames of `range` resident (evicting others) and returns them in order,
+  /// with the hiding maps (depthMax2x2, depthMax3x3, shadowUniform3x3) derived for frame
+  /// `target` of the range (the output frame t0) and for no other.
+  std::vector<const LoadedFrame*> acquire(WindowRange range, int target);
   /// The largest number of frames held at once.
   int peakResident() const { return peak_; }
   /// How many frame files have been read (each once when outputs run in increasing order).
   int framesRead() const { return reads_; }
 
  private:
-  /// Reads frame f into a pooled frame (or a new one) and derives what the tracer needs.
+  /// Reads frame f into a pooled frame (or a new one) and derives what the tracer needs of every frame.
   std::unique_ptr<LoadedFrame> load(int frame);
+  /// Derives the hiding maps of `frame`, in the storage of the last target's.
+  void deriveTargetMaps(LoadedFrame& frame);
 
   GBufferSource& source_;
   const Manifest& manifest_;
   std::map<int, std::unique_ptr<LoadedFrame>> resident_;
   std::vector<std::unique_ptr<LoadedFrame>> pool_;
-  std::vector<float> depthScratch_;  ///< Raw per-pixel depths before their 3x3 maximum.  ///< Evicted frames, whose storage the next read reuses.
+  std::vector<float> depthScratch_;  ///< Raw per-pixel depths before their 3x3 maximum.
+  LoadedFrame* target_ = nullptr;    ///< The frame (resident or pooled) that holds the hiding maps.
+  int targetFrame_ = 0;              ///< The frame number they were derived for.
   int peak_ = 0;
   int reads_ = 0;
   FrameNeeds needs_;

@@ -71,9 +71,13 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   const size_t pixels = static_cast<size_t>(m.width) * static_cast<size_t>(m.height);
   const size_t tracedPaths = tracedPathCount(s, m.slots);
   MemoryEstimate e;
-  size_t perPixel = kTopLevelBytes + m.storedSlots.size() * kNodeBytes + kDerivedBytes;
-  if (s.hiddenTest == HiddenTest::Neighbourhood9) perPixel += kNeighbourhoodBytes * (m.storedSlots.size() > 1 ? 2 : 1);
-  if (m.storedSlots.size() > 1) perPixel += kMirroredBytes + 2 * sizeof(float) + kPencilBytes;  // sample positions + one path
+  size_t perPixel = kTopLevelBytes + m.storedSlots.size() * kNodeBytes;
+  size_t targetPerPixel = kDerivedBytes;  // the hiding maps, held for t0 alone (frame_window.h)
+  if (s.hiddenTest == HiddenTest::Neighbourhood9) targetPerPixel += kNeighbourhoodBytes * (m.storedSlots.size() > 1 ? 2 : 1);
+  if (m.storedSlots.size() > 1) {
+    perPixel += 2 * sizeof(float) + kPencilBytes;  // sample positions + one path
+    targetPerPixel += kMirroredBytes;
+  }
   e.frameBytes = pixels * perPixel + meshBytesPerFrame(m.scene);
   int window = s.window > 0 ? s.window : autoWindow(m.fps);
   e.frames = std::min(window, static_cast<int>(m.frames.size())) + std::max(framesAhead, 0);
@@ -85,8 +89,8 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   e.shadowMapBytes = shadowMapBytes(m, s);
   e.raySceneBytes = raySceneBytes(m, s);
   // Traced samples of each frame of a gathered group (and a word per pixel for the lists' spare
-  // blocks), fallback RGBA per slot, output colour and coverage.
-  e.workBytes = pixels * (tracedSampleBytes(s.kernel) * gatherGroupSize(pixels) + sizeof(uint32_t) +
+  // blocks), t0's hiding maps, fallback RGBA per slot, output colour and coverage.
+  e.workBytes = pixels * (tracedSampleBytes(s.kernel) * gatherGroupSize(pixels) + sizeof(uint32_t) + targetPerPixel +
                           tracedPaths * kImageBytes + 2 * kImageBytes);
   return e;
 }
