@@ -9,8 +9,8 @@
 
 #include <cstddef>
 #include <memory>
-#include <new>
 #include <mutex>
+#include <new>
 #include <vector>
 
 namespace pixtrace {
