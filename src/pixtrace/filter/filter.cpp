@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include <tbb/parallel_for.h>
 
@@ -11,6 +12,7 @@
 #include "pixtrace/filter/pencil.h"
 #include "pixtrace/filter/frame_window.h"
 #include "pixtrace/filter/relight.h"
+#include "pixtrace/filter/sample_lists.h"
 #include "pixtrace/filter/ray_tree.h"
 #include "pixtrace/filter/trace.h"
 #include "pixtrace/render/embree_scene.h"
@@ -37,7 +39,7 @@ constexpr int kPathSurfaceClass[kTracedPaths] = {0, 1, 2, 2};
 struct BandedSamples {
   size_t chunks = 0;
   int bands = 0;
-  std::vector<std::vector<TracedSample>> lists;  ///< chunk * bands + band; storage kept across frames.
+  std::vector<SampleList> lists;  ///< chunk * bands + band; their blocks come from one pool.
 
   void reset(size_t chunkCount, int bandCount) {
     chunks = chunkCount;
@@ -46,12 +48,19 @@ struct BandedSamples {
     for (auto& list : lists) list.clear();
   }
   // Files sample s, traced in chunk c, under every band its kernel reaches.
-  void add(size_t c, FilterKernel kernel, const TracedSample& s) {
+  void add(size_t c, FilterKernel kernel, const TracedSample& s, SampleBlockPool& pool) {
     auto [first, last] = kernelRows(kernel, s.y);
     int b0 = std::clamp(first / kFlowBandRows, 0, bands - 1), b1 = std::clamp(last / kFlowBandRows, 0, bands - 1);
-    for (int b = b0; b <= b1; ++b) lists[c * bands + b].push_back(s);
+    for (int b = b0; b <= b1; ++b) lists[c * bands + b].push(s, pool);
   }
-  const std::vector<TracedSample>& of(size_t c, int band) const { return lists[c * bands + band]; }
+  // Files box-kernel sample s, traced in chunk c, packed under the band of its pixel.
+  void addBox(size_t c, const BoxSampleLayout& layout, const TracedSample& s, SampleBlockPool& pool) {
+    int band = 0;
+    uint32_t key = 0;
+    if (layout.pack(s.x, s.y, s.object, band, key))
+      lists[c * bands + band].push(PackedBoxSample{s.depth, s.weight, s.r, s.g, s.b, key}, pool);
+  }
+  const SampleList& of(size_t c, int band) const { return lists[c * bands + band]; }
 };
 
 }  // namespace
@@ -65,8 +74,9 @@ struct PixelTracingFilter::Impl {
   /// Per traced path (kTracedPathSlot): the primary, reflections (beam- or pencil-traced),
   /// refractions and internal reflections (pencil-traced).
   std::array<FlowBuffer, kTracedPaths> flows;
-  /// Per frame of the group being gathered: its landed samples (storage kept across frames).
+  /// Per frame of the group being gathered: its landed samples, in blocks of samplePool.
   std::vector<BandedSamples> banded;
+  SampleBlockPool samplePool;  ///< Recycled at each gather: holds one gather's samples at most.
   std::array<Image, kTracedPaths> fallback;  ///< t0's own sample per traced path, where no sample landed.
   /// t0's scene for shadow rays, edge rays and top-up's shading: one ray scene for all three.
   std::unique_ptr<Renderer> renderer;
@@ -212,8 +222,13 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
                                             size_t count, const LoadedFrame& target, const Relighter* relighter,
                                             uint32_t path, FilterStats& stats) {
   const FilterKernel kernel = settings.kernel;
-  const int bands = (target.gbuffer.height + kFlowBandRows - 1) / kFlowBandRows;
+  const int width = target.gbuffer.width, height = target.gbuffer.height;
+  const int bands = (height + kFlowBandRows - 1) / kFlowBandRows;
+  // The box kernel's samples are packed (24 bytes, not 32) wherever their keys fit.
+  const std::optional<BoxSampleLayout> box =
+      kernel == FilterKernel::Box ? BoxSampleLayout::of(width, height, manifest().scene.objects.size()) : std::nullopt;
   if (banded.size() < count) banded.resize(count);
+  samplePool.recycle();  // the last gather's lists are splatted: their blocks are free
   std::vector<NodeTracer> tracers;
   tracers.reserve(count);
   std::vector<size_t> pixels(count), firstChunk(count + 1, 0);
@@ -231,8 +246,11 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
     const size_t g = std::upper_bound(firstChunk.begin(), firstChunk.end(), task) - firstChunk.begin() - 1;
     const size_t c = task - firstChunk[g];
     BandedSamples& lists = banded[g];
-    counts[task] = tracers[g].trace(c * kChunkPixels, std::min(pixels[g], (c + 1) * kChunkPixels),
-                                    [&](const TracedSample& s) { lists.add(c, kernel, s); });
+    const size_t begin = c * kChunkPixels, end = std::min(pixels[g], (c + 1) * kChunkPixels);
+    if (box)
+      counts[task] = tracers[g].trace(begin, end, [&](const TracedSample& s) { lists.addBox(c, *box, s, samplePool); });
+    else
+      counts[task] = tracers[g].trace(begin, end, [&](const TracedSample& s) { lists.add(c, kernel, s, samplePool); });
   });
   TraceCounts total;
   for (const TraceCounts& c : counts) total += c;
@@ -250,14 +268,18 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
     for (size_t g = 0; g < count; ++g) {
       const int frameIndex = static_cast<int>(first + g);
       for (size_t c = 0; c < banded[g].chunks; ++c) {
-        const std::vector<TracedSample>& samples = banded[g].of(c, b);
-        if (kernel == FilterKernel::Box) {  // its one pixel lies in this band by construction
-          buffer.splatBoxes(samples.data(), samples.size(), frameIndex);
+        const SampleList& list = banded[g].of(c, b);
+        if (box) {
+          list.forEachRun<PackedBoxSample>([&](const PackedBoxSample* samples, size_t n) {
+            buffer.splatBoxes(samples, n, frameIndex, b, *box);
+          });
           continue;
         }
-        for (const TracedSample& s : samples)
-          buffer.splat(kernelFootprint(kernel, s.x, s.y), s.weight, s.object, s.depth, {s.r, s.g, s.b}, frameIndex,
-                       rowBegin, rowEnd);
+        list.forEachRun<TracedSample>([&](const TracedSample* samples, size_t n) {
+          for (const TracedSample* s = samples; s != samples + n; ++s)
+            buffer.splat(kernelFootprint(kernel, s->x, s->y), s->weight, s->object, s->depth, {s->r, s->g, s->b},
+                         frameIndex, rowBegin, rowEnd);
+        });
       }
     }
   });
@@ -401,7 +423,7 @@ void PixelTracingFilter::execute(int t0, FilteredFrame& result) {
   if (d.manifest().indexOf(t0) < 0)
     throw Error(d.source->name(), "output frame " + std::to_string(t0) + " is not in the sequence");
   WindowRange range = d.window->rangeFor(t0, d.settings.window, d.settings.windowEnds);
-  std::vector<const LoadedFrame*> frames = d.window->acquire(range);
+  std::vector<const LoadedFrame*> frames = d.window->acquire(range, t0);
   d.weighFrames(frames, range);
   const LoadedFrame* target = nullptr;
   for (const LoadedFrame* f : frames)

@@ -7,6 +7,7 @@
 #include "pixtrace/core/error.h"
 #include "pixtrace/filter/flows.h"
 #include "pixtrace/filter/ray_tree.h"
+#include "pixtrace/filter/trace.h"
 
 namespace pixtrace {
 
@@ -19,9 +20,13 @@ constexpr size_t kDerivedBytes = sizeof(float) + 1;       // depthMax2x2, shadow
 constexpr size_t kMirroredBytes = sizeof(float) + 1;      // depthMax2x2 and shadowUniform3x3 of slot 1
 constexpr size_t kNeighbourhoodBytes = sizeof(float);     // depthMax3x3 per slot (HiddenTest::Neighbourhood9)
 constexpr size_t kPencilBytes = 2 * sizeof(float) + sizeof(Vec3) + 2 * sizeof(uint32_t);  // one path's map
-// Traced samples (x y depth weight r g b object) of each frame of a gathered group, bins, fallback RGBA per slot, output colour and coverage.
-constexpr size_t kTracedBytes = 8 * sizeof(float) + sizeof(uint32_t);
 constexpr size_t kImageBytes = 4 * sizeof(float);
+
+// A landed sample as the filter's lists hold it (sample_lists.h: their blocks' unused tails
+// are a few MB at most): packed for the box kernel, whole for the wider ones.
+size_t tracedSampleBytes(FilterKernel kernel) {
+  return kernel == FilterKernel::Box ? sizeof(PackedBoxSample) : sizeof(TracedSample);
+}
 
 size_t meshBytesPerFrame(const Scene& scene) {
   size_t bytes = 0;  // deforming objects: positions and face normals at every resident frame
@@ -66,9 +71,13 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   const size_t pixels = static_cast<size_t>(m.width) * static_cast<size_t>(m.height);
   const size_t tracedPaths = tracedPathCount(s, m.slots);
   MemoryEstimate e;
-  size_t perPixel = kTopLevelBytes + m.storedSlots.size() * kNodeBytes + kDerivedBytes;
-  if (s.hiddenTest == HiddenTest::Neighbourhood9) perPixel += kNeighbourhoodBytes * (m.storedSlots.size() > 1 ? 2 : 1);
-  if (m.storedSlots.size() > 1) perPixel += kMirroredBytes + 2 * sizeof(float) + kPencilBytes;  // sample positions + one path
+  size_t perPixel = kTopLevelBytes + m.storedSlots.size() * kNodeBytes;
+  size_t targetPerPixel = kDerivedBytes;  // the hiding maps, held for t0 alone (frame_window.h)
+  if (s.hiddenTest == HiddenTest::Neighbourhood9) targetPerPixel += kNeighbourhoodBytes * (m.storedSlots.size() > 1 ? 2 : 1);
+  if (m.storedSlots.size() > 1) {
+    perPixel += 2 * sizeof(float) + kPencilBytes;  // sample positions + one path
+    targetPerPixel += kMirroredBytes;
+  }
   e.frameBytes = pixels * perPixel + meshBytesPerFrame(m.scene);
   int window = s.window > 0 ? s.window : autoWindow(m.fps);
   e.frames = std::min(window, static_cast<int>(m.frames.size())) + std::max(framesAhead, 0);
@@ -79,8 +88,10 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   e.flowBytes = pixels * (sizeof(FlowCell) + overflowBytes + fineBytes) * tracedPaths;
   e.shadowMapBytes = shadowMapBytes(m, s);
   e.raySceneBytes = raySceneBytes(m, s);
-  e.workBytes = pixels * (kTracedBytes * gatherGroupSize(pixels) + sizeof(uint32_t) + tracedPaths * kImageBytes +
-                          2 * kImageBytes);
+  // Traced samples of each frame of a gathered group (and a word per pixel for the lists' spare
+  // blocks), t0's hiding maps, fallback RGBA per slot, output colour and coverage.
+  e.workBytes = pixels * (tracedSampleBytes(s.kernel) * gatherGroupSize(pixels) + sizeof(uint32_t) + targetPerPixel +
+                          tracedPaths * kImageBytes + 2 * kImageBytes);
   return e;
 }
 

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "pixtrace/filter/flows.h"
 #include "pixtrace/filter/frame_window.h"
 #include "pixtrace/filter/ray_tree.h"
 #include "pixtrace/filter/settings.h"
@@ -26,9 +27,6 @@
 namespace pixtrace {
 
 class Relighter;
-
-/// Marks background (ray misses) in traced samples; sorts behind every surface.
-constexpr uint32_t kBackgroundObject = 0xFFFFFFFEu;
 
 /// Per-object data to take a node of frame t to t0's raster.
 struct ObjectRoute {
@@ -119,10 +117,18 @@ class NodeTracer {
       traceBlockSimd(simdInput_, first, count, block);
       for (size_t k = 0; k < count; ++k) {
         bool reshaded = false;
-        TraceOutcome outcome = block.status[k] == kTraceScalar ? traceSample(first + k, sample, reshaded)
-                                                               : blockSample(block, k, first + k, sample, reshaded);
+        TraceOutcome outcome;
+        if (block.status[k] == kTraceScalar) {
+          outcome = traceSample(first + k, sample, reshaded);
+          if (outcome == TraceOutcome::Landed) landed(sample);
+        } else {
+          // A record of its own, never passed by address: the compiler keeps it in registers, so
+          // the sink does not reload from the stack what was just stored there (a stall).
+          TracedSample lane;
+          outcome = blockSample(block, k, first + k, lane, reshaded);
+          if (outcome == TraceOutcome::Landed) landed(lane);
+        }
         countOutcome(counts, outcome, reshaded);
-        if (outcome == TraceOutcome::Landed) landed(sample);
       }
     }
     return counts;
