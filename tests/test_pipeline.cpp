@@ -38,6 +38,13 @@ RunSettings smallRun(const std::string& dir, int frames, int window, int shadowM
   return run;
 }
 
+// smallRun, rendered in memory only (no G-buffer kept on disk).
+RunSettings inMemoryRun(const std::string& dir, int frames, int window) {
+  RunSettings run = smallRun(dir, frames, window);
+  run.keepGBufferDir = "";
+  return run;
+}
+
 // Renders the same sequence to disk, filters it from there, and compares with the run.
 void expectRunMatchesRenderThenFilter(const std::string& sceneName, int shadowMapSize, ShadowMode shadows) {
   std::string dir = test::scratchDir("pipeline_" + sceneName);
@@ -95,8 +102,7 @@ TEST(Pipeline, RunIsTheSameWhateverTheThreadCount) {
 // (images of the whole output size) stay within the tokens in flight (3).
 TEST(Pipeline, OutputsCompletedByOneFrameAreHeldAtMostThreeAtATime) {
   std::string dir = test::scratchDir("pipeline_outputs_held");
-  RunSettings run = smallRun(dir, 12, 8);
-  run.keepGBufferDir = "";
+  RunSettings run = inMemoryRun(dir, 12, 8);
   RunReport report = runPipeline(builtinScene("checker"), run);
   EXPECT_EQ(report.framesFiltered, 12);
   EXPECT_GE(report.peakOutputsResident, 1);
@@ -106,8 +112,7 @@ TEST(Pipeline, OutputsCompletedByOneFrameAreHeldAtMostThreeAtATime) {
 
 TEST(Pipeline, MemoryHoldsTheWindowAndNoMoreAndTheReportNamesEveryStage) {
   std::string dir = test::scratchDir("pipeline_report");
-  RunSettings run = smallRun(dir, 12, 4);
-  run.keepGBufferDir = "";
+  RunSettings run = inMemoryRun(dir, 12, 4);
   RunReport report = runPipeline(builtinScene("checker"), run);
   EXPECT_EQ(report.framesRendered, 12);
   EXPECT_EQ(report.framesFiltered, 12);
@@ -124,8 +129,7 @@ TEST(Pipeline, MemoryHoldsTheWindowAndNoMoreAndTheReportNamesEveryStage) {
 
 TEST(Pipeline, AutoWindowIsResolvedByTheLibraryToOneSecondOfFrames) {
   std::string dir = test::scratchDir("pipeline_auto");
-  RunSettings run = smallRun(dir, 3, 0);
-  run.keepGBufferDir = "";
+  RunSettings run = inMemoryRun(dir, 3, 0);
   RunReport report = runPipeline(builtinScene("checker"), run);
   EXPECT_EQ(report.window, 24);  // checker runs at 24 fps
   for (const FilterStats& s : report.frames) EXPECT_EQ(s.window, 24);
