@@ -101,6 +101,7 @@ inline int trackingAnchorFrame(int frame, int epochFrames) {
   const int epoch = frame >= 0 ? frame / k : -((k - 1 - frame) / k);
   return epoch * k + k / 2;
 }
+
 /// Whether the mode shifts its points by the screen motion of the surface (needs the tracker).
 inline bool tracksSurfaces(JitterMode mode) {
   return mode == JitterMode::Tracked || mode == JitterMode::R2 || mode == JitterMode::Sobol ||
@@ -129,11 +130,11 @@ inline float wrapUnit(float v) {
 /// Halton (2,3) point of the frame index, rotated per pixel, so each pixel's offsets are
 /// stratified over frames while neighbouring pixels are decorrelated. tracked: the Halton
 /// point shifted by `surfaceShift`, the raster motion of the surface the pixel centre sees
-/// since its epoch's anchor frame (trackingAnchorFrame): the samples then sit at Halton positions on the moving surface, so the ones
-/// the filter gathers into a pixel of t0 from T frames are T consecutive Halton points under
-/// one common shift (stratified), where a per-pixel rotation would change with the source
-/// pixel as the surface moves and leave them random; in a planar mirror the surface is the one
-/// reflected there (tracksReflections). r2, sobol, lattice16, lattice64: as tracked, with the
+/// since its epoch's anchor frame (trackingAnchorFrame): the samples then sit at Halton
+/// positions on the moving surface, so the ones the filter gathers into a pixel of t0 from T
+/// frames are T consecutive Halton points under one common shift (stratified), where a
+/// per-pixel rotation would change with the source pixel as the surface moves and leave them
+/// random; in a planar mirror the surface is the one reflected there (tracksReflections). r2, sobol, lattice16, lattice64: as tracked, with the
 /// points of trackedSequencePoint in place of Halton's. tracked-primary: as tracked, following
 /// the mirror itself in mirror pixels.
 inline Vec2 jitterOffset(JitterMode mode, uint64_t seed, int frame, int px, int py, Vec2 surfaceShift = {0, 0}) {

@@ -86,7 +86,7 @@ class Renderer {
   RayScene rays_;
   std::vector<Plane> meshPlanes_;
   std::vector<uint32_t> storedSlots_;  ///< producibleSlots of the scene: the slots frames allocate.
-  int trackingEpoch_ = kTrackingEpochFrames;
+  int trackingEpoch_ = kTrackingEpochFrames;  ///< setTrackingEpoch's value.
   std::unique_ptr<SurfaceTracker> tracker_;  ///< The current epoch's anchor view, for the surface-tracked jitter modes.
 };
 
