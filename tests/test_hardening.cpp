@@ -53,12 +53,12 @@ Scene smallScene() {
   return s;
 }
 
-EncodedManifest validManifest() {
+EncodedManifest validManifest(int frames = 2) {
   Manifest m;
   m.scene = smallScene();
   m.width = 4;
   m.height = 4;
-  for (int f : {0, 1}) {
+  for (int f = 0; f < frames; ++f) {
     m.frames.push_back(f);
     m.states.push_back(m.scene.evaluate(m.scene.frameTime(f), m.width, m.height, f));
   }
@@ -174,6 +174,31 @@ TEST(Hardening, ManifestWithoutATrackingEpochReadsAsOneAnchorAtFrameZero) {
   doc.erase("trackingEpoch");
   encoded.json = doc.dump();
   EXPECT_EQ(decodeManifest(encoded, "seq", "seq/manifest.json").trackingEpoch, 0);
+}
+
+TEST(Hardening, HandlesThatLeaveNoFrameToOutputAreAnError) {
+  // validManifest lists few frames: handles of half of them at each end leave none between.
+  expectErrorNaming([] { decodeEdited([](json& d) { d["handles"] = static_cast<int>(d["frames"].size() / 2); }); },
+                    {"handles", "no frame to output"});
+  expectErrorNaming([] { decodeEdited([](json& d) { d["handles"] = -1; }); }, {"handles", "-1"});
+}
+
+TEST(Hardening, ManifestWithoutHandlesOutputsEveryFrame) {
+  // Sequences written before handles output every frame they list.
+  EncodedManifest encoded = validManifest(3);
+  json doc = json::parse(encoded.json);
+  doc.erase("handles");
+  encoded.json = doc.dump();
+  Manifest m = decodeManifest(encoded, "seq", "seq/manifest.json");
+  EXPECT_EQ(m.handles, 0);
+  EXPECT_EQ(m.outputFrames(), m.frames);
+  doc["handles"] = 1;
+  encoded.json = doc.dump();
+  m = decodeManifest(encoded, "seq", "seq/manifest.json");
+  ASSERT_EQ(m.outputFrames().size() + 2, m.frames.size());
+  EXPECT_FALSE(m.isOutputFrame(m.frames.front()));
+  EXPECT_TRUE(m.isOutputFrame(m.frames[1]));
+  EXPECT_FALSE(m.isOutputFrame(m.frames.back()));
 }
 
 TEST(Hardening, ShadowMapSizeOutOfRangeIsAnError) {

@@ -32,6 +32,7 @@ RunSettings smallRun(const std::string& dir, int frames, int window, int shadowM
   run.render.width = 32;
   run.render.height = 24;
   run.render.shadowMapSize = shadowMapSize;
+  run.render.handles = 0;  // the tests below count frames; handles have tests of their own
   run.filter.window = window;
   run.outDir = dir + "/run";
   run.keepGBufferDir = dir + "/kept";
@@ -125,6 +126,37 @@ TEST(Pipeline, MemoryHoldsTheWindowAndNoMoreAndTheReportNamesEveryStage) {
   for (const char* stage : {"render", "filter", "write", "wall"}) EXPECT_TRUE(doc.at("seconds").contains(stage)) << stage;
   EXPECT_EQ(doc.at("outputFrames").size(), 12u);
   EXPECT_FALSE(fs::exists(dir + "/kept"));
+}
+
+TEST(Pipeline, RunRendersHandlesOfHalfTheWindowByDefaultAndOutputsOnlyTheFramesAsked) {
+  std::string dir = test::scratchDir("pipeline_handles");
+  RunSettings run = smallRun(dir, 8, 4);
+  run.render.handles = RunSettings{}.render.handles;  // the default
+  Scene scene = builtinScene("checker");
+  RunReport report = runPipeline(scene, run);
+  EXPECT_EQ(report.handles, 2);
+  EXPECT_EQ(report.framesRendered, 12) << "frames -2..9";
+  ASSERT_EQ(report.framesFiltered, 8);
+  for (int k = 0; k < 8; ++k) {
+    const FilterStats& s = report.frames[k];
+    EXPECT_EQ(s.outputFrame, k);
+    EXPECT_EQ(s.firstFrame, k - 2) << "a whole window centred as in mid-sequence, at the ends too";
+    EXPECT_EQ(s.lastFrame, k + 1);
+  }
+  for (int f : {-2, -1, 8, 9}) {
+    EXPECT_FALSE(fs::exists(sequenceFilePath(run.outDir, f, "exr"))) << "handle " << f << " is never output";
+    EXPECT_TRUE(fs::exists(frameFilePath(run.keepGBufferDir, f))) << "the kept G-buffer holds handle " << f;
+  }
+  // The kept sequence records its handles: `filter` outputs the same frames, bit for bit.
+  PixelTracingFilter filter(run.keepGBufferDir);
+  EXPECT_EQ(filter.manifest().handles, 2);
+  EXPECT_EQ(outputFramesIn(filter.manifest(), {-100, 100}).size(), 8u);
+  filter.setSettings(run.filter);
+  filter.commit();
+  for (int t0 : {0, 7})
+    EXPECT_TRUE(sameBits(readImage(sequenceFilePath(run.outDir, t0, "exr")),
+                         roundedTo(kFilteredExrPixels, filter.execute(t0).color)))
+        << "frame " << t0;
 }
 
 TEST(Pipeline, AutoWindowIsResolvedByTheLibraryToOneSecondOfFrames) {

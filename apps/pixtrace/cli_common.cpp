@@ -49,7 +49,8 @@ FrameRange parseFrameRange(const std::string& text, FrameRange fallback, int lim
       throw Error("--frames '" + text + "': expected A:B (half-open, frames A to B-1)");
     }
   }
-  if (r.begin < 0 || r.end <= r.begin)
+  // A default range may start below 0 (a sequence's handles); one the user types may not.
+  if ((!text.empty() && r.begin < 0) || r.end <= r.begin)
     throw Error("--frames '" + text + "': empty or negative range [" + std::to_string(r.begin) + ", " +
                 std::to_string(r.end) + ")");
   if (limit >= 0 && r.end > limit)

@@ -62,6 +62,30 @@ void addGBufferOptions(CLI::App* cmd, GBufferOptions& o) {
                 "the next frame (pixels, +Y up); run stores them only with --keep-gbuffer (docs/FORMAT.md)");
 }
 
+void addHandlesOption(CLI::App* cmd, int& handles) {
+  cmd->add_option_function<std::string>(
+         "--handles",
+         [&handles](const std::string& text) {
+           if (text == "auto") {
+             handles = kAutoHandles;
+             return;
+           }
+           size_t used = 0;
+           try {
+             int value = std::stoi(text, &used);
+             if (used == text.size() && value >= 0 && value <= kMaxHandles) {
+               handles = value;
+               return;
+             }
+           } catch (const std::exception&) {
+           }
+           throw CLI::ValidationError(
+               fmt::format("--handles '{}': expected 'auto' or a number of frames from 0 to {}", text, kMaxHandles));
+         },
+         sequence_help::kHandles)
+      ->default_str(handles == kAutoHandles ? "auto" : std::to_string(handles));
+}
+
 Scene resolveGBufferSettings(const SceneOptions& s, GBufferOptions& g) {
   Scene scene = loadScene(s.scene, s.load);
   g.settings.frames = parseFrameRange(s.frames, {0, scene.frameCount}, scene.frameCount);

@@ -53,6 +53,9 @@ struct GBufferOptions {
 /// Adds --jitter, --compression, --shadow-buffers, --shadow-buffer-size and --aovs.
 void addGBufferOptions(CLI::App* cmd, GBufferOptions& o);
 
+/// Adds --handles (N or 'auto'), shown with `handles`'s value as its default.
+void addHandlesOption(CLI::App* cmd, int& handles);
+
 /// Loads the scene and resolves frames, size and shadow-buffer size into settings.
 Scene resolveGBufferSettings(const SceneOptions& scene, GBufferOptions& gbuffer);
 

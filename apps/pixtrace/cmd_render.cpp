@@ -55,7 +55,7 @@ void runRender(RenderOptions& o) {
   ThreadScope threads(o.common);
   Scene scene = resolveGBufferSettings(o.scene, o.gbuffer);
   if (!o.sequence.empty()) o.gbuffer.settings.sequence = parseSequenceRange(o.sequence, scene.frameCount);
-  ProgressReporter progress(o.gbuffer.settings.frames.count(), "render", o.common.quiet);
+  ProgressReporter progress(renderedFrames(o.gbuffer.settings).count(), "render", o.common.quiet);
   SequenceSummary s = renderGBufferSequence(scene, o.gbuffer.settings, o.out, [&] { progress.update(); });
   progress.done();
   if (!o.json.empty()) writeJsonSummary(o.json, sequenceSummaryJson(s, o.out));
@@ -107,6 +107,7 @@ void registerSceneCommands(CLI::App& app) {
   CLI::App* r = app.add_subcommand("render", "Render a 1-spp jittered G-buffer sequence (EXR per frame + manifest)");
   addSceneOptions(r, render->scene);
   addGBufferOptions(r, render->gbuffer);
+  addHandlesOption(r, render->gbuffer.settings.handles);
   r->add_option("-o,--out", render->out, "Output directory (created if needed)")->required();
   r->add_option("--sequence", render->sequence, sequence_help::kSequence);
   addForceFlag(r, render->gbuffer.settings.force);

@@ -44,6 +44,8 @@ void registerRunCommand(CLI::App& app) {
       "run", "Render and filter in one process: the anti-aliased frames, without a G-buffer on disk");
   addSceneOptions(cmd, options->scene);
   addGBufferOptions(cmd, options->gbuffer);
+  options->gbuffer.settings.handles = kDefaultRunHandles;
+  addHandlesOption(cmd, options->gbuffer.settings.handles);
   addFilterOptions(cmd, options->filter);
   cmd->add_option("-o,--out", options->out, "Output directory for frame_*.exr/png, coverage_*.exr and run.json")
       ->required();

@@ -12,19 +12,21 @@
 # the supersampled images do not depend on the jitter, so every jitter of one scene and
 # size shares them ($REFS); the G-buffer, masks and filtered frames live in $WORK.
 # REF_SPP (default 1024) lowers the reference's rate for expensive scenes (pond: 256).
+# HANDLES (default 0) renders that many handle frames beyond each end of the 40 frames.
 set -euo pipefail
 scene="$1"; size="${2:-128}"; shift 2 || shift $#
 variants=("$@"); [ ${#variants[@]} -gt 0 ] || variants=("")
 P="${PIXTRACE:-build/bin/pixtrace}"
 jitter="${JITTER:-lattice64}"
 seed="${SEED:-3}"  # the G-buffer's; another seed gets a work dir of its own
-work="${WORK:-build/experiments/beat-ss/$scene-$size-$jitter${SEED:+-seed$SEED}}"
+handles="${HANDLES:-0}"
+work="${WORK:-build/experiments/beat-ss/$scene-$size-$jitter${SEED:+-seed$SEED}${HANDLES:+-handles$HANDLES}}"
 refspp="${REF_SPP:-1024}"
 refs="${REFS:-build/experiments/beat-ss/$scene-$size-refs${REF_SPP:+-$REF_SPP}}"
 mid=16:20; starts=0:2; ends=38:40
 common=(--width "$size" --height "$size" --quiet)
 mkdir -p "$work" "$refs"
-[ -f "$work/gbuffer/manifest.json" ] || "$P" render "$scene" --frames 0:40 --jitter "$jitter" --seed "$seed" "${common[@]}" --out "$work/gbuffer" >/dev/null
+[ -f "$work/gbuffer/manifest.json" ] || "$P" render "$scene" --frames 0:40 --handles "$handles" --jitter "$jitter" --seed "$seed" "${common[@]}" --out "$work/gbuffer" >/dev/null
 for r in "$mid" "$starts" "$ends"; do
   d="$refs/ref-${r/:/-}"
   [ -f "$d/reference.json" ] || "$P" reference "$scene" --frames "$r" --spp "$refspp" --seed 1001 "${common[@]}" --out "$d" >/dev/null

@@ -114,4 +114,15 @@ int Manifest::indexOf(int frame) const {
   return -1;
 }
 
+bool Manifest::isOutputFrame(int frame) const {
+  const int i = indexOf(frame);
+  return i >= handles && i < static_cast<int>(frames.size()) - handles;
+}
+
+std::vector<int> Manifest::outputFrames() const {
+  const auto h = static_cast<size_t>(std::max(handles, 0));
+  if (2 * h >= frames.size()) return {};
+  return {frames.begin() + static_cast<std::ptrdiff_t>(h), frames.end() - static_cast<std::ptrdiff_t>(h)};
+}
+
 }  // namespace pixtrace

@@ -112,6 +112,8 @@ const std::vector<NamedValue<JitterMode>>& jitterModeNames();
 
 /// The longest tracking epoch a manifest may record (frames; Manifest::trackingEpoch).
 constexpr int kMaxTrackingEpoch = 1 << 20;
+/// The most handle frames a manifest may record at each end (Manifest::handles).
+constexpr int kMaxHandles = 1 << 12;
 
 /// What a G-buffer sequence directory records besides the per-frame EXR files.
 struct Manifest {
@@ -125,7 +127,10 @@ struct Manifest {
   /// epoch anchored at frame 0, as every sequence written before the field was.
   int trackingEpoch = 0;
   int shadowMapSize = 0;              ///< Texels per side of stored shadow buffers; 0 = none stored.
-  std::vector<int> frames;            ///< Frame numbers present, ascending.
+  std::vector<int> frames;            ///< Frame numbers present, ascending (handles may be negative).
+  /// Frames at each end of `frames` rendered only so that the windows of the frames between
+  /// are whole (a shot's handles): they are gathered but never output. 0 = none.
+  int handles = 0;
   std::vector<FrameState> states;     ///< Exact animation state of each listed frame.
   Scene scene;                        ///< Meshes, materials, objects and lights (for L_t and Eq. 8).
 
@@ -133,6 +138,10 @@ struct Manifest {
   static std::string frameFileName(int frame);
   /// Index into frames/states of frame f, or -1.
   int indexOf(int frame) const;
+  /// True if frame f is listed and not a handle: a frame the filter outputs.
+  bool isOutputFrame(int frame) const;
+  /// The frames the filter outputs: `frames` without the handles, ascending.
+  std::vector<int> outputFrames() const;
 };
 
 }  // namespace pixtrace

@@ -137,7 +137,7 @@ json frameStateToJson(const FrameState& s) {
 
 FrameState frameStateFromJson(const json& j, int width, int height, const std::string& where) {
   FrameState s;
-  s.frame = static_cast<int>(integerIn(member(j, "frame", where), where + ".frame", 0, kMaxFrameNumber));
+  s.frame = static_cast<int>(integerIn(member(j, "frame", where), where + ".frame", -kMaxFrameNumber, kMaxFrameNumber));
   s.time = finiteFloat(member(j, "time", where), where + ".time");
   std::string cw = where + ".camera";
   const json& c = member(j, "camera", where);
@@ -237,6 +237,9 @@ std::vector<Mesh> readGeometry(const json& list, const std::string& blob, const 
 
 void checkManifestConsistency(const Manifest& m, const std::string& path) {
   if (m.frames.empty()) throw Error(path, "the sequence lists no frames");
+  if (2 * static_cast<size_t>(m.handles) >= m.frames.size())
+    throw Error(path, fmt::format("handles: {} at each end of {} frames leave no frame to output", m.handles,
+                                  m.frames.size()));
   for (size_t i = 1; i < m.frames.size(); ++i)
     if (m.frames[i] <= m.frames[i - 1])
       throw Error(path, fmt::format("frames[{}].frame: {} is not above the frame before it ({}); frames must increase", i,
@@ -273,6 +276,7 @@ EncodedManifest encodeManifest(const Manifest& m) {
               {"jitter", nameOf(jitterModeNames(), m.jitter)},
               {"seed", m.seed},
               {"trackingEpoch", m.trackingEpoch},
+              {"handles", m.handles},
               {"shadowMapSize", m.shadowMapSize},
               {"frames", frames},
               {"geometry", {{"file", "geometry.bin"}, {"bytes", blob.size()}, {"meshes", geometry}}},
@@ -337,6 +341,7 @@ Manifest decodeManifest(const EncodedManifest& encoded, const std::string& dir, 
     m.trackingEpoch = doc.contains("trackingEpoch")
                           ? static_cast<int>(integerIn(doc["trackingEpoch"], "trackingEpoch", 0, kMaxTrackingEpoch))
                           : 0;
+    m.handles = doc.contains("handles") ? static_cast<int>(integerIn(doc["handles"], "handles", 0, kMaxHandles)) : 0;
     m.shadowMapSize = doc.contains("shadowMapSize") ? static_cast<int>(integerIn(doc["shadowMapSize"], "shadowMapSize", 0, kMaxSide)) : 0;
     m.scene = sceneFromJson(member(doc, "scene", ""), dir, path);
     const std::string& blob = encoded.geometry;

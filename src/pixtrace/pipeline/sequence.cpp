@@ -110,14 +110,37 @@ std::vector<ExrAttribute> filteredAttributes(const FilterStats& s) {
 
 }  // namespace
 
+int resolveHandles(int handles, int window) {
+  if (handles == kAutoHandles) return std::max(window, 0) / 2;
+  if (handles < 0 || handles > kMaxHandles)
+    throw Error(fmt::format("--handles {}: must be 'auto' or a count from 0 to {}", handles, kMaxHandles));
+  return handles;
+}
+
+FrameRange listedFrames(const GBufferRenderSettings& settings) {
+  const FrameRange sequence = settings.sequence.count() > 0 ? settings.sequence : settings.frames;
+  const int h = resolveHandles(settings.handles, FilterSettings{}.window);
+  return {sequence.begin - h, sequence.end + h};
+}
+
+FrameRange renderedFrames(const GBufferRenderSettings& settings) {
+  const FrameRange listed = listedFrames(settings);
+  const int h = resolveHandles(settings.handles, FilterSettings{}.window);
+  FrameRange rendered = settings.frames;
+  if (rendered.begin == listed.begin + h) rendered.begin = listed.begin;
+  if (rendered.end == listed.end - h) rendered.end = listed.end;
+  return rendered;
+}
+
 Manifest makeManifest(const Scene& scene, const GBufferRenderSettings& settings) {
   if (settings.width < 1 || settings.height < 1)
     throw Error("image size must be positive, got " + std::to_string(settings.width) + "x" + std::to_string(settings.height));
   if (settings.frames.count() < 1) throw Error("the frame range is empty");
-  const FrameRange listed = settings.sequence.count() > 0 ? settings.sequence : settings.frames;
-  if (settings.frames.begin < listed.begin || settings.frames.end > listed.end)
+  const FrameRange sequence = settings.sequence.count() > 0 ? settings.sequence : settings.frames;
+  if (settings.frames.begin < sequence.begin || settings.frames.end > sequence.end)
     throw Error(fmt::format("frames {}:{} are not inside the sequence {}:{}", settings.frames.begin, settings.frames.end,
-                            listed.begin, listed.end));
+                            sequence.begin, sequence.end));
+  const FrameRange listed = listedFrames(settings);
   Manifest manifest;
   manifest.width = settings.width;
   manifest.height = settings.height;
@@ -129,6 +152,7 @@ Manifest makeManifest(const Scene& scene, const GBufferRenderSettings& settings)
   manifest.trackingEpoch = settings.trackingEpoch;
   manifest.scene = scene;
   manifest.shadowMapSize = settings.shadowMapSize;
+  manifest.handles = resolveHandles(settings.handles, FilterSettings{}.window);
   for (int f = listed.begin; f < listed.end; ++f) {
     manifest.frames.push_back(f);
     manifest.states.push_back(scene.evaluate(scene.frameTime(f), settings.width, settings.height, f));
@@ -145,7 +169,8 @@ SequenceSummary renderGBufferSequence(const Scene& scene, const GBufferRenderSet
   const std::string sequenceId = manifestHashOf(encoded);
   const bool shadows = settings.shadowMapSize > 0;
   std::vector<int> frames;
-  for (int f = settings.frames.begin; f < settings.frames.end; ++f) frames.push_back(f);
+  const FrameRange rendered = renderedFrames(settings);
+  for (int f = rendered.begin; f < rendered.end; ++f) frames.push_back(f);
   ensureWritableDirectory(dir);
   removeTemporaries(dir, ownedFiles(frames, shadows, false), isWholeSequence(settings));
   writeManifestUnlessIdentical(dir, encoded);
@@ -219,7 +244,7 @@ void writeFilteredFrame(const std::string& dir, const FilteredFrame& result, dou
 
 std::vector<int> outputFramesIn(const Manifest& manifest, FrameRange frames) {
   std::vector<int> outputs;
-  for (int f : manifest.frames)
+  for (int f : manifest.outputFrames())
     if (f >= frames.begin && f < frames.end) outputs.push_back(f);
   return outputs;
 }
@@ -374,7 +399,8 @@ RunPlan planRun(const Manifest& manifest, const std::string& sequenceId, const R
   RunPlan plan{{}, std::vector<char>(frames.size(), 0), std::vector<char>(frames.size(), 0)};
   for (size_t k = 0; k < frames.size(); ++k) {
     int f = frames[k];
-    if (force || !frameIsComplete(settings.outDir, f, runFrameKey(sequenceId, settings, resolved, f))) {
+    if (manifest.isOutputFrame(f) &&
+        (force || !frameIsComplete(settings.outDir, f, runFrameKey(sequenceId, settings, resolved, f)))) {
       plan.outputs.push_back(f);
       auto [first, last] = windowAround(f, resolved.window, frames.front(), frames.back(), resolved.windowEnds);
       for (int g = first; g <= last; ++g) plan.render[manifest.indexOf(g)] = 1;
@@ -408,10 +434,18 @@ void addSkippedOutputs(RunReport& report, const std::string& outDir, const std::
   report.frames = std::move(all);
 }
 
+// The run's settings with its handles counted for its own window.
+RunSettings withResolvedHandles(const Scene& scene, RunSettings settings) {
+  const int window = settings.filter.window > 0 ? settings.filter.window : autoWindow(scene.fps);
+  settings.render.handles = resolveHandles(settings.render.handles, window);
+  return settings;
+}
+
 }  // namespace
 
-RunReport runPipeline(const Scene& scene, const RunSettings& settings, const ProgressTick& tick) {
+RunReport runPipeline(const Scene& scene, const RunSettings& requested, const ProgressTick& tick) {
   auto wallStart = Clock::now();
+  const RunSettings settings = withResolvedHandles(scene, requested);
   const bool keep = !settings.keepGBufferDir.empty();
   if (keep) ensureDistinctDirectories(settings.keepGBufferDir, settings.outDir);
   const Manifest manifest = normalisedManifest(makeManifest(scene, settings.render));
@@ -442,8 +476,10 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
   report.width = manifest.width;
   report.height = manifest.height;
   report.window = window;
+  report.handles = manifest.handles;
   report.filter = filter.settings();
-  report.framesSkipped = static_cast<int>(manifest.frames.size() - plan.outputs.size());
+  const std::vector<int> outputFrames = manifest.outputFrames();
+  report.framesSkipped = static_cast<int>(outputFrames.size() - plan.outputs.size());
   for (int i = 0; i < report.framesSkipped; ++i) tickOnce(tick);
   size_t nextFrame = 0, nextOutput = 0;
   int lastRendered = std::numeric_limits<int>::min();  // frames are rendered in increasing order
@@ -522,7 +558,7 @@ RunReport runPipeline(const Scene& scene, const RunSettings& settings, const Pro
                 report.writeSeconds += secondsSince(writeStart);
               }));
   throwIfInterrupted(settings.outDir);
-  addSkippedOutputs(report, settings.outDir, manifest.frames);
+  addSkippedOutputs(report, settings.outDir, outputFrames);
   report.peakFramesResident = filter.peakFramesResident();
   report.peakOutputsResident = spareOutputs.made();
   report.wallSeconds = secondsSince(wallStart);
@@ -599,6 +635,7 @@ std::string runReportJson(const RunReport& r, const RunSettings& settings, const
       {"seed", settings.render.seed},
       {"trackingEpoch", settings.render.trackingEpoch},
       {"window", r.window},
+      {"handles", r.handles},
       {"filter", filterSettingsJson(r.filter)},
       {"seconds", {{"render", r.renderSeconds}, {"filter", r.filterSeconds}, {"write", r.writeSeconds},
                    {"wall", r.wallSeconds}}},

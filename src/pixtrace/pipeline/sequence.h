@@ -50,9 +50,28 @@ struct GBufferRenderSettings {
   /// The whole sequence the manifest lists when `frames` is one shard of it (farm jobs);
   /// empty (count 0) = `frames`. Every shard of a sequence writes the same manifest.
   FrameRange sequence;
+  /// Frames rendered beyond each end of the sequence so that its end frames gather whole
+  /// windows (a shot's handles; Manifest::handles): never output. kAutoHandles = half the window.
+  int handles = 0;
   bool force = false;                ///< Redo frames whose records say they are complete.
   bool aovs = false;                 ///< Also store the AOV channels (albedo, N, Z, motion; docs/FORMAT.md).
 };
+
+/// GBufferRenderSettings::handles meaning half the filter's window T (rounded down): every
+/// output frame then gathers the frames a frame in the middle of a long sequence does.
+/// `run` knows its T; `render` takes the filter's default window.
+constexpr int kAutoHandles = -1;
+/// What `pixtrace run` renders beyond the sequence's ends unless told otherwise: the end
+/// frames score like the middle ones for T/2 more 1-spp frames at each end (docs/RESULTS.md,
+/// issue 11, "Handles"). `pixtrace render` renders none unless asked: it knows no window.
+constexpr int kDefaultRunHandles = kAutoHandles;
+/// The handle count `handles` (kAutoHandles, or a count) stands for with a window of `window` frames.
+int resolveHandles(int handles, int window);
+/// The frames a render with `settings` lists in its manifest: the sequence (settings.sequence
+/// when given, else settings.frames) and its handles.
+FrameRange listedFrames(const GBufferRenderSettings& settings);
+/// The frames it renders: settings.frames, and the handles beyond the sequence's ends it reaches.
+FrameRange renderedFrames(const GBufferRenderSettings& settings);
 
 /// Called after each unit of work (a frame), for progress reporting.
 using ProgressTick = std::function<void()>;
@@ -95,7 +114,8 @@ constexpr ExrPixels kFilteredExrPixels = ExrPixels::Half;
 /// coverage_*.exr, at `fps`.
 void writeFilteredFrame(const std::string& dir, const FilteredFrame& result, double fps);
 
-/// The output frames a filter run produces over `frames` of a sequence: every listed frame in the range.
+/// The output frames a filter run produces over `frames` of a sequence: every listed frame
+/// in the range but the handles.
 std::vector<int> outputFramesIn(const Manifest& manifest, FrameRange frames);
 
 /// What one filter pass over a directory did.
@@ -117,7 +137,12 @@ FilterPass filterSequenceFrames(PixelTracingFilter& filter, const std::string& i
 
 /// What `pixtrace run` does: render, filter and write in one process.
 struct RunSettings {
-  GBufferRenderSettings render;  ///< The G-buffer (its frames are also the output frames).
+  /// The G-buffer: its frames are the output frames, and its handles kDefaultRunHandles unless set.
+  GBufferRenderSettings render = [] {
+    GBufferRenderSettings defaults;
+    defaults.handles = kDefaultRunHandles;
+    return defaults;
+  }();
   FilterSettings filter;
   std::string outDir;            ///< Filtered frames, coverage and run.json.
   std::string keepGBufferDir;    ///< Non-empty: also write the G-buffer sequence here.
@@ -130,6 +155,7 @@ struct RunReport {
   int framesSkipped = 0;         ///< Output frames already complete (records matched), not redone.
   int width = 0, height = 0;
   int window = 0;                ///< T as resolved.
+  int handles = 0;               ///< Handle frames at each end of the sequence, as resolved.
   FilterSettings filter;         ///< Every filter setting as resolved.
   double renderSeconds = 0;      ///< Ray tracing the 1-spp G-buffer.
   double filterSeconds = 0;      ///< The filter's execute().
@@ -162,6 +188,9 @@ inline constexpr const char* kForce = "Redo every frame, even those whose record
 inline constexpr const char* kSequence =
     "The whole sequence A:B when --frames is one shard of it (farm jobs; every shard writes the same manifest)";
 inline constexpr const char* kJson = "Also write a machine-readable summary here ('-' = stdout, instead of the line)";
+inline constexpr const char* kHandles =
+    "Frames also rendered beyond each end of the sequence (a shot's handles), gathered but never output, so the "
+    "end frames get whole windows: N, or 'auto' (half the window T)";
 }  // namespace sequence_help
 
 /// The run's report as JSON text (run.json).
