@@ -335,6 +335,29 @@ TEST_F(FilterQuality, TopUpGivesTheFirstFramesTheSamplesTheSlidWindowHid) {
   EXPECT_GT(with, mid - 1.5) << "first frames " << with << " dB against the middle's " << mid << " dB";
 }
 
+TEST_F(FilterQuality, HandlesGiveAShortSequenceTheWindowsOfALongOne) {
+  // Frames 14-17 alone: without handles every window holds the 4 frames; with 8 handles at
+  // each end (what `run` renders for T = 16) each gathers the 16 frames it would in the middle
+  // of the long sequence 0:32, so it matches the long sequence bit for bit (the jitter and
+  // its anchors depend on the frame number alone) and beats the 4-frame windows by far.
+  const std::string size = fmt::format("--width {0} --height {0} --quiet", kSize);
+  const std::string frames = fmt::format("--frames {}:{}", kFirstEvaluated, kFirstEvaluated + kEvaluatedFrames);
+  auto gbuffer = [&](int handles) {
+    return renderedInto(fmt::format("gbuffer-handles{}", handles),
+                        fmt::format("render checker {} {} --seed 3 --handles {}", frames, size, handles));
+  };
+  const std::vector<Image> ref = reference("checker");
+  const double without = meanPsnr(filtered(gbuffer(0), FilterSettings{}), ref);
+  const std::vector<Image> withHandles = filtered(gbuffer(8), FilterSettings{});
+  const double with = meanPsnr(withHandles, ref);
+  const std::vector<Image> longSequence = filtered(rendered("checker", "gbuffer-lattice64"), FilterSettings{});
+  RecordProperty("psnr_without", fmt::format("{:.2f}", without));
+  RecordProperty("psnr_with", fmt::format("{:.2f}", with));
+  EXPECT_GT(with, without + 2.0) << "frames 14-17: " << with << " dB with handles, " << without << " dB without";
+  for (int k = 0; k < kEvaluatedFrames; ++k)
+    EXPECT_EQ(withHandles[k].rgba, longSequence[k].rgba) << "frame " << kFirstEvaluated + k;
+}
+
 TEST_F(FilterQuality, SteadySceneNeedsJitter) {
   auto ref = reference("steady");
   std::string regular = rendered("steady", "gbuffer-none");
