@@ -74,9 +74,11 @@ ReflectedSamples reflectedTubeSamples(JitterMode mode, int frame, float toleranc
 
 TEST(MirrorTracking, AMovingObjectsReflectedSamplesStayOnTheirPointsOfItsReflectedImage) {
   // Six frames after its epoch's anchor the tube has moved several pixels in the mirror and
-  // turned a few degrees, so the shift taken at the pixel centre is off by at most a few
-  // hundredths of a pixel at the sample. Unrelated positions would fall within 0.1 px on
-  // both axes 4% of the time.
+  // turned a few degrees; the shift is taken at the pixel centre and corrected at the sample,
+  // so most samples lie within 0.006 px of their point. A few at the rim of the tube's curved
+  // image stay about 0.1 px off (97% within 0.1 px; 100% before the correction at the sample,
+  // which gains on flat surfaces). Unrelated positions would fall within 0.1 px on both axes
+  // 4% of the time.
   const int frame = trackingAnchorFrame(0, kTrackingEpochFrames) + 6;
   ReflectedSamples tracked = reflectedTubeSamples(JitterMode::Tracked, frame, 0.1f);
   ReflectedSamples primary = reflectedTubeSamples(JitterMode::TrackedPrimary, frame, 0.1f);

@@ -87,8 +87,10 @@ void removeTemporaries(const std::string& dir, const std::vector<std::string>& o
   else removeOrphanedTemporaries(dir, owned);
 }
 
+// "gbuffer 2": the tracked jitter is placed at the sample, not the pixel centre (session 9), so
+// frames rendered before it are not taken for complete.
 std::string gbufferFrameKey(const std::string& manifestHash, const GBufferRenderSettings& s, int frame) {
-  return contentHash(fmt::format("gbuffer 1; manifest {}; frame {}; compression {}; shadow buffers {}; aovs {}",
+  return contentHash(fmt::format("gbuffer 2; manifest {}; frame {}; compression {}; shadow buffers {}; aovs {}",
                                  manifestHash, frame, nameOf(gbufferCompressionNames(), s.compression),
                                  s.shadowMapSize, s.aovs));
 }

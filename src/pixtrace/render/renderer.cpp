@@ -237,6 +237,9 @@ Renderer::Plane planeOf(const Mesh& mesh) {
 /// beam-traced mirror (reflecting at least kFollowedMirrorWeight) the surface followed is the
 /// one in the mirror: most of such a pixel's colour is the reflected image, which the filter
 /// gathers as a path of its own, so that is where the samples must sit at fixed positions.
+/// The largest step (pixels per axis) the tracked jitter's second-order placement takes.
+constexpr float kMaxTrackingCorrection = 0.25f;
+
 class Renderer::SurfaceTracker {
  public:
   SurfaceTracker(const Renderer& renderer, int width, int height, int anchorFrame)
@@ -250,19 +253,28 @@ class Renderer::SurfaceTracker {
         referenceMirror_.emplace_back();
   }
 
-  /// The raster shift, since the anchor frame, of the surface point at the centre of pixel (x, y) in the
-  /// ray scene's current frame (with `followReflections`, of its reflection in a beam-traced
-  /// mirror); zero for a miss or a point behind the anchor's camera.
-  Vec2 shift(int x, int y, bool followReflections, uint64_t& rayCount) const {
-    const CameraState& camera = rays_.state().camera;
-    Vec2 centre{x + 0.5f, y + 0.5f};
-    Vec3 direction = camera.rayDirection(centre);
-    ++rayCount;
-    RayHit hit = rays_.intersect(camera.eye, direction);
-    if (!hit.hit()) return {0, 0};
-    if (followReflections && referenceMirror_[hit.object])
-      if (auto reflected = reflectedShift(centre, normalize(direction), hit, rayCount)) return *reflected;
-    return shiftTo(centre, thenPoint(hit));
+  /// The jitter offset of pixel (x, y) in the ray scene's current frame: the mode's point
+  /// shifted by the raster motion, since the anchor, of the surface the pixel centre sees
+  /// (jitterOffset), then moved by how much the motion at that offset differs from the motion
+  /// at the centre. The first shift places the sample where the anchor saw its lattice point
+  /// to first order in the motion's gradient over the pixel; the second to second order (one
+  /// more ray per pixel: +0.2 dB on checker over 96 frames, docs/RESULTS.md "Tracking at the
+  /// sample"). Where the second ray sees another surface, the first-order offset stays.
+  Vec2 offset(JitterMode mode, uint64_t seed, int frame, int x, int y, bool followReflections,
+              uint64_t& rayCount) const {
+    const std::optional<Seen> centre = seenAt({x + 0.5f, y + 0.5f}, followReflections, rayCount);
+    const Vec2 first = jitterOffset(mode, seed, frame, x, y, centre ? centre->shift : Vec2{0, 0});
+    if (!centre) return first;
+    const std::optional<Seen> at = seenAt({x + first.x, y + first.y}, followReflections, rayCount);
+    if (!at || !at->sameSurface(*centre)) return first;
+    const Vec2 correction{at->shift.x - centre->shift.x, at->shift.y - centre->shift.y};
+    // A smooth motion changes by hundredths of a pixel across one; a step of more than a
+    // quarter means the surface bends away there (a curved image's rim), where it overshoots.
+    // Measured on checker over 96 frames: a cap of 0.1 px +0.18 dB, 0.25 px +0.21, none +0.21;
+    // in the mirror scene the cap keeps the reflected tube's samples on their points.
+    if (!(std::abs(correction.x) <= kMaxTrackingCorrection && std::abs(correction.y) <= kMaxTrackingCorrection))
+      return first;
+    return {wrapUnit(first.x + correction.x), wrapUnit(first.y + correction.y)};
   }
 
   int width() const { return reference_.camera.width; }
@@ -275,17 +287,27 @@ class Renderer::SurfaceTracker {
     return reference_.objectToWorld[hit.object].point(referencePositions_.point(hit.object, hit.face, hit.u, hit.v));
   }
 
-  /// Pixel centre minus the anchor's raster position of world point `then`; zero behind its camera.
-  Vec2 shiftTo(Vec2 centre, Vec3 then) const {
+  /// Raster position `at` minus the anchor's raster position of world point `then`; none behind its camera.
+  std::optional<Vec2> shiftTo(Vec2 at, Vec3 then) const {
     Vec4 raster = referenceToRaster_ * Vec4(then, 1.f);
-    if (!(raster.w > 1e-6f)) return {0, 0};
-    return {centre.x - raster.x / raster.w, centre.y - raster.y / raster.w};
+    if (!(raster.w > 1e-6f)) return std::nullopt;
+    return Vec2{at.x - raster.x / raster.w, at.y - raster.y / raster.w};
   }
 
-  /// The shift of the point the mirror hit `mirror` shows: the reflected ray's hit placed at
-  /// the anchor frame and mirrored through its plane of the mirror (where the anchor saw its image).
-  /// None when the reflected ray misses (the primary shift is kept).
-  std::optional<Vec2> reflectedShift(Vec2 centre, Vec3 d, const RayHit& mirror, uint64_t& rayCount) const {
+  /// What the ray through a raster position sees: its surface (the one a followed mirror
+  /// reflects there, and that mirror), and the surface point's raster shift since the anchor
+  /// frame (the position minus where the anchor saw the point, or its image in the mirror).
+  struct Seen {
+    Vec2 shift;
+    uint32_t object;
+    uint32_t mirror = kNone;
+    bool sameSurface(const Seen& other) const { return object == other.object && mirror == other.mirror; }
+  };
+
+  /// What the mirror hit `mirror` shows: the reflected ray's hit placed at the anchor frame
+  /// and mirrored through its plane of the mirror (where the anchor saw its image). None when
+  /// the reflected ray misses or the point lies behind the anchor's camera (the primary shift is kept).
+  std::optional<Seen> reflectedShift(Vec2 centre, Vec3 d, const RayHit& mirror, uint64_t& rayCount) const {
     SurfacePoint sp = surfacePoint(scene_, mirror.object, rays_.objectPositions(mirror.object),
                                    rays_.objectToWorld(mirror.object), rays_.normalMatrix(mirror.object), mirror.face,
                                    mirror.u, mirror.v);
@@ -293,7 +315,24 @@ class Renderer::SurfaceTracker {
     ++rayCount;
     RayHit hit = rays_.intersect(origin, reflected);
     if (!hit.hit()) return std::nullopt;
-    return shiftTo(centre, referenceMirror_[mirror.object]->point(thenPoint(hit)));
+    std::optional<Vec2> shift = shiftTo(centre, referenceMirror_[mirror.object]->point(thenPoint(hit)));
+    if (!shift) return std::nullopt;
+    return Seen{*shift, hit.object, mirror.object};
+  }
+
+  /// What the ray through `raster` in the current frame sees (with `followReflections`, in a
+  /// beam-traced mirror: the point it reflects); none for a miss or a point behind the anchor's camera.
+  std::optional<Seen> seenAt(Vec2 raster, bool followReflections, uint64_t& rayCount) const {
+    const CameraState& camera = rays_.state().camera;
+    Vec3 direction = camera.rayDirection(raster);
+    ++rayCount;
+    RayHit hit = rays_.intersect(camera.eye, direction);
+    if (!hit.hit()) return std::nullopt;
+    if (followReflections && referenceMirror_[hit.object])
+      if (auto reflected = reflectedShift(raster, normalize(direction), hit, rayCount)) return reflected;
+    std::optional<Vec2> shift = shiftTo(raster, thenPoint(hit));
+    if (!shift) return std::nullopt;
+    return Seen{*shift, hit.object};
   }
 
   const Scene& scene_;
@@ -366,7 +405,8 @@ void Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
         size_t i = static_cast<size_t>(y) * width + x;
-        Vec2 offset = jitterOffset(jitter, seed, state.frame, x, y, tracker ? tracker->shift(x, y, followReflections, tileRays) : Vec2{0, 0});
+        Vec2 offset = tracker ? tracker->offset(jitter, seed, state.frame, x, y, followReflections, tileRays)
+                              : jitterOffset(jitter, seed, state.frame, x, y);
         tracer.traceSample({x + offset.x, y + offset.y}, nodes, tileRays);
         frame.sampleX[i] = offset.x;
         frame.sampleY[i] = offset.y;
