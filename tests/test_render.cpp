@@ -326,5 +326,39 @@ TEST(Renderer, ReferenceConvergesAsSamplesGrow) {
   EXPECT_GE(stats.rays, 16u * 48 * 48);
 }
 
+// Sum of |differences| between horizontally neighbouring pixels: how much an image changes across pixels.
+double horizontalVariation(const Image& image) {
+  double sum = 0;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x + 1 < image.width; ++x)
+      for (int c = 0; c < 3; ++c)
+        sum += std::abs(image.rgba[4 * (static_cast<size_t>(y) * image.width + x + 1) + c] -
+                        image.rgba[4 * (static_cast<size_t>(y) * image.width + x) + c]);
+  return sum;
+}
+
+TEST(Renderer, AKernelReferenceWeighsTheNeighboursSamplesInWhateverTheThreadCount) {
+  // The Fresnel pattern lies far above the pixel rate: a box per pixel aliases it into
+  // pixel-to-pixel noise, a tent (2x2 pixels) averages each sample into its neighbours too
+  // and smooths that away. Each tile splats into its own sums, added in tile order.
+  Scene s = builtinScene("fresnel");
+  auto render = [&](FilterKernel kernel, int threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    Renderer renderer(s);
+    return renderer.renderReference(renderer.frameState(5, 40, 36), 16, 7, nullptr, kernel);
+  };
+  const Image box = render(FilterKernel::Box, 2), tent = render(FilterKernel::Tent, 2);
+  EXPECT_EQ(render(FilterKernel::Tent, 1).rgba, tent.rgba) << "tile sums must be added in one order";
+  EXPECT_EQ(render(FilterKernel::Gaussian, 1).rgba, render(FilterKernel::Gaussian, 2).rgba);
+  EXPECT_LT(horizontalVariation(tent), 0.7 * horizontalVariation(box));  // measured 0.58
+  // Normalised per pixel by the weight that reached it: the mean brightness stays.
+  double boxMean = 0, tentMean = 0;
+  for (size_t i = 0; i < box.pixelCount(); ++i) {
+    boxMean += box.rgba[4 * i];
+    tentMean += tent.rgba[4 * i];
+  }
+  EXPECT_NEAR(tentMean / boxMean, 1.0, 0.02);
+}
+
 }  // namespace
 }  // namespace pixtrace

@@ -31,6 +31,7 @@ struct ReferenceOptions {
   SceneOptions scene;
   std::string out, json;
   int spp = 64;
+  FilterKernel kernel = FilterKernel::Box;
   bool video = false;
 };
 
@@ -90,9 +91,12 @@ void runReference(const ReferenceOptions& o) {
   int height = o.scene.height > 0 ? o.scene.height : scene.defaultHeight;
   ProgressReporter progress(range.count(), "reference", o.common.quiet);
   SequenceSummary s =
-      renderReferenceSequence(scene, range, width, height, o.spp, o.scene.seed, o.out, [&] { progress.update(); });
+      renderReferenceSequence(scene, range, width, height, o.spp, o.scene.seed, o.out, [&] { progress.update(); },
+                              o.kernel);
   progress.done();
-  fmt::print("{}\n", summaryLine(fmt::format("rendered reference ({} spp):", o.spp), s, o.out));
+  const std::string kernel =
+      o.kernel == FilterKernel::Box ? "" : fmt::format(", {} kernel", nameOf(filterKernelNames(), o.kernel));
+  fmt::print("{}\n", summaryLine(fmt::format("rendered reference ({} spp{}):", o.spp, kernel), s, o.out));
   if (o.video || !o.json.empty()) writeReferenceOutputs(o, scene.fps);
 }
 
@@ -121,6 +125,10 @@ void registerSceneCommands(CLI::App& app) {
   ref->add_option("--spp", reference->spp, "Samples per pixel, stratified on a cols x rows grid (8 = 4x2)")
       ->capture_default_str()
       ->check(CLI::Range(1, 1 << 20));
+  addChoice(ref, "--kernel", reference->kernel, filterKernelNames(),
+            "Pixel filter of the supersamples: the box averages each pixel's own; tent and gaussian weigh the "
+            "neighbours' in as `filter --kernel` does, for a reference with the filter's kernel",
+            "kernel");
   ref->add_option("-o,--out", reference->out, "Output directory (created if needed)")->required();
   ref->add_flag("--video", reference->video, "Also write OUT/video.mp4 (H.264, the scene's fps; needs ffmpeg)");
   ref->add_option("--json", reference->json, "Also write the run's description (reference.json and video) here");

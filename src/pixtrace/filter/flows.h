@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "pixtrace/core/image.h"
+#include "pixtrace/core/pixel_kernel.h"
 #include "pixtrace/filter/edge_visibility.h"
 #include "pixtrace/filter/settings.h"
 
@@ -125,34 +126,6 @@ struct BoxSampleLayout {
   /// The 4x4 stratum of `key`.
   static int stratumOfKey(uint32_t key) { return static_cast<int>(key & 15); }
 };
-
-/// The kernel footprint of a sample: the pixels it touches and their weights w(x0 - x).
-struct KernelFootprint {
-  int x0 = 0, y0 = 0, size = 1;  ///< Top-left pixel and side length (1, 2 or 4).
-  float wx[4]{}, wy[4]{};        ///< Separable weights per column and row.
-  float x = 0, y = 0;            ///< The sample's raster position (picks the quadrant in each pixel).
-};
-/// Footprint of kernel k for a sample at raster (x, y). Each kernel integrates to 1.
-KernelFootprint kernelFootprint(FilterKernel kernel, float x, float y);
-/// Pixel rows a kernel can reach from a sample at row coordinate y: [first, last]. Must
-/// agree with kernelFootprint's y0 and size; inline because binning calls it per sample.
-inline std::pair<int, int> kernelRows(FilterKernel kernel, float y) {
-  switch (kernel) {
-    case FilterKernel::Box: {
-      int row = static_cast<int>(std::floor(y));
-      return {row, row};
-    }
-    case FilterKernel::Tent: {
-      int row = static_cast<int>(std::floor(y - 0.5f));
-      return {row, row + 1};
-    }
-    case FilterKernel::Gaussian: {
-      int row = static_cast<int>(std::ceil(y - 2.f));  // centres within 1.5 px (3 sigma)
-      return {row, row + 3};
-    }
-  }
-  return {0, 0};
-}
 
 /// The accumulation buffer of one output frame.
 class FlowBuffer {

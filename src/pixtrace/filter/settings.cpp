@@ -15,14 +15,6 @@ constexpr double kAutoWindowSeconds = 1.0;
 
 }  // namespace
 
-const std::vector<NamedValue<FilterKernel>>& filterKernelNames() {
-  static const std::vector<NamedValue<FilterKernel>> names = {
-      {"box", FilterKernel::Box, "one pixel, weight 1"},
-      {"tent", FilterKernel::Tent, "2x2 pixels, bilinear"},
-      {"gaussian", FilterKernel::Gaussian, "4x4 pixels, sigma 0.5 pixel"}};
-  return names;
-}
-
 const std::vector<NamedValue<ReshadeMode>>& reshadeModeNames() {
   static const std::vector<NamedValue<ReshadeMode>> names = {
       {"auto", ReshadeMode::Auto, "where shadows, lights or the view changed"},

@@ -7,11 +7,10 @@
 #include <vector>
 
 #include "pixtrace/core/names.h"
+#include "pixtrace/core/pixel_kernel.h"
 
 namespace pixtrace {
 
-/// The spatial anti-aliasing kernel w(x) of Eq. 2, in t0's pixel units.
-enum class FilterKernel { Box, Tent, Gaussian };
 /// When gathered samples are re-shaded with t0's lighting (Section 3.2, step 2.2.2).
 enum class ReshadeMode { Never, Auto, Always };
 /// How shadowing at t0 is computed when re-shading. Stored reads the shadow buffers the
@@ -48,7 +47,6 @@ enum class FlowCoverage { Estimated, BackFills, Nearest };
 enum class HiddenTest { Nearest4, Neighbourhood9 };
 
 /// Names of the kernels.
-const std::vector<NamedValue<FilterKernel>>& filterKernelNames();
 /// Names of the re-shading modes.
 const std::vector<NamedValue<ReshadeMode>>& reshadeModeNames();
 /// Names of the window-end behaviours.

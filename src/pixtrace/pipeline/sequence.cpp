@@ -210,17 +210,20 @@ SequenceSummary renderGBufferSequence(const Scene& scene, const GBufferRenderSet
 }
 
 SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange frames, int width, int height, int spp,
-                                        uint64_t seed, const std::string& dir, const ProgressTick& tick) {
+                                        uint64_t seed, const std::string& dir, const ProgressTick& tick,
+                                        FilterKernel kernel) {
   auto wallStart = Clock::now();
   ensureWritableDirectory(dir);
   Renderer renderer(scene);  // renderReference validates spp, the one place that does
   SequenceSummary summary{0, 0, width, height};
   for (int f = frames.begin; f < frames.end; ++f) {
     RenderStats stats;
-    Image image = renderer.renderReference(renderer.frameState(f, width, height), spp, seed, &stats);
+    Image image = renderer.renderReference(renderer.frameState(f, width, height), spp, seed, &stats, kernel);
     auto writeStart = Clock::now();
     writeExr(sequenceFilePath(dir, f, "exr"), image,
-             {{"pixtrace.scene", scene.name}, {"pixtrace.spp", spp}, {"pixtrace.frame", f}}, scene.fps);
+             {{"pixtrace.scene", scene.name}, {"pixtrace.spp", spp}, {"pixtrace.frame", f},
+              {"pixtrace.kernel", nameOf(filterKernelNames(), kernel)}},
+             scene.fps);
     writePng(sequenceFilePath(dir, f, "png"), image);
     summary.writeSeconds += secondsSince(writeStart);
     summary.frames++;
@@ -228,7 +231,8 @@ SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange frames, i
     summary.renderSeconds += stats.seconds;
     tickOnce(tick);
   }
-  nlohmann::json info{{"scene", scene.name}, {"spp", spp}, {"seed", seed}, {"width", width},
+  nlohmann::json info{{"scene", scene.name}, {"spp", spp}, {"seed", seed}, {"kernel", nameOf(filterKernelNames(), kernel)},
+                      {"width", width},
                       {"height", height}, {"fps", scene.fps}, {"frames", {frames.begin, frames.end}},
                       {"seconds", summary.renderSeconds}, {"rays", summary.rays}};
   writeFileAtomically((fs::path(dir) / "reference.json").string(), info.dump(1) + "\n");

@@ -103,9 +103,11 @@ Manifest makeManifest(const Scene& scene, const GBufferRenderSettings& settings)
 SequenceSummary renderGBufferSequence(const Scene& scene, const GBufferRenderSettings& settings,
                                       const std::string& dir, const ProgressTick& tick = {});
 
-/// Renders frames at spp stratified samples per pixel into dir: frame_*.exr/.png and reference.json.
+/// Renders frames at spp stratified samples per pixel, filtered by `kernel` (Renderer::renderReference),
+/// into dir: frame_*.exr/.png and reference.json.
 SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange frames, int width, int height, int spp,
-                                        uint64_t seed, const std::string& dir, const ProgressTick& tick = {});
+                                        uint64_t seed, const std::string& dir, const ProgressTick& tick = {},
+                                        FilterKernel kernel = FilterKernel::Box);
 
 /// How filtered frames store their EXR channels: half floats, as renderers' beauty passes do
 /// (the write stage runs on the filter's cores; at 720p half is 4x faster than float).

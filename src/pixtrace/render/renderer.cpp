@@ -532,15 +532,91 @@ Vec4 referencePixel(const TreeTracer& tracer, std::vector<TreeNode>& nodes, uint
 
 }  // namespace
 
-Image Renderer::renderReference(const FrameState& state, int spp, uint64_t seed, RenderStats* stats) {
+namespace {
+
+/// A kernel-filtered reference in the making: per tile, the weighted sums its samples splat
+/// into its pixels and an apron around them; added into the image tile by tile in order, so
+/// the sums do not depend on the thread count.
+class KernelSplats {
+ public:
+  // Pixels a kernel reaches beyond the sample's own (the Gaussian's 4x4 footprint: 2).
+  static constexpr int kApron = 2;
+
+  KernelSplats(int width, int height)
+      : width_(width), height_(height), tilesX_((width + kTileSize - 1) / kTileSize),
+        tiles_(static_cast<size_t>(tilesX_) * ((height + kTileSize - 1) / kTileSize)) {}
+
+  /// Adds colour c (alpha a) of a sample at raster (x, y), traced for the tile at (x0, y0).
+  void add(int x0, int y0, FilterKernel kernel, float x, float y, Vec3 c, float a) {
+    std::vector<float>& sums = tile(x0, y0);
+    if (sums.empty()) sums.assign(static_cast<size_t>(kSide * kSide) * 5, 0.f);
+    const KernelFootprint f = kernelFootprint(kernel, x, y);
+    for (int j = 0; j < f.size; ++j)
+      for (int i = 0; i < f.size; ++i) {
+        const float w = f.wx[i] * f.wy[j];
+        float* cell = &sums[5 * static_cast<size_t>((f.y0 + j - y0 + kApron) * kSide + (f.x0 + i - x0 + kApron))];
+        cell[0] += w * c.x; cell[1] += w * c.y; cell[2] += w * c.z; cell[3] += w * a; cell[4] += w;
+      }
+  }
+  /// The image: every tile's sums added in tile order, each pixel divided by its weight.
+  Image resolve() const {
+    std::vector<float> total(static_cast<size_t>(width_) * height_ * 5, 0.f);
+    for (size_t t = 0; t < tiles_.size(); ++t) {
+      if (tiles_[t].empty()) continue;
+      const int x0 = static_cast<int>(t % tilesX_) * kTileSize, y0 = static_cast<int>(t / tilesX_) * kTileSize;
+      for (int v = 0; v < kSide; ++v)
+        for (int u = 0; u < kSide; ++u) {
+          const int x = x0 + u - kApron, y = y0 + v - kApron;
+          if (x < 0 || y < 0 || x >= width_ || y >= height_) continue;
+          const float* cell = &tiles_[t][5 * static_cast<size_t>(v * kSide + u)];
+          float* into = &total[5 * (static_cast<size_t>(y) * width_ + x)];
+          for (int k = 0; k < 5; ++k) into[k] += cell[k];
+        }
+    }
+    Image image(width_, height_);
+    for (int y = 0; y < height_; ++y)
+      for (int x = 0; x < width_; ++x) {
+        const float* p = &total[5 * (static_cast<size_t>(y) * width_ + x)];
+        const float w = p[4] > 0 ? p[4] : 1.f;
+        image.set(x, y, {p[0] / w, p[1] / w, p[2] / w}, p[3] / w);
+      }
+    return image;
+  }
+
+ private:
+  static constexpr int kSide = kTileSize + 2 * kApron;
+  std::vector<float>& tile(int x0, int y0) { return tiles_[static_cast<size_t>(y0 / kTileSize) * tilesX_ + x0 / kTileSize]; }
+  int width_, height_, tilesX_;
+  std::vector<std::vector<float>> tiles_;
+};
+
+}  // namespace
+
+Image Renderer::renderReference(const FrameState& state, int spp, uint64_t seed, RenderStats* stats,
+                                FilterKernel kernel) {
   if (spp < 1) throw Error("--spp must be at least 1, got " + std::to_string(spp));
   Stopwatch clock;
   setFrame(state);
   int width = state.camera.width, height = state.camera.height;
-  Image image(width, height);
   std::vector<uint32_t> noMatrices(scene_.objects.size(), kNone);
   TreeTracer tracer(scene_, rays_, noMatrices);
   uint32_t slots = slotCount(scene_.maxDepth);
+  if (kernel != FilterKernel::Box) {
+    KernelSplats splats(width, height);
+    uint64_t rays = forEachTile(width, height, [&](int x0, int y0, int x1, int y1, uint64_t& tileRays) {
+      std::vector<TreeNode> nodes(slots);
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x)
+          for (int s = 0; s < spp; ++s) {
+            Vec2 offset = referenceOffset(seed, state.frame, x, y, s, spp);
+            Vec3 c = tracer.traceSample({x + offset.x, y + offset.y}, nodes, tileRays);
+            splats.add(x0, y0, kernel, x + offset.x, y + offset.y, c, nodes[0].alpha);
+          }
+    });
+    if (stats) *stats = {rays, clock.seconds()};
+    return splats.resolve();
+  }
+  Image image(width, height);
   uint64_t rays = forEachTile(width, height, [&](int x0, int y0, int x1, int y1, uint64_t& tileRays) {
     std::vector<TreeNode> nodes(slots);
     for (int y = y0; y < y1; ++y)

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "pixtrace/core/image.h"
+#include "pixtrace/core/pixel_kernel.h"
 #include "pixtrace/gbuffer/gbuffer.h"
 #include "pixtrace/render/embree_scene.h"
 #include "pixtrace/render/jitter.h"
@@ -48,9 +49,12 @@ class Renderer {
   /// scene's transforms and deformers evaluated there, never image differences).
   void renderAovs(const FrameState& state, GBufferFrame& frame);
 
-  /// `spp` stratified samples per pixel, box-filtered over the pixel, exactly at state.time; alpha is
-  /// coverage, the fraction of samples whose primary ray hit a surface (background 0).
-  Image renderReference(const FrameState& state, int spp, uint64_t seed, RenderStats* stats = nullptr);
+  /// `spp` stratified samples per pixel, exactly at state.time, filtered by `kernel` (the box:
+  /// each pixel's own samples; tent and Gaussian: also its neighbours', weighted as the filter
+  /// splats, normalised by the weight that reached the pixel); alpha is coverage, the weighted
+  /// fraction of samples whose primary ray hit a surface (background 0).
+  Image renderReference(const FrameState& state, int spp, uint64_t seed, RenderStats* stats = nullptr,
+                        FilterKernel kernel = FilterKernel::Box);
 
   /// Pixels `pixels` (y * width + x) of the same reference frame, pixel k with spp[k]
   /// samples: each what renderReference would give it at that rate (rgb, alpha = coverage).
