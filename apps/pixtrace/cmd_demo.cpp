@@ -35,7 +35,7 @@ struct DemoOptions {
 struct DemoPlan {
   Scene scene;
   FrameRange frames;     ///< Rendered as the G-buffer sequence.
-  FrameRange evaluated;  ///< The middle frames, whose windows lie inside the sequence.
+  FrameRange evaluated;  ///< Every frame: the run's handles give the end frames whole windows too.
   int size = 0;
   std::string oneSampleDir, filteredDir, referenceDir, supersampledDir;
 };
@@ -45,8 +45,9 @@ DemoPlan planDemo(const DemoOptions& o) {
   DemoPlan plan{loadScene(o.scene), {}, {}, o.size, dir("1spp"), dir("filtered"), dir("reference"),
                 dir("supersampled-16spp")};
   plan.frames = parseFrameRange("0:" + std::to_string(o.frames), {0, o.frames}, plan.scene.frameCount);
-  int margin = std::min(o.window / 2, (o.frames - 1) / 2);
-  plan.evaluated = {margin, std::max(margin + 1, o.frames - margin)};
+  // Every frame, the ends included: frames near a tracking anchor score higher than frames
+  // whose window straddles two epochs (docs/RESULTS.md, "Every frame"), so a middle run would flatter.
+  plan.evaluated = plan.frames;
   return plan;
 }
 
