@@ -1,6 +1,7 @@
 // Tracked jitter in planar mirrors (issue 11): a pixel that sees a mirror follows the surface
 // reflected there, so a moving object's reflected samples stay at fixed positions on its
 // reflected image, as the samples of a surface seen directly stay on the surface.
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -74,11 +75,10 @@ ReflectedSamples reflectedTubeSamples(JitterMode mode, int frame, float toleranc
 
 TEST(MirrorTracking, AMovingObjectsReflectedSamplesStayOnTheirPointsOfItsReflectedImage) {
   // Six frames after its epoch's anchor the tube has moved several pixels in the mirror and
-  // turned a few degrees; the shift is taken at the pixel centre and corrected at the sample,
-  // so most samples lie within 0.006 px of their point. A few at the rim of the tube's curved
-  // image stay about 0.1 px off (97% within 0.1 px; 100% before the correction at the sample,
-  // which gains on flat surfaces). Unrelated positions would fall within 0.1 px on both axes
-  // 4% of the time.
+  // turned a few degrees; the shift taken at the pixel centre is off by at most a few
+  // hundredths of a pixel at the sample (reflected images get no second-order correction:
+  // with one, from the neighbours' shifts, only 95% stayed within 0.1 px at the rim of the
+  // tube's curved image). Unrelated positions would fall within 0.1 px on both axes 4% of the time.
   const int frame = trackingAnchorFrame(0, kTrackingEpochFrames) + 6;
   ReflectedSamples tracked = reflectedTubeSamples(JitterMode::Tracked, frame, 0.1f);
   ReflectedSamples primary = reflectedTubeSamples(JitterMode::TrackedPrimary, frame, 0.1f);
@@ -88,6 +88,57 @@ TEST(MirrorTracking, AMovingObjectsReflectedSamplesStayOnTheirPointsOfItsReflect
   ASSERT_GT(tracked.count, 30) << "the tube must show in the mirror";
   EXPECT_GT(tracked.onTheirPoint, 0.95) << "tracked: the reflected samples must sit on the image's Halton point";
   EXPECT_LT(primary.onTheirPoint, 0.5) << "tracked-primary follows the static mirror, not the image moving in it";
+}
+
+// How far checker's samples at `frame` lie, where the anchor frame saw their surface points,
+// from the frame's lattice point (mod 1): the mean and the largest, in pixels, over the
+// pixels whose 3x3 neighbourhood sees the ground.
+struct DirectSamples {
+  double mean = 0, largest = 0;
+  int count = 0;
+};
+
+DirectSamples directGroundSamples(int frame) {
+  Scene scene = builtinScene("checker");
+  uint32_t ground = objectNamed(scene, "ground");
+  Renderer renderer(scene);
+  const int anchor = trackingAnchorFrame(frame, kTrackingEpochFrames);
+  GBufferFrame now = renderer.renderGBuffer(renderer.frameState(frame, kSize, kSize), JitterMode::Lattice64, kSeed);
+  FrameState state0 = renderer.frameState(anchor, kSize, kSize);
+  FramePositions positions0(scene, state0.time);
+  Mat4 toRaster0 = state0.camera.worldToRaster();
+  Vec2 point = jitterOffset(JitterMode::Lattice64, kSeed, frame, 0, 0);
+  const NodeLayer& primary = now.nodes[0];
+  DirectSamples out;
+  for (int y = 1; y + 1 < kSize; ++y)
+    for (int x = 1; x + 1 < kSize; ++x) {
+      bool inside = true;
+      for (int d = 0; d < 9; ++d) inside = inside && primary.objectId[(y + d / 3 - 1) * kSize + x + d % 3 - 1] == ground;
+      if (!inside) continue;
+      const size_t i = static_cast<size_t>(y) * kSize + x;
+      Vec3 p = state0.objectToWorld[ground].point(positions0.point(ground, primary.faceId[i], primary.u[i], primary.v[i]));
+      Vec4 r = toRaster0 * Vec4(p, 1.f);
+      const double off = std::hypot(wrappedDistance(r.x / r.w - point.x), wrappedDistance(r.y / r.w - point.y));
+      out.mean += off;
+      out.largest = std::max(out.largest, off);
+      ++out.count;
+    }
+  out.mean /= std::max(out.count, 1);
+  return out;
+}
+
+TEST(MirrorTracking, DirectlySeenSamplesSitOnTheirPointToSecondOrder) {
+  // Checker's camera pans and turns: 12 frames from the anchor the ground's motion differs
+  // across a pixel, so the shift taken at the pixel centre misses the sample's lattice point
+  // by the motion's gradient times the sample's distance from the centre. The renderer
+  // corrects by the gradient (from the neighbours' shifts). Measured at frame anchor + 12 over
+  // 9630 pixels: mean miss 0.050 px without the correction, 0.010 px with it.
+  DirectSamples late = directGroundSamples(trackingAnchorFrame(0, kTrackingEpochFrames) + 12);
+  RecordProperty("ground_samples", late.count);
+  RecordProperty("mean_miss_px", std::to_string(late.mean));
+  RecordProperty("largest_miss_px", std::to_string(late.largest));
+  ASSERT_GT(late.count, 1000) << "the ground must fill much of the image";
+  EXPECT_LT(late.mean, 0.025) << "the samples must sit on their lattice point to second order";
 }
 
 TEST(MirrorTracking, ScenesWithoutMirrorsJitterExactlyAsTrackingTheMirrorItself) {

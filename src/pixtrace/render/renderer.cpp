@@ -230,6 +230,11 @@ Renderer::Plane planeOf(const Mesh& mesh) {
 
 }  // namespace
 
+/// The largest step (pixels per axis) the tracked jitter's second-order placement takes
+/// (checker over 96 frames with a second ray at the sample: a cap of 0.1 px +0.18 dB, 0.25 px
+/// +0.21, none +0.21).
+constexpr float kMaxTrackingCorrection = 0.25f;
+
 /// Where a tracking epoch's anchor frame saw the surface a pixel centre sees now
 /// (tracksSurfaces, trackingAnchorFrame). Built once per image size and epoch: the anchor
 /// depends on the frame alone, whatever frames a render (or a farm shard) covers, so every
@@ -237,9 +242,6 @@ Renderer::Plane planeOf(const Mesh& mesh) {
 /// beam-traced mirror (reflecting at least kFollowedMirrorWeight) the surface followed is the
 /// one in the mirror: most of such a pixel's colour is the reflected image, which the filter
 /// gathers as a path of its own, so that is where the samples must sit at fixed positions.
-/// The largest step (pixels per axis) the tracked jitter's second-order placement takes.
-constexpr float kMaxTrackingCorrection = 0.25f;
-
 class Renderer::SurfaceTracker {
  public:
   SurfaceTracker(const Renderer& renderer, int width, int height, int anchorFrame)
@@ -253,28 +255,44 @@ class Renderer::SurfaceTracker {
         referenceMirror_.emplace_back();
   }
 
-  /// The jitter offset of pixel (x, y) in the ray scene's current frame: the mode's point
-  /// shifted by the raster motion, since the anchor, of the surface the pixel centre sees
-  /// (jitterOffset), then moved by how much the motion at that offset differs from the motion
-  /// at the centre. The first shift places the sample where the anchor saw its lattice point
-  /// to first order in the motion's gradient over the pixel; the second to second order (one
-  /// more ray per pixel: +0.2 dB on checker over 96 frames, docs/RESULTS.md "Tracking at the
-  /// sample"). Where the second ray sees another surface, the first-order offset stays.
-  Vec2 offset(JitterMode mode, uint64_t seed, int frame, int x, int y, bool followReflections,
-              uint64_t& rayCount) const {
-    const std::optional<Seen> centre = seenAt({x + 0.5f, y + 0.5f}, followReflections, rayCount);
-    const Vec2 first = jitterOffset(mode, seed, frame, x, y, centre ? centre->shift : Vec2{0, 0});
-    if (!centre) return first;
-    const std::optional<Seen> at = seenAt({x + first.x, y + first.y}, followReflections, rayCount);
-    if (!at || !at->sameSurface(*centre)) return first;
-    const Vec2 correction{at->shift.x - centre->shift.x, at->shift.y - centre->shift.y};
-    // A smooth motion changes by hundredths of a pixel across one; a step of more than a
-    // quarter means the surface bends away there (a curved image's rim), where it overshoots.
-    // Measured on checker over 96 frames: a cap of 0.1 px +0.18 dB, 0.25 px +0.21, none +0.21;
-    // in the mirror scene the cap keeps the reflected tube's samples on their points.
-    if (!(std::abs(correction.x) <= kMaxTrackingCorrection && std::abs(correction.y) <= kMaxTrackingCorrection))
-      return first;
-    return {wrapUnit(first.x + correction.x), wrapUnit(first.y + correction.y)};
+  /// The jitter offsets of the pixels [x0, x1) x [y0, y1) of the ray scene's current frame,
+  /// row by row: the mode's point shifted by the raster motion, since the anchor, of the
+  /// surface the pixel centre sees (jitterOffset), then by the motion's gradient across the
+  /// pixel times the point's distance from the centre. The first shift puts the sample where
+  /// the anchor saw its lattice point to first order in that gradient, the second to second
+  /// order (+0.2 dB on checker over 96 frames, docs/RESULTS.md "Tracking at the sample"). The
+  /// gradient is the difference of the neighbours' shifts on the same surface, inside the
+  /// tile, so it costs no ray and does not depend on the thread count.
+  void offsets(JitterMode mode, uint64_t seed, int frame, int x0, int y0, int x1, int y1, bool followReflections,
+               uint64_t& rayCount, std::vector<Vec2>& out) const {
+    const int w = x1 - x0, h = y1 - y0;
+    std::vector<std::optional<Seen>> seen(static_cast<size_t>(w) * h);
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x)
+        seen[static_cast<size_t>(y - y0) * w + (x - x0)] = seenAt({x + 0.5f, y + 0.5f}, followReflections, rayCount);
+    out.resize(seen.size());
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const size_t i = static_cast<size_t>(y - y0) * w + (x - x0);
+        const std::optional<Seen>& centre = seen[i];
+        const Vec2 first = jitterOffset(mode, seed, frame, x, y, centre ? centre->shift : Vec2{0, 0});
+        out[i] = first;
+        // Reflected images stay first order: across the image of a curved object in a mirror the
+        // motion bends too fast for neighbours' differences (the tube in the mirror scene).
+        if (!centre || centre->mirror != kNone) continue;
+        auto at = [&](int dx, int dy) -> const Seen* {
+          const int u = x - x0 + dx, v = y - y0 + dy;
+          if (u < 0 || v < 0 || u >= w || v >= h) return nullptr;
+          const std::optional<Seen>& s = seen[static_cast<size_t>(v) * w + u];
+          return s && s->sameSurface(*centre) ? &*s : nullptr;
+        };
+        const Vec2 alongX = gradient(*centre, at(-1, 0), at(1, 0)), alongY = gradient(*centre, at(0, -1), at(0, 1));
+        const Vec2 correction = alongX * (first.x - 0.5f) + alongY * (first.y - 0.5f);
+        // A smooth motion changes by hundredths of a pixel across one; a step of more than a
+        // quarter means the surface bends away there (a curved image's rim), where it overshoots.
+        if (std::abs(correction.x) <= kMaxTrackingCorrection && std::abs(correction.y) <= kMaxTrackingCorrection)
+          out[i] = {wrapUnit(first.x + correction.x), wrapUnit(first.y + correction.y)};
+      }
   }
 
   int width() const { return reference_.camera.width; }
@@ -303,6 +321,15 @@ class Renderer::SurfaceTracker {
     uint32_t mirror = kNone;
     bool sameSurface(const Seen& other) const { return object == other.object && mirror == other.mirror; }
   };
+
+  /// The change of the shift per pixel along one axis from the neighbours' shifts (central
+  /// where both are on the centre's surface, else one-sided; zero with neither).
+  static Vec2 gradient(const Seen& centre, const Seen* before, const Seen* after) {
+    if (before && after) return (after->shift - before->shift) * 0.5f;
+    if (after) return after->shift - centre.shift;
+    if (before) return centre.shift - before->shift;
+    return {0, 0};
+  }
 
   /// What the mirror hit `mirror` shows: the reflected ray's hit placed at the anchor frame
   /// and mirrored through its plane of the mirror (where the anchor saw its image). None when
@@ -402,10 +429,12 @@ void Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_
   const bool followReflections = tracksReflections(jitter);
   uint64_t rays = forEachTile(width, height, [&](int x0, int y0, int x1, int y1, uint64_t& tileRays) {
     std::vector<TreeNode> nodes(slots);
+    std::vector<Vec2> tracked;
+    if (tracker) tracker->offsets(jitter, seed, state.frame, x0, y0, x1, y1, followReflections, tileRays, tracked);
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
         size_t i = static_cast<size_t>(y) * width + x;
-        Vec2 offset = tracker ? tracker->offset(jitter, seed, state.frame, x, y, followReflections, tileRays)
+        Vec2 offset = tracker ? tracked[static_cast<size_t>(y - y0) * (x1 - x0) + (x - x0)]
                               : jitterOffset(jitter, seed, state.frame, x, y);
         tracer.traceSample({x + offset.x, y + offset.y}, nodes, tileRays);
         frame.sampleX[i] = offset.x;
