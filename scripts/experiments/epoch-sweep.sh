@@ -3,23 +3,24 @@
 #   scripts/experiments/epoch-sweep.sh SCENE [SIZE] [FRAMES] [-- "RENDER-VARIANT" ...]
 # A variant is a quoted list of `pixtrace render` options ("" = the defaults), e.g.
 #   scripts/experiments/epoch-sweep.sh checker 128 96 "" "--tracking-epoch 64" "--jitter halton"
-# Renders each variant's G-buffer over frames 0:FRAMES with handles of 8 (so every output
-# frame gathers a whole window of T = 16), filters every frame with the defaults and prints
+# Renders each variant's G-buffer over frames 0:FRAMES with handles of T/2 (so every output
+# frame gathers a whole window of T), filters every frame with the defaults and prints
 # one Markdown row per variant: PSNR of the mean MSE over all frames, over the frames whose
 # window lies inside one 32-frame epoch and over those whose window straddles two, and the
 # worst 4-frame run; then 16-spp supersampling's. The reference is $REF_SPP spp (1024),
 # seed 1001; the G-buffer seed is $SEED (3). References live in $REFS, the rest in $WORK.
+# WINDOW (16) is the filter's T, with T/2 handles; SS_SPP (16) the supersampling row's rate.
 set -euo pipefail
 scene="$1"; size="${2:-128}"; frames="${3:-96}"; shift 3 || shift $#
 variants=("$@"); [ ${#variants[@]} -gt 0 ] || variants=("")
 P="${PIXTRACE:-build/bin/pixtrace}"
-seed="${SEED:-3}"; refspp="${REF_SPP:-1024}"
+seed="${SEED:-3}"; refspp="${REF_SPP:-1024}"; window="${WINDOW:-16}"; ss="${SS_SPP:-16}"
 work="${WORK:-build/experiments/epoch-sweep/$scene-$size-seed$seed}"
 refs="${REFS:-build/experiments/epoch-sweep/$scene-$size-refs-$refspp}"
 common=(--width "$size" --height "$size" --quiet)
 mkdir -p "$work" "$refs"
 [ -f "$refs/ref/reference.json" ] || "$P" reference "$scene" --frames "0:$frames" --spp "$refspp" --seed 1001 "${common[@]}" --out "$refs/ref" >/dev/null
-[ -f "$refs/ss16/reference.json" ] || "$P" reference "$scene" --frames "0:$frames" --spp 16 "${common[@]}" --out "$refs/ss16" >/dev/null
+[ -f "$refs/ss$ss/reference.json" ] || "$P" reference "$scene" --frames "0:$frames" --spp "$ss" "${common[@]}" --out "$refs/ss$ss" >/dev/null
 
 # rows DIR -> "all | one epoch | two epochs | worst run" from per-frame MSEs
 rows() {
@@ -40,15 +41,15 @@ print(" | ".join([db(list(mse.values())), db(one) if one else "-", db(two) if tw
 PY
 }
 
-echo "| $scene ${size}x${size}, frames 0-$((frames - 1)) | all | window in one epoch | window across two | worst 4 frames | filter s/frame |"
+echo "| $scene ${size}x${size}, T=$window, frames 0-$((frames - 1)) | all | window in one epoch | window across two | worst 4 frames | filter s/frame |"
 echo "|---|---:|---:|---:|---:|---:|"
 for v in "${variants[@]}"; do
-  name="${v:-default}"; dir="$work/$(echo "$name" | tr -c 'a-zA-Z0-9' '_')"
+  name="${v:-default}"; dir="$work/T$window-$(echo "$name" | tr -c 'a-zA-Z0-9' '_')"
   read -r -a args <<<"$v"
-  [ -f "$dir/gbuffer/manifest.json" ] || "$P" render "$scene" --frames "0:$frames" --handles 8 --seed "$seed" "${args[@]}" "${common[@]}" --out "$dir/gbuffer" >/dev/null
+  [ -f "$dir/gbuffer/manifest.json" ] || "$P" render "$scene" --frames "0:$frames" --handles "$((window / 2))" --seed "$seed" "${args[@]}" "${common[@]}" --out "$dir/gbuffer" >/dev/null
   start=$(date +%s.%N)
-  "$P" filter "$dir/gbuffer" --quiet --out "$dir/filtered" >/dev/null
+  "$P" filter "$dir/gbuffer" --window "$window" --quiet --out "$dir/filtered" >/dev/null
   secs=$(python3 -c "print('%.3f' % (($(date +%s.%N) - $start) / $frames))")
   echo "| $name | $(rows "$dir/filtered") | $secs |"
 done
-echo "| SS 16 spp | $(rows "$refs/ss16") | |"
+echo "| SS $ss spp | $(rows "$refs/ss$ss") | |"
