@@ -141,6 +141,23 @@ TEST(MirrorTracking, DirectlySeenSamplesSitOnTheirPointToSecondOrder) {
   EXPECT_LT(late.mean, 0.025) << "the samples must sit on their lattice point to second order";
 }
 
+TEST(MirrorTracking, TrackingCastsRaysThroughAboutAThirdOfThePixels) {
+  // The tracked jitter needs the shift of the surface at every pixel centre. Rays go through
+  // every second pixel of every second row (and each tile's last ones); pixels between take
+  // their blend where the four see one surface. Checker at 128x128: 0.33 tracking rays per
+  // pixel (1.0 with a ray per pixel), counted as the lattice64 render's rays beyond Halton's.
+  Scene scene = builtinScene("checker");
+  Renderer renderer(scene);
+  const FrameState state = renderer.frameState(trackingAnchorFrame(0, kTrackingEpochFrames) + 12, kSize, kSize);
+  RenderStats halton, tracked;
+  renderer.renderGBuffer(state, JitterMode::Halton, kSeed, &halton);
+  renderer.renderGBuffer(state, JitterMode::Lattice64, kSeed, &tracked);
+  const double extra = (static_cast<double>(tracked.rays) - static_cast<double>(halton.rays)) / (kSize * kSize);
+  RecordProperty("tracking_rays_per_pixel", std::to_string(extra));
+  EXPECT_GT(extra, 0.2) << "every tile casts some";
+  EXPECT_LT(extra, 0.5) << "most pixels take their corners' blend";
+}
+
 TEST(MirrorTracking, ScenesWithoutMirrorsJitterExactlyAsTrackingTheMirrorItself) {
   // The mirror rule only applies where a pixel centre sees a planar mirror: elsewhere the
   // two modes must write the same offsets to the last bit.

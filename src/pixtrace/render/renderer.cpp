@@ -266,10 +266,8 @@ class Renderer::SurfaceTracker {
   void offsets(JitterMode mode, uint64_t seed, int frame, int x0, int y0, int x1, int y1, bool followReflections,
                uint64_t& rayCount, std::vector<Vec2>& out) const {
     const int w = x1 - x0, h = y1 - y0;
-    std::vector<std::optional<Seen>> seen(static_cast<size_t>(w) * h);
-    for (int y = y0; y < y1; ++y)
-      for (int x = x0; x < x1; ++x)
-        seen[static_cast<size_t>(y - y0) * w + (x - x0)] = seenAt({x + 0.5f, y + 0.5f}, followReflections, rayCount);
+    std::vector<std::optional<Seen>> seen;
+    centres(x0, y0, x1, y1, followReflections, rayCount, seen);
     out.resize(seen.size());
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
@@ -360,6 +358,55 @@ class Renderer::SurfaceTracker {
     std::optional<Vec2> shift = shiftTo(raster, thenPoint(hit));
     if (!shift) return std::nullopt;
     return Seen{*shift, hit.object};
+  }
+
+  /// Pixels between the tracking rays: every kTrackingStride-th column and row of a tile (and
+  /// its last ones) get a ray, the pixels between take the blend of their corners' shifts.
+  static constexpr int kTrackingStride = 2;
+
+  /// What every pixel centre of the tile [x0, x1) x [y0, y1) sees, row by row (`seen`). Rays
+  /// go through the pixels of every kTrackingStride-th row and column and of the tile's last;
+  /// a pixel among four of them that see one surface directly takes the bilinear blend of
+  /// their shifts (a surface's motion is smooth across a few pixels: the blend misses the
+  /// ray's shift by far less than the lattice's spacing), a pixel among four misses is a
+  /// miss, any other pixel casts a ray of its own. A third of the rays on a 16x16 tile where
+  /// the surface is smooth; an object thinner than the stride between rays can go unseen.
+  void centres(int x0, int y0, int x1, int y1, bool followReflections, uint64_t& rayCount,
+               std::vector<std::optional<Seen>>& seen) const {
+    const int w = x1 - x0, h = y1 - y0;
+    seen.assign(static_cast<size_t>(w) * h, std::nullopt);
+    auto traced = [](int k, int n) { return k % kTrackingStride == 0 || k == n - 1; };
+    auto cast = [&](int u, int v) {
+      seen[static_cast<size_t>(v) * w + u] = seenAt({x0 + u + 0.5f, y0 + v + 0.5f}, followReflections, rayCount);
+    };
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u)
+        if (traced(u, w) && traced(v, h)) cast(u, v);
+    auto below = [](int k) { return k - k % kTrackingStride; };
+    auto above = [&](int k, int n) { return std::min(below(k) + kTrackingStride, n - 1); };
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        if (traced(u, w) && traced(v, h)) continue;
+        const int ua = traced(u, w) ? u : below(u), ub = traced(u, w) ? u : above(u, w);
+        const int va = traced(v, h) ? v : below(v), vb = traced(v, h) ? v : above(v, h);
+        const std::optional<Seen>* corner[4] = {&seen[static_cast<size_t>(va) * w + ua], &seen[static_cast<size_t>(va) * w + ub],
+                                                &seen[static_cast<size_t>(vb) * w + ua], &seen[static_cast<size_t>(vb) * w + ub]};
+        bool blend = true, misses = true;
+        for (const auto* c : corner) {
+          misses = misses && !c->has_value();
+          blend = blend && c->has_value() && (*c)->mirror == kNone && (*c)->sameSurface(**corner[0]);
+        }
+        if (misses) continue;  // among four misses (the sky): a miss, no shift
+        if (!blend) {
+          cast(u, v);
+          continue;
+        }
+        const float tx = ub > ua ? static_cast<float>(u - ua) / static_cast<float>(ub - ua) : 0.f;
+        const float ty = vb > va ? static_cast<float>(v - va) / static_cast<float>(vb - va) : 0.f;
+        const Vec2 top = (*corner[0])->shift * (1 - tx) + (*corner[1])->shift * tx;
+        const Vec2 bottom = (*corner[2])->shift * (1 - tx) + (*corner[3])->shift * tx;
+        seen[static_cast<size_t>(v) * w + u] = Seen{top * (1 - ty) + bottom * ty, (*corner[0])->object, kNone};
+      }
   }
 
   const Scene& scene_;
