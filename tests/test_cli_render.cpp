@@ -88,6 +88,9 @@ TEST(CliRender, BadInputGivesOneLineAndNoFinalFiles) {
       {"reference checker --frames 0:2 --spp 0 --out " + base + "/o5", base + "/o5", "spp"},
       {"render checker --jitter wobbly --out " + base + "/o6", base + "/o6", "wobbly"},
       {"render checker --tracking-epoch -4 --out " + base + "/o7", base + "/o7", "--tracking-epoch"},
+      {"render checker --handles -3 --out " + base + "/o8", base + "/o8", "--handles '-3'"},
+      {"run checker --handles many --out " + base + "/o9", base + "/o9", "--handles 'many'"},
+      {"reference checker --kernel bicubic --out " + base + "/o10", base + "/o10", "bicubic"},
   };
   for (const Case& c : cases) {
     test::CliResult r = test::runCli(c.args);

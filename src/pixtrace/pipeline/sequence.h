@@ -192,7 +192,8 @@ inline constexpr const char* kSequence =
 inline constexpr const char* kJson = "Also write a machine-readable summary here ('-' = stdout, instead of the line)";
 inline constexpr const char* kHandles =
     "Frames also rendered beyond each end of the sequence (a shot's handles), gathered but never output, so the "
-    "end frames get whole windows: N, or 'auto' (half the window T)";
+    "end frames get whole windows: N, or 'auto' (half the window T; render, which knows no T, takes the filter's "
+    "default)";
 }  // namespace sequence_help
 
 /// The run's report as JSON text (run.json).
