@@ -78,12 +78,11 @@ TEST_P(TraceSimd, BlockTracerGivesTheScalarPathsSamplesBitForBitOnEveryTarget) {
     pinSimdTarget(target);
     NodeTracer tracer(geometry_, *frames_[0], *frames_[2], relighter, 0, 1, hidden);
     ASSERT_TRUE(tracer.simdApplies());
-    // Both paths must be exercised: the lanes for the rigid objects, traceSample for the rest.
-    size_t lanes = tracer.simdTraced(0, n);
-    EXPECT_GT(lanes, n / 4);
-    EXPECT_LT(lanes, n);
-    // An odd range: a partial block and a tail shorter than a vector.
-    for (auto [begin, end] : {std::pair<size_t, size_t>{0, n}, {5, n - 3}}) {
+    // Both paths must be exercised: the lanes for the rigid objects and misses, traceSample
+    // for the rest (deformed objects) and for an odd range's tail shorter than a vector.
+    EXPECT_GT(tracer.simdTraced(0, n), n / 4);
+    if (targets[target] != "SCALAR") EXPECT_LT(tracer.simdTraced(5, n - 5), n - 10);  // one lane leaves no tail
+    for (auto [begin, end] : {std::pair<size_t, size_t>{0, n}, {5, n - 5}}) {
       Traced scalar = collect([&](auto&& sink) { return tracer.traceScalar(begin, end, sink); });
       Traced blocks = collect([&](auto&& sink) { return tracer.traceBlocks(begin, end, sink); });
       EXPECT_EQ(blocks.counts.landed, scalar.counts.landed);

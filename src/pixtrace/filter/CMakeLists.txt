@@ -3,4 +3,4 @@
 pixtrace_stage(filter PUBLIC pixtrace_gbuffer PRIVATE pixtrace_render TBB::tbb hwy::hwy)
 # The block tracer (trace_simd.cpp) must give the same bits as traceSample (trace.cpp): no
 # multiply-add contracted into one rounding in either, whatever the target has FMA.
-set_source_files_properties(trace.cpp trace_simd.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(trace.cpp trace_simd.cpp primary_hits.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -21,7 +21,9 @@ std::vector<Vec3> faceNormals(const Mesh& mesh, const std::vector<Vec3>& positio
 }
 
 FrameWindow::FrameWindow(GBufferSource& source, FrameNeeds needs)
-    : source_(source), manifest_(source.manifest()), needs_(needs) {}
+    : source_(source), manifest_(source.manifest()), needs_(needs) {
+  for (const Mesh& mesh : manifest_.scene.meshes) restFaceNormals_.push_back(faceNormals(mesh, mesh.positions));
+}
 
 WindowRange windowAround(int t0, int windowFrames, int sequenceFirst, int sequenceLast, WindowEnds ends) {
   WindowRange r{t0 - windowFrames / 2, t0 - windowFrames / 2 + windowFrames - 1};
@@ -132,6 +134,10 @@ std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) {
   for (uint32_t o = 0; o < scene.objects.size(); ++o)
     if (scene.objects[o].deformer.active())
       loaded->deformedFaceNormals[o] = faceNormals(scene.meshes[scene.objects[o].mesh], loaded->positions.of(o));
+  std::vector<const std::vector<Vec3>*> normals(scene.objects.size());
+  for (uint32_t o = 0; o < scene.objects.size(); ++o)
+    normals[o] = scene.objects[o].deformer.active() ? &loaded->deformedFaceNormals[o] : &restFaceNormals_[scene.objects[o].mesh];
+  derivePrimaryHits(scene, g, *loaded->state, loaded->positions, normals, loaded->primary);
   // The pencil maps only where the frames hold reflections.
   loaded->pencil = PencilMap();
   if (g.hasSlot(kMirrorSlot)) loaded->pencil = PencilMap(g, *loaded->state, loaded->positions, needs_.internalReflections);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "pixtrace/filter/pencil.h"
+#include "pixtrace/filter/primary_hits.h"
 #include "pixtrace/filter/settings.h"
 #include "pixtrace/gbuffer/gbuffer.h"
 #include "pixtrace/gbuffer/source.h"
@@ -25,6 +26,7 @@ struct LoadedFrame {
   const FrameState* state = nullptr;             ///< Points into the manifest.
   FramePositions positions;                      ///< Every object's vertices at this frame (for hit points).
   std::vector<std::vector<Vec3>> deformedFaceNormals;  ///< Per object: unit object-space face normals at this frame (deforming objects only).
+  PrimaryHits primary;  ///< Slot 0's hit points and image areas at this frame, for tracing it to any t0.
   // The three maps below are read at t0 only, so the window derives them for its target
   // frame alone (FrameWindow::acquire) and they are empty on every other frame: at 1280x720
   // that is 5 MB per frame, 70 MB of a window of 16 (issue 8).
@@ -92,6 +94,7 @@ class FrameWindow {
   std::map<int, std::unique_ptr<LoadedFrame>> resident_;
   std::vector<std::unique_ptr<LoadedFrame>> pool_;
   std::vector<float> depthScratch_;  ///< Raw per-pixel depths before their 3x3 maximum.
+  std::vector<std::vector<Vec3>> restFaceNormals_;  ///< Per mesh, for the rigid objects' PrimaryHits.
   LoadedFrame* target_ = nullptr;    ///< The frame (resident or pooled) that holds the hiding maps.
   int targetFrame_ = 0;              ///< The frame number they were derived for.
   int peak_ = 0;

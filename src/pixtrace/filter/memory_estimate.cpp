@@ -17,6 +17,7 @@ namespace {
 constexpr size_t kTopLevelBytes = 5 * sizeof(float);   // derived RGB, sample offsets
 constexpr size_t kNodeBytes = 11 * sizeof(float);      // r g b z u v weight, object face shadow matrix ids
 constexpr size_t kDerivedBytes = sizeof(float) + 1;       // depthMax2x2, shadowUniform3x3 of slot 0
+constexpr size_t kPrimaryHitBytes = 4 * sizeof(float);    // PrimaryHits: slot 0's point and area at t, every frame
 constexpr size_t kMirroredBytes = sizeof(float) + 1;      // depthMax2x2 and shadowUniform3x3 of slot 1
 constexpr size_t kNeighbourhoodBytes = sizeof(float);     // depthMax3x3 per slot (HiddenTest::Neighbourhood9)
 constexpr size_t kPencilBytes = 2 * sizeof(float) + sizeof(Vec3) + 2 * sizeof(uint32_t);  // one path's map
@@ -71,7 +72,7 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   const size_t pixels = static_cast<size_t>(m.width) * static_cast<size_t>(m.height);
   const size_t tracedPaths = tracedPathCount(s, m.slots);
   MemoryEstimate e;
-  size_t perPixel = kTopLevelBytes + m.storedSlots.size() * kNodeBytes;
+  size_t perPixel = kTopLevelBytes + m.storedSlots.size() * kNodeBytes + kPrimaryHitBytes;
   size_t targetPerPixel = kDerivedBytes;  // the hiding maps, held for t0 alone (frame_window.h)
   if (s.hiddenTest == HiddenTest::Neighbourhood9) targetPerPixel += kNeighbourhoodBytes * (m.storedSlots.size() > 1 ? 2 : 1);
   if (m.storedSlots.size() > 1) {

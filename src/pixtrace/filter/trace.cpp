@@ -10,15 +10,7 @@ namespace pixtrace {
 
 namespace {
 
-float uniformScale(const Mat4& m) {
-  float det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1)) - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0)) +
-              m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
-  return std::cbrt(std::abs(det));
-}
-
 float cube(float x) { return x * x * x; }
-
-Vec4 lastRow(const Mat4& m) { return {m(3, 0), m(3, 1), m(3, 2), m(3, 3)}; }
 
 }  // namespace
 
@@ -52,14 +44,11 @@ ObjectRoute NodeTracer::makeRoute(uint32_t object, const Mat4& opticalT, const M
   Mat4 xT0 = opticalT0 * t0.objectToWorld[object];
   Mat4 xT = opticalT * t.objectToWorld[object];
   route.toRasterT0 = t0.camera.worldToRaster() * xT0;
-  route.depthRowT = lastRow(t.camera.worldToRaster() * xT);
-  route.eyeObjectT0 = xT0.inverse().point(t0.camera.eye);
-  route.eyeObjectT = xT.inverse().point(t.camera.eye);
+  route.viewT0 = objectView(t0.camera, xT0);
+  route.viewT = objectView(t.camera, xT);
   route.eyeWorldT0 = opticalT0.point(t0.camera.eye);
   route.worldToObjectT = t.objectToWorld[object].inverse();
   route.worldToObjectT0 = t0.objectToWorld[object].inverse();
-  route.scaleT0 = uniformScale(xT0);
-  route.scaleT = uniformScale(xT);
   route.mirror = mirror;
   const Object& obj = scene.objects[object];
   route.positionsT = &source_.positions.of(object);
@@ -173,7 +162,7 @@ bool NodeTracer::reshadeNode(size_t i, uint32_t object, const ObjectRoute& route
   if (!relighter_ || source_.frame == target_.frame) return false;
   const NodeLayer& node = source_.gbuffer.nodes[slot_];
   if (!relighter_->needsReshade(object, node.shadowBits[i], route.changedLights, target_, slot_, landing,
-                                route.eyeObjectT, route.eyeObjectT0, pointT0))
+                                route.viewT.eye, route.viewT0.eye, pointT0))
     return false;
   // Keep what the node's children added; only its own shading is redone at t0.
   Vec3 local{node.r[i], node.g[i], node.b[i]};
@@ -207,8 +196,19 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSample& out, bool& reshaded
   }
   const ObjectRoute* route = routeFor(i, object);
   if (!route) return TraceOutcome::Absent;
-  const auto& tri = geometry_.scene->meshes[geometry_.scene->objects[object].mesh].triangles[node.faceId[i]];
-  Vec3 pointT = barycentricPoint(*route->positionsT, tri, node.u[i], node.v[i]);
+  const uint32_t face = node.faceId[i];
+  const auto& tri = geometry_.scene->meshes[geometry_.scene->objects[object].mesh].triangles[face];
+  // Slot 0's point and image area at t are the frame's own (PrimaryHits); the mirror slot's
+  // depend on the mirror, so they are worked out here by the same formula.
+  Vec3 pointT;
+  float signedAreaT;
+  if (slot_ == 0) {
+    pointT = source_.primary.point(i);
+    signedAreaT = source_.primary.area[i];
+  } else {
+    pointT = barycentricPoint(*route->positionsT, tri, node.u[i], node.v[i]);
+    signedAreaT = signedImageArea(route->viewT, (*route->faceNormalsT)[face], pointT);
+  }
   Vec3 pointT0 = route->positionsT0 ? barycentricPoint(*route->positionsT0, tri, node.u[i], node.v[i]) : pointT;
   // Only the X, Y and W rows of S O X matter (W is the view depth).
   const Mat4& m = route->toRasterT0;
@@ -225,17 +225,13 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSample& out, bool& reshaded
   // Which side of the face the camera sees, at t and at t0. A face that turned its back to
   // the camera is hidden at t0 behind its own object (closed meshes; an open surface seen
   // from its other side would be dropped too, which needs the camera to cross its plane).
-  uint32_t face = node.faceId[i];
-  float facingT0 = dot((*route->faceNormalsT0)[face], pointT0 - route->eyeObjectT0);
-  float facingT = dot((*route->faceNormalsT)[face], pointT - route->eyeObjectT);
-  if ((facingT0 > 0) != (facingT > 0)) return TraceOutcome::Hidden;
+  float facingT0 = dot((*route->faceNormalsT0)[face], pointT0 - route->viewT0.eye);
+  if ((facingT0 > 0) != facesPositive(signedAreaT)) return TraceOutcome::Hidden;
 
   // Density correction dchi/dx: the image area of a surface patch of unit object-space area
   // is f^2 s^3 |n.(p - c)| / z^3 (s: the transform's uniform scale, z: view depth).
-  const Vec4& row = route->depthRowT;
-  float zT = row.x * pointT.x + row.y * pointT.y + row.z * pointT.z + row.w;
-  float areaT0 = cube(route->scaleT0) * std::abs(facingT0) * cube(inverseDepth);
-  float areaT = cube(route->scaleT) * std::abs(facingT) / cube(zT);
+  float areaT0 = cube(route->viewT0.scale) * std::abs(facingT0) * cube(inverseDepth);
+  float areaT = imageArea(signedAreaT);
   float density = areaT > 0 ? focalRatio2_ * areaT0 / areaT : 1.f;
   density = std::clamp(std::isfinite(density) ? density : 1.f, kMinDensity, kMaxDensity);
 

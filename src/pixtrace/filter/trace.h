@@ -19,6 +19,7 @@
 
 #include "pixtrace/filter/flows.h"
 #include "pixtrace/filter/frame_window.h"
+#include "pixtrace/filter/primary_hits.h"
 #include "pixtrace/filter/ray_tree.h"
 #include "pixtrace/filter/settings.h"
 #include "pixtrace/filter/trace_simd.h"
@@ -31,12 +32,10 @@ class Relighter;
 /// Per-object data to take a node of frame t to t0's raster.
 struct ObjectRoute {
   Mat4 toRasterT0;       ///< S(t0) O(t0) X(t0): object space at t0 -> homogeneous raster.
-  Vec4 depthRowT;        ///< Last row of S(t) O(t) X(t): an object-space point's view depth at t.
-  Vec3 eyeObjectT0;      ///< Camera centre mapped into object space at t0 (through O^-1).
-  Vec3 eyeObjectT;       ///< The same at t.
+  ObjectView viewT0;     ///< How t0's camera sees the object through O(t0) (its eye in object space, scale).
+  ObjectView viewT;      ///< The same at t (the density term's denominator).
   Vec3 eyeWorldT0;       ///< The (virtual) viewer in world space at t0, for view-dependent shading.
   Mat4 worldToObjectT, worldToObjectT0;  ///< X(t)^-1 and X(t0)^-1, for a pencil-traced leaf's viewer.
-  float scaleT0 = 1, scaleT = 1;  ///< Uniform scale of O X at t0 and t (for the density term).
   const std::vector<Vec3>* positionsT = nullptr;   ///< Vertices at t (rest or deformed): the node's hit point.
   const std::vector<Vec3>* positionsT0 = nullptr;  ///< Deformed vertices at t0; null for rigid objects.
   const std::vector<Vec3>* faceNormalsT0 = nullptr;
@@ -161,7 +160,9 @@ class NodeTracer {
     if (outcome != TraceOutcome::Landed) return outcome;
     uint32_t object = source_.gbuffer.nodes[0].objectId[i];
     Vec3 colour = nodeColour(i);
-    if (reshadePair_) {
+    if (object == kNone) {
+      object = kBackgroundObject;  // the background is never re-shaded
+    } else if (reshadePair_) {
       size_t landing = static_cast<size_t>(block.y[k]) * target_.gbuffer.width + static_cast<size_t>(block.x[k]);
       reshaded = reshadeNode(i, object, routes_[object], landing, {block.px[k], block.py[k], block.pz[k]}, colour);
     }

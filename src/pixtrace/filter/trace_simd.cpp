@@ -49,19 +49,6 @@ HWY_INLINE Lanes3<D> gather3(D d, const float* base, VI item3) {
           hn::GatherIndex(d, base, hn::Add(item3, hn::Set(di, 2)))};
 }
 
-// barycentricPoint: p0 (1 - u - v) + p1 u + p2 v, for faces 3 x face3 / 3 of the route's mesh.
-template <class D, class VI, class V = hn::Vec<D>>
-HWY_INLINE Lanes3<D> objectPoint(D d, const SimdRoute& route, VI face3, V u, V v) {
-  const hn::RebindToSigned<D> di;
-  const auto one = hn::Set(di, 1), two = hn::Set(di, 2), three = hn::Set(di, 3);
-  Lanes3<D> p0 = gather3(d, route.positions, hn::Mul(hn::GatherIndex(di, route.triangles, face3), three));
-  Lanes3<D> p1 = gather3(d, route.positions, hn::Mul(hn::GatherIndex(di, route.triangles, hn::Add(face3, one)), three));
-  Lanes3<D> p2 = gather3(d, route.positions, hn::Mul(hn::GatherIndex(di, route.triangles, hn::Add(face3, two)), three));
-  const V w0 = hn::Sub(hn::Sub(hn::Set(d, 1.f), u), v);
-  auto coordinate = [&](V a, V b, V c) { return hn::Add(hn::Add(hn::Mul(a, w0), hn::Mul(b, u)), hn::Mul(c, v)); };
-  return {coordinate(p0.x, p1.x, p2.x), coordinate(p0.y, p1.y, p2.y), coordinate(p0.z, p1.z, p2.z)};
-}
-
 // dot(n, p - eye): which side of the face the eye sees.
 template <class D>
 HWY_INLINE hn::Vec<D> facing(D d, const Lanes3<D>& n, const Lanes3<D>& p, const std::array<float, 3>& eye) {
@@ -69,14 +56,11 @@ HWY_INLINE hn::Vec<D> facing(D d, const Lanes3<D>& n, const Lanes3<D>& p, const 
               hn::Sub(p.z, hn::Set(d, eye[2])));
 }
 
-// The density correction dchi/dx, clamped: (f0/ft)^2 areaT0 / areaT, each area
-// s^3 |n.(p - c)| / z^3.
+// The density correction dchi/dx, clamped: (f0/ft)^2 areaT0 / areaT, areaT0 =
+// s^3 |n.(p - c)| / z^3 at t0 and areaT the frame's own (PrimaryHits, signedImageArea).
 template <class D, class V = hn::Vec<D>>
-HWY_INLINE V densityWeight(D d, const SimdTraceInput& in, const SimdRoute& route, const Lanes3<D>& p, V facingT0,
-                           V facingT, V inverseDepth) {
-  const V zT = affineRow(d, route.depthRowT.data(), p.x, p.y, p.z);
+HWY_INLINE V densityWeight(D d, const SimdTraceInput& in, const SimdRoute& route, V facingT0, V areaT, V inverseDepth) {
   const V areaT0 = hn::Mul(hn::Mul(cube(hn::Set(d, route.scaleT0)), hn::Abs(facingT0)), cube(inverseDepth));
-  const V areaT = hn::Div(hn::Mul(cube(hn::Set(d, route.scaleT)), hn::Abs(facingT)), cube(zT));
   const V unit = hn::Set(d, 1.f);
   V density = hn::IfThenElse(hn::Gt(areaT, hn::Zero(d)), hn::Div(hn::Mul(hn::Set(d, in.focalRatio2), areaT0), areaT), unit);
   density = hn::IfThenElse(hn::IsFinite(density), density, unit);
@@ -115,7 +99,8 @@ HWY_INLINE void traceObjectLanes(D d, const SimdTraceInput& in, const SimdRoute&
   const auto mineI = hn::RebindMask(di, mine);
   // Other objects' lanes may name faces this mesh lacks: they read face 0 instead.
   const auto face3 = hn::Mul(hn::IfThenElseZero(mineI, hn::BitCast(di, hn::LoadU(du, in.faceId + i))), hn::Set(di, 3));
-  const Lanes3<D> p = objectPoint(d, route, face3, hn::LoadU(d, in.u + i), hn::LoadU(d, in.v + i));
+  const Lanes3<D> p{hn::LoadU(d, in.pointX + i), hn::LoadU(d, in.pointY + i), hn::LoadU(d, in.pointZ + i)};
+  const auto signedAreaT = hn::LoadU(d, in.areaT + i);
 
   const auto zero = hn::Zero(d);
   const auto depth = affineRow(d, &route.rows[8], p.x, p.y, p.z);
@@ -130,8 +115,10 @@ HWY_INLINE void traceObjectLanes(D d, const SimdTraceInput& in, const SimdRoute&
   const auto lookup = hn::IfThenElseZero(hn::RebindMask(di, onscreen), hidingIndex(d, in, x, y));
   const auto behind = hn::Gt(depth, hn::Mul(hn::GatherIndex(d, in.hidingDepth, lookup), hn::Set(d, 1.f + kHiddenDepthTolerance)));
   const Lanes3<D> normal = gather3(d, route.faceNormals, face3);
-  const auto facingT0 = facing(d, normal, p, route.eyeT0), facingT = facing(d, normal, p, route.eyeT);
-  const auto turned = hn::Xor(hn::Gt(facingT0, zero), hn::Gt(facingT, zero));
+  const auto facingT0 = facing(d, normal, p, route.eyeT0);
+  // facesPositive: the sign bit of the frame's signed area is clear.
+  const auto facingTPositive = hn::RebindMask(d, hn::Not(hn::Gt(hn::Zero(di), hn::BitCast(di, signedAreaT))));
+  const auto turned = hn::Xor(hn::Gt(facingT0, zero), facingTPositive);
 
   auto status = hn::IfThenElse(hn::RebindMask(di, hn::Or(behind, turned)), hn::Set(di, int32_t(TraceOutcome::Hidden)),
                                hn::Set(di, int32_t(TraceOutcome::Landed)));
@@ -140,9 +127,37 @@ HWY_INLINE void traceObjectLanes(D d, const SimdTraceInput& in, const SimdRoute&
   out.x = hn::IfThenElse(mine, x, out.x);
   out.y = hn::IfThenElse(mine, y, out.y);
   out.depth = hn::IfThenElse(mine, depth, out.depth);
-  out.weight = hn::IfThenElse(mine, densityWeight(d, in, route, p, facingT0, facingT, inverseDepth), out.weight);
+  out.weight = hn::IfThenElse(mine, densityWeight(d, in, route, facingT0, hn::Abs(signedAreaT), inverseDepth), out.weight);
   out.point = {hn::IfThenElse(mine, p.x, out.point.x), hn::IfThenElse(mine, p.y, out.point.y),
                hn::IfThenElse(mine, p.z, out.point.z)};
+}
+
+// traceSample's miss path for the lanes `mine` of pixels [i, i + lanes): the background
+// stays where it was sampled, and is hidden where t0 shows a surface all around it.
+template <class D>
+HWY_INLINE void traceMissLanes(D d, const SimdTraceInput& in, size_t i, hn::Mask<D> mine, LaneResults<D>& out) {
+  const hn::RebindToSigned<D> di;
+  constexpr size_t kMaxLanes = HWY_MAX_BYTES / sizeof(float);
+  int32_t column[kMaxLanes], row[kMaxLanes], own[kMaxLanes];
+  const size_t lanes = hn::Lanes(d), width = static_cast<size_t>(in.width);
+  for (size_t lane = 0; lane < lanes; ++lane) {
+    column[lane] = static_cast<int32_t>((i + lane) % width);
+    row[lane] = static_cast<int32_t>((i + lane) / width);
+    own[lane] = static_cast<int32_t>(i + lane);
+  }
+  const auto x = hn::Add(hn::ConvertTo(d, hn::LoadU(di, column)), hn::LoadU(d, in.sampleX + i));
+  const auto y = hn::Add(hn::ConvertTo(d, hn::LoadU(di, row)), hn::LoadU(d, in.sampleY + i));
+  // Neighbourhood9 looks up the sample's own pixel, as traceSample does.
+  const auto lookup = in.nearest4 ? hidingIndex(d, in, x, y) : hn::LoadU(di, own);
+  const auto hidden = hn::IsFinite(hn::GatherIndex(d, in.hidingDepth, lookup));
+  const auto status = hn::IfThenElse(hn::RebindMask(di, hidden), hn::Set(di, int32_t(TraceOutcome::Hidden)),
+                                     hn::Set(di, int32_t(TraceOutcome::Landed)));
+  const auto mineI = hn::RebindMask(di, mine);
+  out.status = hn::IfThenElse(mineI, status, out.status);
+  out.x = hn::IfThenElse(mine, x, out.x);
+  out.y = hn::IfThenElse(mine, y, out.y);
+  out.depth = hn::IfThenElse(mine, hn::Inf(d), out.depth);
+  out.weight = hn::IfThenElse(mine, hn::Set(d, 1.f), out.weight);
 }
 
 // Pixels [i, i + lanes) into block entries [k, k + lanes): one pass per object among the
@@ -156,7 +171,9 @@ HWY_INLINE void traceLanes(D d, const SimdTraceInput& in, size_t i, size_t k, Si
   hn::StoreU(objects, du, ids);
   const auto zero = hn::Zero(d);
   LaneResults<D> out{zero, zero, zero, zero, {zero, zero, zero}, hn::Set(di, kTraceScalar)};
-  auto pending = hn::Ne(objects, hn::Set(du, kNone));  // misses take the scalar path
+  const auto misses = hn::Eq(objects, hn::Set(du, kNone));
+  if (!hn::AllFalse(du, misses)) traceMissLanes(d, in, i, hn::RebindMask(d, misses), out);
+  auto pending = hn::Not(misses);
   while (!hn::AllFalse(du, pending)) {
     uint32_t object = ids[hn::FindFirstTrue(du, pending)];
     auto mine = hn::And(pending, hn::Eq(objects, hn::Set(du, object)));
@@ -237,7 +254,6 @@ void pinTargetFromEnvironment() {
 }
 
 static_assert(sizeof(Vec3) == 3 * sizeof(float), "the lanes read Vec3 arrays as floats");
-static_assert(sizeof(std::array<uint32_t, 3>) == 3 * sizeof(uint32_t), "the lanes read triangles as int32 triples");
 
 SimdRoute simdRoute(const ObjectRoute& route, const Mesh& mesh) {
   SimdRoute s;
@@ -247,16 +263,11 @@ SimdRoute simdRoute(const ObjectRoute& route, const Mesh& mesh) {
     s.rows[4 + c] = m(1, c);
     s.rows[8 + c] = m(3, c);
   }
-  s.depthRowT = {route.depthRowT.x, route.depthRowT.y, route.depthRowT.z, route.depthRowT.w};
-  s.eyeT0 = {route.eyeObjectT0.x, route.eyeObjectT0.y, route.eyeObjectT0.z};
-  s.eyeT = {route.eyeObjectT.x, route.eyeObjectT.y, route.eyeObjectT.z};
-  s.scaleT0 = route.scaleT0;
-  s.scaleT = route.scaleT;
+  s.eyeT0 = {route.viewT0.eye.x, route.viewT0.eye.y, route.viewT0.eye.z};
+  s.scaleT0 = route.viewT0.scale;
   // Deformed objects (their own vertices at t0) and mirrored routes keep the scalar path.
   s.simd = !route.positionsT0 && route.mirror == kNone && !mesh.triangles.empty();
   if (!s.simd) return s;
-  s.triangles = reinterpret_cast<const int32_t*>(mesh.triangles.data());
-  s.positions = &route.positionsT->data()->x;
   s.faceNormals = &route.faceNormalsT0->data()->x;
   return s;
 }
@@ -274,8 +285,12 @@ void NodeTracer::prepareSimd() {
   const NodeLayer& node = source_.gbuffer.nodes[0];
   simdInput_.objectId = node.objectId.data();
   simdInput_.faceId = node.faceId.data();
-  simdInput_.u = node.u.data();
-  simdInput_.v = node.v.data();
+  simdInput_.pointX = source_.primary.x.data();
+  simdInput_.pointY = source_.primary.y.data();
+  simdInput_.pointZ = source_.primary.z.data();
+  simdInput_.areaT = source_.primary.area.data();
+  simdInput_.sampleX = source_.gbuffer.sampleX.data();
+  simdInput_.sampleY = source_.gbuffer.sampleY.data();
   simdInput_.routes = simdRoutes_.data();
   simdInput_.objectCount = static_cast<uint32_t>(simdRoutes_.size());
   simdInput_.width = target_.gbuffer.width;

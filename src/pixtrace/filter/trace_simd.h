@@ -1,6 +1,6 @@
-// The block tracer's interface: primary nodes of rigid objects traced in SIMD lanes of
-// consecutive source pixels (trace_simd.cpp, Google Highway with runtime dispatch). Every
-// other node (misses, deformed objects, mirror and refraction slots) is flagged for
+// The block tracer's interface: primary nodes of rigid objects, and misses, traced in SIMD
+// lanes of consecutive source pixels (trace_simd.cpp, Google Highway with runtime dispatch).
+// Every other node (deformed objects, mirror and refraction slots) is flagged for
 // NodeTracer::traceSample, and landed lanes are re-shaded by the scalar reshadeNode, so
 // each special case keeps one implementation.
 // The lanes repeat traceSample's arithmetic operation for operation (separate multiplies
@@ -28,28 +28,31 @@ constexpr size_t kSimdBlockPixels = 256;
 /// A block pixel's status meaning "trace this node with the scalar traceSample".
 constexpr int32_t kTraceScalar = -1;
 
-/// One object's route as the lanes read it: the X, Y and W rows of S(t0) O(t0) X(t0) and
-/// the mesh arrays; `simd` is false where the object needs the scalar path (it deforms).
+/// One object's route as the lanes read it: the X, Y and W rows of S(t0) O(t0) X(t0), how t0
+/// sees the object, and its face normals; `simd` is false where the object needs the scalar
+/// path (it deforms). What the node needs of its own frame t comes from PrimaryHits.
 struct SimdRoute {
   std::array<float, 12> rows{};      ///< Rows 0, 1 and 3 of ObjectRoute::toRasterT0.
-  std::array<float, 4> depthRowT{};  ///< ObjectRoute::depthRowT.
-  std::array<float, 3> eyeT0{}, eyeT{};  ///< ObjectRoute::eyeObjectT0 and eyeObjectT.
-  float scaleT0 = 1, scaleT = 1;     ///< ObjectRoute::scaleT0 and scaleT.
-  const int32_t* triangles = nullptr;  ///< Three vertex indices per face.
-  const float* positions = nullptr;    ///< x, y, z per vertex (at t = at t0: the object is rigid).
+  std::array<float, 3> eyeT0{};      ///< ObjectRoute::viewT0.eye.
+  float scaleT0 = 1;                 ///< ObjectRoute::viewT0.scale.
   const float* faceNormals = nullptr;  ///< x, y, z per face (the same at t and t0).
   bool simd = false;
 };
 
-/// What the block tracer reads: slot 0 of the source frame, the routes, and t0's depth maxima.
+/// What the block tracer reads: slot 0 of the source frame (ids, PrimaryHits, sample
+/// offsets), the routes, and t0's depth maxima.
 struct SimdTraceInput {
   const uint32_t* objectId = nullptr;  ///< Slot 0's NodeLayer channels.
   const uint32_t* faceId = nullptr;
-  const float* u = nullptr;
-  const float* v = nullptr;
+  const float* pointX = nullptr;       ///< PrimaryHits of the source frame.
+  const float* pointY = nullptr;
+  const float* pointZ = nullptr;
+  const float* areaT = nullptr;
+  const float* sampleX = nullptr;      ///< The source frame's sample offsets (for misses).
+  const float* sampleY = nullptr;
   const SimdRoute* routes = nullptr;  ///< One per object.
   uint32_t objectCount = 0;
-  int width = 0, height = 0;          ///< t0's raster.
+  int width = 0, height = 0;          ///< t0's raster (the source frame's too).
   float focalRatio2 = 1;              ///< (f(t0) / f(t))^2.
   const float* hidingDepth = nullptr; ///< depthMax2x2[0] (Nearest4) or depthMax3x3[0] (Neighbourhood9).
   bool nearest4 = true;               ///< HiddenTest::Nearest4: look up at the raster position, else at the landing pixel.

@@ -490,6 +490,8 @@ RunReport runPipeline(const Scene& scene, const RunSettings& requested, const Pr
   size_t nextFrame = 0, nextOutput = 0;
   int lastRendered = std::numeric_limits<int>::min();  // frames are rendered in increasing order
   FilteredFramePool spareOutputs;
+  // The render and write stages run at once: each keeps its own write time, added at the end.
+  double keepWriteSeconds = 0, outputWriteSeconds = 0;
   const std::vector<int>& frames = manifest.frames;
   auto outputReady = [&] {
     return nextOutput < plan.outputs.size() && filter.windowFor(plan.outputs[nextOutput]).last <= lastRendered;
@@ -507,7 +509,7 @@ RunReport runPipeline(const Scene& scene, const RunSettings& requested, const Pr
       if (settings.render.aovs) renderer.renderAovs(manifest.states[k], rendered->gbuffer);
       auto writeStart = Clock::now();
       keepGBufferFrame(settings, sequenceId, *rendered, manifest.fps);
-      report.writeSeconds += secondsSince(writeStart);
+      keepWriteSeconds += secondsSince(writeStart);
     }
     return rendered;
   };
@@ -561,9 +563,10 @@ RunReport runPipeline(const Scene& scene, const RunSettings& requested, const Pr
                 report.framesFiltered++;
                 tickOnce(tick);
                 spareOutputs.give(std::move(owned->filtered));
-                report.writeSeconds += secondsSince(writeStart);
+                outputWriteSeconds += secondsSince(writeStart);
               }));
   throwIfInterrupted(settings.outDir);
+  report.writeSeconds = keepWriteSeconds + outputWriteSeconds;
   addSkippedOutputs(report, settings.outDir, outputFrames);
   report.peakFramesResident = filter.peakFramesResident();
   report.peakOutputsResident = spareOutputs.made();

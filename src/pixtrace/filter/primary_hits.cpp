@@ -1,0 +1,66 @@
+#include "pixtrace/filter/primary_hits.h"
+
+#include <cmath>
+
+#include <tbb/parallel_for.h>
+
+#include "pixtrace/gbuffer/gbuffer.h"
+#include "pixtrace/scene/frame_positions.h"
+#include "pixtrace/scene/scene.h"
+
+namespace pixtrace {
+
+namespace {
+
+float uniformScale(const Mat4& m) {
+  float det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1)) - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0)) +
+              m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
+  return std::cbrt(std::abs(det));
+}
+
+float cube(float x) { return x * x * x; }
+
+}  // namespace
+
+ObjectView objectView(const CameraState& camera, const Mat4& opticalObjectToWorld) {
+  const Mat4 toRaster = camera.worldToRaster() * opticalObjectToWorld;
+  return {{toRaster(3, 0), toRaster(3, 1), toRaster(3, 2), toRaster(3, 3)},
+          opticalObjectToWorld.inverse().point(camera.eye),
+          uniformScale(opticalObjectToWorld)};
+}
+
+float signedImageArea(const ObjectView& view, Vec3 n, Vec3 p) {
+  const float facing = dot(n, p - view.eye);
+  const Vec4& row = view.depthRow;
+  const float z = row.x * p.x + row.y * p.y + row.z * p.z + row.w;
+  const float area = cube(view.scale) * std::abs(facing) / cube(z);
+  return std::copysign(area > 0 ? area : 0.f, facing > 0 ? 1.f : -1.f);
+}
+
+void derivePrimaryHits(const Scene& scene, const GBufferFrame& g, const FrameState& state,
+                       const FramePositions& positions, const std::vector<const std::vector<Vec3>*>& faceNormals,
+                       PrimaryHits& hits) {
+  const size_t pixels = g.pixelCount();
+  for (auto* channel : {&hits.x, &hits.y, &hits.z, &hits.area}) channel->resize(pixels);
+  std::vector<ObjectView> views;
+  for (uint32_t o = 0; o < scene.objects.size(); ++o) views.push_back(objectView(state.camera, state.objectToWorld[o]));
+  const NodeLayer& node = g.nodes[0];
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels, 4096), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) {
+      const uint32_t object = node.objectId[i];
+      Vec3 p{0, 0, 0};
+      float area = 0;
+      if (object < views.size()) {
+        const uint32_t face = node.faceId[i];
+        p = positions.point(object, face, node.u[i], node.v[i]);
+        area = signedImageArea(views[object], (*faceNormals[object])[face], p);
+      }
+      hits.x[i] = p.x;
+      hits.y[i] = p.y;
+      hits.z[i] = p.z;
+      hits.area[i] = area;
+    }
+  });
+}
+
+}  // namespace pixtrace

@@ -1,0 +1,57 @@
+// What tracing a primary node needs of its own frame t, whatever the output frame t0
+// (Section 3.3.1, Eq. 2): its object-space hit point and the image area at t of a unit of
+// its surface, the denominator of the density correction dchi/dx. Every frame is traced to
+// each output frame of its window, T + 1 of them, so the window derives these once when it
+// loads the frame (FrameWindow::load) rather than once per frame pair, and the tracers read
+// them as contiguous arrays instead of gathering vertices through faces.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "pixtrace/core/math.h"
+
+namespace pixtrace {
+
+struct CameraState;
+struct FrameState;
+struct GBufferFrame;
+struct Scene;
+class FramePositions;
+
+/// How a camera sees an object through its optical mapping: what the density term needs.
+struct ObjectView {
+  Vec4 depthRow;   ///< Last row of S O X: an object-space point's view depth.
+  Vec3 eye;        ///< The camera centre mapped into object space (through O^-1).
+  float scale = 1; ///< Uniform scale of O X.
+};
+
+/// The view of an object whose object-to-world mapping (optics included) is `opticalObjectToWorld`.
+ObjectView objectView(const CameraState& camera, const Mat4& opticalObjectToWorld);
+
+/// The image area, divided by f^2, of a unit object-space area at point p of a face with unit
+/// normal n: s^3 |n.(p - eye)| / z^3, or 0 where that is not positive (behind the eye, NaN).
+/// Its sign bit is clear exactly where n.(p - eye) > 0 (the side of the face the eye sees),
+/// so one float carries both.
+float signedImageArea(const ObjectView& view, Vec3 n, Vec3 p);
+
+/// The magnitude of a signedImageArea value.
+inline float imageArea(float signedArea) { return std::abs(signedArea); }
+/// True where a signedImageArea value says n.(p - eye) > 0.
+inline bool facesPositive(float signedArea) { return !std::signbit(signedArea); }
+
+/// Per pixel of one frame, slot 0's node as tracing it to any t0 reads it.
+struct PrimaryHits {
+  std::vector<float> x, y, z;  ///< Object-space hit point at t (rest or deformed vertices); 0 at misses.
+  std::vector<float> area;     ///< signedImageArea at t; 0 at misses.
+  /// The hit point of pixel i.
+  Vec3 point(size_t i) const { return {x[i], y[i], z[i]}; }
+};
+
+/// Fills `hits` for frame `g` at `state`, whose vertices are `positions`; `faceNormals` holds
+/// each object's unit face normals at this frame (indexed by object).
+void derivePrimaryHits(const Scene& scene, const GBufferFrame& g, const FrameState& state,
+                       const FramePositions& positions, const std::vector<const std::vector<Vec3>*>& faceNormals,
+                       PrimaryHits& hits);
+
+}  // namespace pixtrace
