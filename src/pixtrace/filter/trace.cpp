@@ -92,7 +92,7 @@ bool NodeTracer::mirrorVisibleAt(uint32_t mirror, size_t landing) const {
   return target_.depthMax2x2[slot_][static_cast<size_t>(iy) * width + ix];
 }
 
-Vec3 NodeTracer::nodeColour(size_t i) const {
+Vec3 NodeTracer::pathColour(size_t i) const {
   const GBufferFrame& g = source_.gbuffer;
   if (slot_ != 0) return subtreeColour(g, i, slot_);
   Vec3 colour{g.r[i], g.g[i], g.b[i]};

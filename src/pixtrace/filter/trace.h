@@ -189,7 +189,15 @@ class NodeTracer {
   bool mirrorVisibleAt(uint32_t mirror, size_t landing) const;
   /// The depth a node landing at raster (x, y) in pixel `landing` must not lie behind (HiddenTest).
   float hidingDepth(float x, float y, size_t landing) const;
-  Vec3 nodeColour(size_t i) const;
+  /// The colour node i carries on this tracer's path. Inline for the common case, slot 0
+  /// with no other path traced (its stored colour), so the lanes' caller keeps it in registers.
+  Vec3 nodeColour(size_t i) const {
+    const GBufferFrame& g = source_.gbuffer;
+    if (slot_ == 0 && tracedPaths_ <= 1) return {g.r[i], g.g[i], g.b[i]};
+    return pathColour(i);
+  }
+  /// nodeColour where other paths carry part of the colour, or for the other slots.
+  Vec3 pathColour(size_t i) const;
 
   const TraceGeometry& geometry_;
   const LoadedFrame& source_;

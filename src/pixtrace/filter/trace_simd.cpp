@@ -49,6 +49,16 @@ HWY_INLINE Lanes3<D> gather3(D d, const float* base, VI item3) {
           hn::GatherIndex(d, base, hn::Add(item3, hn::Set(di, 2)))};
 }
 
+// The normals of faces 3 x face3 / 3: one load where every lane names one face (a large
+// face covers most vectors, and a gather costs several loads' time).
+template <class D, class VI>
+HWY_INLINE Lanes3<D> faceNormals(D d, const float* normals, VI face3) {
+  const hn::RebindToSigned<D> di;
+  const int32_t first = hn::GetLane(face3);
+  if (!hn::AllTrue(di, hn::Eq(face3, hn::Set(di, first)))) return gather3(d, normals, face3);
+  return {hn::Set(d, normals[first]), hn::Set(d, normals[first + 1]), hn::Set(d, normals[first + 2])};
+}
+
 // dot(n, p - eye): which side of the face the eye sees.
 template <class D>
 HWY_INLINE hn::Vec<D> facing(D d, const Lanes3<D>& n, const Lanes3<D>& p, const std::array<float, 3>& eye) {
@@ -114,7 +124,7 @@ HWY_INLINE void traceObjectLanes(D d, const SimdTraceInput& in, const SimdRoute&
   // Off-screen lanes would look up outside the table: they read entry 0 instead.
   const auto lookup = hn::IfThenElseZero(hn::RebindMask(di, onscreen), hidingIndex(d, in, x, y));
   const auto behind = hn::Gt(depth, hn::Mul(hn::GatherIndex(d, in.hidingDepth, lookup), hn::Set(d, 1.f + kHiddenDepthTolerance)));
-  const Lanes3<D> normal = gather3(d, route.faceNormals, face3);
+  const Lanes3<D> normal = faceNormals(d, route.faceNormals, face3);
   const auto facingT0 = facing(d, normal, p, route.eyeT0);
   // facesPositive: the sign bit of the frame's signed area is clear.
   const auto facingTPositive = hn::RebindMask(d, hn::Not(hn::Gt(hn::Zero(di), hn::BitCast(di, signedAreaT))));
