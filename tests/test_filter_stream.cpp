@@ -53,7 +53,7 @@ TEST(FilterStream, TheWindowHoldsHidingMapsForItsTargetAloneAndOutputsInAnyOrder
   std::vector<const LoadedFrame*> frames = window.acquire({0, 3}, 2);
   for (const LoadedFrame* f : frames) {
     EXPECT_EQ(f->depthMax2x2[0].empty(), f->frame != 2) << "frame " << f->frame;
-    EXPECT_EQ(f->shadowUniform3x3[0].empty(), f->frame != 2) << "frame " << f->frame;
+    EXPECT_EQ(f->uniformShadows[0].empty(), f->frame != 2) << "frame " << f->frame;
   }
   EXPECT_EQ(frames[2]->depthMax2x2[1].size(), frames[2]->gbuffer.pixelCount()) << "mirror: slot 1's maps too";
 

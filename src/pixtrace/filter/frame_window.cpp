@@ -92,13 +92,14 @@ void mirroredDepth(const GBufferFrame& g, const FrameState& state, const FramePo
   }
 }
 
-void shadowUniformity(const GBufferFrame& g, uint32_t slot, std::vector<uint8_t>& uniform) {
-  uniform.assign(g.pixelCount(), 0);
+void shadowUniformity(const GBufferFrame& g, uint32_t slot, std::vector<uint64_t>& uniform) {
+  uniform.assign(g.pixelCount(), kMixedShadows);
   if (!g.hasSlot(slot)) return;
   const NodeLayer& node = g.nodes[slot];
   tbb::parallel_for(0, g.height, [&](int y) {
     for (int x = 0; x < g.width; ++x) {
       size_t c = static_cast<size_t>(y) * g.width + x;
+      if (node.objectId[c] == kNone) continue;
       bool same = true;
       for (int dy = -1; dy <= 1 && same; ++dy)
         for (int dx = -1; dx <= 1 && same; ++dx) {
@@ -107,7 +108,7 @@ void shadowUniformity(const GBufferFrame& g, uint32_t slot, std::vector<uint8_t>
           size_t n = static_cast<size_t>(yy) * g.width + xx;
           same = node.objectId[n] != node.objectId[c] || node.shadowBits[n] == node.shadowBits[c];
         }
-      uniform[c] = same;
+      if (same) uniform[c] = shadowKey(node.objectId[c], node.shadowBits[c]);
     }
   });
 }
@@ -149,10 +150,10 @@ void FrameWindow::deriveTargetMaps(LoadedFrame& frame) {
     for (int slot = 0; slot < 2; ++slot) {
       frame.depthMax3x3[slot] = std::move(target_->depthMax3x3[slot]);
       frame.depthMax2x2[slot] = std::move(target_->depthMax2x2[slot]);
-      frame.shadowUniform3x3[slot] = std::move(target_->shadowUniform3x3[slot]);
+      frame.uniformShadows[slot] = std::move(target_->uniformShadows[slot]);
       target_->depthMax3x3[slot].clear();
       target_->depthMax2x2[slot].clear();
-      target_->shadowUniform3x3[slot].clear();
+      target_->uniformShadows[slot].clear();
     }
   }
   target_ = &frame;
@@ -160,7 +161,7 @@ void FrameWindow::deriveTargetMaps(LoadedFrame& frame) {
   const GBufferFrame& g = frame.gbuffer;
   for (auto& maxima : frame.depthMax3x3) maxima.clear();
   for (auto& maxima : frame.depthMax2x2) maxima.clear();
-  frame.shadowUniform3x3[1].clear();
+  frame.uniformShadows[1].clear();
   // The depths that hide a traced node at t0: the 2x2 maxima, and the 3x3 ones for that test.
   auto hidingMaxima = [&](int slot) {
     if (needs_.depthMax3x3) neighbourhoodMax(depthScratch_, g.width, g.height, frame.depthMax3x3[slot]);
@@ -168,11 +169,11 @@ void FrameWindow::deriveTargetMaps(LoadedFrame& frame) {
   };
   primaryDepth(g, depthScratch_);
   hidingMaxima(0);
-  shadowUniformity(g, 0, frame.shadowUniform3x3[0]);
+  shadowUniformity(g, 0, frame.uniformShadows[0]);
   if (g.hasSlot(kMirrorSlot)) {  // the mirrored slot's maps only where the frames hold reflections
     mirroredDepth(g, *frame.state, frame.positions, depthScratch_);
     hidingMaxima(kMirrorSlot);
-    shadowUniformity(g, kMirrorSlot, frame.shadowUniform3x3[1]);
+    shadowUniformity(g, kMirrorSlot, frame.uniformShadows[1]);
   }
 }
 

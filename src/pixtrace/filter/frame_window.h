@@ -39,13 +39,19 @@ struct LoadedFrame {
   /// (x, y), clamped at the borders: the four t0 samples around a raster position
   /// (HiddenTest::Nearest4). Slot 1's only when frames store slot 1.
   std::array<std::vector<float>, 2> depthMax2x2;
-  /// Per traced slot: 1 where every node of the pixel's own object in its 3x3 neighbourhood
-  /// has the pixel's shadow bits (no shadow boundary there at this frame); slot 1's empty
-  /// when frames do not store slot 1.
-  std::array<std::vector<uint8_t>, 2> shadowUniform3x3;
+  /// Per traced slot: shadowKey(object, shadow bits) of the pixel's node where every node of
+  /// its object in its 3x3 neighbourhood has those bits (no shadow boundary there at this
+  /// frame), kMixedShadows elsewhere and at misses: re-shading's common test is one load.
+  /// Slot 1's empty when frames do not store slot 1.
+  std::array<std::vector<uint64_t>, 2> uniformShadows;
   /// Where this frame's curved reflections and refractions reach (for pencil tracing into this frame).
   PencilMap pencil;
 };
+
+/// A node's object and shadow bits as one word (LoadedFrame::uniformShadows).
+inline uint64_t shadowKey(uint32_t object, uint32_t shadowBits) { return uint64_t(object) << 32 | shadowBits; }
+/// The uniformShadows entry of a pixel near a shadow boundary, or of a miss: no traced node's key.
+inline constexpr uint64_t kMixedShadows = ~uint64_t(0);
 
 /// The frames [first, last] of one output frame's window, inside the sequence.
 struct WindowRange {
@@ -75,7 +81,7 @@ class FrameWindow {
   /// The window of T frames around t0 in this sequence (windowAround).
   WindowRange rangeFor(int t0, int windowFrames, WindowEnds ends) const;
   /// Makes exactly the frames of `range` resident (evicting others) and returns them in order,
-  /// with the hiding maps (depthMax2x2, depthMax3x3, shadowUniform3x3) derived for frame
+  /// with the hiding maps (depthMax2x2, depthMax3x3, uniformShadows) derived for frame
   /// `target` of the range (the output frame t0) and for no other.
   std::vector<const LoadedFrame*> acquire(WindowRange range, int target);
   /// The largest number of frames held at once.

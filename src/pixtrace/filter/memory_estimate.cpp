@@ -16,9 +16,9 @@ namespace {
 // Per pixel, as GBufferFrame and LoadedFrame hold them (see gbuffer.h, frame_window.h, pencil.h).
 constexpr size_t kTopLevelBytes = 5 * sizeof(float);   // derived RGB, sample offsets
 constexpr size_t kNodeBytes = 11 * sizeof(float);      // r g b z u v weight, object face shadow matrix ids
-constexpr size_t kDerivedBytes = sizeof(float) + 1;       // depthMax2x2, shadowUniform3x3 of slot 0
+constexpr size_t kDerivedBytes = sizeof(float) + sizeof(uint64_t);  // depthMax2x2, uniformShadows of slot 0
 constexpr size_t kPrimaryHitBytes = 4 * sizeof(float);    // PrimaryHits: slot 0's point and area at t, every frame
-constexpr size_t kMirroredBytes = sizeof(float) + 1;      // depthMax2x2 and shadowUniform3x3 of slot 1
+constexpr size_t kMirroredBytes = sizeof(float) + sizeof(uint64_t);  // depthMax2x2 and uniformShadows of slot 1
 constexpr size_t kNeighbourhoodBytes = sizeof(float);     // depthMax3x3 per slot (HiddenTest::Neighbourhood9)
 constexpr size_t kPencilBytes = 2 * sizeof(float) + sizeof(Vec3) + 2 * sizeof(uint32_t);  // one path's map
 constexpr size_t kImageBytes = 4 * sizeof(float);

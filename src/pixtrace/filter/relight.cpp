@@ -33,6 +33,7 @@ Relighter::Relighter(const Scene& scene, const FrameState& t0, const FramePositi
     : scene_(scene), t0_(t0), positionsT0_(positionsT0), mode_(mode), shadows_(std::move(shadows)) {
   if (mode == ReshadeMode::Never) throw Error("Relighter: ReshadeMode::Never re-shades nothing; make no relighter");
   for (const Mat4& m : t0.objectToWorld) normalMatricesT0_.push_back(m.inverse().transposed());
+  for (const Object& o : scene.objects) viewDependent_.push_back(isViewDependent(scene.materials[o.material]));
 }
 
 uint32_t Relighter::changedLights(const FrameState& t, uint32_t object) const {
@@ -89,12 +90,11 @@ bool Relighter::needsReshade(uint32_t object, uint32_t shadowBits, uint32_t chan
   if (mode_ == ReshadeMode::Always) return true;
   // The flow's shadow bits are t0's own samples of the same object at and around the
   // landing pixel. Re-shade unless all of them agree with the sample's bits.
-  const NodeLayer& nodes = t0.gbuffer.nodes[slot];
-  if (nodes.objectId[landing] == object) {
-    // Common case, precomputed per t0 pixel: is the neighbourhood free of boundaries?
-    if (!t0.shadowUniform3x3[slot][landing] || nodes.shadowBits[landing] != shadowBits) return true;
-  } else if (shadowsDisagreeAround(object, shadowBits, t0.gbuffer, landing, [&](size_t) { return &nodes; })) {
-    return true;
+  // Common case, precomputed per t0 pixel: the same object, with these bits all around.
+  if (t0.uniformShadows[slot][landing] != shadowKey(object, shadowBits)) {
+    const NodeLayer& nodes = t0.gbuffer.nodes[slot];
+    if (nodes.objectId[landing] == object) return true;  // other bits, or a boundary near
+    if (shadowsDisagreeAround(object, shadowBits, t0.gbuffer, landing, [&](size_t) { return &nodes; })) return true;
   }
   return lightingChanged(object, shadowBits, changedLights, eyeObjectT, eyeObjectT0, pointObject);
 }
@@ -115,8 +115,7 @@ bool Relighter::needsReshadeAlong(PencilPath path, uint32_t object, uint32_t sha
 bool Relighter::lightingChanged(uint32_t object, uint32_t shadowBits, uint32_t changedLights, Vec3 eyeObjectT,
                                 Vec3 eyeObjectT0, Vec3 pointObject) const {
   if (changedLights & shadowBits) return true;
-  const Material& material = scene_.materials[scene_.objects[object].material];
-  if (isViewDependent(material)) {
+  if (viewDependent_[object]) {
     Vec3 before = normalize(eyeObjectT - pointObject), after = normalize(eyeObjectT0 - pointObject);
     if (dot(before, after) < kViewChangeCosine) return true;
   }

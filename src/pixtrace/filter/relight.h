@@ -74,6 +74,7 @@ class Relighter {
   ReshadeMode mode_;
   ShadowQuery shadows_;
   std::vector<Mat4> normalMatricesT0_;  ///< Per object, for surface normals at t0 (computed once).
+  std::vector<uint8_t> viewDependent_;  ///< Per object: its material's shading depends on the view.
 };
 
 }  // namespace pixtrace
