@@ -108,6 +108,24 @@ TEST(Farm, ShardedRenderAndFilterAreByteIdenticalToOneProcess) {
   }
 }
 
+TEST(Farm, HandlesInTheRenderArgumentsAreRefusedWithOneLine) {
+  FarmJob job;
+  job.frames = {0, 12};
+  job.window = 4;
+  job.renderShard = job.filterShard = 4;
+  for (std::vector<std::string> args : {std::vector<std::string>{"--handles", "2"}, {"--shadow-buffers", "--handles=2"}}) {
+    job.renderArgs = args;
+    try {
+      planFarm(job);
+      ADD_FAILURE() << "planFarm accepted " << args.back();
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("--handles is not supported"), std::string::npos) << e.what();
+    }
+  }
+  job.renderArgs = {"--shadow-buffers"};
+  EXPECT_NO_THROW(planFarm(job));
+}
+
 TEST(Farm, FilterShardsWaitOnlyForTheRenderShardsTheirWindowsRead) {
   FarmJob job;
   job.frames = {0, 12};

@@ -80,6 +80,12 @@ FarmPlan planFarm(const FarmJob& job) {
   if (job.frames.count() < 1) throw Error("farm: the frame range is empty");
   if (job.renderShard < 1 || job.filterShard < 1) throw Error("farm: shard sizes must be at least 1 frame");
   if (job.window < 1) throw Error("farm: the window T must be resolved to at least 1 frame");
+  // Handles are frames outside --frames, numbered below 0 at a sequence's start, which the
+  // shards' --frames ranges cannot name: the farm renders none (as `render` by default).
+  for (const std::string& word : job.renderArgs)
+    if (word == "--handles" || word.rfind("--handles=", 0) == 0)
+      throw Error("farm: --render-args: --handles is not supported by the farm (its tasks render --frames alone, "
+                  "so the end frames' windows slide inward; use `pixtrace run --handles` for them)");
   FarmPlan plan;
   plan.renderShards = shardsOf(job.frames, job.renderShard);
   const int last = job.frames.end - 1;
