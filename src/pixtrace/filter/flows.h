@@ -108,12 +108,15 @@ struct BoxSampleLayout {
   /// The band and key of a sample of `object` (an id, or kBackgroundObject) at raster (x, y),
   /// both >= 0; false where it lies past the image's far edges, where splatting drops it.
   bool pack(float x, float y, uint32_t object, int& band, uint32_t& key) const {
-    const int px = static_cast<int>(x), py = static_cast<int>(y);
+    // In quarter pixels: 4x is exact, so its whole part is 4 px plus stratumColumn(x, px),
+    // the same bits as stratumOf with two conversions instead of four.
+    const int qx = static_cast<int>(x * 4.f), qy = static_cast<int>(y * 4.f);
+    const int px = qx >> 2, py = qy >> 2;
     if (px >= width || py >= height) return false;
     band = py / kFlowBandRows;
     const auto cell = static_cast<uint32_t>((py - band * kFlowBandRows) * width + px);
     const uint32_t code = object == kBackgroundObject ? background : object;
-    key = code << (cellBits + 4) | cell << 4 | static_cast<uint32_t>(stratumOf(x, y, px, py));
+    key = code << (cellBits + 4) | cell << 4 | static_cast<uint32_t>((qx & 3) + 4 * (qy & 3));
     return true;
   }
   /// The object id (or kBackgroundObject) of `key`.
