@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "pixtrace/core/error.h"
+#include "pixtrace/core/image.h"
 #include "pixtrace/core/random.h"
 #include "pixtrace/gbuffer/channels.h"
 #include "pixtrace/filter/filter.h"
@@ -82,6 +83,23 @@ TEST(GBuffer, FrameRoundTripIsBitIdentical) {
   ASSERT_EQ(read.matrices.size(), 1u);
   EXPECT_EQ(read.matrices[0].matrix, original.matrices[0].matrix);
   EXPECT_EQ(read.matrices[0].objectId, 2u);
+}
+
+TEST(GBuffer, OpenExrsThreadPoolWritesTheSameBytesAndReadsTheSameFrame) {
+  std::string dir = test::scratchDir("exr-threads");
+  GBufferFrame original = randomFrame(40, 90, 2, 11);  // 90 rows: several line blocks of every codec
+  for (const auto& [name, compression, help] : gbufferCompressionNames()) {
+    SCOPED_TRACE(name);
+    setExrThreads(0);
+    writeGBufferFrame(frameFilePath(dir, 0), original, compression);
+    setExrThreads(2);
+    writeGBufferFrame(frameFilePath(dir, 1), original, compression);
+    GBufferFrame read = readGBufferFrame(frameFilePath(dir, 1));
+    setExrThreads(0);
+    EXPECT_EQ(test::fileBytes(frameFilePath(dir, 0)), test::fileBytes(frameFilePath(dir, 1)));
+    EXPECT_TRUE(bitIdentical(read.nodes[1].u, original.nodes[1].u));
+    EXPECT_TRUE(bitIdentical(read.nodes[0].objectId, original.nodes[0].objectId));
+  }
 }
 
 TEST(GBuffer, UncompressedFrameRoundTripsAndIsLarger) {

@@ -1,11 +1,13 @@
 #include "cli_common.h"
 
 #include <cstdio>
+#include <thread>
 
 #include <tbb/global_control.h>
 
 #include "pixtrace/core/error.h"
 #include "pixtrace/core/files.h"
+#include "pixtrace/core/image.h"
 
 namespace pixtrace::cli {
 
@@ -22,6 +24,7 @@ void writeJsonSummary(const std::string& path, const std::string& json) {
 }
 
 ThreadScope::ThreadScope(const CommonOptions& options) {
+  setExrThreads(options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency()));
   if (options.threads > 0)
     control = new tbb::global_control(tbb::global_control::max_allowed_parallelism, options.threads);
 }

@@ -20,6 +20,7 @@
 #include <ImfOutputFile.h>
 #include <ImfStandardAttributes.h>
 #include <ImfStringAttribute.h>
+#include <ImfThreading.h>
 #include <png.h>
 #include <stb_image.h>
 
@@ -28,6 +29,8 @@
 #include "pixtrace/core/files.h"
 
 namespace pixtrace {
+
+void setExrThreads(int threads) { Imf::setGlobalThreadCount(std::max(threads, 0)); }
 
 float linearToSrgb(float v) {
   if (!(v > 0)) return 0;  // also maps NaN to 0

@@ -53,6 +53,11 @@ struct ExrAttribute {
 /// 2^-11, about 70 dB of PSNR headroom; a quarter of float's write time and a ninth of its size
 /// at 720p: docs/RESULTS.md, issue 8).
 enum class ExrPixels { Float, Half };
+/// Lets OpenEXR compress and decompress the line blocks of every EXR read or written on
+/// `threads` threads of its own pool (0: none, each file on its caller's thread). The
+/// commands set it to their --threads (all cores by default).
+void setExrThreads(int threads);
+
 /// Writes an RGBA EXR (temporary name, then rename). Besides `attributes` every file carries
 /// `software` (kSoftwareName), Rec. 709/sRGB `chromaticities` and, when framesPerSecond > 0, the
 /// rational `framesPerSecond` (docs/FORMAT.md, "Output images").
