@@ -150,10 +150,13 @@ HWY_INLINE void traceMissLanes(D d, const SimdTraceInput& in, size_t i, hn::Mask
   constexpr size_t kMaxLanes = HWY_MAX_BYTES / sizeof(float);
   int32_t column[kMaxLanes], row[kMaxLanes], own[kMaxLanes];
   const size_t lanes = hn::Lanes(d), width = static_cast<size_t>(in.width);
+  // One division for the vector; the lanes step along the row, wrapping to the next.
+  size_t c = i % width, r = i / width;
   for (size_t lane = 0; lane < lanes; ++lane) {
-    column[lane] = static_cast<int32_t>((i + lane) % width);
-    row[lane] = static_cast<int32_t>((i + lane) / width);
+    column[lane] = static_cast<int32_t>(c);
+    row[lane] = static_cast<int32_t>(r);
     own[lane] = static_cast<int32_t>(i + lane);
+    if (++c == width) c = 0, ++r;
   }
   const auto x = hn::Add(hn::ConvertTo(d, hn::LoadU(di, column)), hn::LoadU(d, in.sampleX + i));
   const auto y = hn::Add(hn::ConvertTo(d, hn::LoadU(di, row)), hn::LoadU(d, in.sampleY + i));
