@@ -91,6 +91,8 @@ BENCHMARK_CAPTURE(filterThroughput, checker_720p_T16_noreshade_1thread, "checker
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(filterThroughput, checker_720p_T16_noreshade, "checker", 1280, 720, 16, ReshadeMode::Never)
     ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(filterThroughput, checker_720p_T16_auto, "checker", 1280, 720, 16, ReshadeMode::Auto)
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(filterThroughput, teapot_256_T16_auto, "teapot-shadow", 256, 256, 16, ReshadeMode::Auto)
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -18,15 +18,27 @@ using namespace pixtrace;
 
 namespace {
 
+// The scenes by name; "still-glossy" is checker with every object at rest, so under its
+// camera pan the glossy boxes' re-shading turns on the view-change test alone.
+Scene sceneNamed(const std::string& name) {
+  if (name != "still-glossy") return builtinScene(name);
+  Scene scene = builtinScene("checker");
+  for (Object& object : scene.objects) {
+    object.motion.keys.resize(1);
+    object.motion.spinRate = 0;
+  }
+  return scene;
+}
+
 // wave-flag: a rigid ground and pole (the lanes' case), a deforming flag and the sky (both
 // traced by traceSample), object boundaries inside a vector. checker: a camera pan and
-// moving boxes, so lanes leave the screen and get hidden.
+// moving boxes, so lanes leave the screen and get hidden. still-glossy: see sceneNamed.
 class TraceSimd : public ::testing::TestWithParam<const char*> {
  protected:
   void SetUp() override {
     std::string dir = test::scratchDir(std::string("trace-simd-") + GetParam());
     if (!std::filesystem::exists(dir + "/manifest.json"))
-      renderBenchSequence(builtinScene(GetParam()), 64, 48, 3, JitterMode::Halton, 1, dir);
+      renderBenchSequence(sceneNamed(GetParam()), 64, 48, 3, JitterMode::Halton, 1, dir);
     source_ = std::make_unique<DirectorySource>(dir, false);
     window_ = std::make_unique<FrameWindow>(*source_, FrameNeeds{false, true});  // both hidden tests run
     frames_ = window_->acquire({0, 2}, 2);
@@ -80,8 +92,13 @@ TEST_P(TraceSimd, BlockTracerGivesTheScalarPathsSamplesBitForBitOnEveryTarget) {
     ASSERT_TRUE(tracer.simdApplies());
     // Both paths must be exercised: the lanes for the rigid objects and misses, traceSample
     // for the rest (deformed objects) and for an odd range's tail shorter than a vector.
-    EXPECT_GT(tracer.simdTraced(0, n), n / 4);
-    if (targets[target] != "SCALAR") EXPECT_LT(tracer.simdTraced(5, n - 5), n - 10);  // one lane leaves no tail
+    const NodeTracer::SimdShare share = tracer.simdShare(0, n);
+    EXPECT_GT(share.traced, n / 4);
+    if (targets[target] != "SCALAR") EXPECT_LT(tracer.simdShare(5, n - 5).traced, n - 10);  // one lane leaves no tail
+    // Under Auto the lanes settle most nodes' re-shading and leave the rest to the relighter
+    // (the counts of re-shaded nodes below must still agree); under Always they settle none.
+    if (relighter == &automatic) EXPECT_GT(share.settled, share.traced / 4);
+    else EXPECT_EQ(share.settled, 0u);
     for (auto [begin, end] : {std::pair<size_t, size_t>{0, n}, {5, n - 5}}) {
       Traced scalar = collect([&](auto&& sink) { return tracer.traceScalar(begin, end, sink); });
       Traced blocks = collect([&](auto&& sink) { return tracer.traceBlocks(begin, end, sink); });
@@ -106,11 +123,13 @@ TEST_P(TraceSimd, BlockTracerStandsAsideWhereItDoesNotApply) {
   // The mirror slot takes the scalar path only (beam and pencil tracing have one implementation).
   NodeTracer mirror(geometry_, *frames_[0], *frames_[2], nullptr, kMirrorSlot, 2, HiddenTest::Nearest4);
   EXPECT_FALSE(mirror.simdApplies());
-  EXPECT_EQ(mirror.simdTraced(0, frames_[0]->gbuffer.pixelCount()), 0u);
+  EXPECT_EQ(mirror.simdShare(0, frames_[0]->gbuffer.pixelCount()).traced, 0u);
 }
 
-INSTANTIATE_TEST_SUITE_P(Scenes, TraceSimd, ::testing::Values("wave-flag", "checker"),
-                         [](const auto& info) { return std::string(info.param) == "checker" ? "checker" : "waveFlag"; });
+INSTANTIATE_TEST_SUITE_P(Scenes, TraceSimd, ::testing::Values("wave-flag", "checker", "still-glossy"), [](const auto& info) {
+  std::string name = info.param;
+  return name == "checker" ? name : name == "wave-flag" ? std::string("waveFlag") : std::string("stillGlossy");
+});
 
 TEST(TraceSimdScenes, CheckerPairHasEveryOutcome) {
   // The bit-for-bit test above covers offscreen and hidden lanes only if the pair has them.

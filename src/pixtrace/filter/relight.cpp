@@ -9,8 +9,6 @@
 namespace pixtrace {
 
 namespace {
-// A view direction change larger than this (about 0.5 degree) moves a highlight visibly.
-constexpr float kViewChangeCosine = 0.99996f;
 // A light whose direction, seen from the object, turns by more than about 0.5 degree
 // changes the object's shading enough to re-shade.
 constexpr float kLightMoveRadians = 0.0087f;

@@ -59,6 +59,14 @@ class Relighter {
   bool needsReshadeAlong(PencilPath path, uint32_t object, uint32_t shadowBits, uint32_t changedLights,
                          const LoadedFrame& t0, size_t landing, Vec3 eyeObjectT, Vec3 eyeObjectT0,
                          Vec3 pointObject) const;
+  /// A view-dependent material is re-shaded when the view turns by more than this (cosine of
+  /// about 0.5 degree: a highlight moves visibly).
+  static constexpr float kViewChangeCosine = 0.99996f;
+  /// True when needsReshade's common case may be settled in SIMD lanes (trace_simd.h): t0's
+  /// uniformShadows agree, no changed light is seen, and the view did not turn (ReshadeMode::Auto).
+  bool settlesInLanes() const { return mode_ == ReshadeMode::Auto; }
+  /// True when `object`'s material shades differently seen from elsewhere.
+  bool viewDependent(uint32_t object) const { return viewDependent_[object] != 0; }
   /// L_t0 at (object, face, u, v): local shading with t0's lights and shadows, seen from
   /// `eye` (the camera, or its mirror image for reflected nodes).
   Vec3 shade(uint32_t object, uint32_t face, float u, float v, Vec3 eye) const;

@@ -135,17 +135,24 @@ class NodeTracer {
   /// True when this tracer can take the block tracer: slot 0, and PIXTRACE_SCALAR_TRACE
   /// unset (set, it forces the scalar path everywhere).
   bool simdApplies() const { return simdApplies_; }
-  /// How many of source pixels [begin, end) the block tracer's lanes trace themselves
-  /// (the rest go to traceSample); 0 where it does not apply. For tests and diagnostics.
-  size_t simdTraced(size_t begin, size_t end) const {
-    size_t lanes = 0;
+  /// Of source pixels [begin, end): how many the block tracer's lanes trace themselves (the
+  /// rest go to traceSample), and of those how many landed with re-shading settled as not
+  /// needed in the lanes; zeros where it does not apply. For tests and diagnostics.
+  struct SimdShare {
+    size_t traced = 0, settled = 0;
+  };
+  SimdShare simdShare(size_t begin, size_t end) const {
+    SimdShare share;
     SimdTraceBlock block;
     for (size_t first = begin; simd_ && first < end; first += kSimdBlockPixels) {
       size_t count = std::min(kSimdBlockPixels, end - first);
       traceBlockSimd(simdInput_, first, count, block);
-      lanes += count - static_cast<size_t>(std::count(block.status.begin(), block.status.begin() + count, kTraceScalar));
+      for (size_t k = 0; k < count; ++k) {
+        share.traced += block.status[k] != kTraceScalar;
+        share.settled += block.status[k] == static_cast<int32_t>(TraceOutcome::Landed) && block.settled[k];
+      }
     }
-    return lanes;
+    return share;
   }
   /// Turns the block tracer on or off for trace() (off is the scalar path); on only where it applies.
   void useSimd(bool on) { simd_ = on && simdApplies_; }
@@ -162,7 +169,7 @@ class NodeTracer {
     Vec3 colour = nodeColour(i);
     if (object == kNone) {
       object = kBackgroundObject;  // the background is never re-shaded
-    } else if (reshadePair_) {
+    } else if (reshadePair_ && !block.settled[k]) {
       size_t landing = static_cast<size_t>(block.y[k]) * target_.gbuffer.width + static_cast<size_t>(block.x[k]);
       reshaded = reshadeNode(i, object, routes_[object], landing, {block.px[k], block.py[k], block.pz[k]}, colour);
     }

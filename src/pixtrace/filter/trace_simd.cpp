@@ -7,6 +7,7 @@
 
 #include <hwy/highway.h>
 
+#include "pixtrace/filter/relight.h"
 #include "pixtrace/filter/trace.h"
 
 HWY_BEFORE_NAMESPACE();
@@ -96,14 +97,51 @@ template <class D>
 struct LaneResults {
   hn::Vec<D> x, y, depth, weight;
   Lanes3<D> point;
-  hn::Vec<hn::RebindToSigned<D>> status;
+  hn::Vec<hn::RebindToSigned<D>> status, settled;
 };
+
+// The view from eye a and from eye b onto point p turns by less than the cosine's angle:
+// dot(a - p, b - p) > 0 and its square >= cosine^2 |a - p|^2 |b - p|^2. False where either
+// eye sits on p, or a product overflows: the scalar test decides those.
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE hn::Mask<D> viewKept(D d, const Lanes3<D>& p, const std::array<float, 3>& a, const std::array<float, 3>& b,
+                                float cosine) {
+  const V ax = hn::Sub(hn::Set(d, a[0]), p.x), ay = hn::Sub(hn::Set(d, a[1]), p.y), az = hn::Sub(hn::Set(d, a[2]), p.z);
+  const V bx = hn::Sub(hn::Set(d, b[0]), p.x), by = hn::Sub(hn::Set(d, b[1]), p.y), bz = hn::Sub(hn::Set(d, b[2]), p.z);
+  const V along = dot3(ax, ay, az, bx, by, bz);
+  const V lengths2 = hn::Mul(dot3(ax, ay, az, ax, ay, az), dot3(bx, by, bz, bx, by, bz));
+  return hn::And(hn::Gt(along, hn::Zero(d)), hn::Ge(hn::Mul(along, along), hn::Mul(hn::Set(d, cosine * cosine), lengths2)));
+}
+
+// Relighter::needsReshade's common case for landed lanes of `route`'s object at raster
+// (x, y): t0's uniformShadows word at the landing pixel is the node's (object, shadow
+// bits), no light it sees changed, and (view-dependent materials) the view kept its
+// direction. Only a certain "no" settles a lane; the rest ask the relighter.
+template <class D, class V = hn::Vec<D>>
+HWY_INLINE hn::Vec<hn::RebindToSigned<D>> settledLanes(D d, const SimdTraceInput& in, const SimdRoute& route,
+                                                        uint32_t object, size_t i, hn::Mask<D> landed, V x, V y,
+                                                        const Lanes3<D>& p) {
+  const hn::RebindToSigned<D> di;
+  const hn::RebindToUnsigned<D> du;
+  const auto landedI = hn::RebindMask(di, landed);
+  // Lanes that did not land would look up outside the map: they read word pair 0 instead.
+  const auto landing = hn::IfThenElseZero(landedI, hn::Add(hn::Mul(hn::ConvertTo(di, y), hn::Set(di, in.width)), hn::ConvertTo(di, x)));
+  const auto word = hn::Add(landing, landing);
+  const auto* words = reinterpret_cast<const int32_t*>(in.uniformShadowsT0);
+  const auto bits = hn::BitCast(di, hn::LoadU(du, in.shadowBits + i));
+  const auto agree = hn::And(hn::Eq(hn::GatherIndex(di, words, word), bits),
+                             hn::Eq(hn::GatherIndex(di, words, hn::Add(word, hn::Set(di, 1))), hn::Set(di, static_cast<int32_t>(object))));
+  const auto unchanged = hn::Eq(hn::And(bits, hn::Set(di, static_cast<int32_t>(route.changedLights))), hn::Zero(di));
+  auto settled = hn::And(landedI, hn::And(agree, unchanged));
+  if (route.viewDependent) settled = hn::And(settled, hn::RebindMask(di, viewKept(d, p, route.eyeT, route.eyeT0, in.viewChangeCosine)));
+  return hn::IfThenElseZero(settled, hn::Set(di, 1));
+}
 
 // traceSample's rigid primary-node path for the lanes `mine` of pixels [i, i + lanes),
 // whose nodes all lie on `route`'s object.
 template <class D>
-HWY_INLINE void traceObjectLanes(D d, const SimdTraceInput& in, const SimdRoute& route, size_t i, hn::Mask<D> mine,
-                                 LaneResults<D>& out) {
+HWY_INLINE void traceObjectLanes(D d, const SimdTraceInput& in, const SimdRoute& route, uint32_t object, size_t i,
+                                 hn::Mask<D> mine, LaneResults<D>& out) {
   const hn::RebindToSigned<D> di;
   const hn::RebindToUnsigned<D> du;
   const auto mineI = hn::RebindMask(di, mine);
@@ -134,6 +172,10 @@ HWY_INLINE void traceObjectLanes(D d, const SimdTraceInput& in, const SimdRoute&
                                hn::Set(di, int32_t(TraceOutcome::Landed)));
   status = hn::IfThenElse(hn::RebindMask(di, onscreen), status, hn::Set(di, int32_t(TraceOutcome::Offscreen)));
   out.status = hn::IfThenElse(mineI, status, out.status);
+  if (in.uniformShadowsT0) {
+    const auto landed = hn::RebindMask(d, hn::Eq(status, hn::Set(di, int32_t(TraceOutcome::Landed))));
+    out.settled = hn::IfThenElse(mineI, settledLanes(d, in, route, object, i, hn::And(mine, landed), x, y, p), out.settled);
+  }
   out.x = hn::IfThenElse(mine, x, out.x);
   out.y = hn::IfThenElse(mine, y, out.y);
   out.depth = hn::IfThenElse(mine, depth, out.depth);
@@ -183,7 +225,7 @@ HWY_INLINE void traceLanes(D d, const SimdTraceInput& in, size_t i, size_t k, Si
   uint32_t ids[HWY_MAX_BYTES / sizeof(uint32_t)];
   hn::StoreU(objects, du, ids);
   const auto zero = hn::Zero(d);
-  LaneResults<D> out{zero, zero, zero, zero, {zero, zero, zero}, hn::Set(di, kTraceScalar)};
+  LaneResults<D> out{zero, zero, zero, zero, {zero, zero, zero}, hn::Set(di, kTraceScalar), hn::Zero(di)};
   const auto misses = hn::Eq(objects, hn::Set(du, kNone));
   if (!hn::AllFalse(du, misses)) traceMissLanes(d, in, i, hn::RebindMask(d, misses), out);
   auto pending = hn::Not(misses);
@@ -192,9 +234,10 @@ HWY_INLINE void traceLanes(D d, const SimdTraceInput& in, size_t i, size_t k, Si
     auto mine = hn::And(pending, hn::Eq(objects, hn::Set(du, object)));
     pending = hn::AndNot(mine, pending);
     if (object < in.objectCount && in.routes[object].simd)
-      traceObjectLanes(d, in, in.routes[object], i, hn::RebindMask(d, mine), out);
+      traceObjectLanes(d, in, in.routes[object], object, i, hn::RebindMask(d, mine), out);
   }
   hn::StoreU(out.status, di, block.status.data() + k);
+  hn::StoreU(out.settled, di, block.settled.data() + k);
   hn::StoreU(out.x, d, block.x.data() + k);
   hn::StoreU(out.y, d, block.y.data() + k);
   hn::StoreU(out.depth, d, block.depth.data() + k);
@@ -217,6 +260,7 @@ void TraceBlock(const SimdTraceInput& in, size_t begin, size_t count, SimdTraceB
 HWY_AFTER_NAMESPACE();
 
 #if HWY_ONCE
+#include <bit>
 #include <cstdlib>
 #include <cstring>
 
@@ -277,6 +321,8 @@ SimdRoute simdRoute(const ObjectRoute& route, const Mesh& mesh) {
     s.rows[8 + c] = m(3, c);
   }
   s.eyeT0 = {route.viewT0.eye.x, route.viewT0.eye.y, route.viewT0.eye.z};
+  s.eyeT = {route.viewT.eye.x, route.viewT.eye.y, route.viewT.eye.z};
+  s.changedLights = route.changedLights;
   s.scaleT0 = route.viewT0.scale;
   // Deformed objects (their own vertices at t0) and mirrored routes keep the scalar path.
   s.simd = !route.positionsT0 && route.mirror == kNone && !mesh.triangles.empty();
@@ -294,7 +340,10 @@ void NodeTracer::prepareSimd() {
   reshadePair_ = relighter_ && source_.frame != target_.frame;
   if (!simdApplies_) return;
   const Scene& scene = *geometry_.scene;
-  for (uint32_t o = 0; o < routes_.size(); ++o) simdRoutes_.push_back(simdRoute(routes_[o], scene.meshes[scene.objects[o].mesh]));
+  for (uint32_t o = 0; o < routes_.size(); ++o) {
+    simdRoutes_.push_back(simdRoute(routes_[o], scene.meshes[scene.objects[o].mesh]));
+    simdRoutes_.back().viewDependent = relighter_ && relighter_->viewDependent(o);
+  }
   const NodeLayer& node = source_.gbuffer.nodes[0];
   simdInput_.objectId = node.objectId.data();
   simdInput_.faceId = node.faceId.data();
@@ -311,6 +360,13 @@ void NodeTracer::prepareSimd() {
   simdInput_.focalRatio2 = focalRatio2_;
   simdInput_.nearest4 = hiddenTest_ != HiddenTest::Neighbourhood9;
   simdInput_.hidingDepth = simdInput_.nearest4 ? target_.depthMax2x2[0].data() : target_.depthMax3x3[0].data();
+  if (reshadePair_ && relighter_->settlesInLanes() && !target_.uniformShadows[0].empty()) {
+    static_assert(std::endian::native == std::endian::little, "uniformShadows' words are read as (bits, object) pairs");
+    simdInput_.shadowBits = node.shadowBits.data();
+    simdInput_.uniformShadowsT0 = reinterpret_cast<const uint32_t*>(target_.uniformShadows[0].data());
+    // A margin far above the lanes' rounding (a few ulp) and far below the angle's (4e-5).
+    simdInput_.viewChangeCosine = Relighter::kViewChangeCosine + 4e-6f;
+  }
 }
 
 }  // namespace pixtrace

@@ -2,7 +2,9 @@
 // lanes of consecutive source pixels (trace_simd.cpp, Google Highway with runtime dispatch).
 // Every other node (deformed objects, mirror and refraction slots) is flagged for
 // NodeTracer::traceSample, and landed lanes are re-shaded by the scalar reshadeNode, so
-// each special case keeps one implementation.
+// each special case keeps one implementation. The lanes settle only re-shading's common
+// case, where the answer is certainly "no" (SimdTraceBlock::settled); every other landed
+// lane asks Relighter::needsReshade.
 // The lanes repeat traceSample's arithmetic operation for operation (separate multiplies
 // and adds, exact division), so a lane's result is the same bits as the scalar path's.
 #pragma once
@@ -36,6 +38,9 @@ struct SimdRoute {
   std::array<float, 3> eyeT0{};      ///< ObjectRoute::viewT0.eye.
   float scaleT0 = 1;                 ///< ObjectRoute::viewT0.scale.
   const float* faceNormals = nullptr;  ///< x, y, z per face (the same at t and t0).
+  std::array<float, 3> eyeT{};       ///< ObjectRoute::viewT.eye (the view-change test).
+  uint32_t changedLights = 0;        ///< ObjectRoute::changedLights.
+  bool viewDependent = false;        ///< Relighter::viewDependent of the object.
   bool simd = false;
 };
 
@@ -56,13 +61,21 @@ struct SimdTraceInput {
   float focalRatio2 = 1;              ///< (f(t0) / f(t))^2.
   const float* hidingDepth = nullptr; ///< depthMax2x2[0] (Nearest4) or depthMax3x3[0] (Neighbourhood9).
   bool nearest4 = true;               ///< HiddenTest::Nearest4: look up at the raster position, else at the landing pixel.
+  /// Re-shading's common case (Relighter::settlesInLanes): slot 0's shadow bits and t0's
+  /// LoadedFrame::uniformShadows[0] read as (shadow bits, object) word pairs; null where the
+  /// lanes settle nothing (no re-shading decision for this frame pair, or ReshadeMode::Always).
+  const uint32_t* shadowBits = nullptr;
+  const uint32_t* uniformShadowsT0 = nullptr;
+  float viewChangeCosine = 1;         ///< Relighter::kViewChangeCosine plus a margin for the lanes' rounding.
 };
 
 /// The block tracer's result per pixel: a TraceOutcome (as int32), or kTraceScalar; where
-/// Landed, the landed sample's raster position, depth and density weight, and its
-/// object-space point (for re-shading).
+/// Landed, the landed sample's raster position, depth and density weight, its object-space
+/// point (for re-shading), and whether re-shading is settled as not needed (non-zero: t0's
+/// neighbourhood has the node's object and shadow bits, no light it sees changed, and the
+/// view did not turn; zero: Relighter::needsReshade decides).
 struct SimdTraceBlock {
-  std::array<int32_t, kSimdBlockPixels> status;
+  std::array<int32_t, kSimdBlockPixels> status, settled;
   std::array<float, kSimdBlockPixels> x, y, depth, weight;
   std::array<float, kSimdBlockPixels> px, py, pz;
 };
