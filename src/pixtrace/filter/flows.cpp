@@ -95,7 +95,12 @@ void FlowBuffer::setFrameWeights(const std::vector<float>& weights) {
       for (int k = 0; k < frames_; ++k) frameWeight_[k] = static_cast<float>(weights[k] * frames_ / sum);
   }
   bitWeight_.fill(0.f);
-  for (int k = 0; k < frames_; ++k) bitWeight_[bitOf(k)] += frameWeight_[k];
+  everyFrameBits_ = 0;
+  for (int k = 0; k < frames_; ++k) {
+    bitWeight_[bitOf(k)] += frameWeight_[k];
+    everyFrameBits_ |= frameBit(k);
+  }
+  everyFrameWeight_ = seenWeight(everyFrameBits_);
 }
 
 void FlowBuffer::splatBox(float x, float y, float density, uint32_t object, float depth, Vec3 colour, int frameIndex) {
@@ -147,10 +152,14 @@ void FlowBuffer::splat(const KernelFootprint& f, float density, uint32_t object,
   }
 }
 
-float FlowBuffer::framesSeen(int x, int y, uint32_t object, float depth) const {
+float FlowBuffer::framesSeen(int x, int y, const Flow& flow) const {
+  // A flow every frame reached needs no neighbour to say so (the common case inside a surface).
+  if (flow.seen == everyFrameBits_) return everyFrameWeight_;
   // The surface counts as observable near this pixel in a frame if that frame put one of
   // its samples here or in a neighbouring pixel, in a flow of the same object at about the
   // same depth.
+  const uint32_t object = flow.object;
+  const float depth = flow.depth;
   uint64_t seen = 0;
   for (int dy = -1; dy <= 1; ++dy)
     for (int dx = -1; dx <= 1; ++dx) {
@@ -164,6 +173,10 @@ float FlowBuffer::framesSeen(int x, int y, uint32_t object, float depth) const {
     }
   // Each frame counts with its temporal weight, so a weighted window keeps the coverage
   // (flow weight over this) unbiased: a surface seen in every frame covers exactly 1.
+  return seenWeight(seen);
+}
+
+float FlowBuffer::seenWeight(uint64_t seen) const {
   float weight = 0;
   for (; seen; seen &= seen - 1) weight += bitWeight_[std::countr_zero(seen)];
   return weight;
@@ -268,7 +281,7 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
       for (uint32_t k = 0; k < flows.count; ++k) {
         flows.flow[k] = &flowAt(i, k);
         flows.order[k] = k;
-        float seen = framesSeen(x, y, flows.flow[k]->object, flows.flow[k]->depth);
+        float seen = framesSeen(x, y, *flows.flow[k]);
         flows.expected[k] = seen > 0 ? seen : 1.f;  // one unit per frame seen, at that frame's weight
         for (int q = 0; q < kQuadrants; ++q) total += flows.flow[k]->weight[q];
       }

@@ -200,9 +200,11 @@ class FlowBuffer {
   const float* fineSums(size_t cellIndex, uint32_t k) const {
     return &fineSums_[(cellIndex * kMaxFlows + k) * kFineStrata * 4];
   }
-  /// Weight a fully covered pixel collects from the frames in which the surface was seen
-  /// near (x, y): the sum of those frames' weights.
-  float framesSeen(int x, int y, uint32_t object, float depth) const;
+  /// Weight a fully covered pixel collects from the frames in which the surface of `flow`
+  /// (a flow of pixel (x, y)) was seen near (x, y): the sum of those frames' weights.
+  float framesSeen(int x, int y, const Flow& flow) const;
+  /// The sum of the weights of the frames (bits) in `seen`, in bit order.
+  float seenWeight(uint64_t seen) const;
   /// Flows the cell holds in the current frame (0 for a cell last used by an older frame).
   uint32_t liveCount(const FlowCell& cell) const { return cell.epoch == epoch_ ? cell.count : 0; }
   /// Flow k of cell `cellIndex` (k < its count).
@@ -226,6 +228,8 @@ class FlowBuffer {
   std::vector<float> fineSums_;   ///< Its per-stratum sums, kFineStrata x 4 floats per flow slot.
   std::vector<float> frameWeight_;   ///< Per gathered frame, normalised to sum to frames_.
   std::array<float, 64> bitWeight_{};  ///< Per bit of Flow::seen: the weight of the frames sharing it.
+  uint64_t everyFrameBits_ = 0;    ///< Flow::seen of a flow every gathered frame reached.
+  float everyFrameWeight_ = 0;     ///< seenWeight(everyFrameBits_).
 };
 
 }  // namespace pixtrace
