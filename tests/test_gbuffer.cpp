@@ -126,6 +126,30 @@ TEST(GBuffer, OnlyTheStoredSlotsAreWrittenAndReadBack) {
   EXPECT_TRUE(bitIdentical(read.r, original.r)) << "the pixel colour is derived the same way on both sides";
 }
 
+TEST(GBuffer, AFrameOfSlotZeroAloneHoldsNoColourOfItsOwnAndGivesTheSumsBits) {
+  std::string dir = test::scratchDir("slot0_colour");
+  GBufferFrame original = randomFrame(9, 5, 1, 11);
+  original.nodes[0].weight[4] = 0.5f;  // the sum's weight is honoured, whatever the renderer stores
+  writeGBufferFrame(frameFilePath(dir, 0), original);
+  GBufferFrame read = readGBufferFrame(frameFilePath(dir, 0));
+  for (const GBufferFrame* f : {&original, &read}) {
+    EXPECT_TRUE(f->r.empty() && f->g.empty() && f->b.empty());
+    for (size_t i = 0; i < f->pixelCount(); ++i) {
+      const NodeLayer& node = f->nodes[0];
+      float sum[3] = {0, 0, 0};  // derivePixelColour's sum over one slot
+      sum[0] += node.r[i] * node.weight[i];
+      sum[1] += node.g[i] * node.weight[i];
+      sum[2] += node.b[i] * node.weight[i];
+      const Vec3 colour = f->pixelColour(i);
+      EXPECT_EQ(std::memcmp(&colour, sum, sizeof(sum)), 0) << "pixel " << i;
+    }
+  }
+  // With a second slot the colour is held again, and is the sum.
+  GBufferFrame two = randomFrame(9, 5, 3, 11, {0, 1});
+  ASSERT_EQ(two.r.size(), two.pixelCount());
+  EXPECT_FLOAT_EQ(two.pixelColour(2).x, two.nodes[0].r[2] * two.nodes[0].weight[2] + two.nodes[1].r[2] * two.nodes[1].weight[2]);
+}
+
 TEST(GBuffer, ProducibleSlotsFollowTheMaterials) {
   Scene scene;
   scene.maxDepth = 3;

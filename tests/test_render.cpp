@@ -140,7 +140,7 @@ TEST(Renderer, ShadowBitsOfPointsKnownShadowedAndLit) {
   size_t behind = pixelOf(state, {-1.0f, 0, 0});
   ASSERT_EQ(primary.objectId[behind], 0u);
   EXPECT_EQ(primary.shadowBits[behind], 0b01u);
-  EXPECT_GT(f.r[open], f.r[under]);
+  EXPECT_GT(f.pixelColour(open).x, f.pixelColour(under).x);
   // Shading is the shared luminance function with exactly those bits.
   SurfacePoint sp = surfacePoint(s, 0, s.meshes[0].positions, state.objectToWorld[0], primary.faceId[open],
                                  primary.u[open], primary.v[open]);
@@ -163,7 +163,7 @@ TEST(Renderer, PrimaryNodesReprojectToTheirSamples) {
       if (!n.present(i)) {
         ++misses;
         EXPECT_TRUE(std::isinf(n.z[i]));
-        EXPECT_FLOAT_EQ(f.r[i], s.background.x);
+        EXPECT_FLOAT_EQ(f.pixelColour(i).x, s.background.x);
         continue;
       }
       ++hits;
@@ -174,7 +174,7 @@ TEST(Renderer, PrimaryNodesReprojectToTheirSamples) {
       EXPECT_NEAR(r.y, y + f.sampleY[i], 2e-3);
       EXPECT_NEAR(r.z, n.z[i], 1e-3 * n.z[i]);
       EXPECT_FLOAT_EQ(n.weight[i], 1);
-      EXPECT_FLOAT_EQ(f.r[i], n.r[i]);  // depth 1: the pixel is the primary node
+      EXPECT_FLOAT_EQ(f.pixelColour(i).x, n.r[i]);  // depth 1: the pixel is the primary node
     }
   EXPECT_GT(hits, 0u);
   EXPECT_GT(misses, 0u);
@@ -206,7 +206,7 @@ TEST(Renderer, MirrorNodesCarryTheBeamMatrix) {
     float colour = primary.r[i] * primary.weight[i] + reflected.r[i] * reflected.weight[i];
     for (uint32_t slot = 2; slot < 7; ++slot)
       if (f.hasSlot(slot) && f.nodes[slot].weight[i] > 0) colour += f.nodes[slot].r[i] * f.nodes[slot].weight[i];
-    EXPECT_NEAR(f.r[i], colour, 1e-5);
+    EXPECT_NEAR(f.pixelColour(i).x, colour, 1e-5);
     ++checked;
   }
   EXPECT_GT(checked, 100u);

@@ -135,7 +135,7 @@ Image colorOf(const GBufferFrame& frame) {
   for (int y = 0; y < frame.height; ++y)
     for (int x = 0; x < frame.width; ++x) {
       size_t i = static_cast<size_t>(y) * frame.width + x;
-      image.set(x, y, {frame.r[i], frame.g[i], frame.b[i]});
+      image.set(x, y, frame.pixelColour(i));
     }
   return image;
 }

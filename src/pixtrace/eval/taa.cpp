@@ -168,7 +168,7 @@ Vec3 frameColor(const GBufferFrame& frame, int x, int y) {
   x = std::clamp(x, 0, frame.width - 1);
   y = std::clamp(y, 0, frame.height - 1);
   size_t i = static_cast<size_t>(y) * frame.width + x;
-  return {frame.r[i], frame.g[i], frame.b[i]};
+  return frame.pixelColour(i);
 }
 
 // Bounds the history by the current 3x3 neighbourhood in YCoCg, so that colours which are no

@@ -363,7 +363,7 @@ void PixelTracingFilter::Impl::fillFallback(const GBufferFrame& g) {
   tbb::parallel_for(0, g.height, [&](int y) {
     for (int x = 0; x < g.width; ++x) {
       size_t i = static_cast<size_t>(y) * g.width + x;
-      Vec3 primary{g.r[i], g.g[i], g.b[i]};
+      Vec3 primary = g.pixelColour(i);
       for (uint32_t path = 1; path < paths; ++path) {
         // The split the tracer makes (NodeTracer::nodeColour): the rest rides with the primary.
         Vec3 colour{0, 0, 0};

@@ -95,7 +95,7 @@ bool NodeTracer::mirrorVisibleAt(uint32_t mirror, size_t landing) const {
 Vec3 NodeTracer::pathColour(size_t i) const {
   const GBufferFrame& g = source_.gbuffer;
   if (slot_ != 0) return subtreeColour(g, i, slot_);
-  Vec3 colour{g.r[i], g.g[i], g.b[i]};
+  Vec3 colour = g.pixelColour(i);
   // What the paths traced on their own carry is theirs; the rest (the cut-off, ray_tree.h) stays here.
   for (uint32_t path = 1; path < tracedPaths_; ++path)
     if (Vec3 carried; tracedPathColour(g, i, kTracedPathSlot[path], carried)) colour = colour - carried;

@@ -200,7 +200,7 @@ class NodeTracer {
   /// with no other path traced (its stored colour), so the lanes' caller keeps it in registers.
   Vec3 nodeColour(size_t i) const {
     const GBufferFrame& g = source_.gbuffer;
-    if (slot_ == 0 && tracedPaths_ <= 1) return {g.r[i], g.g[i], g.b[i]};
+    if (slot_ == 0 && tracedPaths_ <= 1) return g.pixelColour(i);
     return pathColour(i);
   }
   /// nodeColour where other paths carry part of the colour, or for the other slots.

@@ -49,7 +49,8 @@ void GBufferFrame::allocate(int w, int h, uint32_t slots, const std::vector<uint
   width = w;
   height = h;
   size_t n = pixelCount();
-  for (auto* channel : {&r, &g, &b, &sampleX, &sampleY}) channel->assign(n, 0.f);
+  for (auto* channel : {&sampleX, &sampleY}) channel->assign(n, 0.f);
+  for (auto* channel : {&r, &g, &b}) channel->clear();  // derivePixelColour's
   nodes.resize(slots);
   std::vector<bool> keep(slots, false);
   for (uint32_t s : stored)
@@ -64,6 +65,11 @@ void GBufferFrame::allocate(int w, int h, uint32_t slots, const std::vector<uint
 
 void GBufferFrame::derivePixelColour() {
   std::vector<uint32_t> stored = storedSlots();
+  if (stored.size() <= 1) {
+    for (auto* channel : {&r, &g, &b}) channel->clear();  // the capacity stays for a recycled frame
+    return;
+  }
+  for (auto* channel : {&r, &g, &b}) channel->resize(pixelCount());
   for (size_t i = 0; i < pixelCount(); ++i) {
     float sr = 0, sg = 0, sb = 0;
     for (uint32_t s : stored) {

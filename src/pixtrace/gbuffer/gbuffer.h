@@ -86,20 +86,32 @@ struct AovLayer {
 /// One frame of the G-buffer sequence.
 struct GBufferFrame {
   int width = 0, height = 0;
-  std::vector<float> r, g, b;        ///< Final pixel colour (sum of weighted nodes, in slot order), linear; derived.
+  /// Final pixel colour (sum of weighted nodes, in slot order), linear; derived, and held only
+  /// where several slots are stored: a frame of slot 0 alone leaves them empty, its colour is
+  /// node 0's (pixelColour), and saves 12 bytes per pixel of every frame in memory (issue 8).
+  std::vector<float> r, g, b;
   std::vector<float> sampleX, sampleY;  ///< Sample offset within its pixel, in [0,1).
   std::vector<NodeLayer> nodes;      ///< Ray-tree slots (see reflectionSlot/refractionSlot); unstored ones are empty.
   std::vector<OpticalMatrix> matrices;  ///< Beam/system matrices of this frame.
   AovLayer aovs;                     ///< Optional AOVs (empty unless rendered with them).
 
   size_t pixelCount() const { return static_cast<size_t>(width) * static_cast<size_t>(height); }
+  /// The final colour of pixel i: r, g, b; for a frame of slot 0 alone, the one term of the
+  /// sum (0 + weight x node 0's colour), the bits derivePixelColour would store.
+  Vec3 pixelColour(size_t i) const {
+    if (!r.empty()) return {r[i], g[i], b[i]};
+    const NodeLayer& node = nodes[0];
+    const float w = node.weight[i];
+    return {0.f + node.r[i] * w, 0.f + node.g[i] * w, 0.f + node.b[i] * w};
+  }
   /// True when slot s is stored (allocated) in this frame.
   bool hasSlot(uint32_t s) const { return s < nodes.size() && !nodes[s].objectId.empty(); }
   /// Allocates a width x height frame of a tree with `slots` slots, of which `stored` are
   /// allocated, every node absent, no AOVs. Reuses the storage it already has.
   void allocate(int w, int h, uint32_t slots, const std::vector<uint32_t>& stored);
   /// Recomputes r, g, b from the nodes: the sum over slots of weight x local radiance, in
-  /// slot order. The renderer and the reader both call it, so the colour is the same bits.
+  /// slot order; empties them for a frame of slot 0 alone (pixelColour). The renderer and the
+  /// reader both call it, so the colour is the same bits.
   void derivePixelColour();
   /// The stored slots, ascending.
   std::vector<uint32_t> storedSlots() const;

@@ -213,7 +213,7 @@ void sizeForReading(GBufferFrame& frame, int width, int height, uint32_t slots, 
   frame.width = width;
   frame.height = height;
   const size_t n = frame.pixelCount();
-  for (auto* channel : {&frame.r, &frame.g, &frame.b, &frame.sampleX, &frame.sampleY}) channel->resize(n);
+  for (auto* channel : {&frame.sampleX, &frame.sampleY}) channel->resize(n);  // r, g, b: derivePixelColour's
   frame.nodes.resize(slots);
   std::vector<bool> keep(slots, false);
   for (uint32_t s : stored) keep[s] = true;
@@ -397,9 +397,10 @@ void readGBufferFrame(const std::string& path, GBufferFrame& frame, int expected
 Image pixelColourImage(const GBufferFrame& frame) {
   Image image(frame.width, frame.height);
   for (size_t i = 0; i < frame.pixelCount(); ++i) {
-    image.rgba[4 * i + 0] = frame.r[i];
-    image.rgba[4 * i + 1] = frame.g[i];
-    image.rgba[4 * i + 2] = frame.b[i];
+    const Vec3 colour = frame.pixelColour(i);
+    image.rgba[4 * i + 0] = colour.x;
+    image.rgba[4 * i + 1] = colour.y;
+    image.rgba[4 * i + 2] = colour.z;
     image.rgba[4 * i + 3] = 1;
   }
   return image;
