@@ -358,15 +358,16 @@ void fillWithStaleValues(GBufferFrame& frame) {
 }  // namespace
 
 // The reader only resizes the channels it overwrites (no clearing, issue 8) and sets those
-// the file implies (slot 0's weight, the matrix ids of refraction slots): reading into storage
+// the file implies (slot 0's weight; refraction slots hold no matrix ids): reading into storage
 // that holds another frame's values, of the same size or of another, gives a fresh read's bits.
 TEST(GBuffer, ReadingIntoRecycledStorageGivesTheBitsOfAFreshRead) {
   std::string dir = test::scratchDir("recycled_read");
   std::string path = frameFilePath(dir, 0);
-  writeGBufferFrame(path, randomFrame(13, 7, 3, 42));  // slot 2 refracts: its matrix ids are implied
+  writeGBufferFrame(path, randomFrame(13, 7, 3, 42));  // slot 2 refracts: it references no matrix
   GBufferFrame fresh = readGBufferFrame(path);
   ASSERT_EQ(fresh.nodes[0].weight[0], 1.f);
-  ASSERT_EQ(fresh.nodes[2].matrixId[0], kNone);
+  ASSERT_TRUE(fresh.nodes[2].matrixId.empty() && fresh.nodes[0].matrixId.empty());
+  ASSERT_EQ(fresh.nodes[1].matrixId.size(), fresh.pixelCount());
   for (GBufferFrame recycled : {randomFrame(13, 7, 3, 7), randomFrame(20, 9, 7, 8)}) {
     fillWithStaleValues(recycled);
     readGBufferFrame(path, recycled);

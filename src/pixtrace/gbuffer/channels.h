@@ -18,7 +18,7 @@ inline bool storedFor(StoredIn in, uint32_t slot) {
   switch (in) {
     case StoredIn::AllSlots: return true;
     case StoredIn::SecondarySlots: return slot != 0;
-    case StoredIn::ReflectionSlots: return slot % 2 == 1;
+    case StoredIn::ReflectionSlots: return holdsMatrixIds(slot);
   }
   return true;
 }

@@ -11,7 +11,9 @@ namespace pixtrace {
 void NodeLayer::resize(size_t n, uint32_t slot) {
   for (auto* channel : {&r, &g, &b, &z, &u, &v}) channel->assign(n, 0.f);
   weight.assign(n, slot == 0 ? 1.f : 0.f);
-  for (auto* channel : {&objectId, &matrixId}) channel->assign(n, kNone);
+  objectId.assign(n, kNone);
+  if (holdsMatrixIds(slot)) matrixId.assign(n, kNone);
+  else matrixId.clear();
   faceId.assign(n, 0);
   shadowBits.assign(n, 0);
 }

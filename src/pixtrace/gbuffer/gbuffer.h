@@ -33,6 +33,9 @@ inline NodeKind nodeKindOf(uint32_t slot) {
 /// One ray-tree node slot for every pixel of a frame (Section 3.4, Figure 7). Only what
 /// cannot be derived is kept: the object-space hit point follows from (object, face, u, v)
 /// and the mesh at the frame's time, the node's kind and parent from its slot.
+/// True for the slots whose nodes may reference a beam matrix: the reflections (odd slots).
+inline bool holdsMatrixIds(uint32_t slot) { return slot % 2 == 1; }
+
 struct NodeLayer {
   std::vector<float> r, g, b;        ///< The node's own (local) shaded radiance (the background on a miss).
   std::vector<float> z;              ///< Primary: view depth. Secondary: ray length from the parent hit.
@@ -41,7 +44,9 @@ struct NodeLayer {
   std::vector<float> u, v;           ///< Barycentric surface parameter on the face (Eq. 8's s).
   std::vector<uint32_t> shadowBits;  ///< Bit i set when light i is visible (unshadowed) at the hit.
   std::vector<float> weight;         ///< The node's weight in the pixel colour (product of reflectances); 0 when absent.
-  std::vector<uint32_t> matrixId;    ///< Beam/system matrix reference (FrameMatrices), or kNone.
+  /// Beam/system matrix reference (FrameMatrices), or kNone. Held in reflection slots only
+  /// (holdsMatrixIds): no other node references a matrix, so elsewhere it stays empty.
+  std::vector<uint32_t> matrixId;
 
   /// Sizes every channel for n pixels and marks every node absent (slot 0: weight 1, it is always reached).
   void resize(size_t n, uint32_t slot);

@@ -225,12 +225,14 @@ void sizeForReading(GBufferFrame& frame, int width, int height, uint32_t slots, 
     }
     NodeLayer absent;
     absent.resize(1, s);
-    auto size = [&](auto& data, auto absentValue, bool isStored) {
+    // An unstored channel takes the absent node's value, or stays empty where the slot holds none.
+    auto size = [&](auto& data, const auto& absentData, bool isStored) {
       if (isStored) data.resize(n);
-      else data.assign(n, absentValue);
+      else if (absentData.empty()) data.clear();
+      else data.assign(n, absentData[0]);
     };
-    for (const FloatChannel& c : nodeFloatChannels()) size(layer.*c.member, (absent.*c.member)[0], storedFor(c.storedIn, s));
-    for (const UintChannel& c : nodeUintChannels()) size(layer.*c.member, (absent.*c.member)[0], storedFor(c.storedIn, s));
+    for (const FloatChannel& c : nodeFloatChannels()) size(layer.*c.member, absent.*c.member, storedFor(c.storedIn, s));
+    for (const UintChannel& c : nodeUintChannels()) size(layer.*c.member, absent.*c.member, storedFor(c.storedIn, s));
   }
   frame.matrices.clear();
   if (!aovs) frame.aovs.clear();

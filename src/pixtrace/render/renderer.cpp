@@ -498,7 +498,7 @@ void Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_
           L.u[i] = n.u; L.v[i] = n.v;
           L.shadowBits[i] = n.shadowBits;
           L.weight[i] = n.weight;
-          L.matrixId[i] = n.matrixId;
+          if (holdsMatrixIds(s)) L.matrixId[i] = n.matrixId;
         }
       }
   });
