@@ -28,8 +28,8 @@ using namespace pixtrace;
 
 namespace {
 
-// Random values in every stored channel; what a reader derives (colour, slot 0's weight,
-// matrix ids of refraction slots) is set as the writer leaves it.
+// Random values in every stored channel; what a reader derives (colour, slot 0's weight) is
+// set as the writer leaves it, and refraction slots hold no matrix ids.
 GBufferFrame randomFrame(int w, int h, uint32_t slots, uint64_t seed, std::vector<uint32_t> stored = {}) {
   if (stored.empty())
     for (uint32_t s = 0; s < slots; ++s) stored.push_back(s);

@@ -101,8 +101,9 @@ struct LaneResults {
 };
 
 // The view from eye a and from eye b onto point p turns by less than the cosine's angle:
-// dot(a - p, b - p) > 0 and its square >= cosine^2 |a - p|^2 |b - p|^2. False where either
-// eye sits on p, or a product overflows: the scalar test decides those.
+// dot(a - p, b - p) > 0 and its square >= cosine^2 |a - p|^2 |b - p|^2. False where the
+// squared lengths' product underflows to 0 or either product overflows (eyes on p, or
+// extreme scales): the scalar test decides those.
 template <class D, class V = hn::Vec<D>>
 HWY_INLINE hn::Mask<D> viewKept(D d, const Lanes3<D>& p, const std::array<float, 3>& a, const std::array<float, 3>& b,
                                 float cosine) {
@@ -110,7 +111,10 @@ HWY_INLINE hn::Mask<D> viewKept(D d, const Lanes3<D>& p, const std::array<float,
   const V bx = hn::Sub(hn::Set(d, b[0]), p.x), by = hn::Sub(hn::Set(d, b[1]), p.y), bz = hn::Sub(hn::Set(d, b[2]), p.z);
   const V along = dot3(ax, ay, az, bx, by, bz);
   const V lengths2 = hn::Mul(dot3(ax, ay, az, ax, ay, az), dot3(bx, by, bz, bx, by, bz));
-  return hn::And(hn::Gt(along, hn::Zero(d)), hn::Ge(hn::Mul(along, along), hn::Mul(hn::Set(d, cosine * cosine), lengths2)));
+  const V along2 = hn::Mul(along, along);
+  const auto representable = hn::And(hn::And(hn::IsFinite(along2), hn::IsFinite(lengths2)), hn::Gt(lengths2, hn::Zero(d)));
+  return hn::And(hn::And(hn::Gt(along, hn::Zero(d)), representable),
+                 hn::Ge(along2, hn::Mul(hn::Set(d, cosine * cosine), lengths2)));
 }
 
 // Relighter::needsReshade's common case for landed lanes of `route`'s object at raster

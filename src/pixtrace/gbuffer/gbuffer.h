@@ -30,12 +30,12 @@ inline NodeKind nodeKindOf(uint32_t slot) {
   return slot == 0 ? NodeKind::Primary : slot % 2 == 1 ? NodeKind::Reflection : NodeKind::Refraction;
 }
 
-/// One ray-tree node slot for every pixel of a frame (Section 3.4, Figure 7). Only what
-/// cannot be derived is kept: the object-space hit point follows from (object, face, u, v)
-/// and the mesh at the frame's time, the node's kind and parent from its slot.
 /// True for the slots whose nodes may reference a beam matrix: the reflections (odd slots).
 inline bool holdsMatrixIds(uint32_t slot) { return slot % 2 == 1; }
 
+/// One ray-tree node slot for every pixel of a frame (Section 3.4, Figure 7). Only what
+/// cannot be derived is kept: the object-space hit point follows from (object, face, u, v)
+/// and the mesh at the frame's time, the node's kind and parent from its slot.
 struct NodeLayer {
   std::vector<float> r, g, b;        ///< The node's own (local) shaded radiance (the background on a miss).
   std::vector<float> z;              ///< Primary: view depth. Secondary: ray length from the parent hit.
