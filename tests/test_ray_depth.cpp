@@ -210,7 +210,7 @@ TEST(RayDepth, TracedInternalReflectionsLandWhereT0sOwnInternalRaysReachTheirPoi
   const Scene& scene = source.manifest().scene;
   TraceGeometry geometry;
   geometry.scene = &scene;
-  for (const Mesh& mesh : scene.meshes) geometry.restFaceNormals.push_back(faceNormals(mesh, mesh.positions));
+  geometry.restFaceNormals = restFaceNormals(scene);
   geometry.positionsT0 = &target->positions;
   geometry.faceNormalsT0.resize(scene.objects.size());
   const GBufferFrame& t0 = target->gbuffer;

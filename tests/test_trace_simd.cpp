@@ -44,7 +44,7 @@ class TraceSimd : public ::testing::TestWithParam<const char*> {
     frames_ = window_->acquire({0, 2}, 2);
     const Scene& scene = source_->manifest().scene;
     geometry_.scene = &scene;
-    for (const Mesh& mesh : scene.meshes) geometry_.restFaceNormals.push_back(faceNormals(mesh, mesh.positions));
+    geometry_.restFaceNormals = restFaceNormals(scene);
     positionsT0_ = FramePositions(scene, frames_[2]->state->time);
     geometry_.positionsT0 = &positionsT0_;
     geometry_.faceNormalsT0.assign(scene.objects.size(), {});
@@ -141,7 +141,7 @@ TEST(TraceSimdScenes, CheckerPairHasEveryOutcome) {
   std::vector<const LoadedFrame*> frames = window.acquire({0, 2}, 2);
   TraceGeometry geometry;
   geometry.scene = &source.manifest().scene;
-  for (const Mesh& mesh : geometry.scene->meshes) geometry.restFaceNormals.push_back(faceNormals(mesh, mesh.positions));
+  geometry.restFaceNormals = restFaceNormals(*geometry.scene);
   NodeTracer tracer(geometry, *frames[0], *frames[2], nullptr, 0, 1, HiddenTest::Nearest4);
   TraceCounts counts = tracer.traceBlocks(0, frames[0]->gbuffer.pixelCount(), [](const TracedSample&) {});
   EXPECT_GT(counts.landed, 0u);

@@ -123,8 +123,7 @@ PixelTracingFilter::PixelTracingFilter(const std::string& directory)
 PixelTracingFilter::PixelTracingFilter(std::shared_ptr<GBufferSource> source) : impl_(std::make_unique<Impl>()) {
   impl_->source = std::move(source);
   impl_->geometry.scene = &impl_->manifest().scene;
-  for (const Mesh& mesh : impl_->manifest().scene.meshes)
-    impl_->geometry.restFaceNormals.push_back(faceNormals(mesh, mesh.positions));
+  impl_->geometry.restFaceNormals = restFaceNormals(impl_->manifest().scene);
 }
 
 PixelTracingFilter::~PixelTracingFilter() = default;

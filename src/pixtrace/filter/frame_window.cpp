@@ -20,10 +20,14 @@ std::vector<Vec3> faceNormals(const Mesh& mesh, const std::vector<Vec3>& positio
   return normals;
 }
 
-FrameWindow::FrameWindow(GBufferSource& source, FrameNeeds needs)
-    : source_(source), manifest_(source.manifest()), needs_(needs) {
-  for (const Mesh& mesh : manifest_.scene.meshes) restFaceNormals_.push_back(faceNormals(mesh, mesh.positions));
+std::vector<std::vector<Vec3>> restFaceNormals(const Scene& scene) {
+  std::vector<std::vector<Vec3>> normals;
+  for (const Mesh& mesh : scene.meshes) normals.push_back(faceNormals(mesh, mesh.positions));
+  return normals;
 }
+
+FrameWindow::FrameWindow(GBufferSource& source, FrameNeeds needs)
+    : source_(source), manifest_(source.manifest()), restFaceNormals_(restFaceNormals(manifest_.scene)), needs_(needs) {}
 
 WindowRange windowAround(int t0, int windowFrames, int sequenceFirst, int sequenceLast, WindowEnds ends) {
   WindowRange r{t0 - windowFrames / 2, t0 - windowFrames / 2 + windowFrames - 1};

@@ -110,5 +110,7 @@ class FrameWindow {
 
 /// Unit object-space normal of every face of a mesh whose vertices are `positions`.
 std::vector<Vec3> faceNormals(const Mesh& mesh, const std::vector<Vec3>& positions);
+/// Per mesh of `scene`: its face normals at rest (what rigid objects show in every frame).
+std::vector<std::vector<Vec3>> restFaceNormals(const Scene& scene);
 
 }  // namespace pixtrace
