@@ -22,6 +22,7 @@ void EdgeVisibility::castEach(const CameraState& camera, int frame, int raysPerP
   pixels_ = std::move(pixels);
   probes_.resize(pixels_.size() * raysPerPixel);
   const int side = static_cast<int>(std::lround(std::sqrt(static_cast<double>(raysPerPixel))));
+  const PrimaryRays primaryRays(camera);
   tbb::parallel_for(size_t(0), pixels_.size(), [&](size_t n) {
     const uint32_t pixel = pixels_[n];
     const float px = static_cast<float>(pixel % camera.width), py = static_cast<float>(pixel / camera.width);
@@ -31,7 +32,7 @@ void EdgeVisibility::castEach(const CameraState& camera, int frame, int raysPerP
       float sy = (static_cast<float>(k / side) + toUnitFloat(mix64(h))) / side;
       EdgeProbe& p = probes_[n * raysPerPixel + k];
       p.quadrant = static_cast<uint8_t>((sx < 0.5f ? 0 : 1) + (sy < 0.5f ? 0 : 2));
-      probe(camera.rayDirection({px + sx, py + sy}), p);
+      probe(primaryRays.direction({px + sx, py + sy}), p);
     }
   });
 }

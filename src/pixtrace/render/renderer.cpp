@@ -77,13 +77,14 @@ std::pair<Vec3, Vec3> reflectedRay(Vec3 d, const SurfacePoint& sp, const FacingN
 class TreeTracer {
  public:
   TreeTracer(const Scene& scene, const RayScene& rays, const std::vector<uint32_t>& mirrorMatrixOfObject)
-      : scene_(scene), rays_(rays), state_(rays.state()), mirrorMatrixOf_(mirrorMatrixOfObject) {}
+      : scene_(scene), rays_(rays), state_(rays.state()), primaryRays_(state_.camera),
+        mirrorMatrixOf_(mirrorMatrixOfObject) {}
 
   /// Fills `nodes` (one per slot) for the sample at raster position `raster`; returns the pixel colour.
   Vec3 traceSample(Vec2 raster, std::vector<TreeNode>& nodes, uint64_t& rayCount) const {
     for (TreeNode& n : nodes) n.reached = false;
     const CameraState& cam = state_.camera;
-    trace({0, cam.eye, cam.rayDirection(raster), cam.eye, NodeKind::Primary, 1.f, 1, kNone}, nodes, rayCount);
+    trace({0, cam.eye, primaryRays_.direction(raster), cam.eye, NodeKind::Primary, 1.f, 1, kNone}, nodes, rayCount);
     Vec3 color{0, 0, 0};
     for (const TreeNode& n : nodes)
       if (n.reached) color += n.local * n.weight;
@@ -163,6 +164,7 @@ class TreeTracer {
   const Scene& scene_;
   const RayScene& rays_;
   const FrameState& state_;
+  const PrimaryRays primaryRays_;
   const std::vector<uint32_t>& mirrorMatrixOf_;
 };
 
@@ -347,9 +349,10 @@ class Renderer::SurfaceTracker {
 
   /// What the ray through `raster` in the current frame sees (with `followReflections`, in a
   /// beam-traced mirror: the point it reflects); none for a miss or a point behind the anchor's camera.
-  std::optional<Seen> seenAt(Vec2 raster, bool followReflections, uint64_t& rayCount) const {
+  std::optional<Seen> seenAt(const PrimaryRays& primaryRays, Vec2 raster, bool followReflections,
+                             uint64_t& rayCount) const {
     const CameraState& camera = rays_.state().camera;
-    Vec3 direction = camera.rayDirection(raster);
+    Vec3 direction = primaryRays.direction(raster);
     ++rayCount;
     RayHit hit = rays_.intersect(camera.eye, direction);
     if (!hit.hit()) return std::nullopt;
@@ -375,9 +378,11 @@ class Renderer::SurfaceTracker {
                std::vector<std::optional<Seen>>& seen) const {
     const int w = x1 - x0, h = y1 - y0;
     seen.assign(static_cast<size_t>(w) * h, std::nullopt);
+    const PrimaryRays primaryRays(rays_.state().camera);
     auto traced = [](int k, int n) { return k % kTrackingStride == 0 || k == n - 1; };
     auto cast = [&](int u, int v) {
-      seen[static_cast<size_t>(v) * w + u] = seenAt({x0 + u + 0.5f, y0 + v + 0.5f}, followReflections, rayCount);
+      seen[static_cast<size_t>(v) * w + u] =
+          seenAt(primaryRays, {x0 + u + 0.5f, y0 + v + 0.5f}, followReflections, rayCount);
     };
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u)

@@ -89,11 +89,11 @@ float CameraState::focalPixels() const {
   return 0.5f * static_cast<float>(height) / std::tan(fovYDegrees * kPi / 360.f);
 }
 
-Vec3 CameraState::rayDirection(Vec2 raster) const {
-  float f = focalPixels();
-  Vec3 dirCam{(raster.x - 0.5f * width) / f, -(raster.y - 0.5f * height) / f, -1.f};
-  return normalize(cameraToWorld.vector(dirCam));
-}
+Vec3 CameraState::rayDirection(Vec2 raster) const { return PrimaryRays(*this).direction(raster); }
+
+PrimaryRays::PrimaryRays(const CameraState& camera)
+    : cameraToWorld_(camera.cameraToWorld), focal_(camera.focalPixels()), halfWidth_(0.5f * camera.width),
+      halfHeight_(0.5f * camera.height) {}
 
 Vec3 CameraState::project(Vec3 world) const {
   Vec4 h = worldToRaster() * Vec4(world, 1.f);

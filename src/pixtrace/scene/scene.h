@@ -218,6 +218,22 @@ struct CameraState {
   float focalPixels() const;
 };
 
+/// Primary ray directions of one camera state, its focal length computed once: the same
+/// bits as CameraState::rayDirection without a tangent per ray (5% of a 720p run's profile).
+class PrimaryRays {
+ public:
+  explicit PrimaryRays(const CameraState& camera);
+  /// Normalised world direction of the ray through raster position (x, y).
+  Vec3 direction(Vec2 raster) const {
+    Vec3 dirCam{(raster.x - halfWidth_) / focal_, -(raster.y - halfHeight_) / focal_, -1.f};
+    return normalize(cameraToWorld_.vector(dirCam));
+  }
+
+ private:
+  Mat4 cameraToWorld_;
+  float focal_, halfWidth_, halfHeight_;
+};
+
 /// The evaluated state of a light at one instant.
 struct LightState {
   Light::Kind kind = Light::Kind::Point;
