@@ -119,6 +119,31 @@ TEST_P(TraceSimd, BlockTracerGivesTheScalarPathsSamplesBitForBitOnEveryTarget) {
   pinSimdTarget(-1);
 }
 
+TEST_P(TraceSimd, ReshadingForAChangedLightOrViewTakesTheShadowBitsItsNeighboursAgreeOn) {
+  // Under Auto a node whose shadow bits t0's samples around it share is re-shaded with those
+  // bits (ReshadeNeed::Lighting), so only the nodes whose shadows are in doubt ask the shadow
+  // query; under Always every re-shaded node asks it.
+  const size_t n = frames_[0]->gbuffer.pixelCount();
+  const Scene& scene = source_->manifest().scene;
+  size_t queries = 0;
+  ShadowQuery counting = [&](Vec3 p, Vec3) {
+    ++queries;
+    return p.x > 0 ? ~0u : 0u;
+  };
+  for (ReshadeMode mode : {ReshadeMode::Auto, ReshadeMode::Always}) {
+    SCOPED_TRACE(mode == ReshadeMode::Auto ? "auto" : "always");
+    const Relighter relighter(scene, *frames_[2]->state, positionsT0_, mode, counting);
+    NodeTracer tracer(geometry_, *frames_[0], *frames_[2], &relighter, 0, 1, HiddenTest::Nearest4);
+    queries = 0;
+    const TraceCounts counts = tracer.traceScalar(0, n, [](const TracedSample&) {});
+    ASSERT_GT(counts.reshaded, 20u);
+    if (mode == ReshadeMode::Always) EXPECT_EQ(queries, counts.reshaded);
+    // At this size shadow boundaries cover much of the frame: a third of the nodes (checker)
+    // to a half (wave-flag) settle without a query here, three quarters at 1280x720.
+    else EXPECT_LT(queries, counts.reshaded - counts.reshaded / 4) << "of " << counts.reshaded << " re-shaded nodes";
+  }
+}
+
 TEST_P(TraceSimd, BlockTracerStandsAsideWhereItDoesNotApply) {
   // The mirror slot takes the scalar path only (beam and pencil tracing have one implementation).
   NodeTracer mirror(geometry_, *frames_[0], *frames_[2], nullptr, kMirrorSlot, 2, HiddenTest::Nearest4);

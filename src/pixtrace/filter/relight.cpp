@@ -83,47 +83,50 @@ bool shadowsDisagreeAround(uint32_t object, uint32_t shadowBits, const GBufferFr
 
 }  // namespace
 
-bool Relighter::needsReshade(uint32_t object, uint32_t shadowBits, uint32_t changedLights, const LoadedFrame& t0,
-                             uint32_t slot, size_t landing, Vec3 eyeObjectT, Vec3 eyeObjectT0, Vec3 pointObject) const {
-  if (mode_ == ReshadeMode::Always) return true;
+ReshadeNeed Relighter::needsReshade(uint32_t object, uint32_t shadowBits, uint32_t changedLights, const LoadedFrame& t0,
+                                    uint32_t slot, size_t landing, Vec3 eyeObjectT, Vec3 eyeObjectT0,
+                                    Vec3 pointObject) const {
+  if (mode_ == ReshadeMode::Always) return ReshadeNeed::Shadows;
   // The flow's shadow bits are t0's own samples of the same object at and around the
   // landing pixel. Re-shade unless all of them agree with the sample's bits.
   // Common case, precomputed per t0 pixel: the same object, with these bits all around.
   if (t0.uniformShadows[slot][landing] != shadowKey(object, shadowBits)) {
     const NodeLayer& nodes = t0.gbuffer.nodes[slot];
-    if (nodes.objectId[landing] == object) return true;  // other bits, or a boundary near
-    if (shadowsDisagreeAround(object, shadowBits, t0.gbuffer, landing, [&](size_t) { return &nodes; })) return true;
+    if (nodes.objectId[landing] == object) return ReshadeNeed::Shadows;  // other bits, or a boundary near
+    if (shadowsDisagreeAround(object, shadowBits, t0.gbuffer, landing, [&](size_t) { return &nodes; }))
+      return ReshadeNeed::Shadows;
   }
   return lightingChanged(object, shadowBits, changedLights, eyeObjectT, eyeObjectT0, pointObject);
 }
 
-bool Relighter::needsReshadeAlong(PencilPath path, uint32_t object, uint32_t shadowBits, uint32_t changedLights,
-                                  const LoadedFrame& t0, size_t landing, Vec3 eyeObjectT, Vec3 eyeObjectT0,
-                                  Vec3 pointObject) const {
-  if (mode_ == ReshadeMode::Always) return true;
+ReshadeNeed Relighter::needsReshadeAlong(PencilPath path, uint32_t object, uint32_t shadowBits,
+                                         uint32_t changedLights, const LoadedFrame& t0, size_t landing,
+                                         Vec3 eyeObjectT, Vec3 eyeObjectT0, Vec3 pointObject) const {
+  if (mode_ == ReshadeMode::Always) return ReshadeNeed::Shadows;
   const GBufferFrame& g = t0.gbuffer;
   auto leafLayer = [&](size_t j) -> const NodeLayer* {
     uint32_t leaf = pencilLeaf(g, j, path);
     return leaf == kNone ? nullptr : &g.nodes[leaf];
   };
-  if (shadowsDisagreeAround(object, shadowBits, g, landing, leafLayer)) return true;
+  if (shadowsDisagreeAround(object, shadowBits, g, landing, leafLayer)) return ReshadeNeed::Shadows;
   return lightingChanged(object, shadowBits, changedLights, eyeObjectT, eyeObjectT0, pointObject);
 }
 
-bool Relighter::lightingChanged(uint32_t object, uint32_t shadowBits, uint32_t changedLights, Vec3 eyeObjectT,
-                                Vec3 eyeObjectT0, Vec3 pointObject) const {
-  if (changedLights & shadowBits) return true;
+ReshadeNeed Relighter::lightingChanged(uint32_t object, uint32_t shadowBits, uint32_t changedLights, Vec3 eyeObjectT,
+                                       Vec3 eyeObjectT0, Vec3 pointObject) const {
+  if (changedLights & shadowBits) return ReshadeNeed::Lighting;
   if (viewDependent_[object]) {
     Vec3 before = normalize(eyeObjectT - pointObject), after = normalize(eyeObjectT0 - pointObject);
-    if (dot(before, after) < kViewChangeCosine) return true;
+    if (dot(before, after) < kViewChangeCosine) return ReshadeNeed::Lighting;
   }
-  return false;
+  return ReshadeNeed::None;
 }
 
-Vec3 Relighter::shade(uint32_t object, uint32_t face, float u, float v, Vec3 eye) const {
+Vec3 Relighter::shade(uint32_t object, uint32_t face, float u, float v, Vec3 eye, ReshadeNeed need,
+                      uint32_t shadowBits) const {
   SurfacePoint sp =
       surfacePoint(scene_, object, positionsT0_.of(object), t0_.objectToWorld[object], normalMatricesT0_[object], face, u, v);
-  uint32_t visible = shadows_(sp.position, sp.geometricNormal);
+  uint32_t visible = need == ReshadeNeed::Lighting ? shadowBits : shadows_(sp.position, sp.geometricNormal);
   const Material& material = scene_.materials[scene_.objects[object].material];
   return shadeDirect(material, sp, eye, t0_.lights, visible);
 }

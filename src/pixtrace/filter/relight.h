@@ -34,6 +34,14 @@ class ShadowMapSet {
   std::vector<ShadowMap> maps_;
 };
 
+/// What re-shading one node at t0 takes (Relighter::needsReshade).
+enum class ReshadeNeed {
+  None,      ///< Its own shading holds at t0.
+  Lighting,  ///< t0's samples around it agree on its shadow bits, but a light it sees changed or
+             ///< its glossy view turned: shade again with those bits, without a shadow query.
+  Shadows,   ///< Its visibility at t0 is in doubt: shade again with t0's shadow query.
+};
+
 /// Decides and performs re-shading of samples traced to one output frame t0. Made only for
 /// ReshadeMode Auto or Always: under Never the filter has no relighter at all.
 class Relighter {
@@ -49,14 +57,15 @@ class Relighter {
   uint32_t changedLights(const FrameState& t, uint32_t object) const;
 
   /// Step 2.2.2 for a node of `object` in `slot` with shadow bits `shadowBits` landing at
-  /// pixel `landing` of t0: Always -> true; Auto -> true when its shadow bits differ from t0's
-  /// sample of the same object there (or next to it), when a light it may see is in
-  /// `changedLights`, or when its material is view dependent and the view direction changed.
-  bool needsReshade(uint32_t object, uint32_t shadowBits, uint32_t changedLights, const LoadedFrame& t0, uint32_t slot,
+  /// pixel `landing` of t0: Always -> Shadows; Auto -> Shadows when its shadow bits differ
+  /// from t0's samples of the same object there (or next to it), else Lighting when a light it
+  /// may see is in `changedLights` or its material is view dependent and the view direction
+  /// changed, else None.
+  ReshadeNeed needsReshade(uint32_t object, uint32_t shadowBits, uint32_t changedLights, const LoadedFrame& t0, uint32_t slot,
                     size_t landing, Vec3 eyeObjectT, Vec3 eyeObjectT0, Vec3 pointObject) const;
   /// needsReshade for a pencil-traced node (a curved reflection or a refraction chain's
   /// leaf): t0's samples to agree with are the leaves of the same `path` around `landing`.
-  bool needsReshadeAlong(PencilPath path, uint32_t object, uint32_t shadowBits, uint32_t changedLights,
+  ReshadeNeed needsReshadeAlong(PencilPath path, uint32_t object, uint32_t shadowBits, uint32_t changedLights,
                          const LoadedFrame& t0, size_t landing, Vec3 eyeObjectT, Vec3 eyeObjectT0,
                          Vec3 pointObject) const;
   /// A view-dependent material is re-shaded when the view turns by more than this (cosine of
@@ -67,13 +76,16 @@ class Relighter {
   bool settlesInLanes() const { return mode_ == ReshadeMode::Auto; }
   /// True when `object`'s material shades differently seen from elsewhere.
   bool viewDependent(uint32_t object) const { return viewDependent_[object] != 0; }
-  /// L_t0 at (object, face, u, v): local shading with t0's lights and shadows, seen from
-  /// `eye` (the camera, or its mirror image for reflected nodes).
-  Vec3 shade(uint32_t object, uint32_t face, float u, float v, Vec3 eye) const;
+  /// L_t0 at (object, face, u, v): local shading with t0's lights, seen from `eye` (the
+  /// camera, or its mirror image for reflected nodes), for a node that needs re-shading
+  /// (`need` is not None). The lights it sees are `shadowBits` under Lighting (t0's samples
+  /// around agree on them: the shadow query would almost always say the same, at the cost of
+  /// a ray per light), else t0's shadow query's.
+  Vec3 shade(uint32_t object, uint32_t face, float u, float v, Vec3 eye, ReshadeNeed need, uint32_t shadowBits) const;
 
  private:
   /// The tests after the neighbourhood's: a changed light the node sees, or a turned view of a glossy material.
-  bool lightingChanged(uint32_t object, uint32_t shadowBits, uint32_t changedLights, Vec3 eyeObjectT,
+  ReshadeNeed lightingChanged(uint32_t object, uint32_t shadowBits, uint32_t changedLights, Vec3 eyeObjectT,
                        Vec3 eyeObjectT0, Vec3 pointObject) const;
 
   const Scene& scene_;

@@ -146,12 +146,12 @@ bool NodeTracer::reshadeLeaf(size_t i, uint32_t leaf, PencilPath path, Vec3 poin
       target_.positions.point(from, parent.faceId[i], parent.u[i], parent.v[i]));
   Vec3 eyeObjectT = routes_[object].worldToObjectT.point(eyeWorldT);
   Vec3 eyeObjectT0 = routes_[object].worldToObjectT0.point(eyeWorldT0);
-  if (!relighter_->needsReshadeAlong(path, object, node.shadowBits[i], routes_[object].changedLights, target_, landing,
-                                     eyeObjectT, eyeObjectT0, pointT0))
-    return false;
+  const ReshadeNeed need = relighter_->needsReshadeAlong(path, object, node.shadowBits[i], routes_[object].changedLights,
+                                                         target_, landing, eyeObjectT, eyeObjectT0, pointT0);
+  if (need == ReshadeNeed::None) return false;
   // Keep what the leaf's children and the nodes above it added; only its own shading is redone at t0.
   Vec3 local{node.r[i], node.g[i], node.b[i]};
-  Vec3 relit = relighter_->shade(object, node.faceId[i], node.u[i], node.v[i], eyeWorldT0);
+  Vec3 relit = relighter_->shade(object, node.faceId[i], node.u[i], node.v[i], eyeWorldT0, need, node.shadowBits[i]);
   colour = colour + (relit - local) * node.weight[i];
   return true;
 }
@@ -161,12 +161,12 @@ bool NodeTracer::reshadeNode(size_t i, uint32_t object, const ObjectRoute& route
   // t0's own samples were shaded under t0's lighting already.
   if (!relighter_ || source_.frame == target_.frame) return false;
   const NodeLayer& node = source_.gbuffer.nodes[slot_];
-  if (!relighter_->needsReshade(object, node.shadowBits[i], route.changedLights, target_, slot_, landing,
-                                route.viewT.eye, route.viewT0.eye, pointT0))
-    return false;
+  const ReshadeNeed need = relighter_->needsReshade(object, node.shadowBits[i], route.changedLights, target_, slot_,
+                                                    landing, route.viewT.eye, route.viewT0.eye, pointT0);
+  if (need == ReshadeNeed::None) return false;
   // Keep what the node's children added; only its own shading is redone at t0.
   Vec3 local{node.r[i], node.g[i], node.b[i]};
-  Vec3 relit = relighter_->shade(object, node.faceId[i], node.u[i], node.v[i], route.eyeWorldT0);
+  Vec3 relit = relighter_->shade(object, node.faceId[i], node.u[i], node.v[i], route.eyeWorldT0, need, node.shadowBits[i]);
   colour = colour + (relit - local) * node.weight[i];
   return true;
 }
