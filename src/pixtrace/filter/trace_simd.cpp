@@ -316,8 +316,11 @@ void pinTargetFromEnvironment() {
 
 static_assert(sizeof(Vec3) == 3 * sizeof(float), "the lanes read Vec3 arrays as floats");
 
-SimdRoute simdRoute(const ObjectRoute& route, const Mesh& mesh) {
+// `route` as the lanes read it; `viewDependent`: whether the object's material shades
+// differently seen from elsewhere (Relighter::viewDependent; false without a relighter).
+SimdRoute simdRoute(const ObjectRoute& route, const Mesh& mesh, bool viewDependent) {
   SimdRoute s;
+  s.viewDependent = viewDependent;
   const Mat4& m = route.toRasterT0;
   for (int c = 0; c < 4; ++c) {
     s.rows[c] = m(0, c);
@@ -344,10 +347,9 @@ void NodeTracer::prepareSimd() {
   reshadePair_ = relighter_ && source_.frame != target_.frame;
   if (!simdApplies_) return;
   const Scene& scene = *geometry_.scene;
-  for (uint32_t o = 0; o < routes_.size(); ++o) {
-    simdRoutes_.push_back(simdRoute(routes_[o], scene.meshes[scene.objects[o].mesh]));
-    simdRoutes_.back().viewDependent = relighter_ && relighter_->viewDependent(o);
-  }
+  for (uint32_t o = 0; o < routes_.size(); ++o)
+    simdRoutes_.push_back(simdRoute(routes_[o], scene.meshes[scene.objects[o].mesh],
+                                    relighter_ && relighter_->viewDependent(o)));
   const NodeLayer& node = source_.gbuffer.nodes[0];
   simdInput_.objectId = node.objectId.data();
   simdInput_.faceId = node.faceId.data();
