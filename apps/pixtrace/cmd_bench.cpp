@@ -295,7 +295,7 @@ struct PipelineArgs {
 
 nlohmann::json pipelineJson(const PipelineBenchResult& r) {
   const PipelineBenchOptions& o = r.options;
-  return {{"scene", o.scene}, {"width", o.width}, {"height", o.height}, {"window", o.window}, {"outputs", o.outputs},
+  return {{"scene", o.scene}, {"width", o.width}, {"height", o.height}, {"window", o.window}, {"outputs", o.outputs}, {"rounds", o.rounds},
           {"frames", r.frames}, {"renderSecondsPerFrame", r.renderSecondsPerFrame},
           {"runSecondsPerFrame", r.runSecondsPerFrame}, {"runFilterSecondsPerFrame", r.runFilterSecondsPerFrame},
           {"residentSecondsPerFrame", r.residentSecondsPerFrame}, {"residentSamplesPerSecond", r.residentSamplesPerSecond},
@@ -325,6 +325,10 @@ void registerPipeline(CLI::App* bench) {
   cmd->add_option("--height", o.height, "Image height")->check(CLI::Range(1, 16384))->capture_default_str();
   cmd->add_option("--window", o.window, "Filter size T in frames")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--outputs", o.outputs, "Output frames timed")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--rounds", o.rounds,
+                  "Rounds of the run, the render alone and `filter DIR`; each figure is its rounds' median")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   addBenchOptions(cmd, args->bench);
   cmd->callback([args] { runPipelineCommand(*args); });
 }

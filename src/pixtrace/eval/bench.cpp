@@ -555,15 +555,60 @@ double timeFilterFromDisk(const std::string& dir, const FilterSettings& settings
   return secondsSince(start);
 }
 
+// Seconds per frame of the 1-spp render alone, into `frame`, over the first `count` frames.
+double timeRenderAlone(const Scene& scene, const GBufferRenderSettings& render, int count, GBufferFrame& frame,
+                       const BenchProgress& progress) {
+  Renderer renderer(scene);
+  renderer.setTrackingEpoch(render.trackingEpoch);
+  double seconds = 0;
+  for (int f = 0; f < count; ++f) {
+    RenderStats stats;
+    renderer.renderGBuffer(renderer.frameState(f, render.width, render.height), render.jitter, render.seed, frame, &stats);
+    seconds += stats.seconds;
+    tick(progress);
+  }
+  return seconds / count;
+}
+
+// `filter DIR` over the centred outputs, then over twice as many: {the shorter (the better of
+// two runs, the first also warming the allocator, the thread pool and the page cache), the longer}.
+std::pair<double, double> timeFilterFromDiskTwice(const std::string& dir, const FilterSettings& settings,
+                                                  const PipelineBenchOptions& options, const BenchProgress& progress) {
+  const std::vector<int> outputs = centredOutputFrames(options.window, options.outputs);
+  const std::string filtered = subdirectory(options.workDir, "filtered");
+  double once = timeFilterFromDisk(dir, settings, outputs, filtered);
+  tick(progress);
+  double shorter = std::min(once, timeFilterFromDisk(dir, settings, outputs, filtered));
+  tick(progress);
+  double longer = timeFilterFromDisk(dir, settings, centredOutputFrames(options.window, 2 * options.outputs), filtered);
+  tick(progress);
+  return {shorter, longer};
+}
+
 }  // namespace
 
-long pipelineBenchWorkUnits(const PipelineBenchOptions& o) { return 2L * (o.window + o.outputs) + 5L * o.outputs + 6; }
+long pipelineBenchWorkUnits(const PipelineBenchOptions& o) {
+  // Each round: the run (its frames, outputs and 3 more), the render alone, `filter DIR` x 3.
+  const long round = (o.window + 2L * o.outputs + 3) + o.outputs + 3;
+  return (o.window + 2L * o.outputs) + 2L * o.outputs + round * o.rounds;  // the sequence, the resident filter x 2
+}
+
+namespace {
+
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n == 0 ? 0 : n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+}  // namespace
 
 PipelineBenchResult runPipelineBench(const PipelineBenchOptions& options, const BenchProgress& progress) {
   requirePositive(options.width, "--width");
   requirePositive(options.height, "--height");
   requirePositive(options.window, "--window");
   requirePositive(options.outputs, "--outputs");
+  requirePositive(options.rounds, "--rounds");
   PipelineBenchResult r;
   r.options = options;
   r.frames = options.window + options.outputs;
@@ -575,16 +620,20 @@ PipelineBenchResult runPipelineBench(const PipelineBenchOptions& options, const 
   render.seed = options.seed;
   render.force = true;  // a benchmark times the work, never a resumed run that skips it
 
-  // The run first: the process's peak resident set afterwards is the run's.
-  RunSettings run{render, FilterSettings{}, subdirectory(options.workDir, "run"), ""};
-  run.filter.window = options.window;
-  RunReport report = runPipeline(scene, run, progress);
-  r.runSecondsPerFrame = report.wallSeconds / report.framesFiltered;
-  r.runFilterSecondsPerFrame = report.filterSeconds / report.framesFiltered;
+  // The first round's run comes first: the process's peak resident set afterwards is the run's.
+  std::vector<double> run, runFilter, renderAlone, disk, diskSteady;
+  auto timeRun = [&] {
+    RunSettings settings{render, FilterSettings{}, subdirectory(options.workDir, "run"), ""};
+    settings.filter.window = options.window;
+    RunReport report = runPipeline(scene, settings, progress);
+    run.push_back(report.wallSeconds / report.framesFiltered);
+    runFilter.push_back(report.filterSeconds / report.framesFiltered);
+  };
+  timeRun();
   r.runPeakRssMegabytes = peakResidentBytes() / 1e6;
 
-  // The steady state of `filter DIR` is the difference of two runs over n and 2n outputs,
-  // so the sequence on disk holds n frames more than the run renders.
+  // The sequence `filter DIR` reads; its steady state is the difference of two runs over n
+  // and 2n outputs, so it holds n frames more than the run renders.
   GBufferRenderSettings stored = render;
   stored.frames = {0, r.frames + options.outputs};
   std::string dir = subdirectory(options.workDir, "gbuffer");
@@ -594,17 +643,7 @@ PipelineBenchResult runPipelineBench(const PipelineBenchOptions& options, const 
   GBufferFrame frame = readGBufferFrame(frameFilePath(dir, 0));
   r.compactFrameMegabytes = frameBytes(frame) / 1e6;
 
-  Renderer renderer(scene);
-  renderer.setTrackingEpoch(render.trackingEpoch);
-  double renderSeconds = 0;
-  for (int f = 0; f < options.outputs; ++f) {
-    RenderStats stats;
-    renderer.renderGBuffer(renderer.frameState(f, options.width, options.height), render.jitter, options.seed, frame, &stats);
-    renderSeconds += stats.seconds;
-    tick(progress);
-  }
-  r.renderSecondsPerFrame = renderSeconds / options.outputs;
-
+  // The resident filter takes the best of several runs per output frame itself.
   std::vector<int> outputs = centredOutputFrames(options.window, options.outputs);
   FilterSettings full = fullMethodSettings(options.window), noReshade = full;
   noReshade.reshade = ReshadeMode::Never;
@@ -616,16 +655,19 @@ PipelineBenchResult runPipelineBench(const PipelineBenchOptions& options, const 
   FilterTiming unshaded = timeFilter(dir, noReshade, outputs, progress);
   r.residentNoReshadeSamplesPerSecond =
       unshaded.samplesTracedPerPixel * options.width * options.height / unshaded.secondsPerFrame;
-  std::string filtered = subdirectory(options.workDir, "filtered");
-  // Also warms the allocator, the thread pool and the page cache for the two timed runs.
-  double once = timeFilterFromDisk(dir, full, outputs, filtered);
-  tick(progress);
-  double shorter = std::min(once, timeFilterFromDisk(dir, full, outputs, filtered));
-  tick(progress);
-  double longer = timeFilterFromDisk(dir, full, centredOutputFrames(options.window, 2 * options.outputs), filtered);
-  tick(progress);
-  r.diskFilterSecondsPerFrame = shorter / options.outputs;
-  r.diskFilterSteadySecondsPerFrame = std::max(longer - shorter, 0.0) / options.outputs;
+
+  for (int round = 0; round < options.rounds; ++round) {
+    if (round > 0) timeRun();
+    renderAlone.push_back(timeRenderAlone(scene, render, options.outputs, frame, progress));
+    const auto [shorter, longer] = timeFilterFromDiskTwice(dir, full, options, progress);
+    disk.push_back(shorter / options.outputs);
+    diskSteady.push_back(std::max(longer - shorter, 0.0) / options.outputs);
+  }
+  r.runSecondsPerFrame = median(run);
+  r.runFilterSecondsPerFrame = median(runFilter);
+  r.renderSecondsPerFrame = median(renderAlone);
+  r.diskFilterSecondsPerFrame = median(disk);
+  r.diskFilterSteadySecondsPerFrame = median(diskSteady);
   return r;
 }
 
@@ -635,8 +677,10 @@ std::string pipelineBenchMarkdown(const PipelineBenchResult& r) {
     return fmt::format("| {} | {} | {} | {} |\n", what, value, goal, met ? "yes" : "**no**");
   };
   double resident = (o.window + 3) * r.compactFrameMegabytes + r.flowBufferMegabytes;
-  std::string md = fmt::format("`{}` at {}x{}, T = {}, {} output frames timed\n\n| measure | value | goal | met |\n|---|---|---|---|\n",
-                               o.scene, o.width, o.height, o.window, o.outputs);
+  std::string md = fmt::format(
+      "`{}` at {}x{}, T = {}, {} output frames timed; the run, the render alone and `filter DIR`: medians of {} "
+      "rounds\n\n| measure | value | goal | met |\n|---|---|---|---|\n",
+      o.scene, o.width, o.height, o.window, o.outputs, o.rounds);
   md += row("run per output frame / 1-spp render alone",
             fmt::format("{:.3f} s / {:.3f} s = {:.2f}x", r.runSecondsPerFrame, r.renderSecondsPerFrame,
                         r.runSecondsPerFrame / r.renderSecondsPerFrame),

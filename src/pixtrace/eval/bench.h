@@ -202,6 +202,10 @@ struct PipelineBenchOptions {
   int width = 1280, height = 720;
   int window = 16;
   int outputs = 4;          ///< Output frames timed in the resident and from-disk filter runs.
+  /// Times the run, the render alone and `filter DIR` are measured, one after the other in
+  /// each round; each figure is the median of its rounds (a shared machine's speed moves
+  /// between the moments two figures of one ratio are taken).
+  int rounds = 3;
   uint64_t seed = 1;
   std::string workDir;
 };
