@@ -108,7 +108,7 @@ TEST(Farm, ShardedRenderAndFilterAreByteIdenticalToOneProcess) {
   }
 }
 
-TEST(Farm, HandlesInTheRenderArgumentsAreRefusedWithOneLine) {
+TEST(Farm, HandlesInTheRenderArgumentsAreRefusedForTheFarmsOwnOption) {
   FarmJob job;
   job.frames = {0, 12};
   job.window = 4;
@@ -119,7 +119,7 @@ TEST(Farm, HandlesInTheRenderArgumentsAreRefusedWithOneLine) {
       planFarm(job);
       ADD_FAILURE() << "planFarm accepted " << args.back();
     } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("--handles is not supported"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("--handles belongs to the farm itself"), std::string::npos) << e.what();
     }
   }
   job.renderArgs = {"--shadow-buffers"};
@@ -171,6 +171,54 @@ TEST(Farm, TheScriptsRunAsPlainProcessesAndGiveTheSameBytes) {
     ASSERT_EQ(std::system(("bash " + job.jobDir + "/filter.sbatch " + std::to_string(k) + " >/dev/null").c_str()), 0);
   expectSameFiles(dir + "/single/gbuffer", farmGBufferDir(job));
   expectSameFiles(dir + "/single/out", farmOutputDir(job));
+}
+
+TEST(Farm, HandlesGiveTheEndFramesTheWindowsOfRun) {
+  // The first and last render tasks also render the handles; the filter tasks at the ends
+  // wait for them, and the farm's frames are `pixtrace run`'s with the same handles.
+  std::string dir = test::scratchDir("farm_handles");
+  Scene scene = builtinScene("checker");
+  FarmJob job;
+  job.pixtrace = PIXTRACE_CLI;
+  job.scene = "checker";
+  job.frames = {0, kFrames};
+  job.width = 32;
+  job.height = 24;
+  job.seed = 5;
+  job.window = kWindow;  // t0 reads t0-2 .. t0+1
+  job.handles = kWindow / 2;
+  job.renderShard = 3;   // renders -2..2, 3..5, 6..9
+  job.filterShard = 2;
+  job.jobDir = dir + "/job";
+  FarmPlan plan = planFarm(job);
+  ASSERT_EQ(plan.filterShards.size(), 4u);
+  EXPECT_EQ(plan.filterShards[0].renderTasks, (std::vector<int>{0}));     // frames -2..2
+  EXPECT_EQ(plan.filterShards[1].renderTasks, (std::vector<int>{0, 1}));  // frames 0..4
+  EXPECT_EQ(plan.filterShards[3].renderTasks, (std::vector<int>{1, 2}));  // frames 4..8
+  writeFarmScripts(job, plan);
+  for (size_t i = 0; i < plan.renderShards.size(); ++i)
+    ASSERT_EQ(std::system(("bash " + job.jobDir + "/render.sbatch " + std::to_string(i) + " >/dev/null").c_str()), 0);
+  for (size_t k = 0; k < plan.filterShards.size(); ++k)
+    ASSERT_EQ(std::system(("bash " + job.jobDir + "/filter.sbatch " + std::to_string(k) + " >/dev/null").c_str()), 0);
+
+  RunSettings run{smallSequence(), smallFilter(), dir + "/run", dir + "/run-gbuffer"};
+  run.render.handles = job.handles;
+  ASSERT_EQ(runPipeline(scene, run).framesFiltered, kFrames);
+  // The frames, the manifest and the geometry; records differ in their details (render's count rays).
+  std::set<std::string> names = finalFiles(run.keepGBufferDir);
+  ASSERT_EQ(names, finalFiles(farmGBufferDir(job)));
+  for (const std::string& n : names)
+    if (n.rfind("record_", 0) != 0)
+      EXPECT_TRUE(fileBytes(run.keepGBufferDir + "/" + n) == fileBytes(farmGBufferDir(job) + "/" + n)) << n;
+  EXPECT_TRUE(fs::exists(frameFilePath(farmGBufferDir(job), -2)));
+  EXPECT_TRUE(fs::exists(frameFilePath(farmGBufferDir(job), kFrames + 1)));
+  singleProcess(dir + "/without", scene);
+  for (int f = 0; f < kFrames; ++f)
+    for (const std::string& name : {sequenceFileName(f, "exr"), sequenceFileName(f, "png"), sequenceFileName(f, "exr", "coverage")})
+      EXPECT_TRUE(fileBytes(run.outDir + "/" + name) == fileBytes(farmOutputDir(job) + "/" + name)) << name;
+  // The handles matter: without them the first frame's window slides inward.
+  const std::string first = sequenceFileName(0, "exr");
+  EXPECT_FALSE(fileBytes(dir + "/without/out/" + first) == fileBytes(farmOutputDir(job) + "/" + first));
 }
 
 TEST(Farm, ARerunSkipsCompleteFramesAndRedoesOnlyWhatIsMissingOrStale) {

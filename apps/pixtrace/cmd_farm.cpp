@@ -11,6 +11,7 @@
 #include "pixtrace/core/error.h"
 #include "pixtrace/filter/settings.h"
 #include "pixtrace/pipeline/farm.h"
+#include "pixtrace/pipeline/sequence.h"
 #include "pixtrace/scene/scene_io.h"
 
 namespace fs = std::filesystem;
@@ -23,7 +24,7 @@ struct FarmOptions {
   CommonOptions common;
   SceneOptions scene;
   std::string jobDir, window = "auto", renderArgs, filterArgs, sbatchArgs;
-  int shard = 0, filterShard = 0;
+  int shard = 0, filterShard = 0, handles = kDefaultRunHandles;
   bool dryRun = false, submit = false;
 };
 
@@ -65,6 +66,7 @@ FarmJob farmJobOf(const FarmOptions& o) {
   job.height = o.scene.height > 0 ? o.scene.height : scene.defaultHeight;
   job.seed = o.scene.seed;
   job.window = o.window == "auto" ? autoWindow(scene.fps) : parseWindowFrames(o.window);
+  job.handles = resolveHandles(o.handles, job.window);
   job.renderShard = o.shard;
   job.filterShard = o.filterShard > 0 ? o.filterShard : o.shard;
   // The scene as this command loaded it: the tasks must play the same clip at the same rate.
@@ -105,6 +107,7 @@ void registerFarmCommand(CLI::App& app) {
   cmd->add_option("--filter-shard", o->filterShard, "Frames per filter task (default: --shard)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("-T,--window", o->window, settings_help::kWindow)->capture_default_str();
+  addHandlesOption(cmd, o->handles);
   cmd->add_option("--render-args", o->renderArgs, "Further `render` options, as one string (e.g. \"--shadow-buffers\")");
   cmd->add_option("--filter-args", o->filterArgs, "Further `filter` options, as one string (e.g. \"--kernel gaussian\")");
   cmd->add_option("--sbatch-args", o->sbatchArgs, "Further sbatch options for every task (e.g. \"--partition=render\")");

@@ -27,7 +27,8 @@ echo "cluster up: $(sinfo -h -o '%N %c CPUs %t')"
 
 job=(checker --frames 0:8 --width 48 --height 48 --seed 3)
 window=4
-"$pixtrace" render "${job[@]}" --quiet --out "$work/single/gbuffer" >/dev/null
+# The farm renders handles of T/2 by default, as `pixtrace run` does; so does the reference.
+"$pixtrace" render "${job[@]}" --handles "$((window / 2))" --quiet --out "$work/single/gbuffer" >/dev/null
 "$pixtrace" filter "$work/single/gbuffer" --window "$window" --quiet --out "$work/single/out" >/dev/null
 
 same_bytes() {  # same_bytes EXPECTED_DIR ACTUAL_DIR: every final file present and identical

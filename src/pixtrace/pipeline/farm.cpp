@@ -80,23 +80,29 @@ FarmPlan planFarm(const FarmJob& job) {
   if (job.frames.count() < 1) throw Error("farm: the frame range is empty");
   if (job.renderShard < 1 || job.filterShard < 1) throw Error("farm: shard sizes must be at least 1 frame");
   if (job.window < 1) throw Error("farm: the window T must be resolved to at least 1 frame");
-  // Handles are frames outside --frames, numbered below 0 at a sequence's start, which the
-  // shards' --frames ranges cannot name: the farm renders none (as `render` by default).
+  if (job.handles < 0) throw Error("farm: the handle count must be resolved to 0 or more frames");
+  // The farm's own --handles also counts them in the dependencies: one passed to render alone
+  // would leave the filter tasks waiting for the wrong render tasks.
   for (const std::string& word : job.renderArgs)
     if (word == "--handles" || word.rfind("--handles=", 0) == 0)
-      throw Error("farm: --render-args: --handles is not supported by the farm (its tasks render --frames alone, "
-                  "so the end frames' windows slide inward; use `pixtrace run --handles` for them)");
+      throw Error("farm: --render-args: --handles belongs to the farm itself (pixtrace farm --handles N), "
+                  "which counts the handle frames in the tasks' dependencies");
   FarmPlan plan;
   plan.renderShards = shardsOf(job.frames, job.renderShard);
-  const int last = job.frames.end - 1;
+  // What each render task renders: the first and last also the handles beyond their end of the
+  // sequence (`render --sequence S --frames A:B --handles N` does so where A:B reaches S's ends).
+  std::vector<FrameRange> rendered = plan.renderShards;
+  rendered.front().begin -= job.handles;
+  rendered.back().end += job.handles;
+  const int first = job.frames.begin - job.handles, last = job.frames.end - 1 + job.handles;
   for (FrameRange outputs : shardsOf(job.frames, job.filterShard)) {
     FilterShard shard{outputs, {}};
     // The filter's own window rule; sliding at the ends reads a superset of clipping, so the
     // dependencies hold whichever --window-ends the filter arguments choose.
-    int first = windowAround(outputs.begin, job.window, job.frames.begin, last, WindowEnds::Slide).first;
-    int end = windowAround(outputs.end - 1, job.window, job.frames.begin, last, WindowEnds::Slide).last + 1;
-    for (size_t i = 0; i < plan.renderShards.size(); ++i)
-      if (plan.renderShards[i].begin < end && plan.renderShards[i].end > first) shard.renderTasks.push_back(static_cast<int>(i));
+    int begin = windowAround(outputs.begin, job.window, first, last, WindowEnds::Slide).first;
+    int end = windowAround(outputs.end - 1, job.window, first, last, WindowEnds::Slide).last + 1;
+    for (size_t i = 0; i < rendered.size(); ++i)
+      if (rendered[i].begin < end && rendered[i].end > begin) shard.renderTasks.push_back(static_cast<int>(i));
     plan.filterShards.push_back(shard);
   }
   plan.oneToOne = plan.filterShards.size() == plan.renderShards.size();
@@ -109,7 +115,7 @@ std::string renderScript(const FarmJob& job, const FarmPlan& plan) {
   std::string script = scriptHead(job, "render", shardTable(plan.renderShards), static_cast<int>(plan.renderShards.size()), true);
   std::vector<std::string> command{job.pixtrace, "render", job.scene, "--sequence", rangeText(job.frames),
                                    "--width", std::to_string(job.width), "--height", std::to_string(job.height),
-                                   "--seed", std::to_string(job.seed)};
+                                   "--seed", std::to_string(job.seed), "--handles", std::to_string(job.handles)};
   command.insert(command.end(), job.renderArgs.begin(), job.renderArgs.end());
   command.insert(command.end(), {"--quiet", "--out", farmGBufferDir(job)});
   return script + shellLine(command) + " --frames \"$frames\"\n";
@@ -157,8 +163,9 @@ void writeFarmScripts(const FarmJob& job, const FarmPlan& plan) {
   for (FrameRange r : plan.renderShards) render.push_back({r.begin, r.end});
   nlohmann::json doc{{"scene", job.scene},       {"frames", {job.frames.begin, job.frames.end}},
                      {"width", job.width},       {"height", job.height},
-                     {"window", job.window},     {"renderShards", render},
-                     {"filterShards", shards},   {"oneToOne", plan.oneToOne},
+                     {"window", job.window},     {"handles", job.handles},
+                     {"renderShards", render},   {"filterShards", shards},
+                     {"oneToOne", plan.oneToOne},
                      {"gbuffer", farmGBufferDir(job)}, {"out", farmOutputDir(job)}};
   writeFileAtomically((fs::path(job.jobDir) / "farm.json").string(), doc.dump(1) + "\n");
 }

@@ -23,6 +23,10 @@ struct FarmJob {
   int width = 0, height = 0;
   uint64_t seed = 1;
   int window = 0;                       ///< T, resolved (> 0): the dependencies depend on it.
+  /// Frames rendered beyond each end of `frames` (a shot's handles, resolved: >= 0): the first
+  /// and last render tasks render them, the filter gathers them and never outputs them, so
+  /// the end frames get whole windows, as in `pixtrace run`.
+  int handles = 0;
   int renderShard = 0, filterShard = 0; ///< Frames per render task and per filter task (> 0).
   std::vector<std::string> renderArgs;  ///< Further `render` options, passed through as given.
   std::vector<std::string> filterArgs;  ///< Further `filter` options, passed through as given.
