@@ -168,6 +168,24 @@ TEST(BenchComplexity, OneRowPerTriangleCount) {
   EXPECT_EQ(lines(complexityCsv(rows)).size(), 3u);
 }
 
+TEST(BenchPipeline, EveryRoundIsTimedAndTheProgressCountsEachUnit) {
+  PipelineBenchOptions options;
+  options.width = 16;
+  options.height = 12;
+  options.window = 2;
+  options.outputs = 1;
+  options.workDir = test::scratchDir("bench_pipeline");
+  for (int rounds : {1, 2}) {
+    options.rounds = rounds;
+    long ticks = 0;
+    PipelineBenchResult r = runPipelineBench(options, [&] { ++ticks; });
+    EXPECT_EQ(ticks, pipelineBenchWorkUnits(options)) << rounds << " rounds";
+    EXPECT_GT(r.runOverRender, 0);
+    EXPECT_GT(r.renderSecondsPerFrame, 0);
+    EXPECT_GT(r.runPeakRssMegabytes, 0);
+  }
+}
+
 TEST(BenchErrors, BadSizesAreRejected) {
   Table1Options options;
   options.size = 0;

@@ -141,6 +141,8 @@ TEST_P(TraceSimd, ReshadingForAChangedLightOrViewTakesTheShadowBitsItsNeighbours
     // At this size shadow boundaries cover much of the frame: a third of the nodes (checker)
     // to a half (wave-flag) settle without a query here, three quarters at 1280x720.
     else EXPECT_LT(queries, counts.reshaded - counts.reshaded / 4) << "of " << counts.reshaded << " re-shaded nodes";
+    // ... but the nodes whose shadows t0's samples around dispute still ask it.
+    if (mode == ReshadeMode::Auto) EXPECT_GT(queries, counts.reshaded / 10);
   }
 }
 

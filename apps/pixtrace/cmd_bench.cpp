@@ -297,7 +297,8 @@ nlohmann::json pipelineJson(const PipelineBenchResult& r) {
   const PipelineBenchOptions& o = r.options;
   return {{"scene", o.scene}, {"width", o.width}, {"height", o.height}, {"window", o.window}, {"outputs", o.outputs}, {"rounds", o.rounds},
           {"frames", r.frames}, {"renderSecondsPerFrame", r.renderSecondsPerFrame},
-          {"runSecondsPerFrame", r.runSecondsPerFrame}, {"runFilterSecondsPerFrame", r.runFilterSecondsPerFrame},
+          {"runSecondsPerFrame", r.runSecondsPerFrame}, {"runOverRender", r.runOverRender},
+          {"runFilterSecondsPerFrame", r.runFilterSecondsPerFrame},
           {"residentSecondsPerFrame", r.residentSecondsPerFrame}, {"residentSamplesPerSecond", r.residentSamplesPerSecond},
           {"residentNoReshadeSamplesPerSecond", r.residentNoReshadeSamplesPerSecond},
           {"diskFilterSecondsPerFrame", r.diskFilterSecondsPerFrame},

@@ -588,8 +588,8 @@ std::pair<double, double> timeFilterFromDiskTwice(const std::string& dir, const 
 }  // namespace
 
 long pipelineBenchWorkUnits(const PipelineBenchOptions& o) {
-  // Each round: the run (its frames, outputs and 3 more), the render alone, `filter DIR` x 3.
-  const long round = (o.window + 2L * o.outputs + 3) + o.outputs + 3;
+  // Each round: the run (a tick per frame it renders), the render alone, `filter DIR` x 3.
+  const long round = (o.window + o.outputs) + o.outputs + 3;
   return (o.window + 2L * o.outputs) + 2L * o.outputs + round * o.rounds;  // the sequence, the resident filter x 2
 }
 
@@ -663,6 +663,9 @@ PipelineBenchResult runPipelineBench(const PipelineBenchOptions& options, const 
     disk.push_back(shorter / options.outputs);
     diskSteady.push_back(std::max(longer - shorter, 0.0) / options.outputs);
   }
+  std::vector<double> ratios;
+  for (int round = 0; round < options.rounds; ++round) ratios.push_back(run[round] / renderAlone[round]);
+  r.runOverRender = median(ratios);
   r.runSecondsPerFrame = median(run);
   r.runFilterSecondsPerFrame = median(runFilter);
   r.renderSecondsPerFrame = median(renderAlone);
@@ -681,10 +684,9 @@ std::string pipelineBenchMarkdown(const PipelineBenchResult& r) {
       "`{}` at {}x{}, T = {}, {} output frames timed; the run, the render alone and `filter DIR`: medians of {} "
       "rounds\n\n| measure | value | goal | met |\n|---|---|---|---|\n",
       o.scene, o.width, o.height, o.window, o.outputs, o.rounds);
-  md += row("run per output frame / 1-spp render alone",
-            fmt::format("{:.3f} s / {:.3f} s = {:.2f}x", r.runSecondsPerFrame, r.renderSecondsPerFrame,
-                        r.runSecondsPerFrame / r.renderSecondsPerFrame),
-            "<= 2x", r.runSecondsPerFrame <= 2 * r.renderSecondsPerFrame);
+  md += row("run per output frame / 1-spp render alone (each round's ratio, their median)",
+            fmt::format("{:.3f} s / {:.3f} s: {:.2f}x", r.runSecondsPerFrame, r.renderSecondsPerFrame, r.runOverRender),
+            "<= 2x", r.runOverRender <= 2);
   md += row("resident filter, --reshade never", fmt::format("{:.1f} M samples/s", r.residentNoReshadeSamplesPerSecond / 1e6),
             ">= 200 M/s", r.residentNoReshadeSamplesPerSecond >= 200e6);
   md += row("resident filter, --reshade auto", fmt::format("{:.1f} M samples/s ({:.3f} s/frame)", r.residentSamplesPerSecond / 1e6,

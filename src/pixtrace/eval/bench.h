@@ -216,6 +216,7 @@ struct PipelineBenchResult {
   int frames = 0;                        ///< Frames rendered (window + outputs).
   double renderSecondsPerFrame = 0;      ///< The 1-spp render alone, in memory.
   double runSecondsPerFrame = 0;         ///< `pixtrace run` wall time per output frame, files included.
+  double runOverRender = 0;              ///< Median over the rounds of each round's run / render alone.
   double runFilterSecondsPerFrame = 0;   ///< The filter stage inside the run.
   double residentSecondsPerFrame = 0;    ///< The filter with its window resident, --reshade auto.
   double residentSamplesPerSecond = 0;   ///< Traced samples per second of that run.

@@ -80,7 +80,7 @@ class Relighter {
   /// camera, or its mirror image for reflected nodes), for a node that needs re-shading
   /// (`need` is not None). The lights it sees are `shadowBits` under Lighting (t0's samples
   /// around agree on them: the shadow query would almost always say the same, at the cost of
-  /// a ray per light), else t0's shadow query's.
+  /// a ray or a shadow-map lookup per light), else t0's shadow query's.
   Vec3 shade(uint32_t object, uint32_t face, float u, float v, Vec3 eye, ReshadeNeed need, uint32_t shadowBits) const;
 
  private:

@@ -95,6 +95,11 @@ PrimaryRays::PrimaryRays(const CameraState& camera)
     : cameraToWorld_(camera.cameraToWorld), focal_(camera.focalPixels()), halfWidth_(0.5f * camera.width),
       halfHeight_(0.5f * camera.height) {}
 
+Vec3 PrimaryRays::direction(Vec2 raster) const {
+  Vec3 dirCam{(raster.x - halfWidth_) / focal_, -(raster.y - halfHeight_) / focal_, -1.f};
+  return normalize(cameraToWorld_.vector(dirCam));
+}
+
 Vec3 CameraState::project(Vec3 world) const {
   Vec4 h = worldToRaster() * Vec4(world, 1.f);
   if (h.w <= 0) return {0, 0, h.w};

@@ -223,11 +223,9 @@ struct CameraState {
 class PrimaryRays {
  public:
   explicit PrimaryRays(const CameraState& camera);
-  /// Normalised world direction of the ray through raster position (x, y).
-  Vec3 direction(Vec2 raster) const {
-    Vec3 dirCam{(raster.x - halfWidth_) / focal_, -(raster.y - halfHeight_) / focal_, -1.f};
-    return normalize(cameraToWorld_.vector(dirCam));
-  }
+  /// Normalised world direction of the ray through raster position (x, y). Out of line, so
+  /// every caller gets the bits of one compiled copy whatever its file's floating-point flags.
+  Vec3 direction(Vec2 raster) const;
 
  private:
   Mat4 cameraToWorld_;
