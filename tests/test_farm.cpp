@@ -88,6 +88,31 @@ std::string singleProcess(const std::string& base, const Scene& scene) {
   return base;
 }
 
+// smallSequence()'s job for the farm: 3-frame render and 2-frame filter shards into `jobDir`.
+FarmJob smallFarmJob(const std::string& jobDir) {
+  FarmJob job;
+  job.pixtrace = PIXTRACE_CLI;
+  job.scene = "checker";
+  job.frames = {0, kFrames};
+  job.width = 32;
+  job.height = 24;
+  job.seed = 5;
+  job.window = kWindow;
+  job.renderShard = 3;
+  job.filterShard = 2;
+  job.jobDir = jobDir;
+  return job;
+}
+
+// Writes the job's scripts and runs every render task, then every filter task, as plain processes.
+void runFarmScripts(const FarmJob& job, const FarmPlan& plan) {
+  writeFarmScripts(job, plan);
+  for (size_t i = 0; i < plan.renderShards.size(); ++i)
+    ASSERT_EQ(std::system(("bash " + job.jobDir + "/render.sbatch " + std::to_string(i) + " >/dev/null").c_str()), 0);
+  for (size_t k = 0; k < plan.filterShards.size(); ++k)
+    ASSERT_EQ(std::system(("bash " + job.jobDir + "/filter.sbatch " + std::to_string(k) + " >/dev/null").c_str()), 0);
+}
+
 TEST(Farm, ShardedRenderAndFilterAreByteIdenticalToOneProcess) {
   std::string dir = test::scratchDir("farm_shards");
   Scene scene = builtinScene("checker");
@@ -152,23 +177,9 @@ TEST(Farm, TheScriptsRunAsPlainProcessesAndGiveTheSameBytes) {
   std::string dir = test::scratchDir("farm_scripts");
   Scene scene = builtinScene("checker");
   singleProcess(dir + "/single", scene);
-  FarmJob job;
-  job.pixtrace = PIXTRACE_CLI;
-  job.scene = "checker";
-  job.frames = {0, kFrames};
-  job.width = 32;
-  job.height = 24;
-  job.seed = 5;
-  job.window = kWindow;
-  job.renderShard = 3;
-  job.filterShard = 2;
-  job.jobDir = dir + "/job";
+  FarmJob job = smallFarmJob(dir + "/job");
   FarmPlan plan = planFarm(job);
-  writeFarmScripts(job, plan);
-  for (size_t i = 0; i < plan.renderShards.size(); ++i)
-    ASSERT_EQ(std::system(("bash " + job.jobDir + "/render.sbatch " + std::to_string(i) + " >/dev/null").c_str()), 0);
-  for (size_t k = 0; k < plan.filterShards.size(); ++k)
-    ASSERT_EQ(std::system(("bash " + job.jobDir + "/filter.sbatch " + std::to_string(k) + " >/dev/null").c_str()), 0);
+  ASSERT_NO_FATAL_FAILURE(runFarmScripts(job, plan));
   expectSameFiles(dir + "/single/gbuffer", farmGBufferDir(job));
   expectSameFiles(dir + "/single/out", farmOutputDir(job));
 }
@@ -178,28 +189,14 @@ TEST(Farm, HandlesGiveTheEndFramesTheWindowsOfRun) {
   // wait for them, and the farm's frames are `pixtrace run`'s with the same handles.
   std::string dir = test::scratchDir("farm_handles");
   Scene scene = builtinScene("checker");
-  FarmJob job;
-  job.pixtrace = PIXTRACE_CLI;
-  job.scene = "checker";
-  job.frames = {0, kFrames};
-  job.width = 32;
-  job.height = 24;
-  job.seed = 5;
-  job.window = kWindow;  // t0 reads t0-2 .. t0+1
-  job.handles = kWindow / 2;
-  job.renderShard = 3;   // renders -2..2, 3..5, 6..9
-  job.filterShard = 2;
-  job.jobDir = dir + "/job";
+  FarmJob job = smallFarmJob(dir + "/job");  // t0 reads t0-2 .. t0+1
+  job.handles = kWindow / 2;                 // render tasks: -2..2, 3..5, 6..9
   FarmPlan plan = planFarm(job);
   ASSERT_EQ(plan.filterShards.size(), 4u);
   EXPECT_EQ(plan.filterShards[0].renderTasks, (std::vector<int>{0}));     // frames -2..2
   EXPECT_EQ(plan.filterShards[1].renderTasks, (std::vector<int>{0, 1}));  // frames 0..4
   EXPECT_EQ(plan.filterShards[3].renderTasks, (std::vector<int>{1, 2}));  // frames 4..8
-  writeFarmScripts(job, plan);
-  for (size_t i = 0; i < plan.renderShards.size(); ++i)
-    ASSERT_EQ(std::system(("bash " + job.jobDir + "/render.sbatch " + std::to_string(i) + " >/dev/null").c_str()), 0);
-  for (size_t k = 0; k < plan.filterShards.size(); ++k)
-    ASSERT_EQ(std::system(("bash " + job.jobDir + "/filter.sbatch " + std::to_string(k) + " >/dev/null").c_str()), 0);
+  ASSERT_NO_FATAL_FAILURE(runFarmScripts(job, plan));
 
   RunSettings run{smallSequence(), smallFilter(), dir + "/run", dir + "/run-gbuffer"};
   run.render.handles = job.handles;

@@ -621,7 +621,7 @@ PipelineBenchResult runPipelineBench(const PipelineBenchOptions& options, const 
   render.force = true;  // a benchmark times the work, never a resumed run that skips it
 
   // The first round's run comes first: the process's peak resident set afterwards is the run's.
-  std::vector<double> run, runFilter, renderAlone, disk, diskSteady;
+  std::vector<double> run, runFilter, renderAlone, runOverRender, disk, diskSteady;
   auto timeRun = [&] {
     RunSettings settings{render, FilterSettings{}, subdirectory(options.workDir, "run"), ""};
     settings.filter.window = options.window;
@@ -659,13 +659,12 @@ PipelineBenchResult runPipelineBench(const PipelineBenchOptions& options, const 
   for (int round = 0; round < options.rounds; ++round) {
     if (round > 0) timeRun();
     renderAlone.push_back(timeRenderAlone(scene, render, options.outputs, frame, progress));
+    runOverRender.push_back(run.back() / renderAlone.back());
     const auto [shorter, longer] = timeFilterFromDiskTwice(dir, full, options, progress);
     disk.push_back(shorter / options.outputs);
     diskSteady.push_back(std::max(longer - shorter, 0.0) / options.outputs);
   }
-  std::vector<double> ratios;
-  for (int round = 0; round < options.rounds; ++round) ratios.push_back(run[round] / renderAlone[round]);
-  r.runOverRender = median(ratios);
+  r.runOverRender = median(runOverRender);
   r.runSecondsPerFrame = median(run);
   r.runFilterSecondsPerFrame = median(runFilter);
   r.renderSecondsPerFrame = median(renderAlone);

@@ -89,11 +89,10 @@ FarmPlan planFarm(const FarmJob& job) {
                   "which counts the handle frames in the tasks' dependencies");
   FarmPlan plan;
   plan.renderShards = shardsOf(job.frames, job.renderShard);
-  // What each render task renders: the first and last also the handles beyond their end of the
-  // sequence (`render --sequence S --frames A:B --handles N` does so where A:B reaches S's ends).
-  std::vector<FrameRange> rendered = plan.renderShards;
-  rendered.front().begin -= job.handles;
-  rendered.back().end += job.handles;
+  // The windows reach into the handles. The first and last render tasks render those
+  // (`render --sequence S --frames A:B --handles N` does where A:B reaches an end of S), and a
+  // window holding a handle frame also holds the sequence's end frame beside it: the shards'
+  // own ranges name every task a window reads.
   const int first = job.frames.begin - job.handles, last = job.frames.end - 1 + job.handles;
   for (FrameRange outputs : shardsOf(job.frames, job.filterShard)) {
     FilterShard shard{outputs, {}};
@@ -101,8 +100,8 @@ FarmPlan planFarm(const FarmJob& job) {
     // dependencies hold whichever --window-ends the filter arguments choose.
     int begin = windowAround(outputs.begin, job.window, first, last, WindowEnds::Slide).first;
     int end = windowAround(outputs.end - 1, job.window, first, last, WindowEnds::Slide).last + 1;
-    for (size_t i = 0; i < rendered.size(); ++i)
-      if (rendered[i].begin < end && rendered[i].end > begin) shard.renderTasks.push_back(static_cast<int>(i));
+    for (size_t i = 0; i < plan.renderShards.size(); ++i)
+      if (plan.renderShards[i].begin < end && plan.renderShards[i].end > begin) shard.renderTasks.push_back(static_cast<int>(i));
     plan.filterShards.push_back(shard);
   }
   plan.oneToOne = plan.filterShards.size() == plan.renderShards.size();
