@@ -102,6 +102,27 @@ TEST(GBuffer, OpenExrsThreadPoolWritesTheSameBytesAndReadsTheSameFrame) {
   }
 }
 
+// The pixels are read with OpenEXRCore chunk by chunk, in parallel (gbuffer_io.cpp): every
+// channel of every line block must land at its own rows, whatever the codec's block height.
+TEST(GBuffer, EveryCodecReadsBackEveryChannelBitForBitAcrossItsLineBlocks) {
+  std::string dir = test::scratchDir("every-codec");
+  GBufferFrame original = randomFrame(37, 93, 3, 23);  // 93 rows: a partial last block of 16 and of 32
+  for (const auto& [name, compression, help] : gbufferCompressionNames()) {
+    SCOPED_TRACE(name);
+    writeGBufferFrame(frameFilePath(dir, 0), original, compression);
+    GBufferFrame read;
+    readGBufferFrame(frameFilePath(dir, 0), read, 37, 93);
+    EXPECT_TRUE(bitIdentical(read.sampleX, original.sampleX));
+    EXPECT_TRUE(bitIdentical(read.sampleY, original.sampleY));
+    for (uint32_t s = 0; s < 3; ++s) {
+      for (const auto& c : gbuffer_channels::nodeFloatChannels())
+        EXPECT_TRUE(bitIdentical(read.nodes[s].*c.member, original.nodes[s].*c.member)) << "node" << s << "." << c.suffix;
+      for (const auto& c : gbuffer_channels::nodeUintChannels())
+        EXPECT_TRUE(bitIdentical(read.nodes[s].*c.member, original.nodes[s].*c.member)) << "node" << s << "." << c.suffix;
+    }
+  }
+}
+
 TEST(GBuffer, UncompressedFrameRoundTripsAndIsLarger) {
   std::string dir = test::scratchDir("uncompressed");
   GBufferFrame original = randomFrame(16, 16, 2, 9);

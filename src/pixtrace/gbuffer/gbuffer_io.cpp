@@ -1,6 +1,7 @@
 #include "pixtrace/gbuffer/gbuffer_io.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -16,6 +17,8 @@
 #include <ImfOutputFile.h>
 #include <ImfStringAttribute.h>
 #include <nlohmann/json.hpp>
+#include <openexr.h>
+#include <tbb/parallel_for.h>
 
 #include "pixtrace/core/error.h"
 #include "pixtrace/core/exr_attributes.h"
@@ -135,11 +138,29 @@ std::vector<OpticalMatrix> matricesFromJson(const std::string& path, const std::
   return matrices;
 }
 
+// The first index of `data` whose key(value) is at least `limit`, or data.size(). Each block
+// of values takes the maximum of its keys first, a reduction that vectorises; a frame's
+// reader checks 10-20 channels of a million values each.
+template <class Key>
+size_t firstAtLeast(const std::vector<float>& data, Key&& key, uint32_t limit) {
+  constexpr size_t kBlock = 1024;
+  for (size_t start = 0; start < data.size(); start += kBlock) {
+    const size_t end = std::min(data.size(), start + kBlock);
+    uint32_t most = 0;
+    for (size_t i = start; i < end; ++i) most = std::max(most, key(data[i]));
+    if (most >= limit)
+      for (size_t i = start; i < end; ++i)
+        if (key(data[i]) >= limit) return i;
+  }
+  return data.size();
+}
+
 void checkFinite(const std::string& path, const std::string& channel, const std::vector<float>& data, int width) {
-  for (size_t i = 0; i < data.size(); ++i)
-    if (!std::isfinite(data[i]))
-      throw Error(path, "channel " + channel + " holds " + (std::isnan(data[i]) ? "NaN" : "Inf") + " at pixel (" +
-                            std::to_string(i % width) + ", " + std::to_string(i / width) + ")");
+  // NaN and Inf are the values whose exponent bits are all set.
+  const size_t i = firstAtLeast(data, [](float v) { return std::bit_cast<uint32_t>(v) & 0x7F800000u; }, 0x7F800000u);
+  if (i < data.size())
+    throw Error(path, "channel " + channel + " holds " + (std::isnan(data[i]) ? "NaN" : "Inf") + " at pixel (" +
+                          std::to_string(i % width) + ", " + std::to_string(i / width) + ")");
 }
 
 }  // namespace
@@ -349,13 +370,128 @@ void checkHeaderAttributeSizes(const std::string& path) {
   }
 }
 
+// OpenEXRCore's messages for the current thread's read: the library calls the handler
+// before it returns the code, so the Error can say what OpenEXR found.
+thread_local std::string exrCoreMessage;
+
+void keepExrCoreMessage(exr_const_context_t, exr_result_t, const char* message) { exrCoreMessage = message ? message : ""; }
+
+// Throws the Error of a failed OpenEXRCore call on `path`.
+void checkExrCore(const std::string& path, exr_result_t result) {
+  if (result == EXR_ERR_SUCCESS) return;
+  std::string what = exrCoreMessage.empty() ? exr_get_error_code_as_string(result) : exrCoreMessage;
+  exrCoreMessage.clear();
+  throw Error(path, "truncated or corrupt G-buffer frame (" + what + ")");
+}
+
+// One OpenEXRCore read context, finished however the read ends.
+struct ExrCoreFile {
+  exr_context_t context = nullptr;
+  ExrCoreFile(const std::string& path) {
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    init.error_handler_fn = keepExrCoreMessage;
+    checkExrCore(path, exr_start_read(&context, path.c_str(), &init));
+  }
+  ~ExrCoreFile() { exr_finish(&context); }
+  ExrCoreFile(const ExrCoreFile&) = delete;
+  ExrCoreFile& operator=(const ExrCoreFile&) = delete;
+};
+
+// One thread's decode pipeline, destroyed however its chunks end.
+struct ExrCoreDecoder {
+  exr_const_context_t context;
+  exr_decode_pipeline_t pipeline = EXR_DECODE_PIPELINE_INITIALIZER;
+  bool initialised = false;
+  explicit ExrCoreDecoder(exr_const_context_t c) : context(c) {}
+  ~ExrCoreDecoder() {
+    if (initialised) exr_decoding_destroy(context, &pipeline);
+  }
+  ExrCoreDecoder(const ExrCoreDecoder&) = delete;
+  ExrCoreDecoder& operator=(const ExrCoreDecoder&) = delete;
+};
+
+// Where one channel of the frame goes: a whole image of 4-byte values, row-major.
+struct ChannelTarget {
+  uint8_t* data;
+  exr_pixel_type_t type;
+};
+
+// Whether OpenEXRCore reads this file's pixels: scan lines in one of the codecs pixtrace
+// writes, every channel at full resolution. Anything else is left to Imf::InputFile.
+bool coreReadsPixels(const Imf::Header& header) {
+  if (header.hasTileDescription()) return false;
+  switch (header.compression()) {
+    case Imf::NO_COMPRESSION:
+    case Imf::RLE_COMPRESSION:
+    case Imf::ZIPS_COMPRESSION:
+    case Imf::ZIP_COMPRESSION:
+    case Imf::PIZ_COMPRESSION: break;
+    default: return false;
+  }
+  for (auto c = header.channels().begin(); c != header.channels().end(); ++c)
+    if (c.channel().xSampling != 1 || c.channel().ySampling != 1) return false;
+  return true;
+}
+
+// Reads the scan lines of `path` into `targets` (by channel name; channels not listed are
+// skipped) with OpenEXRCore, chunks in parallel. Imf::InputFile converts every value byte by
+// byte from the file's order; OpenEXRCore copies whole lines: a 1280x720 frame read 7x faster
+// (bench_gbuffer_read, docs/RESULTS.md).
+void readPixelsWithCore(const std::string& path, int width, int height,
+                        const std::map<std::string, ChannelTarget>& targets) {
+  ExrCoreFile file(path);
+  int32_t linesPerChunk = 0, chunks = 0;
+  checkExrCore(path, exr_get_scanlines_per_chunk(file.context, 0, &linesPerChunk));
+  checkExrCore(path, exr_get_chunk_count(file.context, 0, &chunks));
+  if (linesPerChunk < 1 || static_cast<int64_t>(chunks) * linesPerChunk < height)
+    throw Error(path, "truncated or corrupt G-buffer frame (its chunks do not cover its scan lines)");
+  const size_t rowBytes = static_cast<size_t>(width) * 4;
+  tbb::parallel_for(tbb::blocked_range<int>(0, chunks, 8), [&](const tbb::blocked_range<int>& range) {
+    ExrCoreDecoder decoder(file.context);
+    exr_decode_pipeline_t& pipe = decoder.pipeline;
+    for (int chunk = range.begin(); chunk != range.end(); ++chunk) {
+      const int y = chunk * linesPerChunk;
+      if (y >= height) break;
+      exr_chunk_info_t info;
+      checkExrCore(path, exr_read_scanline_chunk_info(file.context, 0, y, &info));
+      if (info.start_y != y || info.width != width || info.height < 1 || info.start_y + info.height > height)
+        throw Error(path, "truncated or corrupt G-buffer frame (chunk at line " + std::to_string(y) + " does not fit the image)");
+      if (!decoder.initialised) {
+        checkExrCore(path, exr_decoding_initialize(file.context, 0, &info, &pipe));
+        decoder.initialised = true;
+      } else {
+        checkExrCore(path, exr_decoding_update(file.context, 0, &info, &pipe));
+      }
+      for (int16_t c = 0; c < pipe.channel_count; ++c) {
+        exr_coding_channel_info_t& channel = pipe.channels[c];
+        auto target = targets.find(channel.channel_name);
+        if (target == targets.end() || channel.data_type != target->second.type || channel.bytes_per_element != 4) {
+          channel.decode_to_ptr = nullptr;  // not one the frame reads: skipped
+          continue;
+        }
+        channel.decode_to_ptr = target->second.data + static_cast<size_t>(info.start_y) * rowBytes;
+        channel.user_pixel_stride = 4;
+        channel.user_line_stride = static_cast<int32_t>(rowBytes);
+        channel.user_bytes_per_element = 4;
+        channel.user_data_type = channel.data_type;
+      }
+      checkExrCore(path, exr_decoding_choose_default_routines(file.context, 0, &pipe));
+      checkExrCore(path, exr_decoding_run(file.context, 0, &pipe));
+    }
+  });
+}
+
 void checkSampleOffsets(const std::string& path, const GBufferFrame& frame) {
   for (const auto* channel : {&frame.sampleX, &frame.sampleY})
-    for (size_t i = 0; i < channel->size(); ++i)
-      if (!((*channel)[i] >= 0.f && (*channel)[i] < 1.f))
-        throw Error(path, std::string("channel ") + (channel == &frame.sampleX ? "sample.x" : "sample.y") + " holds " +
-                              std::to_string((*channel)[i]) + " at pixel (" + std::to_string(i % frame.width) + ", " +
-                              std::to_string(i / frame.width) + "); sample offsets lie in [0, 1)");
+    // As unsigned bits the floats in [0, 1) lie below 1's, and every negative one and NaN above
+    // (-0, which is >= 0, counts as 0).
+    if (size_t i = firstAtLeast(
+            *channel, [](float v) { return std::bit_cast<uint32_t>(v) == 0x80000000u ? 0u : std::bit_cast<uint32_t>(v); },
+            std::bit_cast<uint32_t>(1.f));
+        i < channel->size())
+      throw Error(path, std::string("channel ") + (channel == &frame.sampleX ? "sample.x" : "sample.y") + " holds " +
+                            std::to_string((*channel)[i]) + " at pixel (" + std::to_string(i % frame.width) + ", " +
+                            std::to_string(i / frame.width) + "); sample offsets lie in [0, 1)");
 }
 
 }  // namespace
@@ -374,15 +510,22 @@ void readGBufferFrame(const std::string& path, GBufferFrame& frame, int expected
     if (!file.isComplete()) throw Error(path, "G-buffer frame is truncated (incomplete pixel data)");
     allocateFromHeader(path, header, frame, expectedWidth, expectedHeight);
     Imf::FrameBuffer fb;
+    std::map<std::string, ChannelTarget> targets;
     forEachChannel(frame, [&](const std::string& name, auto& data, bool) {
       using T = typename std::decay_t<decltype(data)>::value_type;
       const Imf::Channel* channel = header.channels().findChannel(name);
       if (!channel) throw Error(path, "required channel " + name + " is missing");
       if (channel->type != pixelTypeOf<T>()) throw Error(path, "channel " + name + " has the wrong pixel type");
       fb.insert(name, sliceOf(data, pixelTypeOf<T>(), frame.width));
+      targets[name] = {reinterpret_cast<uint8_t*>(data.data()),
+                       std::is_same_v<T, float> ? EXR_PIXEL_FLOAT : EXR_PIXEL_UINT};
     });
-    file.setFrameBuffer(fb);
-    file.readPixels(0, frame.height - 1);
+    if (coreReadsPixels(header)) {
+      readPixelsWithCore(path, frame.width, frame.height, targets);
+    } else {
+      file.setFrameBuffer(fb);
+      file.readPixels(0, frame.height - 1);
+    }
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
