@@ -1,7 +1,8 @@
-// Reading one G-buffer frame back (what `pixtrace filter DIR` pays per new frame of its
-// window, and the first window pays T times), per lossless codec, on a real 1280x720 frame.
+// Writing one G-buffer frame (what `pixtrace render` pays per frame beside tracing) and
+// reading it back (what `pixtrace filter DIR` pays per new frame of its window, and the
+// first window T times), per lossless codec, on a real 1280x720 frame.
 //
-//   build/bin/bench_gbuffer_read
+//   build/bin/bench_gbuffer_io
 #include <filesystem>
 #include <string>
 
@@ -42,8 +43,20 @@ void readFrame(benchmark::State& state, GBufferCompression compression, const ch
   std::filesystem::remove(path);
 }
 
+void writeFrame(benchmark::State& state, GBufferCompression compression, const char* name) {
+  const GBufferFrame& frame = sourceFrame();
+  std::string path = (std::filesystem::temp_directory_path() / fmt::format("pixtrace-bench-write-{}.exr", name)).string();
+  for (auto _ : state) writeGBufferFrame(path, frame, compression);
+  state.counters["MB"] = static_cast<double>(std::filesystem::file_size(path)) / 1e6;
+  state.SetItemsProcessed(state.iterations() * frame.pixelCount());
+  std::filesystem::remove(path);
+}
+
 }  // namespace
 
+BENCHMARK_CAPTURE(writeFrame, none, GBufferCompression::None, "none")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(writeFrame, rle, GBufferCompression::Rle, "rle")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(writeFrame, zips, GBufferCompression::Zips, "zips")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(readFrame, none, GBufferCompression::None, "none")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(readFrame, rle, GBufferCompression::Rle, "rle")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(readFrame, zips, GBufferCompression::Zips, "zips")->Unit(benchmark::kMillisecond);
