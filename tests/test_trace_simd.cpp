@@ -146,6 +146,45 @@ TEST_P(TraceSimd, ReshadingForAChangedLightOrViewTakesTheShadowBitsItsNeighbours
   }
 }
 
+TEST_P(TraceSimd, LanesPackTheBoxKernelsRecordsAsPackingTheScalarSamplesDoes) {
+  // traceBoxes: the lanes give the colour, band and key of every sample that needs no
+  // re-shading; the records must be the bits BoxSampleLayout::pack makes of traceScalar's.
+  const size_t n = frames_[0]->gbuffer.pixelCount();
+  const Scene& scene = source_->manifest().scene;
+  const BoxSampleLayout layout = *BoxSampleLayout::of(64, 48, scene.objects.size());
+  ShadowQuery half = [](Vec3 p, Vec3) { return p.x > 0 ? ~0u : 0u; };
+  const Relighter automatic(scene, *frames_[2]->state, positionsT0_, ReshadeMode::Auto, half);
+  struct Packed {
+    int band;
+    PackedBoxSample sample;
+  };
+  std::vector<std::string> targets = simdTargetNames();
+  for (int target = 0; target < static_cast<int>(targets.size()); ++target)
+  for (const Relighter* relighter : {static_cast<const Relighter*>(nullptr), &automatic}) {
+    SCOPED_TRACE(targets[target] + (relighter ? " auto" : " never"));
+    pinSimdTarget(target);
+    NodeTracer tracer(geometry_, *frames_[0], *frames_[2], relighter, 0, 1, HiddenTest::Nearest4);
+    std::vector<Packed> scalar, lanes;
+    const TraceCounts scalarCounts = tracer.traceScalar(0, n, [&](const TracedSample& s) {
+      Packed p{};
+      if (layout.pack(s.x, s.y, s.object, p.band, p.sample.key))
+        p.sample = {s.depth, s.weight, s.r, s.g, s.b, p.sample.key}, scalar.push_back(p);
+    });
+    const TraceCounts laneCounts =
+        tracer.traceBoxes(0, n, layout, [&](int band, const PackedBoxSample& s) { lanes.push_back({band, s}); });
+    EXPECT_EQ(laneCounts.landed, scalarCounts.landed);
+    EXPECT_EQ(laneCounts.reshaded, scalarCounts.reshaded);
+    ASSERT_EQ(lanes.size(), scalar.size());
+    ASSERT_GT(scalar.size(), n / 2);
+    size_t differing = 0;
+    for (size_t k = 0; k < scalar.size(); ++k)
+      differing += lanes[k].band != scalar[k].band ||
+                   std::memcmp(&lanes[k].sample, &scalar[k].sample, sizeof(PackedBoxSample)) != 0;
+    EXPECT_EQ(differing, 0u) << "of " << scalar.size() << " samples";
+  }
+  pinSimdTarget(-1);
+}
+
 TEST_P(TraceSimd, BlockTracerStandsAsideWhereItDoesNotApply) {
   // The mirror slot takes the scalar path only (beam and pencil tracing have one implementation).
   NodeTracer mirror(geometry_, *frames_[0], *frames_[2], nullptr, kMirrorSlot, 2, HiddenTest::Nearest4);

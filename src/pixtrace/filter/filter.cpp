@@ -53,13 +53,8 @@ struct BandedSamples {
     int b0 = std::clamp(first / kFlowBandRows, 0, bands - 1), b1 = std::clamp(last / kFlowBandRows, 0, bands - 1);
     for (int b = b0; b <= b1; ++b) lists[c * bands + b].push(s, pool);
   }
-  // Files box-kernel sample s, traced in chunk c, packed under the band of its pixel.
-  void addBox(size_t c, const BoxSampleLayout& layout, const TracedSample& s, SampleBlockPool& pool) {
-    int band = 0;
-    uint32_t key = 0;
-    if (layout.pack(s.x, s.y, s.object, band, key))
-      lists[c * bands + band].push(PackedBoxSample{s.depth, s.weight, s.r, s.g, s.b, key}, pool);
-  }
+  // Files packed box-kernel sample s, traced in chunk c, under the band of its pixel.
+  void addBox(size_t c, int band, const PackedBoxSample& s, SampleBlockPool& pool) { lists[c * bands + band].push(s, pool); }
   const SampleList& of(size_t c, int band) const { return lists[c * bands + band]; }
 };
 
@@ -247,7 +242,9 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
     BandedSamples& lists = banded[g];
     const size_t begin = c * kChunkPixels, end = std::min(pixels[g], (c + 1) * kChunkPixels);
     if (box)
-      counts[task] = tracers[g].trace(begin, end, [&](const TracedSample& s) { lists.addBox(c, *box, s, samplePool); });
+      counts[task] = tracers[g].traceBoxes(begin, end, *box, [&](int band, const PackedBoxSample& s) {
+        lists.addBox(c, band, s, samplePool);
+      });
     else
       counts[task] = tracers[g].trace(begin, end, [&](const TracedSample& s) { lists.add(c, kernel, s, samplePool); });
   });

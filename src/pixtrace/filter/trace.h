@@ -132,6 +132,51 @@ class NodeTracer {
     }
     return counts;
   }
+  /// trace for the box kernel: hands each landed sample to `packed` (a callable taking int band,
+  /// const PackedBoxSample&) as the filter's band lists hold it (BoxSampleLayout::pack; a
+  /// sample past the image's far edges is dropped), in source order. Where the block tracer
+  /// applies and slot 0 is the only traced path, its lanes pack the samples that need no
+  /// re-shading themselves; the records are the bits packing trace()'s samples gives.
+  template <class Sink>
+  TraceCounts traceBoxes(size_t begin, size_t end, const BoxSampleLayout& layout, Sink&& packed) const {
+    auto pack = [&](const TracedSample& s) {
+      int band = 0;
+      uint32_t key = 0;
+      if (layout.pack(s.x, s.y, s.object, band, key)) packed(band, PackedBoxSample{s.depth, s.weight, s.r, s.g, s.b, key});
+    };
+    if (!simd_ || !simdInput_.colourR) return trace(begin, end, pack);
+    SimdTraceInput input = simdInput_;
+    input.packBoxes = true;
+    input.boxCellBits = layout.cellBits;
+    input.boxBackground = layout.background;
+    const uint32_t* objects = source_.gbuffer.nodes[0].objectId.data();
+    TraceCounts counts;
+    TracedSample sample;
+    SimdTraceBlock block;
+    for (size_t first = begin; first < end; first += kSimdBlockPixels) {
+      size_t count = std::min(kSimdBlockPixels, end - first);
+      traceBlockSimd(input, first, count, block);
+      for (size_t k = 0; k < count; ++k) {
+        bool reshaded = false;
+        TraceOutcome outcome;
+        if (block.status[k] == kTraceScalar) {
+          outcome = traceSample(first + k, sample, reshaded);
+          if (outcome == TraceOutcome::Landed) pack(sample);
+        } else if (block.status[k] == static_cast<int32_t>(TraceOutcome::Landed) &&
+                   (block.settled[k] || !reshadePair_ || objects[first + k] == kNone)) {
+          outcome = TraceOutcome::Landed;  // nothing to re-shade: the lanes' record is the sample
+          packed(block.band[k], PackedBoxSample{block.depth[k], block.weight[k], block.r[k], block.g[k], block.b[k],
+                                                static_cast<uint32_t>(block.key[k])});
+        } else {
+          TracedSample lane;
+          outcome = blockSample(block, k, first + k, lane, reshaded);
+          if (outcome == TraceOutcome::Landed) pack(lane);
+        }
+        countOutcome(counts, outcome, reshaded);
+      }
+    }
+    return counts;
+  }
   /// True when this tracer can take the block tracer: slot 0, and PIXTRACE_SCALAR_TRACE
   /// unset (set, it forces the scalar path everywhere).
   bool simdApplies() const { return simdApplies_; }

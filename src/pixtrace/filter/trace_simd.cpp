@@ -219,6 +219,39 @@ HWY_INLINE void traceMissLanes(D d, const SimdTraceInput& in, size_t i, hn::Mask
   out.weight = hn::IfThenElse(mine, hn::Set(d, 1.f), out.weight);
 }
 
+// The landed lanes' colour (GBufferFrame::pixelColour's arithmetic) and packed record
+// (BoxSampleLayout::pack's) into block entries [k, k + lanes); other lanes' entries are unused.
+template <class D>
+HWY_INLINE void packLanes(D d, const SimdTraceInput& in, size_t i, size_t k, const LaneResults<D>& out,
+                          hn::Vec<hn::RebindToUnsigned<D>> objects, SimdTraceBlock& block) {
+  const hn::RebindToSigned<D> di;
+  const hn::RebindToUnsigned<D> du;
+  auto r = hn::LoadU(d, in.colourR + i), g = hn::LoadU(d, in.colourG + i), b = hn::LoadU(d, in.colourB + i);
+  if (in.colourWeight) {
+    const auto w = hn::LoadU(d, in.colourWeight + i);
+    r = hn::Add(hn::Zero(d), hn::Mul(r, w));
+    g = hn::Add(hn::Zero(d), hn::Mul(g, w));
+    b = hn::Add(hn::Zero(d), hn::Mul(b, w));
+  }
+  hn::StoreU(r, d, block.r.data() + k);
+  hn::StoreU(g, d, block.g.data() + k);
+  hn::StoreU(b, d, block.b.data() + k);
+  // In quarter pixels, as pack(); lanes that did not land may hold anything, their key is unused.
+  const auto four = hn::Set(d, 4.f);
+  const auto qx = hn::ConvertTo(di, hn::Mul(out.x, four)), qy = hn::ConvertTo(di, hn::Mul(out.y, four));
+  const auto px = hn::ShiftRight<2>(qx), py = hn::ShiftRight<2>(qy);
+  static_assert(kFlowBandRows == 8, "the lanes find the band by a shift of 3");
+  const auto band = hn::ShiftRight<3>(py);
+  const auto cell = hn::Add(hn::Mul(hn::And(py, hn::Set(di, kFlowBandRows - 1)), hn::Set(di, in.width)), px);
+  const auto three = hn::Set(di, 3);
+  const auto stratum = hn::Add(hn::And(qx, three), hn::ShiftLeft<2>(hn::And(qy, three)));
+  const auto code = hn::IfThenElse(hn::Eq(objects, hn::Set(du, kNone)), hn::Set(du, in.boxBackground), objects);
+  const auto key = hn::Or(hn::ShiftLeftSame(hn::BitCast(di, code), in.boxCellBits + 4),
+                          hn::Or(hn::ShiftLeft<4>(cell), stratum));
+  hn::StoreU(band, di, block.band.data() + k);
+  hn::StoreU(key, di, block.key.data() + k);
+}
+
 // Pixels [i, i + lanes) into block entries [k, k + lanes): one pass per object among the
 // lanes (usually one), so every pass reads one route and one mesh.
 template <class D>
@@ -249,6 +282,7 @@ HWY_INLINE void traceLanes(D d, const SimdTraceInput& in, size_t i, size_t k, Si
   hn::StoreU(out.point.x, d, block.px.data() + k);
   hn::StoreU(out.point.y, d, block.py.data() + k);
   hn::StoreU(out.point.z, d, block.pz.data() + k);
+  if (in.packBoxes) packLanes(d, in, i, k, out, objects, block);
 }
 
 void TraceBlock(const SimdTraceInput& in, size_t begin, size_t count, SimdTraceBlock& block) {
@@ -366,6 +400,14 @@ void NodeTracer::prepareSimd() {
   simdInput_.focalRatio2 = focalRatio2_;
   simdInput_.nearest4 = hiddenTest_ != HiddenTest::Neighbourhood9;
   simdInput_.hidingDepth = simdInput_.nearest4 ? target_.depthMax2x2[0].data() : target_.depthMax3x3[0].data();
+  if (tracedPaths_ <= 1) {  // nodeColour is pixelColour: the lanes read it
+    const GBufferFrame& g = source_.gbuffer;
+    const bool derived = !g.r.empty();
+    simdInput_.colourR = derived ? g.r.data() : node.r.data();
+    simdInput_.colourG = derived ? g.g.data() : node.g.data();
+    simdInput_.colourB = derived ? g.b.data() : node.b.data();
+    simdInput_.colourWeight = derived ? nullptr : node.weight.data();
+  }
   if (reshadePair_ && relighter_->settlesInLanes() && !target_.uniformShadows[0].empty()) {
     static_assert(std::endian::native == std::endian::little, "uniformShadows' words are read as (bits, object) pairs");
     simdInput_.shadowBits = node.shadowBits.data();

@@ -67,6 +67,17 @@ struct SimdTraceInput {
   const uint32_t* shadowBits = nullptr;
   const uint32_t* uniformShadowsT0 = nullptr;
   float viewChangeCosine = 1;         ///< Relighter::kViewChangeCosine plus a margin for the lanes' rounding.
+  /// The node's colour (GBufferFrame::pixelColour) where the lanes give it (slot 0 is the
+  /// only traced path); null where NodeTracer::nodeColour decides.
+  const float* colourR = nullptr;
+  const float* colourG = nullptr;
+  const float* colourB = nullptr;
+  const float* colourWeight = nullptr;  ///< Slot 0's weight where the colour is 0 + weight x the node's; null: r, g, b are the colour.
+  /// Set: the lanes also pack each landed sample as the box kernel's band lists hold it
+  /// (BoxSampleLayout::pack, flows.h), with this layout's cell bits and background code.
+  bool packBoxes = false;
+  int boxCellBits = 0;
+  uint32_t boxBackground = 0;
 };
 
 /// The block tracer's result per pixel: a TraceOutcome (as int32), or kTraceScalar; where
@@ -78,6 +89,10 @@ struct SimdTraceBlock {
   std::array<int32_t, kSimdBlockPixels> status, settled;
   std::array<float, kSimdBlockPixels> x, y, depth, weight;
   std::array<float, kSimdBlockPixels> px, py, pz;
+  /// With SimdTraceInput::packBoxes, where Landed: the node's colour, and the band and key of
+  /// its packed record (PackedBoxSample::key).
+  std::array<float, kSimdBlockPixels> r, g, b;
+  std::array<int32_t, kSimdBlockPixels> band, key;
 };
 
 /// Traces source pixels [begin, begin + count) (count <= kSimdBlockPixels) on the best SIMD
