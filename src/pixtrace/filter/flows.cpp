@@ -33,8 +33,8 @@ void FlowBuffer::reset(int width, int height, int frames, int maxFlows, float de
   if (!fine_) std::vector<float>().swap(fineSums_);
 }
 
-void FlowBuffer::add(size_t cellIndex, int stratum, uint32_t object, float depth, float w, Vec3 colour,
-                     uint64_t frameBit) {
+void FlowBuffer::addElsewhere(size_t cellIndex, int stratum, uint32_t object, float depth, float w, Vec3 colour,
+                              uint64_t frameBit) {
   FlowCell& cell = cells_[cellIndex];
   const int quadrant = quadrantOfStratum(stratum);
   if (cell.epoch != epoch_) {
@@ -42,10 +42,8 @@ void FlowBuffer::add(size_t cellIndex, int stratum, uint32_t object, float depth
     cell.count = 0;
   }
   uint32_t k = 0;
-  for (; k < cell.count; ++k) {
-    const Flow& f = flowAt(cellIndex, k);
-    if (f.object == object && (std::abs(depth - f.depth) <= depthTolerance_ * f.depth || depth == f.depth)) break;
-  }
+  for (; k < cell.count; ++k)
+    if (sameFlow(flowAt(cellIndex, k), object, depth)) break;
   if (k == cell.count) {
     if (cell.count < static_cast<uint32_t>(maxFlows_)) {
       if (k == 1) {  // a second surface: the cell takes a block of its band's pool
@@ -72,10 +70,7 @@ void FlowBuffer::add(size_t cellIndex, int stratum, uint32_t object, float depth
   }
   Flow& flow = flowAt(cellIndex, k);
   flow.seen |= frameBit;
-  flow.weight[quadrant] += w;
-  flow.r[quadrant] += w * colour.x;
-  flow.g[quadrant] += w * colour.y;
-  flow.b[quadrant] += w * colour.z;
+  addTo(flow, quadrant, w, colour);
   if (fine_) {
     float* sums = fineSums(cellIndex, k) + 4 * stratum;
     sums[0] += w;

@@ -194,7 +194,44 @@ class FlowBuffer {
   /// Stores the frames' weights (normalised) and each seen-bit's share of them.
   void setFrameWeights(const std::vector<float>& weights);
   /// Adds weight w of a sample in 4x4 stratum `stratum` to the matching flow of cell `cellIndex`.
-  void add(size_t cellIndex, int stratum, uint32_t object, float depth, float w, Vec3 colour, uint64_t frameBit);
+  /// Inline for the common cases, a cell's first sample of this frame and a sample of its
+  /// first flow: every splat passes here (issue 8's hot path).
+  void add(size_t cellIndex, int stratum, uint32_t object, float depth, float w, Vec3 colour, uint64_t frameBit) {
+    FlowCell& cell = cells_[cellIndex];
+    const int quadrant = quadrantOfStratum(stratum);
+    if (!fine_ && cell.epoch != epoch_) {  // the cell's first sample: its first flow
+      cell.epoch = epoch_;
+      cell.count = 1;
+      Flow& fresh = cell.first;
+      fresh.object = object;
+      fresh.depth = depth;
+      fresh.seen = frameBit;
+      for (int q = 0; q < kQuadrants; ++q) fresh.weight[q] = fresh.r[q] = fresh.g[q] = fresh.b[q] = 0;
+      addTo(fresh, quadrant, w, colour);
+      return;
+    }
+    if (!fine_ && cell.count > 0 && sameFlow(cell.first, object, depth)) {
+      cell.first.seen |= frameBit;
+      addTo(cell.first, quadrant, w, colour);
+      return;
+    }
+    addElsewhere(cellIndex, stratum, object, depth, w, colour, frameBit);
+  }
+  /// add for every other case: a cell of an older frame in the 4x4 mode, a sample of a
+  /// later flow, a new flow, a full cell.
+  void addElsewhere(size_t cellIndex, int stratum, uint32_t object, float depth, float w, Vec3 colour,
+                    uint64_t frameBit);
+  /// Whether a sample of `object` at `depth` belongs to flow f: the same object at about its depth.
+  bool sameFlow(const Flow& f, uint32_t object, float depth) const {
+    return f.object == object && (std::abs(depth - f.depth) <= depthTolerance_ * f.depth || depth == f.depth);
+  }
+  /// Adds weight w of colour `colour` to quadrant q of flow f.
+  static void addTo(Flow& f, int q, float w, Vec3 colour) {
+    f.weight[q] += w;
+    f.r[q] += w * colour.x;
+    f.g[q] += w * colour.y;
+    f.b[q] += w * colour.z;
+  }
   /// The 4x4 mode's sums of flow k of a cell: per stratum weight, r, g, b.
   float* fineSums(size_t cellIndex, uint32_t k) { return &fineSums_[(cellIndex * kMaxFlows + k) * kFineStrata * 4]; }
   const float* fineSums(size_t cellIndex, uint32_t k) const {
