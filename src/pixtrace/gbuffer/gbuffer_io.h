@@ -13,13 +13,17 @@ namespace pixtrace {
 
 /// Lossless EXR compression of G-buffer frames (docs/RESULTS.md measures each on real frames).
 enum class GBufferCompression { None, Rle, Zips, Zip, Piz };
+/// The codec `render` writes by default: none. Read with OpenEXRCore, a 1280x720 frame takes
+/// 21 ms uncompressed against 74 ms with RLE, whose byte predictor is undone serially, and is
+/// written in 2.5x less time; RLE's file is 30% smaller (docs/RESULTS.md, bench_gbuffer_io).
+constexpr GBufferCompression kDefaultGBufferCompression = GBufferCompression::None;
 /// The names of the compressions, for parsing, printing and help.
 const std::vector<NamedValue<GBufferCompression>>& gbufferCompressionNames();
 
 /// Writes one frame as a multi-channel EXR (written to a temporary name, then renamed), its AOV
 /// channels when it has them, with the standard attributes of every output (framesPerSecond when > 0).
 void writeGBufferFrame(const std::string& path, const GBufferFrame& frame,
-                       GBufferCompression compression = GBufferCompression::Rle, double framesPerSecond = 0);
+                       GBufferCompression compression = kDefaultGBufferCompression, double framesPerSecond = 0);
 /// Reads one frame into `frame`, reusing its storage, its AOVs when it stores them (the filter
 /// ignores them); throws as the other overload. With an expected size (a sequence's, > 0)
 /// a header of any other size is refused before anything is allocated for its pixels: a

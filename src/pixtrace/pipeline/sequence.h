@@ -46,7 +46,7 @@ struct GBufferRenderSettings {
   uint64_t seed = 1;                 ///< Seed of every random choice (jitter).
   int trackingEpoch = kTrackingEpochFrames;  ///< Frames per tracking epoch of the surface-tracked jitter (render/jitter.h).
   int shadowMapSize = 0;             ///< > 0: also store each frame's shadow buffers at this size.
-  GBufferCompression compression = GBufferCompression::Rle;  ///< EXR codec of stored frames (the fastest to write; docs/RESULTS.md).
+  GBufferCompression compression = kDefaultGBufferCompression;  ///< EXR codec of stored frames.
   /// The whole sequence the manifest lists when `frames` is one shard of it (farm jobs);
   /// empty (count 0) = `frames`. Every shard of a sequence writes the same manifest.
   FrameRange sequence;
