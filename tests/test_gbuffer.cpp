@@ -61,6 +61,17 @@ bool bitIdentical(const std::vector<T>& a, const std::vector<T>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 
+// Every node channel of every slot of `read` holds `original`'s bits.
+void expectNodesBitIdentical(const GBufferFrame& read, const GBufferFrame& original) {
+  ASSERT_EQ(read.nodes.size(), original.nodes.size());
+  for (size_t s = 0; s < original.nodes.size(); ++s) {
+    for (const auto& c : gbuffer_channels::nodeFloatChannels())
+      EXPECT_TRUE(bitIdentical(read.nodes[s].*c.member, original.nodes[s].*c.member)) << "node" << s << "." << c.suffix;
+    for (const auto& c : gbuffer_channels::nodeUintChannels())
+      EXPECT_TRUE(bitIdentical(read.nodes[s].*c.member, original.nodes[s].*c.member)) << "node" << s << "." << c.suffix;
+  }
+}
+
 }  // namespace
 
 TEST(GBuffer, FrameRoundTripIsBitIdentical) {
@@ -74,12 +85,7 @@ TEST(GBuffer, FrameRoundTripIsBitIdentical) {
   ASSERT_EQ(read.nodes.size(), 3u);
   EXPECT_TRUE(bitIdentical(read.r, original.r));
   EXPECT_TRUE(bitIdentical(read.sampleY, original.sampleY));
-  for (size_t s = 0; s < 3; ++s) {
-    for (const auto& c : gbuffer_channels::nodeFloatChannels())
-      EXPECT_TRUE(bitIdentical(read.nodes[s].*c.member, original.nodes[s].*c.member)) << "node" << s << "." << c.suffix;
-    for (const auto& c : gbuffer_channels::nodeUintChannels())
-      EXPECT_TRUE(bitIdentical(read.nodes[s].*c.member, original.nodes[s].*c.member)) << "node" << s << "." << c.suffix;
-  }
+  expectNodesBitIdentical(read, original);
   ASSERT_EQ(read.matrices.size(), 1u);
   EXPECT_EQ(read.matrices[0].matrix, original.matrices[0].matrix);
   EXPECT_EQ(read.matrices[0].objectId, 2u);
@@ -114,12 +120,7 @@ TEST(GBuffer, EveryCodecReadsBackEveryChannelBitForBitAcrossItsLineBlocks) {
     readGBufferFrame(frameFilePath(dir, 0), read, 37, 93);
     EXPECT_TRUE(bitIdentical(read.sampleX, original.sampleX));
     EXPECT_TRUE(bitIdentical(read.sampleY, original.sampleY));
-    for (uint32_t s = 0; s < 3; ++s) {
-      for (const auto& c : gbuffer_channels::nodeFloatChannels())
-        EXPECT_TRUE(bitIdentical(read.nodes[s].*c.member, original.nodes[s].*c.member)) << "node" << s << "." << c.suffix;
-      for (const auto& c : gbuffer_channels::nodeUintChannels())
-        EXPECT_TRUE(bitIdentical(read.nodes[s].*c.member, original.nodes[s].*c.member)) << "node" << s << "." << c.suffix;
-    }
+    expectNodesBitIdentical(read, original);
   }
 }
 

@@ -108,29 +108,7 @@ class NodeTracer {
   /// are traced by traceSample in their turn, so samples still reach `landed` in source order.
   template <class Sink>
   TraceCounts traceBlocks(size_t begin, size_t end, Sink&& landed) const {
-    TraceCounts counts;
-    TracedSample sample;
-    SimdTraceBlock block;
-    for (size_t first = begin; first < end; first += kSimdBlockPixels) {
-      size_t count = std::min(kSimdBlockPixels, end - first);
-      traceBlockSimd(simdInput_, first, count, block);
-      for (size_t k = 0; k < count; ++k) {
-        bool reshaded = false;
-        TraceOutcome outcome;
-        if (block.status[k] == kTraceScalar) {
-          outcome = traceSample(first + k, sample, reshaded);
-          if (outcome == TraceOutcome::Landed) landed(sample);
-        } else {
-          // A record of its own, never passed by address: the compiler keeps it in registers, so
-          // the sink does not reload from the stack what was just stored there (a stall).
-          TracedSample lane;
-          outcome = blockSample(block, k, first + k, lane, reshaded);
-          if (outcome == TraceOutcome::Landed) landed(lane);
-        }
-        countOutcome(counts, outcome, reshaded);
-      }
-    }
-    return counts;
+    return traceLaneBlocks(begin, end, simdInput_, landed, [](const SimdTraceBlock&, size_t, size_t) { return false; });
   }
   /// trace for the box kernel: hands each landed sample to `packed` (a callable taking int band,
   /// const PackedBoxSample&) as the filter's band lists hold it (BoxSampleLayout::pack; a
@@ -150,32 +128,15 @@ class NodeTracer {
     input.boxCellBits = layout.cellBits;
     input.boxBackground = layout.background;
     const uint32_t* objects = source_.gbuffer.nodes[0].objectId.data();
-    TraceCounts counts;
-    TracedSample sample;
-    SimdTraceBlock block;
-    for (size_t first = begin; first < end; first += kSimdBlockPixels) {
-      size_t count = std::min(kSimdBlockPixels, end - first);
-      traceBlockSimd(input, first, count, block);
-      for (size_t k = 0; k < count; ++k) {
-        bool reshaded = false;
-        TraceOutcome outcome;
-        if (block.status[k] == kTraceScalar) {
-          outcome = traceSample(first + k, sample, reshaded);
-          if (outcome == TraceOutcome::Landed) pack(sample);
-        } else if (block.status[k] == static_cast<int32_t>(TraceOutcome::Landed) &&
-                   (block.settled[k] || !reshadePair_ || objects[first + k] == kNone)) {
-          outcome = TraceOutcome::Landed;  // nothing to re-shade: the lanes' record is the sample
-          packed(block.band[k], PackedBoxSample{block.depth[k], block.weight[k], block.r[k], block.g[k], block.b[k],
-                                                static_cast<uint32_t>(block.key[k])});
-        } else {
-          TracedSample lane;
-          outcome = blockSample(block, k, first + k, lane, reshaded);
-          if (outcome == TraceOutcome::Landed) pack(lane);
-        }
-        countOutcome(counts, outcome, reshaded);
-      }
-    }
-    return counts;
+    return traceLaneBlocks(begin, end, input, pack, [&](const SimdTraceBlock& block, size_t k, size_t i) {
+      // Landed with nothing to re-shade: the lanes' record is the sample.
+      if (block.status[k] != static_cast<int32_t>(TraceOutcome::Landed) ||
+          !(block.settled[k] || !reshadePair_ || objects[i] == kNone))
+        return false;
+      packed(block.band[k], PackedBoxSample{block.depth[k], block.weight[k], block.r[k], block.g[k], block.b[k],
+                                            static_cast<uint32_t>(block.key[k])});
+      return true;
+    });
   }
   /// True when this tracer can take the block tracer: slot 0, and PIXTRACE_SCALAR_TRACE
   /// unset (set, it forces the scalar path everywhere).
@@ -205,6 +166,39 @@ class NodeTracer {
  private:
   /// Fills simdRoutes_ and simdInput_ and decides simdApplies_ (called by the constructor).
   void prepareSimd();
+  /// The block loop of traceBlocks and traceBoxes: source pixels [begin, end) traced by the
+  /// lanes as `input` asks, a block at a time; a landed lane that `direct(block, k, pixel)`
+  /// takes (returns true) is its, every other landed sample goes to `landed` as a
+  /// TracedSample (traceSample's lanes in their turn, so the order is the source order).
+  template <class Sink, class Direct>
+  TraceCounts traceLaneBlocks(size_t begin, size_t end, const SimdTraceInput& input, Sink&& landed,
+                              Direct&& direct) const {
+    TraceCounts counts;
+    TracedSample sample;
+    SimdTraceBlock block;
+    for (size_t first = begin; first < end; first += kSimdBlockPixels) {
+      size_t count = std::min(kSimdBlockPixels, end - first);
+      traceBlockSimd(input, first, count, block);
+      for (size_t k = 0; k < count; ++k) {
+        bool reshaded = false;
+        TraceOutcome outcome;
+        if (block.status[k] == kTraceScalar) {
+          outcome = traceSample(first + k, sample, reshaded);
+          if (outcome == TraceOutcome::Landed) landed(sample);
+        } else if (direct(block, k, first + k)) {
+          outcome = TraceOutcome::Landed;
+        } else {
+          // A record of its own, never passed by address: the compiler keeps it in registers, so
+          // the sink does not reload from the stack what was just stored there (a stall).
+          TracedSample lane;
+          outcome = blockSample(block, k, first + k, lane, reshaded);
+          if (outcome == TraceOutcome::Landed) landed(lane);
+        }
+        countOutcome(counts, outcome, reshaded);
+      }
+    }
+    return counts;
+  }
   /// The record of block pixel k (source pixel i) that the lanes traced, re-shaded as
   /// traceSample would.
   TraceOutcome blockSample(const SimdTraceBlock& block, size_t k, size_t i, TracedSample& out, bool& reshaded) const {
