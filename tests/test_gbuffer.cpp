@@ -255,8 +255,10 @@ void addRandomAovs(GBufferFrame& frame, uint64_t seed) {
     for (float& v : frame.aovs.*c.member) v = rng.uniform() * 20.f - 10.f;
 }
 
-// Copies the EXR at `from` to `to` without channel `dropped` (a file another tool could write).
-void copyWithoutChannel(const std::string& from, const std::string& to, const std::string& dropped) {
+// Copies the EXR at `from` to `to` without channel `dropped`, and with a float channel `added`
+// of its own when one is named (files another tool could write).
+void copyWithoutChannel(const std::string& from, const std::string& to, const std::string& dropped,
+                        const std::string& added = "") {
   Imf::InputFile in(from.c_str());
   Imf::Header header = in.header();
   Imath::Box2i dw = header.dataWindow();
@@ -273,6 +275,11 @@ void copyWithoutChannel(const std::string& from, const std::string& to, const st
   }
   in.setFrameBuffer(fb);
   in.readPixels(dw.min.y, dw.max.y);
+  if (!added.empty()) {
+    kept.insert(added, Imf::Channel(Imf::FLOAT));
+    storage.emplace_back(n, 0x3F000000u);  // 0.5 everywhere
+    fb.insert(added, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(storage.back().data()), 4, 4 * (dw.max.x + 1)));
+  }
   header.channels() = kept;
   Imf::OutputFile out(to.c_str(), header);
   out.setFrameBuffer(fb);
@@ -280,6 +287,20 @@ void copyWithoutChannel(const std::string& from, const std::string& to, const st
 }
 
 }  // namespace
+
+TEST(GBuffer, AChannelTheReaderDoesNotKnowIsSkippedInEveryCodec) {
+  // The pixels are unpacked by channel name (gbuffer_io.cpp, OpenEXRCore): a channel another
+  // tool added must neither land in the frame nor shift the channels after it.
+  std::string dir = test::scratchDir("extra-channel");
+  GBufferFrame original = randomFrame(21, 40, 2, 29);
+  for (GBufferCompression compression : {GBufferCompression::None, GBufferCompression::Rle, GBufferCompression::Zip}) {
+    writeGBufferFrame(frameFilePath(dir, 0), original, compression);
+    copyWithoutChannel(frameFilePath(dir, 0), frameFilePath(dir, 1), "", "node0.extra");  // sorts among slot 0's
+    GBufferFrame read = readGBufferFrame(frameFilePath(dir, 1));
+    expectNodesBitIdentical(read, original);
+    EXPECT_TRUE(bitIdentical(read.sampleX, original.sampleX));
+  }
+}
 
 TEST(GBuffer, AovChannelsRoundTripAndAFrameWithoutThemStillReads) {
   std::string dir = test::scratchDir("aovs");

@@ -1,5 +1,6 @@
 // The SIMD block tracer (trace_simd.h) against the scalar traceSample on real rendered
 // frames: the same outcomes and the same TracedSample bits, in the same order.
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <vector>
@@ -152,6 +153,18 @@ TEST_P(TraceSimd, LanesPackTheBoxKernelsRecordsAsPackingTheScalarSamplesDoes) {
   const size_t n = frames_[0]->gbuffer.pixelCount();
   const Scene& scene = source_->manifest().scene;
   const BoxSampleLayout layout = *BoxSampleLayout::of(64, 48, scene.objects.size());
+  // Misses along the far edges whose offsets round them onto the edge (63 + (1 - 2^-24) is 64
+  // in floats): pack() drops them, and so must the lanes.
+  GBufferFrame& source = const_cast<GBufferFrame&>(frames_[0]->gbuffer);
+  const float lastBelowOne = std::nextafter(1.f, 0.f);
+  for (int y = 0; y < 48; y += 3) {
+    source.nodes[0].objectId[static_cast<size_t>(y) * 64 + 63] = kNone;
+    source.sampleX[static_cast<size_t>(y) * 64 + 63] = lastBelowOne;
+  }
+  for (int x = 0; x < 64; x += 3) {
+    source.nodes[0].objectId[47 * 64 + x] = kNone;
+    source.sampleY[47 * 64 + x] = lastBelowOne;
+  }
   ShadowQuery half = [](Vec3 p, Vec3) { return p.x > 0 ? ~0u : 0u; };
   const Relighter automatic(scene, *frames_[2]->state, positionsT0_, ReshadeMode::Auto, half);
   struct Packed {
@@ -165,11 +178,15 @@ TEST_P(TraceSimd, LanesPackTheBoxKernelsRecordsAsPackingTheScalarSamplesDoes) {
     pinSimdTarget(target);
     NodeTracer tracer(geometry_, *frames_[0], *frames_[2], relighter, 0, 1, HiddenTest::Nearest4);
     std::vector<Packed> scalar, lanes;
+    size_t dropped = 0;
     const TraceCounts scalarCounts = tracer.traceScalar(0, n, [&](const TracedSample& s) {
       Packed p{};
       if (layout.pack(s.x, s.y, s.object, p.band, p.sample.key))
         p.sample = {s.depth, s.weight, s.r, s.g, s.b, p.sample.key}, scalar.push_back(p);
+      else
+        ++dropped;
     });
+    EXPECT_GT(dropped, 0u) << "some edge misses must reach the far edges";
     const TraceCounts laneCounts =
         tracer.traceBoxes(0, n, layout, [&](int band, const PackedBoxSample& s) { lanes.push_back({band, s}); });
     EXPECT_EQ(laneCounts.landed, scalarCounts.landed);

@@ -133,8 +133,9 @@ class NodeTracer {
       if (block.status[k] != static_cast<int32_t>(TraceOutcome::Landed) ||
           !(block.settled[k] || !reshadePair_ || objects[i] == kNone))
         return false;
-      packed(block.band[k], PackedBoxSample{block.depth[k], block.weight[k], block.r[k], block.g[k], block.b[k],
-                                            static_cast<uint32_t>(block.key[k])});
+      if (block.band[k] >= 0)  // else past the image's far edges: landed, and dropped as pack() drops it
+        packed(block.band[k], PackedBoxSample{block.depth[k], block.weight[k], block.r[k], block.g[k], block.b[k],
+                                              static_cast<uint32_t>(block.key[k])});
       return true;
     });
   }

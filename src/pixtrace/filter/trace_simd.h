@@ -90,7 +90,8 @@ struct SimdTraceBlock {
   std::array<float, kSimdBlockPixels> x, y, depth, weight;
   std::array<float, kSimdBlockPixels> px, py, pz;
   /// With SimdTraceInput::packBoxes, where Landed: the node's colour, and the band and key of
-  /// its packed record (PackedBoxSample::key).
+  /// its packed record (PackedBoxSample::key); band -1 where pack() drops the sample (past
+  /// the image's far edges).
   std::array<float, kSimdBlockPixels> r, g, b;
   std::array<int32_t, kSimdBlockPixels> band, key;
 };

@@ -374,7 +374,12 @@ void checkHeaderAttributeSizes(const std::string& path) {
 // before it returns the code, so the Error can say what OpenEXR found.
 thread_local std::string exrCoreMessage;
 
-void keepExrCoreMessage(exr_const_context_t, exr_result_t, const char* message) { exrCoreMessage = message ? message : ""; }
+void keepExrCoreMessage(exr_const_context_t, exr_result_t, const char* message) {
+  try {
+    exrCoreMessage = message ? message : "";
+  } catch (...) {  // nothing may unwind through OpenEXRCore's C frames
+  }
+}
 
 // Throws the Error of a failed OpenEXRCore call on `path`.
 void checkExrCore(const std::string& path, exr_result_t result) {
@@ -447,6 +452,7 @@ void readPixelsWithCore(const std::string& path, int width, int height,
     throw Error(path, "truncated or corrupt G-buffer frame (its chunks do not cover its scan lines)");
   const size_t rowBytes = static_cast<size_t>(width) * 4;
   tbb::parallel_for(tbb::blocked_range<int>(0, chunks, 8), [&](const tbb::blocked_range<int>& range) {
+    exrCoreMessage.clear();  // a message this thread kept from an earlier file is not this one's
     ExrCoreDecoder decoder(file.context);
     exr_decode_pipeline_t& pipe = decoder.pipeline;
     for (int chunk = range.begin(); chunk != range.end(); ++chunk) {
@@ -454,14 +460,21 @@ void readPixelsWithCore(const std::string& path, int width, int height,
       if (y >= height) break;
       exr_chunk_info_t info;
       checkExrCore(path, exr_read_scanline_chunk_info(file.context, 0, y, &info));
+      const std::string chunkName = "chunk at line " + std::to_string(y);
       if (info.start_y != y || info.width != width || info.height < 1 || info.start_y + info.height > height)
-        throw Error(path, "truncated or corrupt G-buffer frame (chunk at line " + std::to_string(y) + " does not fit the image)");
+        throw Error(path, "truncated or corrupt G-buffer frame (" + chunkName + " does not fit the image)");
+      // OpenEXRCore 3.1 would take such a chunk and unpack a buffer nothing filled.
+      if (info.packed_size == 0 || (info.compression == EXR_COMPRESSION_NONE && info.packed_size != info.unpacked_size))
+        throw Error(path, "truncated or corrupt G-buffer frame (" + chunkName + " holds " +
+                              std::to_string(info.packed_size) + " bytes where " + std::to_string(info.unpacked_size) +
+                              " are expected)");
       if (!decoder.initialised) {
         checkExrCore(path, exr_decoding_initialize(file.context, 0, &info, &pipe));
         decoder.initialised = true;
       } else {
         checkExrCore(path, exr_decoding_update(file.context, 0, &info, &pipe));
       }
+      size_t filled = 0;
       for (int16_t c = 0; c < pipe.channel_count; ++c) {
         exr_coding_channel_info_t& channel = pipe.channels[c];
         auto target = targets.find(channel.channel_name);
@@ -469,12 +482,17 @@ void readPixelsWithCore(const std::string& path, int width, int height,
           channel.decode_to_ptr = nullptr;  // not one the frame reads: skipped
           continue;
         }
+        ++filled;
         channel.decode_to_ptr = target->second.data + static_cast<size_t>(info.start_y) * rowBytes;
         channel.user_pixel_stride = 4;
         channel.user_line_stride = static_cast<int32_t>(rowBytes);
         channel.user_bytes_per_element = 4;
         channel.user_data_type = channel.data_type;
       }
+      // Every channel the header promised (and Imf checked) must be in the file the chunks come
+      // from: it is opened a second time, and could have been replaced in between.
+      if (filled != targets.size())
+        throw Error(path, "truncated or corrupt G-buffer frame (" + chunkName + " lacks channels its header listed)");
       checkExrCore(path, exr_decoding_choose_default_routines(file.context, 0, &pipe));
       checkExrCore(path, exr_decoding_run(file.context, 0, &pipe));
     }
