@@ -415,6 +415,9 @@ struct ExrCoreDecoder {
   ExrCoreDecoder& operator=(const ExrCoreDecoder&) = delete;
 };
 
+// The C library numbers the pixel types as the C++ one does, so pixelTypeOf serves both.
+static_assert(static_cast<int>(Imf::UINT) == EXR_PIXEL_UINT && static_cast<int>(Imf::FLOAT) == EXR_PIXEL_FLOAT);
+
 // Where one channel of the frame goes: a whole image of 4-byte values, row-major.
 struct ChannelTarget {
   uint8_t* data;
@@ -441,7 +444,7 @@ bool coreReadsPixels(const Imf::Header& header) {
 // Reads the scan lines of `path` into `targets` (by channel name; channels not listed are
 // skipped) with OpenEXRCore, chunks in parallel. Imf::InputFile converts every value byte by
 // byte from the file's order; OpenEXRCore copies whole lines: a 1280x720 frame read 7x faster
-// (bench_gbuffer_read, docs/RESULTS.md).
+// (bench_gbuffer_io, docs/RESULTS.md).
 void readPixelsWithCore(const std::string& path, int width, int height,
                         const std::map<std::string, ChannelTarget>& targets) {
   ExrCoreFile file(path);
@@ -460,14 +463,15 @@ void readPixelsWithCore(const std::string& path, int width, int height,
       if (y >= height) break;
       exr_chunk_info_t info;
       checkExrCore(path, exr_read_scanline_chunk_info(file.context, 0, y, &info));
-      const std::string chunkName = "chunk at line " + std::to_string(y);
+      auto corruptChunk = [&](const std::string& what) {
+        return Error(path, "truncated or corrupt G-buffer frame (chunk at line " + std::to_string(y) + " " + what + ")");
+      };
       if (info.start_y != y || info.width != width || info.height < 1 || info.start_y + info.height > height)
-        throw Error(path, "truncated or corrupt G-buffer frame (" + chunkName + " does not fit the image)");
+        throw corruptChunk("does not fit the image");
       // OpenEXRCore 3.1 would take such a chunk and unpack a buffer nothing filled.
       if (info.packed_size == 0 || (info.compression == EXR_COMPRESSION_NONE && info.packed_size != info.unpacked_size))
-        throw Error(path, "truncated or corrupt G-buffer frame (" + chunkName + " holds " +
-                              std::to_string(info.packed_size) + " bytes where " + std::to_string(info.unpacked_size) +
-                              " are expected)");
+        throw corruptChunk("holds " + std::to_string(info.packed_size) + " bytes where " +
+                           std::to_string(info.unpacked_size) + " are expected");
       if (!decoder.initialised) {
         checkExrCore(path, exr_decoding_initialize(file.context, 0, &info, &pipe));
         decoder.initialised = true;
@@ -492,7 +496,7 @@ void readPixelsWithCore(const std::string& path, int width, int height,
       // Every channel the header promised (and Imf checked) must be in the file the chunks come
       // from: it is opened a second time, and could have been replaced in between.
       if (filled != targets.size())
-        throw Error(path, "truncated or corrupt G-buffer frame (" + chunkName + " lacks channels its header listed)");
+        throw corruptChunk("lacks channels its header listed");
       checkExrCore(path, exr_decoding_choose_default_routines(file.context, 0, &pipe));
       checkExrCore(path, exr_decoding_run(file.context, 0, &pipe));
     }
@@ -535,8 +539,7 @@ void readGBufferFrame(const std::string& path, GBufferFrame& frame, int expected
       if (!channel) throw Error(path, "required channel " + name + " is missing");
       if (channel->type != pixelTypeOf<T>()) throw Error(path, "channel " + name + " has the wrong pixel type");
       fb.insert(name, sliceOf(data, pixelTypeOf<T>(), frame.width));
-      targets[name] = {reinterpret_cast<uint8_t*>(data.data()),
-                       std::is_same_v<T, float> ? EXR_PIXEL_FLOAT : EXR_PIXEL_UINT};
+      targets[name] = {reinterpret_cast<uint8_t*>(data.data()), static_cast<exr_pixel_type_t>(pixelTypeOf<T>())};
     });
     if (coreReadsPixels(header)) {
       readPixelsWithCore(path, frame.width, frame.height, targets);
