@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "pixtrace/core/files.h"
 #include "pixtrace/core/image.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
 #include "support/test_support.h"
@@ -136,7 +137,24 @@ TEST(CliFilter, WindowLongerThanTheSequenceWarnsAndClips) {
   EXPECT_EQ(j["frames"][0]["windowFirst"], 0);
   EXPECT_EQ(j["frames"][0]["windowLast"], 5);
   EXPECT_TRUE(fs::exists(out + "/frame_000005.png"));
-  EXPECT_TRUE(fs::exists(out + "/coverage_000005.exr"));
+}
+
+// The coverage AOV is written on request alone, and asking for it makes a frame done without
+// it incomplete: the rerun redoes every frame rather than skipping frames that lack the file.
+TEST(CliFilter, TheCoverageAovIsWrittenOnlyWhenAskedForAndAskingRedoesFramesWithoutIt) {
+  std::string dir = renderSmall("coverage-aov");
+  std::string out = dir + "-out";
+  auto plain = test::runCli(fmt::format("filter {} --window 4 --quiet --out {}", dir, out));
+  ASSERT_EQ(plain.exitCode, 0) << plain.output;
+  EXPECT_TRUE(fs::exists(out + "/frame_000005.exr"));
+  EXPECT_FALSE(fs::exists(out + "/coverage_000005.exr"));
+  auto asked = test::runCli(fmt::format("filter {} --window 4 --coverage --quiet --out {}", dir, out));
+  ASSERT_EQ(asked.exitCode, 0) << asked.output;
+  EXPECT_EQ(asked.output.find("already complete"), std::string::npos) << asked.output;
+  for (int f = 0; f < 6; ++f) EXPECT_TRUE(fs::exists(out + "/" + sequenceFileName(f, "exr", "coverage"))) << f;
+  auto again = test::runCli(fmt::format("filter {} --window 4 --coverage --quiet --out {}", dir, out));
+  ASSERT_EQ(again.exitCode, 0) << again.output;
+  EXPECT_NE(again.output.find("6 output frames already complete"), std::string::npos) << again.output;
 }
 
 TEST(CliFilter, FailureMidwayLeavesOnlyCompleteFrames) {

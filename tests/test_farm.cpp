@@ -211,7 +211,7 @@ TEST(Farm, HandlesGiveTheEndFramesTheWindowsOfRun) {
   EXPECT_TRUE(fs::exists(frameFilePath(farmGBufferDir(job), kFrames + 1)));
   singleProcess(dir + "/without", scene);
   for (int f = 0; f < kFrames; ++f)
-    for (const std::string& name : {sequenceFileName(f, "exr"), sequenceFileName(f, "png"), sequenceFileName(f, "exr", "coverage")})
+    for (const std::string& name : filteredFrameFiles(f, FilteredOutputs{}))
       EXPECT_TRUE(fileBytes(run.outDir + "/" + name) == fileBytes(farmOutputDir(job) + "/" + name)) << name;
   // The handles matter: without them the first frame's window slides inward.
   const std::string first = sequenceFileName(0, "exr");
@@ -290,7 +290,7 @@ TEST(Farm, RunResumesAndMatchesRenderThenFilter) {
   EXPECT_EQ(again.frames[5].outputFrame, 5);
   EXPECT_LE(again.framesRendered, kWindow);  // only frame 2's window
   for (int f = 0; f < kFrames; ++f)
-    for (const std::string& name : {sequenceFileName(f, "exr"), sequenceFileName(f, "png"), sequenceFileName(f, "exr", "coverage")})
+    for (const std::string& name : filteredFrameFiles(f, FilteredOutputs{}))
       EXPECT_TRUE(fileBytes(dir + "/single/out/" + name) == fileBytes(run.outDir + "/" + name)) << name;
 }
 

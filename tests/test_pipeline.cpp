@@ -52,6 +52,7 @@ void expectRunMatchesRenderThenFilter(const std::string& sceneName, int shadowMa
   Scene scene = builtinScene(sceneName);
   RunSettings run = smallRun(dir, 8, 4, shadowMapSize);
   run.filter.shadows = shadows;
+  run.outputs.coverage = true;
   RunReport report = runPipeline(scene, run);
   ASSERT_EQ(report.framesFiltered, 8);
 
@@ -64,6 +65,9 @@ void expectRunMatchesRenderThenFilter(const std::string& sceneName, int shadowMa
     FilteredFrame fromDisk = filter.execute(t0);
     Image fromRun = readImage(sequenceFilePath(run.outDir, t0, "exr"));
     EXPECT_TRUE(sameBits(fromRun, roundedTo(kFilteredExrPixels, fromDisk.color))) << sceneName << " frame " << t0;
+    EXPECT_TRUE(sameBits(readImage(sequenceFilePath(run.outDir, t0, "exr", "coverage")),
+                         roundedTo(kFilteredExrPixels, fromDisk.coverage)))
+        << sceneName << " coverage of frame " << t0;
     EXPECT_EQ(fileBytes(frameFilePath(sequence, t0)), fileBytes(frameFilePath(run.keepGBufferDir, t0)))
         << "kept G-buffer frame " << t0 << " differs from `render`'s";
   }

@@ -145,6 +145,7 @@ void addFilterOptions(CLI::App* cmd, FilterOptions& o) {
          },
          kMaxMemoryHelp)
       ->default_str(kDefaultMemoryLimit);
+  cmd->add_flag("--coverage", o.outputs.coverage, kCoverageHelp);
 }
 
 FilterSettings filterSettingsOf(const FilterOptions& o) {

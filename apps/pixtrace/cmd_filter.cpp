@@ -56,9 +56,11 @@ void runFilter(const FilterCommandOptions& o) {
 
   nlohmann::json log = filterSettingsJson(settings);  // what ran, every automatic choice resolved
   log["input"] = o.input;
+  log["coverage"] = o.filter.outputs.coverage;
   log["frames"] = nlohmann::json::array();
   ProgressReporter progress(static_cast<long>(outputs.size()), "filter", o.common.quiet);
-  FilterPass pass = filterSequenceFrames(filter, o.input, outputs, o.output, o.force, [&] { progress.update(); });
+  FilterPass pass =
+      filterSequenceFrames(filter, o.input, outputs, o.output, o.force, [&] { progress.update(); }, o.filter.outputs);
   progress.done();
   FilterStats total;
   for (const FilterStats& stats : pass.frames) {
@@ -87,7 +89,7 @@ void registerFilterCommands(CLI::App& app) {
   auto options = std::make_shared<FilterCommandOptions>();
   CLI::App* cmd = app.add_subcommand("filter", "Anti-alias a G-buffer sequence with the pixel-tracing filter");
   cmd->add_option("DIR", options->input, "G-buffer sequence directory (from `pixtrace render`)")->required();
-  cmd->add_option("-o,--out", options->output, "Output directory for frame_*.exr/png and coverage_*.exr")->required();
+  cmd->add_option("-o,--out", options->output, "Output directory for frame_*.exr/png (coverage_*.exr with --coverage) and filter.json")->required();
   cmd->add_option("--frames", options->frames, "Output frames A:B (half-open); default: the whole sequence");
   addFilterOptions(cmd, options->filter);
   addForceFlag(cmd, options->force);

@@ -22,7 +22,8 @@ struct RunOptions {
 void runRun(RunOptions& o) {
   ThreadScope threads(o.common);
   Scene scene = resolveGBufferSettings(o.scene, o.gbuffer);
-  RunSettings settings{o.gbuffer.settings, filterSettingsOf(o.filter), o.out, o.keepGBuffer, o.filter.maxMemoryBytes};
+  RunSettings settings{o.gbuffer.settings, filterSettingsOf(o.filter), o.out, o.keepGBuffer, o.filter.maxMemoryBytes,
+                       o.filter.outputs};
   ProgressReporter progress(settings.render.frames.count(), "run", o.common.quiet);
   RunReport r = runPipeline(scene, settings, [&] { progress.update(); });
   progress.done();
@@ -47,7 +48,7 @@ void registerRunCommand(CLI::App& app) {
   options->gbuffer.settings.handles = kDefaultRunHandles;
   addHandlesOption(cmd, options->gbuffer.settings.handles);
   addFilterOptions(cmd, options->filter);
-  cmd->add_option("-o,--out", options->out, "Output directory for frame_*.exr/png, coverage_*.exr and run.json")
+  cmd->add_option("-o,--out", options->out, "Output directory for frame_*.exr/png (coverage_*.exr with --coverage) and run.json")
       ->required();
   cmd->add_option("--keep-gbuffer", options->keepGBuffer,
                   "Also write the G-buffer sequence here (what `pixtrace filter` reads)");

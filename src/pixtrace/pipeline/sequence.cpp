@@ -26,6 +26,12 @@ namespace fs = std::filesystem;
 
 namespace pixtrace {
 
+std::vector<std::string> filteredFrameFiles(int frame, const FilteredOutputs& outputs) {
+  std::vector<std::string> files{sequenceFileName(frame, "exr"), sequenceFileName(frame, "png")};
+  if (outputs.coverage) files.push_back(sequenceFileName(frame, "exr", "coverage"));
+  return files;
+}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -66,15 +72,11 @@ std::vector<std::string> gbufferFrameFiles(int frame, bool shadows) {
   return files;
 }
 
-std::vector<std::string> filteredFrameFiles(int frame) {
-  return {sequenceFileName(frame, "exr"), sequenceFileName(frame, "png"), sequenceFileName(frame, "exr", "coverage")};
-}
-
 // Every file a stage writes for `frames`, with their records, for removing temporaries.
 std::vector<std::string> ownedFiles(const std::vector<int>& frames, bool shadows, bool filtered) {
   std::vector<std::string> files;
   for (int f : frames) {
-    std::vector<std::string> own = filtered ? filteredFrameFiles(f) : gbufferFrameFiles(f, shadows);
+    std::vector<std::string> own = filtered ? filteredFrameFiles(f, kEveryFilteredOutput) : gbufferFrameFiles(f, shadows);
     files.insert(files.end(), own.begin(), own.end());
     files.push_back(fs::path(frameRecordPath(".", f)).filename().string());
   }
@@ -240,12 +242,13 @@ SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange frames, i
   return summary;
 }
 
-void writeFilteredFrame(const std::string& dir, const FilteredFrame& result, double fps) {
+void writeFilteredFrame(const std::string& dir, const FilteredFrame& result, double fps, const FilteredOutputs& outputs) {
   const FilterStats& s = result.stats;
   writeExr(sequenceFilePath(dir, s.outputFrame, "exr"), result.color, filteredAttributes(s), fps, kFilteredExrPixels);
   writePng(sequenceFilePath(dir, s.outputFrame, "png"), result.color);
-  writeExr(sequenceFilePath(dir, s.outputFrame, "exr", "coverage"), result.coverage, filteredAttributes(s), fps,
-           kFilteredExrPixels);
+  if (outputs.coverage)
+    writeExr(sequenceFilePath(dir, s.outputFrame, "exr", "coverage"), result.coverage, filteredAttributes(s), fps,
+             kFilteredExrPixels);
 }
 
 std::vector<int> outputFramesIn(const Manifest& manifest, FrameRange frames) {
@@ -262,16 +265,22 @@ std::string sequenceIdOf(const std::string& dir) {
                          readTextFile((fs::path(dir) / "geometry.bin").string())});
 }
 
-// An output frame depends on the settings, the sequence and exactly the input frames its window reads.
+// What an output frame's key adds for the files asked for beyond its EXR and PNG: a frame
+// done without the coverage AOV is not complete for a pass that asks for it. Nothing for the
+// default, so the records of earlier versions (which always wrote it) stay valid.
+std::string filteredOutputsKey(const FilteredOutputs& outputs) { return outputs.coverage ? "; coverage" : ""; }
+
+// An output frame depends on the settings, the sequence, exactly the input frames its window
+// reads, and the files asked for.
 std::string filteredFrameKey(const std::string& inputDir, const Manifest& manifest, const std::string& sequenceId,
-                             const FilterSettings& settings, int t0) {
+                             const FilterSettings& settings, const FilteredOutputs& outputs, int t0) {
   auto [first, last] =
       windowAround(t0, settings.window, manifest.frames.front(), manifest.frames.back(), settings.windowEnds);
   std::string inputs;
   for (int f = first; f <= last; ++f)
     inputs += "; " + inputFrameIdentity(inputDir, f, gbufferFrameFiles(f, manifest.shadowMapSize > 0));
-  return contentHash(fmt::format("filtered 1; sequence {}; {}; frame {}{}", sequenceId, filterSettingsKey(settings),
-                                 t0, inputs));
+  return contentHash(fmt::format("filtered 1; sequence {}; {}; frame {}{}{}", sequenceId, filterSettingsKey(settings),
+                                 t0, inputs, filteredOutputsKey(outputs)));
 }
 
 // A frame's counters without its time: records stay the same bytes whoever makes them.
@@ -285,7 +294,7 @@ nlohmann::json recordedCounters(const FilterStats& stats) {
 
 FilterPass filterSequenceFrames(PixelTracingFilter& filter, const std::string& inputDir,
                                 const std::vector<int>& outputs, const std::string& outDir, bool force,
-                                const ProgressTick& tick) {
+                                const ProgressTick& tick, const FilteredOutputs& files) {
   const Manifest& manifest = filter.manifest();
   const std::string sequenceId = sequenceIdOf(inputDir);
   const bool wholeSequence = outputs.size() == manifest.frames.size();
@@ -301,21 +310,21 @@ FilterPass filterSequenceFrames(PixelTracingFilter& filter, const std::string& i
   size_t filling = 0;
   for (int t0 : outputs) {
     throwIfInterrupted(outDir);
-    const std::string key = filteredFrameKey(inputDir, manifest, sequenceId, filter.settings(), t0);
+    const std::string key = filteredFrameKey(inputDir, manifest, sequenceId, filter.settings(), files, t0);
     if (!force && frameIsComplete(outDir, t0, key)) {
       pass.frames.push_back(filterStatsFromJson(recordedDetails(outDir, t0)));
       pass.framesSkipped++;
       tickOnce(tick);
       continue;
     }
-    forgetFrame(outDir, t0, filteredFrameFiles(t0));
+    forgetFrame(outDir, t0, filteredFrameFiles(t0, kEveryFilteredOutput));
     FilteredFrame& result = results[filling];
     filling = 1 - filling;
     filter.execute(t0, result);  // the write in flight, if any, is of the other frame
     if (writing.valid()) writing.get();
-    writing = std::async(std::launch::async, [&outDir, &manifest, &sequenceId, &result, key, t0] {
-      writeFilteredFrame(outDir, result, manifest.fps);
-      writeFrameRecord(outDir, t0, key, sequenceId, filteredFrameFiles(t0), recordedCounters(result.stats));
+    writing = std::async(std::launch::async, [&outDir, &manifest, &sequenceId, &result, &files, key, t0] {
+      writeFilteredFrame(outDir, result, manifest.fps, files);
+      writeFrameRecord(outDir, t0, key, sequenceId, filteredFrameFiles(t0, files), recordedCounters(result.stats));
     });
     pass.frames.push_back(result.stats);
     pass.framesFiltered++;
@@ -394,8 +403,9 @@ struct RunPlan {
 };
 
 std::string runFrameKey(const std::string& sequenceId, const RunSettings& settings, const FilterSettings& resolved, int f) {
-  return contentHash(fmt::format("run 1; sequence {}; shadow buffers {}; {}; frame {}", sequenceId,
-                                 settings.render.shadowMapSize, filterSettingsKey(resolved), f));
+  return contentHash(fmt::format("run 1; sequence {}; shadow buffers {}; {}; frame {}{}", sequenceId,
+                                 settings.render.shadowMapSize, filterSettingsKey(resolved), f,
+                                 filteredOutputsKey(settings.outputs)));
 }
 
 RunPlan planRun(const Manifest& manifest, const std::string& sequenceId, const RunSettings& settings,
@@ -553,10 +563,10 @@ RunReport runPipeline(const Scene& scene, const RunSettings& requested, const Pr
                 auto writeStart = Clock::now();
                 FilteredFrame& result = *owned->filtered;
                 const int f = result.stats.outputFrame;
-                forgetFrame(settings.outDir, f, filteredFrameFiles(f));
-                writeFilteredFrame(settings.outDir, result, manifest.fps);
+                forgetFrame(settings.outDir, f, filteredFrameFiles(f, kEveryFilteredOutput));
+                writeFilteredFrame(settings.outDir, result, manifest.fps, settings.outputs);
                 writeFrameRecord(settings.outDir, f, runFrameKey(sequenceId, settings, filter.settings(), f), sequenceId,
-                                 filteredFrameFiles(f), recordedCounters(result.stats));
+                                 filteredFrameFiles(f, settings.outputs), recordedCounters(result.stats));
                 report.frames.push_back(result.stats);
                 report.samplesTraced += result.stats.samplesTraced;
                 report.samplesReshaded += result.stats.samplesReshaded;
@@ -656,6 +666,7 @@ std::string runReportJson(const RunReport& r, const RunSettings& settings, const
       {"peakOutputsResident", r.peakOutputsResident},
       {"framesSkipped", r.framesSkipped},
       {"keptGBuffer", settings.keepGBufferDir},
+      {"coverage", settings.outputs.coverage},
       {"outputFrames", frames}};
   return doc.dump(1) + "\n";
 }

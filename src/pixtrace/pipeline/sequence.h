@@ -112,9 +112,24 @@ SequenceSummary renderReferenceSequence(const Scene& scene, FrameRange frames, i
 /// How filtered frames store their EXR channels: half floats, as renderers' beauty passes do
 /// (the write stage runs on the filter's cores; at 720p half is 4x faster than float).
 constexpr ExrPixels kFilteredExrPixels = ExrPixels::Half;
+/// What a filter pass writes per output frame besides frame_*.exr and frame_*.png.
+struct FilteredOutputs {
+  /// coverage_*.exr, the filter's diagnostic AOV (FilteredFrame::coverage). Off by default:
+  /// at 1280x720 it is three times the frame's EXR on disk and 40% of the write stage's time.
+  bool coverage = false;
+  bool operator==(const FilteredOutputs&) const = default;
+};
+/// Every file a filter pass may write per output frame: what an old frame's redo removes.
+inline constexpr FilteredOutputs kEveryFilteredOutput{true};
+/// The files of output frame `frame` that `outputs` asks for, in the order they are written.
+std::vector<std::string> filteredFrameFiles(int frame, const FilteredOutputs& outputs);
+/// Help text of the option that asks for the coverage AOV (filter and run).
+inline constexpr const char* kCoverageHelp =
+    "Also write coverage_*.exr per output frame (R: kernel weight / frames gathered, G: flows, B: front flow's coverage)";
+
 /// Writes one filtered frame: frame_*.exr (linear, kFilteredExrPixels) and .png (sRGB), and
-/// coverage_*.exr, at `fps`.
-void writeFilteredFrame(const std::string& dir, const FilteredFrame& result, double fps);
+/// the `outputs` asked for, at `fps`.
+void writeFilteredFrame(const std::string& dir, const FilteredFrame& result, double fps, const FilteredOutputs& outputs);
 
 /// The output frames a filter run produces over `frames` of a sequence: every listed frame
 /// in the range but the handles.
@@ -135,7 +150,7 @@ struct FilterPass {
 /// shards over disjoint outputs may share outDir. SIGINT/SIGTERM stop it between frames.
 FilterPass filterSequenceFrames(PixelTracingFilter& filter, const std::string& inputDir,
                                 const std::vector<int>& outputs, const std::string& outDir, bool force,
-                                const ProgressTick& tick = {});
+                                const ProgressTick& tick = {}, const FilteredOutputs& files = {});
 
 /// What `pixtrace run` does: render, filter and write in one process.
 struct RunSettings {
@@ -146,9 +161,10 @@ struct RunSettings {
     return defaults;
   }();
   FilterSettings filter;
-  std::string outDir;            ///< Filtered frames, coverage and run.json.
+  std::string outDir;            ///< Filtered frames (and what `outputs` asks for) and run.json.
   std::string keepGBufferDir;    ///< Non-empty: also write the G-buffer sequence here.
   size_t maxMemoryBytes = 0;     ///< Refuse to start above this estimated peak (0: no limit).
+  FilteredOutputs outputs;       ///< What each output frame writes besides its EXR and PNG.
 };
 
 /// Per-stage times of one run, and what it held in memory.
