@@ -55,6 +55,11 @@ struct BandedSamples {
   }
   // Files packed box-kernel sample s, traced in chunk c, under the band of its pixel.
   void addBox(size_t c, int band, const PackedBoxSample& s, SampleBlockPool& pool) { lists[c * bands + band].push(s, pool); }
+  // Files block entries [from, to) of the lanes, consecutive samples of one band, in order.
+  void addBoxRun(size_t c, int band, const SimdTraceBlock& block, size_t from, size_t to, SampleBlockPool& pool) {
+    lists[c * bands + band].pushEach<PackedBoxSample>(
+        to - from, [&](size_t j) { return NodeTracer::lanesRecord(block, from + j); }, pool);
+  }
   const SampleList& of(size_t c, int band) const { return lists[c * bands + band]; }
 };
 
@@ -242,9 +247,11 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
     BandedSamples& lists = banded[g];
     const size_t begin = c * kChunkPixels, end = std::min(pixels[g], (c + 1) * kChunkPixels);
     if (box)
-      counts[task] = tracers[g].traceBoxes(begin, end, *box, [&](int band, const PackedBoxSample& s) {
-        lists.addBox(c, band, s, samplePool);
-      });
+      counts[task] = tracers[g].traceBoxes(
+          begin, end, *box, [&](int band, const PackedBoxSample& s) { lists.addBox(c, band, s, samplePool); },
+          [&](int band, const SimdTraceBlock& block, size_t from, size_t to) {
+            lists.addBoxRun(c, band, block, from, to, samplePool);
+          });
     else
       counts[task] = tracers[g].trace(begin, end, [&](const TracedSample& s) { lists.add(c, kernel, s, samplePool); });
   });

@@ -108,7 +108,7 @@ class NodeTracer {
   /// are traced by traceSample in their turn, so samples still reach `landed` in source order.
   template <class Sink>
   TraceCounts traceBlocks(size_t begin, size_t end, Sink&& landed) const {
-    return traceLaneBlocks(begin, end, simdInput_, landed, [](const SimdTraceBlock&, size_t, size_t) { return false; });
+    return traceLaneBlocks(begin, end, simdInput_, landed, [](const SimdTraceBlock&, size_t, size_t, size_t) { return 0; });
   }
   /// trace for the box kernel: hands each landed sample to `packed` (a callable taking int band,
   /// const PackedBoxSample&) as the filter's band lists hold it (BoxSampleLayout::pack; a
@@ -117,6 +117,16 @@ class NodeTracer {
   /// re-shading themselves; the records are the bits packing trace()'s samples gives.
   template <class Sink>
   TraceCounts traceBoxes(size_t begin, size_t end, const BoxSampleLayout& layout, Sink&& packed) const {
+    return traceBoxes(begin, end, layout, packed, [&](int band, const SimdTraceBlock& block, size_t from, size_t to) {
+      for (size_t k = from; k < to; ++k) packed(band, lanesRecord(block, k));
+    });
+  }
+  /// traceBoxes, where the lanes' records come in runs: `packedRun(band, block, from, to)`
+  /// takes block entries [from, to), consecutive samples of one band (their records are
+  /// lanesRecord(block, k)), so the sink files a run with one look-up of its list.
+  template <class Sink, class RunSink>
+  TraceCounts traceBoxes(size_t begin, size_t end, const BoxSampleLayout& layout, Sink&& packed,
+                         RunSink&& packedRun) const {
     auto pack = [&](const TracedSample& s) {
       int band = 0;
       uint32_t key = 0;
@@ -128,16 +138,23 @@ class NodeTracer {
     input.boxCellBits = layout.cellBits;
     input.boxBackground = layout.background;
     const uint32_t* objects = source_.gbuffer.nodes[0].objectId.data();
-    return traceLaneBlocks(begin, end, input, pack, [&](const SimdTraceBlock& block, size_t k, size_t i) {
+    return traceLaneBlocks(begin, end, input, pack, [&](const SimdTraceBlock& block, size_t k, size_t i, size_t count) {
       // Landed with nothing to re-shade: the lanes' record is the sample.
-      if (block.status[k] != static_cast<int32_t>(TraceOutcome::Landed) ||
-          !(block.settled[k] || !reshadePair_ || objects[i] == kNone))
-        return false;
-      if (block.band[k] >= 0)  // else past the image's far edges: landed, and dropped as pack() drops it
-        packed(block.band[k], PackedBoxSample{block.depth[k], block.weight[k], block.r[k], block.g[k], block.b[k],
-                                              static_cast<uint32_t>(block.key[k])});
-      return true;
+      auto filedByLanes = [&](size_t j) {
+        return block.status[j] == static_cast<int32_t>(TraceOutcome::Landed) &&
+               (block.settled[j] || !reshadePair_ || objects[i + (j - k)] == kNone);
+      };
+      if (!filedByLanes(k)) return size_t(0);
+      const int32_t band = block.band[k];
+      size_t to = k + 1;
+      while (to < count && block.band[to] == band && filedByLanes(to)) ++to;
+      if (band >= 0) packedRun(band, block, k, to);  // else past the image's far edges: dropped as pack() drops it
+      return to - k;
     });
+  }
+  /// The box kernel's record of block entry k, as the lanes packed it.
+  static PackedBoxSample lanesRecord(const SimdTraceBlock& block, size_t k) {
+    return {block.depth[k], block.weight[k], block.r[k], block.g[k], block.b[k], static_cast<uint32_t>(block.key[k])};
   }
   /// True when this tracer can take the block tracer: slot 0, and PIXTRACE_SCALAR_TRACE
   /// unset (set, it forces the scalar path everywhere).
@@ -168,9 +185,10 @@ class NodeTracer {
   /// Fills simdRoutes_ and simdInput_ and decides simdApplies_ (called by the constructor).
   void prepareSimd();
   /// The block loop of traceBlocks and traceBoxes: source pixels [begin, end) traced by the
-  /// lanes as `input` asks, a block at a time; a landed lane that `direct(block, k, pixel)`
-  /// takes (returns true) is its, every other landed sample goes to `landed` as a
-  /// TracedSample (traceSample's lanes in their turn, so the order is the source order).
+  /// lanes as `input` asks, a block at a time. `direct(block, k, pixel, count)` may take a
+  /// run of landed lanes from entry k on (it returns how many, or 0); every other landed
+  /// sample goes to `landed` as a TracedSample (traceSample's lanes in their turn, so the
+  /// order is the source order).
   template <class Sink, class Direct>
   TraceCounts traceLaneBlocks(size_t begin, size_t end, const SimdTraceInput& input, Sink&& landed,
                               Direct&& direct) const {
@@ -186,8 +204,10 @@ class NodeTracer {
         if (block.status[k] == kTraceScalar) {
           outcome = traceSample(first + k, sample, reshaded);
           if (outcome == TraceOutcome::Landed) landed(sample);
-        } else if (direct(block, k, first + k)) {
-          outcome = TraceOutcome::Landed;
+        } else if (const size_t taken = direct(block, k, first + k, count)) {
+          counts.landed += taken;  // every one Landed, none re-shaded
+          k += taken - 1;
+          continue;
         } else {
           // A record of its own, never passed by address: the compiler keeps it in registers, so
           // the sink does not reload from the stack what was just stored there (a stall).
