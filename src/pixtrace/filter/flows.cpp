@@ -212,6 +212,8 @@ struct StratumShade {
 };
 
 /// The flows of one cell in depth order, each with the weight a fully covered cell collects.
+/// Only the first `count` entries of the arrays are set (resolve sets them): the arrays are
+/// not cleared for every pixel.
 struct CellFlows {
   std::array<const Flow*, kMaxFlows> flow;
   uint32_t count;
@@ -253,7 +255,9 @@ StratumShade blendStratum(const CellFlows& flows, float cellsPerPixel, Sums sums
   if (covered <= 0) return out;
   out.colour = colour / covered;
   out.surface /= covered;
-  for (int c = 0; c < kSurfaceClasses; ++c) out.share[c] /= covered;
+  // Without classes the shares are 0 and stay 0: their divisions are skipped (resolve's cost).
+  if (flows.surfaceClass)
+    for (int c = 0; c < kSurfaceClasses; ++c) out.share[c] /= covered;
   out.filled = 1;
   return out;
 }
@@ -271,7 +275,10 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
     for (int x = 0; x < width_; ++x) {
       const size_t i = static_cast<size_t>(y) * width_ + x;
       const FlowCell& cell = cells_[i];
-      CellFlows flows{{}, liveCount(cell), {}, {}, surfaceClass, flowCoverage_};
+      CellFlows flows;
+      flows.count = liveCount(cell);
+      flows.surfaceClass = surfaceClass;
+      flows.coverage = flowCoverage_;
       float total = 0;
       for (uint32_t k = 0; k < flows.count; ++k) {
         flows.flow[k] = &flowAt(i, k);
