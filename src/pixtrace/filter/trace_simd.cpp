@@ -129,7 +129,10 @@ HWY_INLINE hn::Vec<hn::RebindToSigned<D>> settledLanes(D d, const SimdTraceInput
   const hn::RebindToUnsigned<D> du;
   const auto landedI = hn::RebindMask(di, landed);
   // Lanes that did not land would look up outside the map: they read word pair 0 instead.
-  const auto landing = hn::IfThenElseZero(landedI, hn::Add(hn::Mul(hn::ConvertTo(di, y), hn::Set(di, in.width)), hn::ConvertTo(di, x)));
+  // Their x and y (possibly NaN) are zeroed before the conversion, which is undefined for NaN
+  // on Highway's emulated target.
+  const auto landing = hn::Add(hn::Mul(hn::ConvertTo(di, hn::IfThenElseZero(landed, y)), hn::Set(di, in.width)),
+                               hn::ConvertTo(di, hn::IfThenElseZero(landed, x)));
   const auto word = hn::Add(landing, landing);
   const auto* words = reinterpret_cast<const int32_t*>(in.uniformShadowsT0);
   const auto bits = hn::BitCast(di, hn::LoadU(du, in.shadowBits + i));
@@ -163,8 +166,10 @@ HWY_INLINE void traceObjectLanes(D d, const SimdTraceInput& in, const SimdRoute&
                               hn::And(hn::Lt(x, hn::Set(d, static_cast<float>(in.width))),
                                       hn::Lt(y, hn::Set(d, static_cast<float>(in.height)))));
   const auto onscreen = hn::And(mine, hn::And(hn::Gt(depth, hn::Set(d, 1e-6f)), inside));
-  // Off-screen lanes would look up outside the table: they read entry 0 instead.
-  const auto lookup = hn::IfThenElseZero(hn::RebindMask(di, onscreen), hidingIndex(d, in, x, y));
+  // Off-screen lanes would look up outside the table: they read entry 0 instead (their x and
+  // y, possibly NaN, zeroed before hidingIndex converts them).
+  const auto lookup = hn::IfThenElseZero(hn::RebindMask(di, onscreen),
+                                         hidingIndex(d, in, hn::IfThenElseZero(onscreen, x), hn::IfThenElseZero(onscreen, y)));
   const auto behind = hn::Gt(depth, hn::Mul(hn::GatherIndex(d, in.hidingDepth, lookup), hn::Set(d, 1.f + kHiddenDepthTolerance)));
   const Lanes3<D> normal = faceNormals(d, route.faceNormals, face3);
   const auto facingT0 = facing(d, normal, p, route.eyeT0);
@@ -236,9 +241,12 @@ HWY_INLINE void packLanes(D d, const SimdTraceInput& in, size_t i, size_t k, con
   hn::StoreU(r, d, block.r.data() + k);
   hn::StoreU(g, d, block.g.data() + k);
   hn::StoreU(b, d, block.b.data() + k);
-  // In quarter pixels, as pack(); lanes that did not land may hold anything, their key is unused.
+  // In quarter pixels, as pack(). Lanes that did not land may hold anything (NaN too): they
+  // are zeroed before the conversion, and their key is unused.
+  const auto landed = hn::RebindMask(d, hn::Eq(out.status, hn::Set(di, int32_t(TraceOutcome::Landed))));
   const auto four = hn::Set(d, 4.f);
-  const auto qx = hn::ConvertTo(di, hn::Mul(out.x, four)), qy = hn::ConvertTo(di, hn::Mul(out.y, four));
+  const auto qx = hn::ConvertTo(di, hn::Mul(hn::IfThenElseZero(landed, out.x), four));
+  const auto qy = hn::ConvertTo(di, hn::Mul(hn::IfThenElseZero(landed, out.y), four));
   const auto px = hn::ShiftRight<2>(qx), py = hn::ShiftRight<2>(qy);
   static_assert(kFlowBandRows == 8, "the lanes find the band by a shift of 3");
   // A miss at its pixel's far edge can round up onto the image's edge (column + offset ==
