@@ -148,13 +148,17 @@ TEST(CliFilter, TheCoverageAovIsWrittenOnlyWhenAskedForAndAskingRedoesFramesWith
   ASSERT_EQ(plain.exitCode, 0) << plain.output;
   EXPECT_TRUE(fs::exists(out + "/frame_000005.exr"));
   EXPECT_FALSE(fs::exists(out + "/coverage_000005.exr"));
-  auto asked = test::runCli(fmt::format("filter {} --window 4 --coverage --quiet --out {}", dir, out));
+  auto asked = test::runCli(fmt::format("filter {} --window 4 --coverage-aov --quiet --out {}", dir, out));
   ASSERT_EQ(asked.exitCode, 0) << asked.output;
   EXPECT_EQ(asked.output.find("already complete"), std::string::npos) << asked.output;
   for (int f = 0; f < 6; ++f) EXPECT_TRUE(fs::exists(out + "/" + sequenceFileName(f, "exr", "coverage"))) << f;
-  auto again = test::runCli(fmt::format("filter {} --window 4 --coverage --quiet --out {}", dir, out));
+  auto again = test::runCli(fmt::format("filter {} --window 4 --coverage-aov --quiet --out {}", dir, out));
   ASSERT_EQ(again.exitCode, 0) << again.output;
   EXPECT_NE(again.output.find("6 output frames already complete"), std::string::npos) << again.output;
+  // A pass without it redoes its frames (their keys differ) and leaves no coverage file behind.
+  auto without = test::runCli(fmt::format("filter {} --window 4 --quiet --out {}", dir, out));
+  ASSERT_EQ(without.exitCode, 0) << without.output;
+  for (int f = 0; f < 6; ++f) EXPECT_FALSE(fs::exists(out + "/" + sequenceFileName(f, "exr", "coverage"))) << f;
 }
 
 TEST(CliFilter, FailureMidwayLeavesOnlyCompleteFrames) {

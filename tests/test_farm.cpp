@@ -73,18 +73,19 @@ FilterSettings smallFilter() {
   return f;
 }
 
-void filterInto(const std::string& gbuffer, const std::string& out, FrameRange outputs, bool force = false) {
+void filterInto(const std::string& gbuffer, const std::string& out, FrameRange outputs, bool force = false,
+                const FilteredOutputs& files = {}) {
   PixelTracingFilter filter(gbuffer);
   filter.setSettings(smallFilter());
   filter.commit();
-  filterSequenceFrames(filter, gbuffer, outputFramesIn(filter.manifest(), outputs), out, force);
+  filterSequenceFrames(filter, gbuffer, outputFramesIn(filter.manifest(), outputs), out, force, {}, files);
 }
 
-// The reference: one render and one filter over the whole sequence.
-std::string singleProcess(const std::string& base, const Scene& scene) {
+// The reference: one render and one filter over the whole sequence, writing `files`.
+std::string singleProcess(const std::string& base, const Scene& scene, const FilteredOutputs& files = {}) {
   renderGBufferSequence(scene, smallSequence(), base + "/gbuffer");
   ensureWritableDirectory(base + "/out");
-  filterInto(base + "/gbuffer", base + "/out", {0, kFrames});
+  filterInto(base + "/gbuffer", base + "/out", {0, kFrames}, false, files);
   return base;
 }
 
@@ -176,10 +177,12 @@ TEST(Farm, FilterShardsWaitOnlyForTheRenderShardsTheirWindowsRead) {
 TEST(Farm, TheScriptsRunAsPlainProcessesAndGiveTheSameBytes) {
   std::string dir = test::scratchDir("farm_scripts");
   Scene scene = builtinScene("checker");
-  singleProcess(dir + "/single", scene);
+  singleProcess(dir + "/single", scene, kEveryFilteredOutput);  // the coverage AOV too
   FarmJob job = smallFarmJob(dir + "/job");
+  job.filterArgs = {"--coverage-aov"};
   FarmPlan plan = planFarm(job);
   ASSERT_NO_FATAL_FAILURE(runFarmScripts(job, plan));
+  EXPECT_TRUE(fs::exists(farmOutputDir(job) + "/" + sequenceFileName(0, "exr", "coverage")));
   expectSameFiles(dir + "/single/gbuffer", farmGBufferDir(job));
   expectSameFiles(dir + "/single/out", farmOutputDir(job));
 }

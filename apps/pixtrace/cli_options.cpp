@@ -145,7 +145,7 @@ void addFilterOptions(CLI::App* cmd, FilterOptions& o) {
          },
          kMaxMemoryHelp)
       ->default_str(kDefaultMemoryLimit);
-  cmd->add_flag("--coverage", o.outputs.coverage, kCoverageHelp);
+  cmd->add_flag("--coverage-aov", o.outputs.coverage, kCoverageAovHelp);
 }
 
 FilterSettings filterSettingsOf(const FilterOptions& o) {

@@ -64,10 +64,10 @@ struct FilterOptions {
   FilterSettings settings;
   bool noOpticalPaths = false;
   size_t maxMemoryBytes = 0;  ///< --max-memory, resolved (0: no limit).
-  FilteredOutputs outputs;    ///< --coverage.
+  FilteredOutputs outputs;    ///< --coverage-aov.
 };
 /// Adds -T/--window, --kernel, --reshade, --shadows, --shadow-map-size, --flow-depth-tolerance, --no-optical-paths,
-/// --internal-reflections, --max-memory, --coverage.
+/// --internal-reflections, --max-memory, --coverage-aov.
 void addFilterOptions(CLI::App* cmd, FilterOptions& o);
 /// The settings the options give.
 FilterSettings filterSettingsOf(const FilterOptions& o);

@@ -89,7 +89,9 @@ void registerFilterCommands(CLI::App& app) {
   auto options = std::make_shared<FilterCommandOptions>();
   CLI::App* cmd = app.add_subcommand("filter", "Anti-alias a G-buffer sequence with the pixel-tracing filter");
   cmd->add_option("DIR", options->input, "G-buffer sequence directory (from `pixtrace render`)")->required();
-  cmd->add_option("-o,--out", options->output, "Output directory for frame_*.exr/png (coverage_*.exr with --coverage) and filter.json")->required();
+  cmd->add_option("-o,--out", options->output,
+                  "Output directory for frame_*.exr/png (coverage_*.exr with --coverage-aov) and filter.json")
+      ->required();
   cmd->add_option("--frames", options->frames, "Output frames A:B (half-open); default: the whole sequence");
   addFilterOptions(cmd, options->filter);
   addForceFlag(cmd, options->force);

@@ -48,7 +48,8 @@ void registerRunCommand(CLI::App& app) {
   options->gbuffer.settings.handles = kDefaultRunHandles;
   addHandlesOption(cmd, options->gbuffer.settings.handles);
   addFilterOptions(cmd, options->filter);
-  cmd->add_option("-o,--out", options->out, "Output directory for frame_*.exr/png (coverage_*.exr with --coverage) and run.json")
+  cmd->add_option("-o,--out", options->out,
+                  "Output directory for frame_*.exr/png (coverage_*.exr with --coverage-aov) and run.json")
       ->required();
   cmd->add_option("--keep-gbuffer", options->keepGBuffer,
                   "Also write the G-buffer sequence here (what `pixtrace filter` reads)");

@@ -147,7 +147,7 @@ class NodeTracer {
       if (!filedByLanes(k)) return size_t(0);
       const int32_t band = block.band[k];
       size_t to = k + 1;
-      while (to < count && block.band[to] == band && filedByLanes(to)) ++to;
+      while (to < count && filedByLanes(to) && block.band[to] == band) ++to;  // band only where the lanes set it
       if (band >= 0) packedRun(band, block, k, to);  // else past the image's far edges: dropped as pack() drops it
       return to - k;
     });
@@ -186,7 +186,8 @@ class NodeTracer {
   void prepareSimd();
   /// The block loop of traceBlocks and traceBoxes: source pixels [begin, end) traced by the
   /// lanes as `input` asks, a block at a time. `direct(block, k, pixel, count)` may take a
-  /// run of landed lanes from entry k on (it returns how many, or 0); every other landed
+  /// run of lanes from entry k on (it returns how many, or 0), each of them Landed and not
+  /// re-shaded, as the counts take them; every other landed
   /// sample goes to `landed` as a TracedSample (traceSample's lanes in their turn, so the
   /// order is the source order).
   template <class Sink, class Direct>

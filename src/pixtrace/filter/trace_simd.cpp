@@ -211,7 +211,9 @@ HWY_INLINE void traceMissLanes(D d, const SimdTraceInput& in, size_t i, hn::Mask
   }
   const auto x = hn::Add(hn::ConvertTo(d, hn::LoadU(di, column)), hn::LoadU(d, in.sampleX + i));
   const auto y = hn::Add(hn::ConvertTo(d, hn::LoadU(di, row)), hn::LoadU(d, in.sampleY + i));
-  // Neighbourhood9 looks up the sample's own pixel, as traceSample does.
+  // Neighbourhood9 looks up the sample's own pixel, as traceSample does. Every lane's x and y
+  // are finite here (the reader refuses offsets outside [0, 1)), so no lane needs zeroing
+  // before hidingIndex converts them.
   const auto lookup = in.nearest4 ? hidingIndex(d, in, x, y) : hn::LoadU(di, own);
   const auto hidden = hn::IsFinite(hn::GatherIndex(d, in.hidingDepth, lookup));
   const auto status = hn::IfThenElse(hn::RebindMask(di, hidden), hn::Set(di, int32_t(TraceOutcome::Hidden)),

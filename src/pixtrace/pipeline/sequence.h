@@ -120,11 +120,11 @@ struct FilteredOutputs {
   bool operator==(const FilteredOutputs&) const = default;
 };
 /// Every file a filter pass may write per output frame: what an old frame's redo removes.
-inline constexpr FilteredOutputs kEveryFilteredOutput{true};
+inline constexpr FilteredOutputs kEveryFilteredOutput{.coverage = true};  // name every new output here
 /// The files of output frame `frame` that `outputs` asks for, in the order they are written.
 std::vector<std::string> filteredFrameFiles(int frame, const FilteredOutputs& outputs);
 /// Help text of the option that asks for the coverage AOV (filter and run).
-inline constexpr const char* kCoverageHelp =
+inline constexpr const char* kCoverageAovHelp =
     "Also write coverage_*.exr per output frame (R: kernel weight / frames gathered, G: flows, B: front flow's coverage)";
 
 /// Writes one filtered frame: frame_*.exr (linear, kFilteredExrPixels) and .png (sRGB), and
