@@ -290,6 +290,15 @@ nlohmann::json recordedCounters(const FilterStats& stats) {
   return counters;
 }
 
+// Writes output frame `result`'s files, then its record over exactly those files: what
+// `filter` and `run` both do once a frame is filtered.
+void writeFilteredFrameAndRecord(const std::string& dir, const FilteredFrame& result, double fps,
+                                 const FilteredOutputs& outputs, const std::string& key, const std::string& sequenceId) {
+  const int f = result.stats.outputFrame;
+  writeFilteredFrame(dir, result, fps, outputs);
+  writeFrameRecord(dir, f, key, sequenceId, filteredFrameFiles(f, outputs), recordedCounters(result.stats));
+}
+
 }  // namespace
 
 FilterPass filterSequenceFrames(PixelTracingFilter& filter, const std::string& inputDir,
@@ -322,9 +331,8 @@ FilterPass filterSequenceFrames(PixelTracingFilter& filter, const std::string& i
     filling = 1 - filling;
     filter.execute(t0, result);  // the write in flight, if any, is of the other frame
     if (writing.valid()) writing.get();
-    writing = std::async(std::launch::async, [&outDir, &manifest, &sequenceId, &result, &files, key, t0] {
-      writeFilteredFrame(outDir, result, manifest.fps, files);
-      writeFrameRecord(outDir, t0, key, sequenceId, filteredFrameFiles(t0, files), recordedCounters(result.stats));
+    writing = std::async(std::launch::async, [&outDir, &manifest, &sequenceId, &result, files, key] {
+      writeFilteredFrameAndRecord(outDir, result, manifest.fps, files, key, sequenceId);
     });
     pass.frames.push_back(result.stats);
     pass.framesFiltered++;
@@ -564,9 +572,8 @@ RunReport runPipeline(const Scene& scene, const RunSettings& requested, const Pr
                 FilteredFrame& result = *owned->filtered;
                 const int f = result.stats.outputFrame;
                 forgetFrame(settings.outDir, f, filteredFrameFiles(f, kEveryFilteredOutput));
-                writeFilteredFrame(settings.outDir, result, manifest.fps, settings.outputs);
-                writeFrameRecord(settings.outDir, f, runFrameKey(sequenceId, settings, filter.settings(), f), sequenceId,
-                                 filteredFrameFiles(f, settings.outputs), recordedCounters(result.stats));
+                writeFilteredFrameAndRecord(settings.outDir, result, manifest.fps, settings.outputs,
+                                            runFrameKey(sequenceId, settings, filter.settings(), f), sequenceId);
                 report.frames.push_back(result.stats);
                 report.samplesTraced += result.stats.samplesTraced;
                 report.samplesReshaded += result.stats.samplesReshaded;
