@@ -151,17 +151,17 @@ TEST(GBuffer, OnlyTheStoredSlotsAreWrittenAndReadBack) {
 TEST(GBuffer, AFrameOfSlotZeroAloneHoldsNoColourOfItsOwnAndGivesTheSumsBits) {
   std::string dir = test::scratchDir("slot0_colour");
   GBufferFrame original = randomFrame(9, 5, 1, 11);
-  original.nodes[0].weight[4] = 0.5f;  // the sum's weight is honoured, whatever the renderer stores
   writeGBufferFrame(frameFilePath(dir, 0), original);
   GBufferFrame read = readGBufferFrame(frameFilePath(dir, 0));
   for (const GBufferFrame* f : {&original, &read}) {
     EXPECT_TRUE(f->r.empty() && f->g.empty() && f->b.empty());
+    EXPECT_TRUE(f->nodes[0].weight.empty()) << "slot 0's weight is 1 and not held";
     for (size_t i = 0; i < f->pixelCount(); ++i) {
       const NodeLayer& node = f->nodes[0];
       float sum[3] = {0, 0, 0};  // derivePixelColour's sum over one slot
-      sum[0] += node.r[i] * node.weight[i];
-      sum[1] += node.g[i] * node.weight[i];
-      sum[2] += node.b[i] * node.weight[i];
+      sum[0] += node.r[i] * 1.f;
+      sum[1] += node.g[i] * 1.f;
+      sum[2] += node.b[i] * 1.f;
       const Vec3 colour = f->pixelColour(i);
       EXPECT_EQ(std::memcmp(&colour, sum, sizeof(sum)), 0) << "pixel " << i;
     }
@@ -169,7 +169,7 @@ TEST(GBuffer, AFrameOfSlotZeroAloneHoldsNoColourOfItsOwnAndGivesTheSumsBits) {
   // With a second slot the colour is held again, and is the sum.
   GBufferFrame two = randomFrame(9, 5, 3, 11, {0, 1});
   ASSERT_EQ(two.r.size(), two.pixelCount());
-  EXPECT_FLOAT_EQ(two.pixelColour(2).x, two.nodes[0].r[2] * two.nodes[0].weight[2] + two.nodes[1].r[2] * two.nodes[1].weight[2]);
+  EXPECT_FLOAT_EQ(two.pixelColour(2).x, two.nodes[0].r[2] * 1.f + two.nodes[1].r[2] * two.nodes[1].weight[2]);
 }
 
 TEST(GBuffer, ProducibleSlotsFollowTheMaterials) {
@@ -401,14 +401,14 @@ void fillWithStaleValues(GBufferFrame& frame) {
 }  // namespace
 
 // The reader only resizes the channels it overwrites (no clearing, issue 8) and sets those
-// the file implies (slot 0's weight; refraction slots hold no matrix ids): reading into storage
+// the file implies (slot 0 holds no weight, refraction slots no matrix ids): reading into storage
 // that holds another frame's values, of the same size or of another, gives a fresh read's bits.
 TEST(GBuffer, ReadingIntoRecycledStorageGivesTheBitsOfAFreshRead) {
   std::string dir = test::scratchDir("recycled_read");
   std::string path = frameFilePath(dir, 0);
   writeGBufferFrame(path, randomFrame(13, 7, 3, 42));  // slot 2 refracts: it references no matrix
   GBufferFrame fresh = readGBufferFrame(path);
-  ASSERT_EQ(fresh.nodes[0].weight[0], 1.f);
+  ASSERT_TRUE(fresh.nodes[0].weight.empty());  // slot 0's weight is 1: weightAt
   ASSERT_TRUE(fresh.nodes[2].matrixId.empty() && fresh.nodes[0].matrixId.empty());
   ASSERT_EQ(fresh.nodes[1].matrixId.size(), fresh.pixelCount());
   for (GBufferFrame recycled : {randomFrame(13, 7, 3, 7), randomFrame(20, 9, 7, 8)}) {

@@ -107,7 +107,7 @@ TEST(Pencil, InternalReflectionsAreNotPartOfTheRefractionChain) {
   g.allocate(1, 1, 15, {0, 1, 2, 5, 6, 12});
   auto put = [&](uint32_t slot, float weight, float radiance) {
     g.nodes[slot].objectId[0] = kPlane;
-    g.nodes[slot].weight[0] = weight;
+    if (slot != 0) g.nodes[slot].weight[0] = weight;  // slot 0 holds none: its weight is 1
     g.nodes[slot].r[0] = g.nodes[slot].g[0] = g.nodes[slot].b[0] = radiance;
   };
   put(0, 1.f, 0.01f);   // the glass's front surface

@@ -173,7 +173,7 @@ TEST(Renderer, PrimaryNodesReprojectToTheirSamples) {
       EXPECT_NEAR(r.x, x + f.sampleX[i], 2e-3);
       EXPECT_NEAR(r.y, y + f.sampleY[i], 2e-3);
       EXPECT_NEAR(r.z, n.z[i], 1e-3 * n.z[i]);
-      EXPECT_FLOAT_EQ(n.weight[i], 1);
+      EXPECT_FLOAT_EQ(n.weightAt(i), 1);
       EXPECT_FLOAT_EQ(f.pixelColour(i).x, n.r[i]);  // depth 1: the pixel is the primary node
     }
   EXPECT_GT(hits, 0u);
@@ -203,7 +203,7 @@ TEST(Renderer, MirrorNodesCarryTheBeamMatrix) {
     Vec3 r = state.camera.project(m.matrix.point(world));
     EXPECT_NEAR(r.x, i % f.width + f.sampleX[i], 5e-3);
     EXPECT_NEAR(r.y, i / f.width + f.sampleY[i], 5e-3);
-    float colour = primary.r[i] * primary.weight[i] + reflected.r[i] * reflected.weight[i];
+    float colour = primary.r[i] * primary.weightAt(i) + reflected.r[i] * reflected.weight[i];
     for (uint32_t slot = 2; slot < 7; ++slot)
       if (f.hasSlot(slot) && f.nodes[slot].weight[i] > 0) colour += f.nodes[slot].r[i] * f.nodes[slot].weight[i];
     EXPECT_NEAR(f.pixelColour(i).x, colour, 1e-5);

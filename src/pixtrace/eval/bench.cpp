@@ -623,7 +623,7 @@ PipelineBenchResult runPipelineBench(const PipelineBenchOptions& options, const 
   // The first round's run comes first: the process's peak resident set afterwards is the run's.
   std::vector<double> run, runFilter, renderAlone, runOverRender, disk, diskSteady;
   auto timeRun = [&] {
-    RunSettings settings{render, FilterSettings{}, subdirectory(options.workDir, "run"), ""};
+    RunSettings settings{render, FilterSettings{}, subdirectory(options.workDir, "run"), "", 0, {}};
     settings.filter.window = options.window;
     RunReport report = runPipeline(scene, settings, progress);
     run.push_back(report.wallSeconds / report.framesFiltered);

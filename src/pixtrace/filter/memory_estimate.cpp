@@ -17,6 +17,7 @@ namespace {
 constexpr size_t kTopLevelBytes = 2 * sizeof(float);   // sample offsets
 constexpr size_t kPixelColourBytes = 3 * sizeof(float);  // derived RGB, held where several slots are stored
 constexpr size_t kNodeBytes = 10 * sizeof(float);      // r g b z u v weight, object face shadow ids
+constexpr size_t kPrimaryWeightBytes = sizeof(float);  // the weight, which slot 0 does not hold
 constexpr size_t kMatrixIdBytes = sizeof(uint32_t);    // in reflection slots (holdsMatrixIds)
 constexpr size_t kDerivedBytes = sizeof(float) + sizeof(uint64_t);  // depthMax2x2, uniformShadows of slot 0
 constexpr size_t kPrimaryHitBytes = 4 * sizeof(float);    // PrimaryHits: slot 0's point and area at t, every frame
@@ -75,7 +76,7 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   const size_t tracedPaths = tracedPathCount(s, m.slots);
   MemoryEstimate e;
   size_t perPixel = kTopLevelBytes + (m.storedSlots.size() > 1 ? kPixelColourBytes : 0) +
-                    m.storedSlots.size() * kNodeBytes + kPrimaryHitBytes;
+                    m.storedSlots.size() * kNodeBytes - kPrimaryWeightBytes + kPrimaryHitBytes;
   for (uint32_t slot : m.storedSlots) perPixel += holdsMatrixIds(slot) ? kMatrixIdBytes : 0;
   size_t targetPerPixel = kDerivedBytes;  // the hiding maps, held for t0 alone (frame_window.h)
   if (s.hiddenTest == HiddenTest::Neighbourhood9) targetPerPixel += kNeighbourhoodBytes * (m.storedSlots.size() > 1 ? 2 : 1);

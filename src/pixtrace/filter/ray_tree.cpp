@@ -14,14 +14,14 @@ bool isBeamTraced(const GBufferFrame& frame, size_t i) {
   if (!frame.hasSlot(kMirrorSlot)) return false;
   const NodeLayer& node = frame.nodes[kMirrorSlot];
   uint32_t m = node.matrixId[i];
-  return node.weight[i] > 0 && m < frame.matrices.size() && frame.matrices[m].kind == OpticalMatrix::Kind::Mirror;
+  return node.weightAt(i) > 0 && m < frame.matrices.size() && frame.matrices[m].kind == OpticalMatrix::Kind::Mirror;
 }
 
 uint32_t chainLeaf(const GBufferFrame& frame, size_t i, uint32_t start) {
   uint32_t leaf = kNone;
   for (uint32_t slot = start; frame.hasSlot(slot); slot = refractionSlot(slot)) {
     const NodeLayer& node = frame.nodes[slot];
-    if (node.weight[i] <= 0 || node.objectId[i] == kNone) break;
+    if (node.weightAt(i) <= 0 || node.objectId[i] == kNone) break;
     leaf = slot;
   }
   return leaf;
@@ -42,8 +42,8 @@ uint32_t pencilLeaf(const GBufferFrame& frame, size_t i, PencilPath path) {
 Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot) {
   if (!frame.hasSlot(slot)) return {0, 0, 0};
   const NodeLayer& node = frame.nodes[slot];
-  if (!(node.weight[i] > 0)) return {0, 0, 0};  // an absent node has no children either
-  Vec3 sum = Vec3{node.r[i], node.g[i], node.b[i]} * node.weight[i];
+  if (!(node.weightAt(i) > 0)) return {0, 0, 0};  // an absent node has no children either
+  Vec3 sum = Vec3{node.r[i], node.g[i], node.b[i]} * node.weightAt(i);
   return sum + subtreeColour(frame, i, reflectionSlot(slot)) + subtreeColour(frame, i, refractionSlot(slot));
 }
 
@@ -56,7 +56,7 @@ Vec3 chainColour(const GBufferFrame& frame, size_t i, uint32_t start, uint32_t l
   Vec3 sum = subtreeColour(frame, i, leaf);
   for (uint32_t slot = start; slot != leaf; slot = refractionSlot(slot)) {
     const NodeLayer& node = frame.nodes[slot];
-    sum = sum + Vec3{node.r[i], node.g[i], node.b[i]} * node.weight[i];
+    sum = sum + Vec3{node.r[i], node.g[i], node.b[i]} * node.weightAt(i);
   }
   return sum;
 }

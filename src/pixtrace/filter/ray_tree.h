@@ -51,7 +51,7 @@ constexpr size_t kPencilPaths = 3;
 bool isBeamTraced(const GBufferFrame& frame, size_t i);
 /// True when pixel i's primary hit reflects onto a surface (the reflection node exists and hit one).
 inline bool reflectionHitsSurface(const GBufferFrame& frame, size_t i) {
-  return frame.hasSlot(kMirrorSlot) && frame.nodes[kMirrorSlot].weight[i] > 0 && frame.nodes[kMirrorSlot].objectId[i] != kNone;
+  return frame.hasSlot(kMirrorSlot) && frame.nodes[kMirrorSlot].weightAt(i) > 0 && frame.nodes[kMirrorSlot].objectId[i] != kNone;
 }
 /// The deepest slot along the refraction chain from `start` (start, its refraction child, ...)
 /// that hit a surface, or kNone.

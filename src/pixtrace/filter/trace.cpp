@@ -152,7 +152,7 @@ bool NodeTracer::reshadeLeaf(size_t i, uint32_t leaf, PencilPath path, Vec3 poin
   // Keep what the leaf's children and the nodes above it added; only its own shading is redone at t0.
   Vec3 local{node.r[i], node.g[i], node.b[i]};
   Vec3 relit = relighter_->shade(object, node.faceId[i], node.u[i], node.v[i], eyeWorldT0, need, node.shadowBits[i]);
-  colour = colour + (relit - local) * node.weight[i];
+  colour = colour + (relit - local) * node.weightAt(i);
   return true;
 }
 
@@ -167,7 +167,7 @@ bool NodeTracer::reshadeNode(size_t i, uint32_t object, const ObjectRoute& route
   // Keep what the node's children added; only its own shading is redone at t0.
   Vec3 local{node.r[i], node.g[i], node.b[i]};
   Vec3 relit = relighter_->shade(object, node.faceId[i], node.u[i], node.v[i], route.eyeWorldT0, need, node.shadowBits[i]);
-  colour = colour + (relit - local) * node.weight[i];
+  colour = colour + (relit - local) * node.weightAt(i);
   return true;
 }
 

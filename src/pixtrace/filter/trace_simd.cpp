@@ -234,11 +234,10 @@ HWY_INLINE void packLanes(D d, const SimdTraceInput& in, size_t i, size_t k, con
   const hn::RebindToSigned<D> di;
   const hn::RebindToUnsigned<D> du;
   auto r = hn::LoadU(d, in.colourR + i), g = hn::LoadU(d, in.colourG + i), b = hn::LoadU(d, in.colourB + i);
-  if (in.colourWeight) {
-    const auto w = hn::LoadU(d, in.colourWeight + i);
-    r = hn::Add(hn::Zero(d), hn::Mul(r, w));
-    g = hn::Add(hn::Zero(d), hn::Mul(g, w));
-    b = hn::Add(hn::Zero(d), hn::Mul(b, w));
+  if (in.colourOfNode0) {  // x 1 is exact; 0 + turns -0 into +0 as the sum does
+    r = hn::Add(hn::Zero(d), r);
+    g = hn::Add(hn::Zero(d), g);
+    b = hn::Add(hn::Zero(d), b);
   }
   hn::StoreU(r, d, block.r.data() + k);
   hn::StoreU(g, d, block.g.data() + k);
@@ -419,7 +418,7 @@ void NodeTracer::prepareSimd() {
     simdInput_.colourR = derived ? g.r.data() : node.r.data();
     simdInput_.colourG = derived ? g.g.data() : node.g.data();
     simdInput_.colourB = derived ? g.b.data() : node.b.data();
-    simdInput_.colourWeight = derived ? nullptr : node.weight.data();
+    simdInput_.colourOfNode0 = !derived;
   }
   if (reshadePair_ && relighter_->settlesInLanes() && !target_.uniformShadows[0].empty()) {
     static_assert(std::endian::native == std::endian::little, "uniformShadows' words are read as (bits, object) pairs");

@@ -72,7 +72,7 @@ struct SimdTraceInput {
   const float* colourR = nullptr;
   const float* colourG = nullptr;
   const float* colourB = nullptr;
-  const float* colourWeight = nullptr;  ///< Slot 0's weight where the colour is 0 + weight x the node's; null: r, g, b are the colour.
+  bool colourOfNode0 = false;  ///< r, g, b are node 0's and the colour is 0 + 1 x each (pixelColour); else they are the colour.
   /// Set: the lanes also pack each landed sample as the box kernel's band lists hold it
   /// (BoxSampleLayout::pack, flows.h), with this layout's cell bits and background code.
   bool packBoxes = false;

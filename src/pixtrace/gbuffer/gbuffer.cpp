@@ -10,7 +10,8 @@ namespace pixtrace {
 
 void NodeLayer::resize(size_t n, uint32_t slot) {
   for (auto* channel : {&r, &g, &b, &z, &u, &v}) channel->assign(n, 0.f);
-  weight.assign(n, slot == 0 ? 1.f : 0.f);
+  if (slot == 0) weight = {};  // weightAt: always 1
+  else weight.assign(n, 0.f);
   objectId.assign(n, kNone);
   if (holdsMatrixIds(slot)) matrixId.assign(n, kNone);
   else matrixId.clear();
@@ -76,7 +77,7 @@ void GBufferFrame::derivePixelColour() {
     float sr = 0, sg = 0, sb = 0;
     for (uint32_t s : stored) {
       const NodeLayer& n = nodes[s];
-      float w = n.weight[i];
+      float w = n.weightAt(i);
       sr += n.r[i] * w;
       sg += n.g[i] * w;
       sb += n.b[i] * w;

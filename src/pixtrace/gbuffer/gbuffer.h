@@ -43,13 +43,18 @@ struct NodeLayer {
   std::vector<uint32_t> faceId;      ///< Triangle index within the object's mesh.
   std::vector<float> u, v;           ///< Barycentric surface parameter on the face (Eq. 8's s).
   std::vector<uint32_t> shadowBits;  ///< Bit i set when light i is visible (unshadowed) at the hit.
-  std::vector<float> weight;         ///< The node's weight in the pixel colour (product of reflectances); 0 when absent.
+  /// The node's weight in the pixel colour (product of reflectances); 0 when absent. Empty
+  /// in slot 0, whose node is always reached with weight 1 (weightAt): 4 bytes per pixel of
+  /// every frame in memory that no file stores either (issue 8).
+  std::vector<float> weight;
   /// Beam/system matrix reference (FrameMatrices), or kNone. Held in reflection slots only
   /// (holdsMatrixIds): no other node references a matrix, so elsewhere it stays empty.
   std::vector<uint32_t> matrixId;
 
-  /// Sizes every channel for n pixels and marks every node absent (slot 0: weight 1, it is always reached).
+  /// Sizes every channel for n pixels and marks every node absent (slot 0 holds no weight: it is always reached).
   void resize(size_t n, uint32_t slot);
+  /// The weight of pixel i's node: 1 where no weight is held (slot 0).
+  float weightAt(size_t i) const { return weight.empty() ? 1.f : weight[i]; }
   /// True when the node hit a surface for pixel i.
   bool present(size_t i) const { return objectId[i] != kNone; }
 };
@@ -106,7 +111,7 @@ struct GBufferFrame {
   Vec3 pixelColour(size_t i) const {
     if (!r.empty()) return {r[i], g[i], b[i]};
     const NodeLayer& node = nodes[0];
-    const float w = node.weight[i];
+    const float w = node.weightAt(i);
     return {0.f + node.r[i] * w, 0.f + node.g[i] * w, 0.f + node.b[i] * w};
   }
   /// True when slot s is stored (allocated) in this frame.

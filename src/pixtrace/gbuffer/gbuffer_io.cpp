@@ -228,7 +228,7 @@ bool hasAovChannels(const std::string& path, const Imf::Header& header) {
 // readPixels fills every stored channel and derivePixelColour the colour, so those are only
 // resized (nothing at all on a recycled frame of the same size, which is the window's steady
 // state). Only the channels the file implies get their value here, the one an absent node has
-// (NodeLayer::resize): slot 0's weight; the slots without beam matrices hold no matrix ids.
+// (NodeLayer::resize): slot 0 holds no weight, the slots without beam matrices no matrix ids.
 void sizeForReading(GBufferFrame& frame, int width, int height, uint32_t slots, const std::vector<uint32_t>& stored,
                     bool aovs) {
   frame.width = width;

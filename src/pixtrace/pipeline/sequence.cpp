@@ -395,10 +395,11 @@ class FilteredFramePool {
   int made_ = 0;
 };
 
-// At most this many frames are in flight between the stages (one rendering, one filtering,
-// one writing): the renderer works ahead of the filter by at most two frames, so the run
-// holds T + 3 G-buffer frames.
-constexpr size_t kTokensInFlight = 3;
+// At most this many frames are in flight between the stages: one is rendered while the one
+// before is filtered or written, so the run holds T + 2 G-buffer frames. Three (rendering,
+// filtering and writing at once) held a frame more (43 MB at 1280x720) and were not faster
+// on two cores, where every stage already runs on both (docs/RESULTS.md, issue 8).
+constexpr size_t kTokensInFlight = 2;
 
 }  // namespace
 

@@ -502,7 +502,7 @@ void Renderer::renderGBuffer(const FrameState& state, JitterMode jitter, uint64_
           L.faceId[i] = n.face;
           L.u[i] = n.u; L.v[i] = n.v;
           L.shadowBits[i] = n.shadowBits;
-          L.weight[i] = n.weight;
+          if (!L.weight.empty()) L.weight[i] = n.weight;  // slot 0 holds none: its weight is 1
           if (holdsMatrixIds(s)) L.matrixId[i] = n.matrixId;
         }
       }
