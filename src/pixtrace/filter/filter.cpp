@@ -230,22 +230,23 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
   samplePool.recycle();  // the last gather's lists are splatted: their blocks are free
   std::vector<NodeTracer> tracers;
   tracers.reserve(count);
-  std::vector<size_t> pixels(count), firstChunk(count + 1, 0);
+  // Every frame of a sequence is t0's size (the sources check each against the manifest).
+  const size_t pixels = target.gbuffer.pixelCount(), chunks = (pixels + kChunkPixels - 1) / kChunkPixels;
   for (size_t g = 0; g < count; ++g) {
     const LoadedFrame& source = *frames[first + g];
+    if (source.gbuffer.pixelCount() != pixels) throw Error("the filter's frames differ in size");
     tracers.emplace_back(geometry, source, target, relighter, kTracedPathSlot[path], tracedPaths(), settings.hiddenTest);
-    pixels[g] = source.gbuffer.pixelCount();
-    const size_t chunks = (pixels[g] + kChunkPixels - 1) / kChunkPixels;
     banded[g].reset(chunks, bands);
-    firstChunk[g + 1] = firstChunk[g] + chunks;
   }
-  // Every chunk of every frame of the group is one task.
-  std::vector<TraceCounts> counts(firstChunk[count]);
-  tbb::parallel_for(size_t(0), firstChunk[count], [&](size_t task) {
-    const size_t g = std::upper_bound(firstChunk.begin(), firstChunk.end(), task) - firstChunk.begin() - 1;
-    const size_t c = task - firstChunk[g];
+  // Every chunk of every frame of the group is one task, numbered chunk by chunk: a thread
+  // traces chunk c of each frame in turn, whose samples land in about the same part of t0's
+  // maps, so the map lines it looks up stay in its cache for the group's frames instead of
+  // being fetched again for each frame. The lists, and so the sums, do not depend on it.
+  std::vector<TraceCounts> counts(chunks * count);
+  tbb::parallel_for(size_t(0), chunks * count, [&](size_t task) {
+    const size_t g = task % count, c = task / count;
     BandedSamples& lists = banded[g];
-    const size_t begin = c * kChunkPixels, end = std::min(pixels[g], (c + 1) * kChunkPixels);
+    const size_t begin = c * kChunkPixels, end = std::min(pixels, (c + 1) * kChunkPixels);
     if (box)
       counts[task] = tracers[g].traceBoxes(
           begin, end, *box, [&](int band, const PackedBoxSample& s) { lists.addBox(c, band, s, samplePool); },
