@@ -107,7 +107,7 @@ struct PixelTracingFilter::Impl {
   /// Fills frameWeights with the temporal weight of each of `frames` in `range`.
   void weighFrames(const std::vector<const LoadedFrame*>& frames, WindowRange range);
   std::vector<float> frameWeights;  ///< Per gathered frame of the current output frame.
-  size_t gatherGroup = 0;           ///< setGatherGroup's value; 0 = gatherGroupSize.
+  size_t gatherGroup = 0;           ///< setGatherGroup's value; 0 = kGatherGroupFrames.
   /// Blends the flows into t0's colour and coverage (their storage reused).
   void resolve(const LoadedFrame& target, Image& colour, Image& coverage);
   Image pathImage, pathCoverage;                         ///< One optical path's image, before blending.
@@ -447,7 +447,7 @@ void PixelTracingFilter::execute(int t0, FilteredFrame& result) {
     d.flows[path].reset(target->gbuffer.width, target->gbuffer.height, static_cast<int>(frames.size()),
                         d.settings.maxFlows, d.settings.flowDepthTolerance, d.frameWeights, d.settings.strata,
                         d.settings.flowCoverage);
-    const size_t group = d.gatherGroup > 0 ? d.gatherGroup : gatherGroupSize(target->gbuffer.pixelCount());
+    const size_t group = d.gatherGroup > 0 ? d.gatherGroup : kGatherGroupFrames;
     for (size_t k = 0; k < frames.size(); k += group)
       d.gatherFrames(frames, k, std::min(group, frames.size() - k), *target, relighter.get(), path, result.stats);
     if (d.settings.edgeRays > 0) d.castEdgeRays(path, *target, result.stats);

@@ -63,7 +63,7 @@ class PixelTracingFilter {
   void execute(int t0, FilteredFrame& out);
 
   /// Frames traced together before their samples are splatted (a cache tuning that leaves the
-  /// output unchanged; flows.h, gatherGroupSize); 0 = by image size, the default.
+  /// output unchanged; flows.h, kGatherGroupFrames); 0 = kGatherGroupFrames, the default.
   void setGatherGroup(size_t frames);
 
   /// The frames output t0 gathers under the committed settings (what execute(t0) will read).

@@ -96,7 +96,7 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   e.raySceneBytes = raySceneBytes(m, s);
   // Traced samples of each frame of a gathered group (and a word per pixel for the lists' spare
   // blocks), t0's hiding maps, fallback RGBA per slot, output colour and coverage.
-  e.workBytes = pixels * (tracedSampleBytes(s.kernel) * gatherGroupSize(pixels) + sizeof(uint32_t) + targetPerPixel +
+  e.workBytes = pixels * (tracedSampleBytes(s.kernel) * kGatherGroupFrames + sizeof(uint32_t) + targetPerPixel +
                           tracedPaths * kImageBytes + 2 * kImageBytes);
   return e;
 }
