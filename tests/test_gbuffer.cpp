@@ -28,8 +28,8 @@ using namespace pixtrace;
 
 namespace {
 
-// Random values in every stored channel; what a reader derives (colour, slot 0's weight) is
-// set as the writer leaves it, and refraction slots hold no matrix ids.
+// Random values in every stored channel; what a reader derives (the colour) is set as the
+// writer leaves it, slot 0 holds no weight, and refraction slots hold no matrix ids.
 GBufferFrame randomFrame(int w, int h, uint32_t slots, uint64_t seed, std::vector<uint32_t> stored = {}) {
   if (stored.empty())
     for (uint32_t s = 0; s < slots; ++s) stored.push_back(s);
@@ -388,8 +388,10 @@ void expectSameBits(const GBufferFrame& a, const GBufferFrame& b) {
   for (size_t i = 0; i < a.matrices.size(); ++i) EXPECT_EQ(a.matrices[i].matrix, b.matrices[i].matrix);
 }
 
-// Every node channel of `frame`, the implied ones too, set to values no reader would leave.
+// Every node channel of `frame`, the implied ones too, set to values no reader would leave;
+// slot 0 is given a weight, which no frame holds.
 void fillWithStaleValues(GBufferFrame& frame) {
+  frame.nodes[0].weight.assign(frame.pixelCount(), 5.f);
   for (uint32_t s : frame.storedSlots()) {
     for (const auto& c : gbuffer_channels::nodeFloatChannels())
       std::fill((frame.nodes[s].*c.member).begin(), (frame.nodes[s].*c.member).end(), 5.f);

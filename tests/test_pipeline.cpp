@@ -104,14 +104,14 @@ TEST(Pipeline, RunIsTheSameWhateverTheThreadCount) {
 
 // At the sequence's start a window of 8 slides: frame 7 completes outputs 0-4 at once. They
 // are filtered one per pipeline token, not as one batch, so the filtered frames held at once
-// (images of the whole output size) stay within the tokens in flight (3).
-TEST(Pipeline, OutputsCompletedByOneFrameAreHeldAtMostThreeAtATime) {
+// (images of the whole output size) stay within the tokens in flight (2).
+TEST(Pipeline, OutputsCompletedByOneFrameAreHeldAtMostTwoAtATime) {
   std::string dir = test::scratchDir("pipeline_outputs_held");
   RunSettings run = inMemoryRun(dir, 12, 8);
   RunReport report = runPipeline(builtinScene("checker"), run);
   EXPECT_EQ(report.framesFiltered, 12);
   EXPECT_GE(report.peakOutputsResident, 1);
-  EXPECT_LE(report.peakOutputsResident, 3);
+  EXPECT_LE(report.peakOutputsResident, 2);
   for (int k = 0; k < 12; ++k) EXPECT_EQ(report.frames[k].outputFrame, k) << "outputs in order";
 }
 

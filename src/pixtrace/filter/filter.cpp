@@ -5,6 +5,7 @@
 #include <cmath>
 #include <optional>
 
+#include <fmt/format.h>
 #include <tbb/parallel_for.h>
 
 #include "pixtrace/core/error.h"
@@ -230,11 +231,13 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
   samplePool.recycle();  // the last gather's lists are splatted: their blocks are free
   std::vector<NodeTracer> tracers;
   tracers.reserve(count);
-  // Every frame of a sequence is t0's size (the sources check each against the manifest).
+  // Every frame of a sequence is t0's size: the chunks of every frame are the same.
   const size_t pixels = target.gbuffer.pixelCount(), chunks = (pixels + kChunkPixels - 1) / kChunkPixels;
   for (size_t g = 0; g < count; ++g) {
     const LoadedFrame& source = *frames[first + g];
-    if (source.gbuffer.pixelCount() != pixels) throw Error("the filter's frames differ in size");
+    if (source.gbuffer.width != width || source.gbuffer.height != height)
+      throw Error(fmt::format("frame {} is {}x{}, frame {} {}x{}: a sequence's frames are one size", source.frame,
+                              source.gbuffer.width, source.gbuffer.height, target.frame, width, height));
     tracers.emplace_back(geometry, source, target, relighter, kTracedPathSlot[path], tracedPaths(), settings.hiddenTest);
     banded[g].reset(chunks, bands);
   }

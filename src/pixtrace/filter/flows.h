@@ -70,11 +70,12 @@ using FlowOverflow = std::array<Flow, kMaxFlows - 1>;
 
 /// Frames of the window whose samples the filter traces before it splats them, band by band
 /// in window order (the sums do not depend on it): a band's cells then stay in cache for the
-/// whole group instead of being swept from memory once per frame, and a thread traces one
-/// chunk of each of the group's frames in turn, so the lines of t0's maps its samples look up
-/// stay in its cache too. At 1280x720 (88 MB of cells) a group of 4 cut the one-thread
-/// resident filter by 12%; since the chunks run frame by frame within a chunk it also pays at
-/// 256x256, where it once cost 8% (docs/RESULTS.md, issue 8).
+/// whole group instead of being swept from memory once per frame; and a thread traces the same
+/// chunk of each of the group's frames in turn, so the lines of t0's maps that the chunk's
+/// samples look up stay in its cache for the group. At 1280x720 (88 MB of cells) a group of 4
+/// cut the one-thread resident filter by 12%. At 256x256 it cost 8% while each frame's chunks
+/// ran one after another; traced chunk by chunk, it saves a quarter there (docs/RESULTS.md,
+/// issue 8).
 constexpr size_t kGatherGroupFrames = 4;
 
 /// Column (row) of the 4x4 stratum of pixel column (row) p that raster coordinate v falls in,

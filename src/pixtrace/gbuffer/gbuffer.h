@@ -3,6 +3,7 @@
 // OpenEXR file per frame plus a JSON manifest (docs/FORMAT.md).
 #pragma once
 
+#include <cassert>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -53,8 +54,12 @@ struct NodeLayer {
 
   /// Sizes every channel for n pixels and marks every node absent (slot 0 holds no weight: it is always reached).
   void resize(size_t n, uint32_t slot);
-  /// The weight of pixel i's node: 1 where no weight is held (slot 0).
-  float weightAt(size_t i) const { return weight.empty() ? 1.f : weight[i]; }
+  /// The weight of pixel i's node: 1 where no weight is held (slot 0). Only for stored slots
+  /// (GBufferFrame::hasSlot): an unstored one holds no weight either.
+  float weightAt(size_t i) const {
+    assert(!objectId.empty());
+    return weight.empty() ? 1.f : weight[i];
+  }
   /// True when the node hit a surface for pixel i.
   bool present(size_t i) const { return objectId[i] != kNone; }
 };
