@@ -29,13 +29,21 @@ ObjectView objectView(const CameraState& camera, const Mat4& opticalObjectToWorl
           uniformScale(opticalObjectToWorld)};
 }
 
-float signedImageArea(const ObjectView& view, Vec3 n, Vec3 p) {
+namespace {
+
+// signedImageArea, inlined into derivePrimaryHits' loop over every pixel of every frame read,
+// where a call per pixel took as long as the arithmetic (the first window's profile).
+[[gnu::always_inline]] inline float signedArea(const ObjectView& view, Vec3 n, Vec3 p) {
   const float facing = dot(n, p - view.eye);
   const Vec4& row = view.depthRow;
   const float z = row.x * p.x + row.y * p.y + row.z * p.z + row.w;
   const float area = cube(view.scale) * std::abs(facing) / cube(z);
   return std::copysign(area > 0 ? area : 0.f, facing > 0 ? 1.f : -1.f);
 }
+
+}  // namespace
+
+float signedImageArea(const ObjectView& view, Vec3 n, Vec3 p) { return signedArea(view, n, p); }
 
 void derivePrimaryHits(const Scene& scene, const GBufferFrame& g, const FrameState& state,
                        const FramePositions& positions, const std::vector<const std::vector<Vec3>*>& faceNormals,
@@ -53,7 +61,7 @@ void derivePrimaryHits(const Scene& scene, const GBufferFrame& g, const FrameSta
       if (object < views.size()) {
         const uint32_t face = node.faceId[i];
         p = positions.point(object, face, node.u[i], node.v[i]);
-        area = signedImageArea(views[object], (*faceNormals[object])[face], p);
+        area = signedArea(views[object], (*faceNormals[object])[face], p);
       }
       hits.x[i] = p.x;
       hits.y[i] = p.y;
