@@ -8,6 +8,7 @@
 #include "pixtrace/filter/flows.h"
 #include "pixtrace/filter/ray_tree.h"
 #include "pixtrace/filter/trace.h"
+#include "pixtrace/gbuffer/channels.h"
 
 namespace pixtrace {
 
@@ -16,9 +17,6 @@ namespace {
 // Per pixel, as GBufferFrame and LoadedFrame hold them (see gbuffer.h, frame_window.h, pencil.h).
 constexpr size_t kTopLevelBytes = 2 * sizeof(float);   // sample offsets
 constexpr size_t kPixelColourBytes = 3 * sizeof(float);  // derived RGB, held where several slots are stored
-constexpr size_t kNodeBytes = 10 * sizeof(float);      // r g b z u v weight, object face shadow ids
-constexpr size_t kPrimaryWeightBytes = sizeof(float);  // the weight, which slot 0 does not hold
-constexpr size_t kMatrixIdBytes = sizeof(uint32_t);    // in reflection slots (holdsMatrixIds)
 constexpr size_t kDerivedBytes = sizeof(float) + sizeof(uint64_t);  // depthMax2x2, uniformShadows of slot 0
 constexpr size_t kPrimaryHitBytes = 4 * sizeof(float);    // PrimaryHits: slot 0's point and area at t, every frame
 constexpr size_t kMirroredBytes = sizeof(float) + sizeof(uint64_t);  // depthMax2x2 and uniformShadows of slot 1
@@ -30,6 +28,15 @@ constexpr size_t kImageBytes = 4 * sizeof(float);
 // are a few MB at most): packed for the box kernel, whole for the wider ones.
 size_t tracedSampleBytes(FilterKernel kernel) {
   return kernel == FilterKernel::Box ? sizeof(PackedBoxSample) : sizeof(TracedSample);
+}
+
+// A node of slot `slot` in memory holds exactly the channels a file stores for it (the
+// channel table: slot 0 no weight, only reflections matrix ids), four bytes each.
+size_t nodeBytes(uint32_t slot) {
+  size_t bytes = 0;
+  for (const auto& c : gbuffer_channels::nodeFloatChannels()) bytes += gbuffer_channels::storedFor(c.storedIn, slot) ? sizeof(float) : 0;
+  for (const auto& c : gbuffer_channels::nodeUintChannels()) bytes += gbuffer_channels::storedFor(c.storedIn, slot) ? sizeof(uint32_t) : 0;
+  return bytes;
 }
 
 size_t meshBytesPerFrame(const Scene& scene) {
@@ -75,9 +82,8 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   const size_t pixels = static_cast<size_t>(m.width) * static_cast<size_t>(m.height);
   const size_t tracedPaths = tracedPathCount(s, m.slots);
   MemoryEstimate e;
-  size_t perPixel = kTopLevelBytes + (m.storedSlots.size() > 1 ? kPixelColourBytes : 0) +
-                    m.storedSlots.size() * kNodeBytes - kPrimaryWeightBytes + kPrimaryHitBytes;
-  for (uint32_t slot : m.storedSlots) perPixel += holdsMatrixIds(slot) ? kMatrixIdBytes : 0;
+  size_t perPixel = kTopLevelBytes + (m.storedSlots.size() > 1 ? kPixelColourBytes : 0) + kPrimaryHitBytes;
+  for (uint32_t slot : m.storedSlots) perPixel += nodeBytes(slot);
   size_t targetPerPixel = kDerivedBytes;  // the hiding maps, held for t0 alone (frame_window.h)
   if (s.hiddenTest == HiddenTest::Neighbourhood9) targetPerPixel += kNeighbourhoodBytes * (m.storedSlots.size() > 1 ? 2 : 1);
   if (m.storedSlots.size() > 1) {

@@ -42,8 +42,9 @@ uint32_t pencilLeaf(const GBufferFrame& frame, size_t i, PencilPath path) {
 Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot) {
   if (!frame.hasSlot(slot)) return {0, 0, 0};
   const NodeLayer& node = frame.nodes[slot];
-  if (!(node.weightAt(i) > 0)) return {0, 0, 0};  // an absent node has no children either
-  Vec3 sum = Vec3{node.r[i], node.g[i], node.b[i]} * node.weightAt(i);
+  const float weight = node.weightAt(i);
+  if (!(weight > 0)) return {0, 0, 0};  // an absent node has no children either
+  Vec3 sum = Vec3{node.r[i], node.g[i], node.b[i]} * weight;
   return sum + subtreeColour(frame, i, reflectionSlot(slot)) + subtreeColour(frame, i, refractionSlot(slot));
 }
 
