@@ -68,6 +68,42 @@ TEST(FilterStream, TheWindowHoldsHidingMapsForItsTargetAloneAndOutputsInAnyOrder
   }
 }
 
+// A frame of slot 0 alone is traced without its sample offsets once loaded: their storage
+// holds its hit points (a miss keeps its raster position there), 8 bytes per pixel less of
+// every resident frame; a frame read into a recycled one hands that storage back to the
+// producer. Frames with reflections keep their offsets (pencils and slot 1's misses read them).
+TEST(FilterStream, FramesOfSlotZeroAloneGiveTheirSampleOffsetsToTheirHitPoints) {
+  std::string dir = renderSequence("checker", "0:8", 16, "halton");
+  Manifest manifest = DirectorySource(dir, false).manifest();
+  MemorySource source(manifest);
+  for (int f = 0; f < 8; ++f) source.put(f, readGBufferFrame(frameFilePath(dir, f)));
+  FrameWindow window(source, FrameNeeds{});
+  size_t misses = 0;
+  for (const LoadedFrame* f : window.acquire({0, 3}, 1)) {
+    EXPECT_TRUE(f->gbuffer.sampleX.empty() && f->gbuffer.sampleY.empty()) << "frame " << f->frame;
+    const GBufferFrame file = readGBufferFrame(frameFilePath(dir, f->frame));
+    ASSERT_EQ(f->primary.x.size(), file.pixelCount());
+    for (size_t i = 0; i < file.pixelCount(); ++i) {
+      if (file.nodes[0].objectId[i] != kNone) continue;
+      ++misses;
+      EXPECT_EQ(f->primary.missRaster(i).x, static_cast<float>(i % 16) + file.sampleX[i]);
+      EXPECT_EQ(f->primary.missRaster(i).y, static_cast<float>(i / 16) + file.sampleY[i]);
+    }
+  }
+  EXPECT_GT(misses, 0u) << "checker's sky";
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(source.spareFrame().pixelCount(), 0u) << "the first reads' new frames";
+  window.acquire({4, 7}, 5);  // frames 4-7 read into frames 0-3's storage
+  GBufferFrame returned = source.spareFrame();
+  EXPECT_EQ(returned.sampleX.size(), returned.pixelCount()) << "the producer gets offset storage back";
+  EXPECT_GT(returned.pixelCount(), 0u);
+
+  std::string mirrorDir = renderSequence("mirror", "0:12", 24, "tracked");
+  DirectorySource mirror(mirrorDir, false);
+  FrameWindow mirrorWindow(mirror, FrameNeeds{});
+  for (const LoadedFrame* f : mirrorWindow.acquire({0, 1}, 0))
+    EXPECT_EQ(f->gbuffer.sampleX.size(), f->gbuffer.pixelCount()) << "mirror frame " << f->frame;
+}
+
 TEST(FilterStream, WindowSlidesInwardAtTheEndsAndSaysSo) {
   std::string dir = renderSequence("checker", "0:12", 16, "halton");
   PixelTracingFilter filter(dir);

@@ -155,15 +155,20 @@ TEST_P(TraceSimd, LanesPackTheBoxKernelsRecordsAsPackingTheScalarSamplesDoes) {
   const BoxSampleLayout layout = *BoxSampleLayout::of(64, 48, scene.objects.size());
   // Misses along the far edges whose offsets round them onto the edge (63 + (1 - 2^-24) is 64
   // in floats): pack() drops them, and so must the lanes.
-  GBufferFrame& source = const_cast<GBufferFrame&>(frames_[0]->gbuffer);
+  // A loaded frame holds a miss's raster position in PrimaryHits, summed as the tracers did.
+  LoadedFrame& source = const_cast<LoadedFrame&>(*frames_[0]);
   const float lastBelowOne = std::nextafter(1.f, 0.f);
   for (int y = 0; y < 48; y += 3) {
-    source.nodes[0].objectId[static_cast<size_t>(y) * 64 + 63] = kNone;
-    source.sampleX[static_cast<size_t>(y) * 64 + 63] = lastBelowOne;
+    const size_t i = static_cast<size_t>(y) * 64 + 63;
+    source.gbuffer.nodes[0].objectId[i] = kNone;
+    source.primary.x[i] = 63.f + lastBelowOne;
+    source.primary.y[i] = static_cast<float>(y) + 0.5f;
   }
   for (int x = 0; x < 64; x += 3) {
-    source.nodes[0].objectId[47 * 64 + x] = kNone;
-    source.sampleY[47 * 64 + x] = lastBelowOne;
+    const size_t i = 47 * 64 + static_cast<size_t>(x);
+    source.gbuffer.nodes[0].objectId[i] = kNone;
+    source.primary.x[i] = static_cast<float>(x) + 0.5f;
+    source.primary.y[i] = 47.f + lastBelowOne;
   }
   ShadowQuery half = [](Vec3 p, Vec3) { return p.x > 0 ? ~0u : 0u; };
   const Relighter automatic(scene, *frames_[2]->state, positionsT0_, ReshadeMode::Auto, half);

@@ -130,6 +130,12 @@ std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) {
     loaded = std::make_unique<LoadedFrame>();
   }
   loaded->frame = frame;
+  // A recycled frame of slot 0 alone holds its offsets' storage as its PrimaryHits x and y:
+  // handed back, so that the source reuses it for the frame it produces next.
+  if (loaded->gbuffer.sampleX.empty() && !loaded->gbuffer.nodes.empty()) {
+    loaded->gbuffer.sampleX = std::move(loaded->primary.x);
+    loaded->gbuffer.sampleY = std::move(loaded->primary.y);
+  }
   source_.read(frame, loaded->gbuffer);
   loaded->state = &manifest_.states[index];
   const GBufferFrame& g = loaded->gbuffer;
@@ -139,14 +145,41 @@ std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) {
   for (uint32_t o = 0; o < scene.objects.size(); ++o)
     if (scene.objects[o].deformer.active())
       loaded->deformedFaceNormals[o] = faceNormals(scene.meshes[scene.objects[o].mesh], loaded->positions.of(o));
-  std::vector<const std::vector<Vec3>*> normals(scene.objects.size());
-  for (uint32_t o = 0; o < scene.objects.size(); ++o)
-    normals[o] = scene.objects[o].deformer.active() ? &loaded->deformedFaceNormals[o] : &restFaceNormals_[scene.objects[o].mesh];
-  derivePrimaryHits(scene, g, *loaded->state, loaded->positions, normals, loaded->primary);
   // The pencil maps only where the frames hold reflections.
   loaded->pencil = PencilMap();
   if (g.hasSlot(kMirrorSlot)) loaded->pencil = PencilMap(g, *loaded->state, loaded->positions, needs_.internalReflections);
+  derivePrimary(*loaded);
   return loaded;
+}
+
+namespace {
+
+// Whether tracing frame g reads its sample offsets beyond slot 0's misses (whose raster
+// position PrimaryHits keeps): its secondary slots' pencils and misses do.
+bool tracingReadsSampleOffsets(const GBufferFrame& g) {
+  for (uint32_t slot = 1; slot < g.nodes.size(); ++slot)
+    if (g.hasSlot(slot)) return true;
+  return false;
+}
+
+}  // namespace
+
+void FrameWindow::derivePrimary(LoadedFrame& frame) const {
+  const Scene& scene = manifest_.scene;
+  std::vector<const std::vector<Vec3>*> normals(scene.objects.size());
+  for (uint32_t o = 0; o < scene.objects.size(); ++o)
+    normals[o] = scene.objects[o].deformer.active() ? &frame.deformedFaceNormals[o] : &restFaceNormals_[scene.objects[o].mesh];
+  GBufferFrame& g = frame.gbuffer;
+  // Where no tracing reads the offsets again, their storage becomes the hit points' x and y
+  // (derived in place): 8 bytes per pixel of every resident frame (issue 8).
+  const bool inPlace = !tracingReadsSampleOffsets(g);
+  if (inPlace) {
+    frame.primary.x = std::move(g.sampleX);
+    frame.primary.y = std::move(g.sampleY);
+    g.sampleX = {};
+    g.sampleY = {};
+  }
+  derivePrimaryHits(scene, g, *frame.state, frame.positions, normals, frame.primary, inPlace);
 }
 
 void FrameWindow::deriveTargetMaps(LoadedFrame& frame) {

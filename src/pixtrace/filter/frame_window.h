@@ -22,6 +22,8 @@ namespace pixtrace {
 /// One G-buffer frame in memory, with what the tracer derives from it once.
 struct LoadedFrame {
   int frame = 0;
+  /// Frames of slot 0 alone give their sample offsets' storage to `primary`'s x and y (tracing
+  /// them reads no offset beyond a miss's raster position): their sampleX, sampleY are empty.
   GBufferFrame gbuffer;
   const FrameState* state = nullptr;             ///< Points into the manifest.
   FramePositions positions;                      ///< Every object's vertices at this frame (for hit points).
@@ -94,6 +96,8 @@ class FrameWindow {
   std::unique_ptr<LoadedFrame> load(int frame);
   /// Derives the hiding maps of `frame`, in the storage of the last target's.
   void deriveTargetMaps(LoadedFrame& frame);
+  /// Derives frame.primary; for a frame of slot 0 alone, in its sample offsets' storage.
+  void derivePrimary(LoadedFrame& frame) const;
 
   GBufferSource& source_;
   const Manifest& manifest_;

@@ -82,11 +82,15 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   const size_t pixels = static_cast<size_t>(m.width) * static_cast<size_t>(m.height);
   const size_t tracedPaths = tracedPathCount(s, m.slots);
   MemoryEstimate e;
-  size_t perPixel = kTopLevelBytes + (m.storedSlots.size() > 1 ? kPixelColourBytes : 0) + kPrimaryHitBytes;
+  // Frames of slot 0 alone give their sample offsets back once loaded (FrameWindow): only
+  // the frames not yet in the window, and one spare, hold them.
+  const bool secondarySlots = m.storedSlots.size() > 1;
+  size_t perPixel = (secondarySlots ? kTopLevelBytes + kPixelColourBytes : 0) + kPrimaryHitBytes;
+  const size_t offsetFrames = secondarySlots ? 0 : std::max(framesAhead, 0) + 1;
   for (uint32_t slot : m.storedSlots) perPixel += nodeBytes(slot);
   size_t targetPerPixel = kDerivedBytes;  // the hiding maps, held for t0 alone (frame_window.h)
-  if (s.hiddenTest == HiddenTest::Neighbourhood9) targetPerPixel += kNeighbourhoodBytes * (m.storedSlots.size() > 1 ? 2 : 1);
-  if (m.storedSlots.size() > 1) {
+  if (s.hiddenTest == HiddenTest::Neighbourhood9) targetPerPixel += kNeighbourhoodBytes * (secondarySlots ? 2 : 1);
+  if (secondarySlots) {
     perPixel += 2 * sizeof(float) + kPencilBytes;  // sample positions + one path
     targetPerPixel += kMirroredBytes;
   }
@@ -103,7 +107,7 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   // Traced samples of each frame of a gathered group (and a word per pixel for the lists' spare
   // blocks), t0's hiding maps, fallback RGBA per slot, output colour and coverage.
   e.workBytes = pixels * (tracedSampleBytes(s.kernel) * kGatherGroupFrames + sizeof(uint32_t) + targetPerPixel +
-                          tracedPaths * kImageBytes + 2 * kImageBytes);
+                          tracedPaths * kImageBytes + 2 * kImageBytes + offsetFrames * kTopLevelBytes);
   return e;
 }
 

@@ -1,6 +1,7 @@
 #include "pixtrace/filter/primary_hits.h"
 
 #include <cmath>
+#include <stdexcept>
 
 #include <tbb/parallel_for.h>
 
@@ -47,12 +48,18 @@ float signedImageArea(const ObjectView& view, Vec3 n, Vec3 p) { return signedAre
 
 void derivePrimaryHits(const Scene& scene, const GBufferFrame& g, const FrameState& state,
                        const FramePositions& positions, const std::vector<const std::vector<Vec3>*>& faceNormals,
-                       PrimaryHits& hits) {
+                       PrimaryHits& hits, bool offsetsInHits) {
   const size_t pixels = g.pixelCount();
+  if (offsetsInHits && (hits.x.size() != pixels || hits.y.size() != pixels))
+    throw std::logic_error("derivePrimaryHits: the hits do not hold the frame's sample offsets");
   for (auto* channel : {&hits.x, &hits.y, &hits.z, &hits.area}) channel->resize(pixels);
+  // Each pixel's offset is read before its hit point is written over it.
+  const float* offsetX = offsetsInHits ? hits.x.data() : g.sampleX.data();
+  const float* offsetY = offsetsInHits ? hits.y.data() : g.sampleY.data();
   std::vector<ObjectView> views;
   for (uint32_t o = 0; o < scene.objects.size(); ++o) views.push_back(objectView(state.camera, state.objectToWorld[o]));
   const NodeLayer& node = g.nodes[0];
+  const size_t width = static_cast<size_t>(g.width);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels, 4096), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
       const uint32_t object = node.objectId[i];
@@ -62,6 +69,9 @@ void derivePrimaryHits(const Scene& scene, const GBufferFrame& g, const FrameSta
         const uint32_t face = node.faceId[i];
         p = positions.point(object, face, node.u[i], node.v[i]);
         area = signedArea(views[object], (*faceNormals[object])[face], p);
+      } else if (object == kNone) {  // the raster position, as the tracers would sum it
+        p.x = static_cast<float>(i % width) + offsetX[i];
+        p.y = static_cast<float>(i / width) + offsetY[i];
       }
       hits.x[i] = p.x;
       hits.y[i] = p.y;

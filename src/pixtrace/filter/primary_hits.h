@@ -40,18 +40,24 @@ inline float imageArea(float signedArea) { return std::abs(signedArea); }
 /// True where a signedImageArea value says n.(p - eye) > 0.
 inline bool facesPositive(float signedArea) { return !std::signbit(signedArea); }
 
-/// Per pixel of one frame, slot 0's node as tracing it to any t0 reads it.
+/// Per pixel of one frame, slot 0's node as tracing it to any t0 reads it. A miss keeps its
+/// raster position instead of a point: the background stays where it was sampled, and a
+/// frame of slot 0 alone then needs no sample offsets once it is loaded (FrameWindow).
 struct PrimaryHits {
-  std::vector<float> x, y, z;  ///< Object-space hit point at t (rest or deformed vertices); 0 at misses.
+  std::vector<float> x, y, z;  ///< Object-space hit point at t (rest or deformed vertices); at misses x, y are the raster position, z 0.
   std::vector<float> area;     ///< signedImageArea at t; 0 at misses.
   /// The hit point of pixel i.
   Vec3 point(size_t i) const { return {x[i], y[i], z[i]}; }
+  /// The raster position of pixel i's sample where slot 0 missed.
+  Vec2 missRaster(size_t i) const { return {x[i], y[i]}; }
 };
 
 /// Fills `hits` for frame `g` at `state`, whose vertices are `positions`; `faceNormals` holds
-/// each object's unit face normals at this frame (indexed by object).
+/// each object's unit face normals at this frame (indexed by object). With `offsetsInHits`,
+/// hits.x and hits.y hold g's sample offsets on entry (moved there from g) and are derived
+/// in place; otherwise g's own offsets are read.
 void derivePrimaryHits(const Scene& scene, const GBufferFrame& g, const FrameState& state,
                        const FramePositions& positions, const std::vector<const std::vector<Vec3>*>& faceNormals,
-                       PrimaryHits& hits);
+                       PrimaryHits& hits, bool offsetsInHits = false);
 
 }  // namespace pixtrace

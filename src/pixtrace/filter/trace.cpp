@@ -181,9 +181,16 @@ TraceOutcome NodeTracer::traceSample(size_t i, TracedSample& out, bool& reshaded
   uint32_t object = node.objectId[i];
   Vec3 colour = nodeColour(i);
   if (object == kNone) {
-    // Misses show the constant background: any position is a valid sample of it, so it stays put.
-    out.x = static_cast<float>(i % g.width) + g.sampleX[i];
-    out.y = static_cast<float>(i / g.width) + g.sampleY[i];
+    // Misses show the constant background: any position is a valid sample of it, so it stays
+    // put. Slot 0's position is in PrimaryHits (frames of slot 0 alone hold no offsets).
+    if (slot_ == 0) {
+      const Vec2 raster = source_.primary.missRaster(i);
+      out.x = raster.x;
+      out.y = raster.y;
+    } else {
+      out.x = static_cast<float>(i % g.width) + g.sampleX[i];
+      out.y = static_cast<float>(i / g.width) + g.sampleY[i];
+    }
     size_t own = i;  // same raster position in t0
     if (slot_ != 0 && !mirrorVisibleAt(g.nodes[0].objectId[i], own)) return TraceOutcome::Offscreen;
     // Where every t0 sample around is a surface, the background is hidden there at t0.

@@ -198,23 +198,13 @@ HWY_INLINE void traceObjectLanes(D d, const SimdTraceInput& in, const SimdRoute&
 template <class D>
 HWY_INLINE void traceMissLanes(D d, const SimdTraceInput& in, size_t i, hn::Mask<D> mine, LaneResults<D>& out) {
   const hn::RebindToSigned<D> di;
-  constexpr size_t kMaxLanes = HWY_MAX_BYTES / sizeof(float);
-  int32_t column[kMaxLanes], row[kMaxLanes], own[kMaxLanes];
-  const size_t lanes = hn::Lanes(d), width = static_cast<size_t>(in.width);
-  // One division for the vector; the lanes step along the row, wrapping to the next.
-  size_t c = i % width, r = i / width;
-  for (size_t lane = 0; lane < lanes; ++lane) {
-    column[lane] = static_cast<int32_t>(c);
-    row[lane] = static_cast<int32_t>(r);
-    own[lane] = static_cast<int32_t>(i + lane);
-    if (++c == width) c = 0, ++r;
-  }
-  const auto x = hn::Add(hn::ConvertTo(d, hn::LoadU(di, column)), hn::LoadU(d, in.sampleX + i));
-  const auto y = hn::Add(hn::ConvertTo(d, hn::LoadU(di, row)), hn::LoadU(d, in.sampleY + i));
-  // Neighbourhood9 looks up the sample's own pixel, as traceSample does. Every lane's x and y
-  // are finite here (the reader refuses offsets outside [0, 1)), so no lane needs zeroing
-  // before hidingIndex converts them.
-  const auto lookup = in.nearest4 ? hidingIndex(d, in, x, y) : hn::LoadU(di, own);
+  // PrimaryHits holds a miss's raster position (column + offset, as traceSample sums it);
+  // the other lanes hold object-space points, zeroed so that hidingIndex's conversion stays
+  // inside the image. A miss's position is finite and inside it (the reader refuses offsets
+  // outside [0, 1)). Neighbourhood9 looks up the sample's own pixel, as traceSample does.
+  const auto x = hn::IfThenElseZero(mine, hn::LoadU(d, in.pointX + i));
+  const auto y = hn::IfThenElseZero(mine, hn::LoadU(d, in.pointY + i));
+  const auto lookup = in.nearest4 ? hidingIndex(d, in, x, y) : hn::Iota(di, static_cast<int32_t>(i));
   const auto hidden = hn::IsFinite(hn::GatherIndex(d, in.hidingDepth, lookup));
   const auto status = hn::IfThenElse(hn::RebindMask(di, hidden), hn::Set(di, int32_t(TraceOutcome::Hidden)),
                                      hn::Set(di, int32_t(TraceOutcome::Landed)));
@@ -403,8 +393,6 @@ void NodeTracer::prepareSimd() {
   simdInput_.pointY = source_.primary.y.data();
   simdInput_.pointZ = source_.primary.z.data();
   simdInput_.areaT = source_.primary.area.data();
-  simdInput_.sampleX = source_.gbuffer.sampleX.data();
-  simdInput_.sampleY = source_.gbuffer.sampleY.data();
   simdInput_.routes = simdRoutes_.data();
   simdInput_.objectCount = static_cast<uint32_t>(simdRoutes_.size());
   simdInput_.width = target_.gbuffer.width;

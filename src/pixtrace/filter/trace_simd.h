@@ -44,17 +44,15 @@ struct SimdRoute {
   bool simd = false;
 };
 
-/// What the block tracer reads: slot 0 of the source frame (ids, PrimaryHits, sample
-/// offsets), the routes, and t0's depth maxima.
+/// What the block tracer reads: slot 0 of the source frame (ids, PrimaryHits), the routes,
+/// and t0's depth maxima.
 struct SimdTraceInput {
   const uint32_t* objectId = nullptr;  ///< Slot 0's NodeLayer channels.
   const uint32_t* faceId = nullptr;
-  const float* pointX = nullptr;       ///< PrimaryHits of the source frame.
+  const float* pointX = nullptr;       ///< PrimaryHits of the source frame (a miss's raster position in x, y).
   const float* pointY = nullptr;
   const float* pointZ = nullptr;
   const float* areaT = nullptr;
-  const float* sampleX = nullptr;      ///< The source frame's sample offsets (for misses).
-  const float* sampleY = nullptr;
   const SimdRoute* routes = nullptr;  ///< One per object.
   uint32_t objectCount = 0;
   int width = 0, height = 0;          ///< t0's raster (the source frame's too).
