@@ -68,11 +68,12 @@ TEST(FilterStream, TheWindowHoldsHidingMapsForItsTargetAloneAndOutputsInAnyOrder
   }
 }
 
-// A frame of slot 0 alone is traced without its sample offsets once loaded: their storage
-// holds its hit points (a miss keeps its raster position there), 8 bytes per pixel less of
-// every resident frame; a frame read into a recycled one hands that storage back to the
-// producer. Frames with reflections keep their offsets (pencils and slot 1's misses read them).
-TEST(FilterStream, FramesOfSlotZeroAloneGiveTheirSampleOffsetsToTheirHitPoints) {
+// A frame of slot 0 alone is traced without its sample offsets once loaded, and one of rigid
+// objects without its slot-0 u, v: their storage holds its hit points (a miss keeps its
+// raster position there), 16 bytes per pixel less of every resident frame; a frame read into
+// a recycled one hands that storage back to the producer. Frames with reflections keep their
+// offsets (pencils and slot 1's misses read them), deforming ones their u, v.
+TEST(FilterStream, FramesOfSlotZeroAloneGiveTheirOffsetsAndUvToTheirHitPoints) {
   std::string dir = renderSequence("checker", "0:8", 16, "halton");
   Manifest manifest = DirectorySource(dir, false).manifest();
   MemorySource source(manifest);
@@ -81,6 +82,7 @@ TEST(FilterStream, FramesOfSlotZeroAloneGiveTheirSampleOffsetsToTheirHitPoints) 
   size_t misses = 0;
   for (const LoadedFrame* f : window.acquire({0, 3}, 1)) {
     EXPECT_TRUE(f->gbuffer.sampleX.empty() && f->gbuffer.sampleY.empty()) << "frame " << f->frame;
+    EXPECT_TRUE(f->gbuffer.nodes[0].u.empty() && f->gbuffer.nodes[0].v.empty()) << "frame " << f->frame;
     const GBufferFrame file = readGBufferFrame(frameFilePath(dir, f->frame));
     ASSERT_EQ(f->primary.x.size(), file.pixelCount());
     for (size_t i = 0; i < file.pixelCount(); ++i) {
@@ -95,6 +97,7 @@ TEST(FilterStream, FramesOfSlotZeroAloneGiveTheirSampleOffsetsToTheirHitPoints) 
   window.acquire({4, 7}, 5);  // frames 4-7 read into frames 0-3's storage
   GBufferFrame returned = source.spareFrame();
   EXPECT_EQ(returned.sampleX.size(), returned.pixelCount()) << "the producer gets offset storage back";
+  EXPECT_EQ(returned.nodes[0].u.size(), returned.pixelCount()) << "and u, v storage";
   EXPECT_GT(returned.pixelCount(), 0u);
 
   std::string mirrorDir = renderSequence("mirror", "0:12", 24, "tracked");
@@ -102,6 +105,14 @@ TEST(FilterStream, FramesOfSlotZeroAloneGiveTheirSampleOffsetsToTheirHitPoints) 
   FrameWindow mirrorWindow(mirror, FrameNeeds{});
   for (const LoadedFrame* f : mirrorWindow.acquire({0, 1}, 0))
     EXPECT_EQ(f->gbuffer.sampleX.size(), f->gbuffer.pixelCount()) << "mirror frame " << f->frame;
+
+  std::string flagDir = renderSequence("wave-flag", "0:2", 16, "halton");
+  DirectorySource flag(flagDir, false);
+  FrameWindow flagWindow(flag, FrameNeeds{});
+  for (const LoadedFrame* f : flagWindow.acquire({0, 1}, 0)) {
+    EXPECT_TRUE(f->gbuffer.sampleX.empty()) << "wave-flag frame " << f->frame;
+    EXPECT_EQ(f->gbuffer.nodes[0].u.size(), f->gbuffer.pixelCount()) << "the flag deforms: frame " << f->frame;
+  }
 }
 
 TEST(FilterStream, WindowSlidesInwardAtTheEndsAndSaysSo) {

@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include "pixtrace/core/error.h"
+#include "pixtrace/core/random.h"
+#include "pixtrace/scene/frame_positions.h"
 #include "pixtrace/scene/meshgen.h"
 #include "pixtrace/scene/scene_io.h"
 #include "support/test_support.h"
@@ -111,6 +113,24 @@ TEST(MeshGen, TeapotIsTheNewellTeapot) {
   size_t open = 0;
   for (const auto& [e, count] : edges) open += count == 1;
   EXPECT_LT(open, edges.size() / 20) << open << " boundary edges of " << edges.size();
+}
+
+// The filter recovers a rigid hit's (u, v) from its object-space point (FrameWindow gives
+// the stored ones away): on the teapot's thin and tiny faces the round trip is close.
+TEST(Barycentrics, RecoveredFromThePointOnEveryTeapotFace) {
+  const Mesh teapot = makeTeapot(6);
+  Rng rng(3);
+  double worst = 0;
+  for (const auto& tri : teapot.triangles) {
+    float u = rng.uniform(), v = rng.uniform();
+    if (u + v > 1) u = 1 - u, v = 1 - v;
+    const Vec3 a = teapot.positions[tri[0]], b = teapot.positions[tri[1]], c = teapot.positions[tri[2]];
+    if (length(cross(b - a, c - a)) < 1e-6f * std::max(length(b - a), length(c - a))) continue;  // degenerate caps
+    const Vec2 back = barycentricsOf(teapot.positions, tri, barycentricPoint(teapot.positions, tri, u, v));
+    worst = std::max({worst, double(std::abs(back.x - u)), double(std::abs(back.y - v))});
+  }
+  EXPECT_LT(worst, 1e-4) << "a shading difference well below a texel (1.4e-5 measured)";
+  EXPECT_GT(worst, 0) << "rounding shows: the recovery is computed, not copied";
 }
 
 TEST(MeshGen, BezierFileErrorsNameTheFile) {

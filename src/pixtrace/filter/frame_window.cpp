@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include <tbb/parallel_for.h>
 
@@ -130,11 +131,16 @@ std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) {
     loaded = std::make_unique<LoadedFrame>();
   }
   loaded->frame = frame;
-  // A recycled frame of slot 0 alone holds its offsets' storage as its PrimaryHits x and y:
+  // A recycled frame holds the storage of the channels its PrimaryHits took (derivePrimary):
   // handed back, so that the source reuses it for the frame it produces next.
-  if (loaded->gbuffer.sampleX.empty() && !loaded->gbuffer.nodes.empty()) {
-    loaded->gbuffer.sampleX = std::move(loaded->primary.x);
-    loaded->gbuffer.sampleY = std::move(loaded->primary.y);
+  GBufferFrame& recycled = loaded->gbuffer;
+  if (!recycled.nodes.empty() && recycled.sampleX.empty()) {
+    recycled.sampleX = std::exchange(loaded->primary.x, {});
+    recycled.sampleY = std::exchange(loaded->primary.y, {});
+  }
+  if (!recycled.nodes.empty() && recycled.nodes[0].u.empty()) {
+    recycled.nodes[0].u = std::exchange(loaded->primary.z, {});
+    recycled.nodes[0].v = std::exchange(loaded->primary.area, {});
   }
   source_.read(frame, loaded->gbuffer);
   loaded->state = &manifest_.states[index];
@@ -162,6 +168,12 @@ bool tracingReadsSampleOffsets(const GBufferFrame& g) {
   return false;
 }
 
+bool anyObjectDeforms(const Scene& scene) {
+  for (const Object& o : scene.objects)
+    if (o.deformer.active()) return true;
+  return false;
+}
+
 }  // namespace
 
 void FrameWindow::derivePrimary(LoadedFrame& frame) const {
@@ -170,16 +182,22 @@ void FrameWindow::derivePrimary(LoadedFrame& frame) const {
   for (uint32_t o = 0; o < scene.objects.size(); ++o)
     normals[o] = scene.objects[o].deformer.active() ? &frame.deformedFaceNormals[o] : &restFaceNormals_[scene.objects[o].mesh];
   GBufferFrame& g = frame.gbuffer;
-  // Where no tracing reads the offsets again, their storage becomes the hit points' x and y
-  // (derived in place): 8 bytes per pixel of every resident frame (issue 8).
-  const bool inPlace = !tracingReadsSampleOffsets(g);
-  if (inPlace) {
-    frame.primary.x = std::move(g.sampleX);
-    frame.primary.y = std::move(g.sampleY);
-    g.sampleX = {};
-    g.sampleY = {};
+  PrimaryHits& hits = frame.primary;
+  // The channels no tracing reads again become the hits' storage, derived in place: 16 bytes
+  // per pixel of every resident frame (issue 8). Slot 0 alone needs no offset but a miss's
+  // position; rigid objects' re-shading recovers (u, v) from the point, deformed ones need them.
+  PrimaryStorage storage;
+  storage.offsets = !tracingReadsSampleOffsets(g);
+  storage.uv = storage.offsets && !anyObjectDeforms(scene);
+  if (storage.offsets) {
+    hits.x = std::exchange(g.sampleX, {});
+    hits.y = std::exchange(g.sampleY, {});
   }
-  derivePrimaryHits(scene, g, *frame.state, frame.positions, normals, frame.primary, inPlace);
+  if (storage.uv) {
+    hits.z = std::exchange(g.nodes[0].u, {});
+    hits.area = std::exchange(g.nodes[0].v, {});
+  }
+  derivePrimaryHits(scene, g, *frame.state, frame.positions, normals, hits, storage);
 }
 
 void FrameWindow::deriveTargetMaps(LoadedFrame& frame) {

@@ -22,8 +22,8 @@ namespace pixtrace {
 /// One G-buffer frame in memory, with what the tracer derives from it once.
 struct LoadedFrame {
   int frame = 0;
-  /// Frames of slot 0 alone give their sample offsets' storage to `primary`'s x and y (tracing
-  /// them reads no offset beyond a miss's raster position): their sampleX, sampleY are empty.
+  /// Without the channels `primary` took the storage of (derivePrimary): frames of slot 0
+  /// alone hold no sample offsets, and of those, frames of rigid objects no slot-0 u, v.
   GBufferFrame gbuffer;
   const FrameState* state = nullptr;             ///< Points into the manifest.
   FramePositions positions;                      ///< Every object's vertices at this frame (for hit points).
@@ -96,7 +96,7 @@ class FrameWindow {
   std::unique_ptr<LoadedFrame> load(int frame);
   /// Derives the hiding maps of `frame`, in the storage of the last target's.
   void deriveTargetMaps(LoadedFrame& frame);
-  /// Derives frame.primary; for a frame of slot 0 alone, in its sample offsets' storage.
+  /// Derives frame.primary, in the storage of the channels of frame.gbuffer no tracing reads again.
   void derivePrimary(LoadedFrame& frame) const;
 
   GBufferSource& source_;

@@ -16,6 +16,7 @@ namespace {
 
 // Per pixel, as GBufferFrame and LoadedFrame hold them (see gbuffer.h, frame_window.h, pencil.h).
 constexpr size_t kTopLevelBytes = 2 * sizeof(float);   // sample offsets
+constexpr size_t kUvBytes = 2 * sizeof(float);         // slot 0's u, v
 constexpr size_t kPixelColourBytes = 3 * sizeof(float);  // derived RGB, held where several slots are stored
 constexpr size_t kDerivedBytes = sizeof(float) + sizeof(uint64_t);  // depthMax2x2, uniformShadows of slot 0
 constexpr size_t kPrimaryHitBytes = 4 * sizeof(float);    // PrimaryHits: slot 0's point and area at t, every frame
@@ -82,11 +83,14 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   const size_t pixels = static_cast<size_t>(m.width) * static_cast<size_t>(m.height);
   const size_t tracedPaths = tracedPathCount(s, m.slots);
   MemoryEstimate e;
-  // Frames of slot 0 alone give their sample offsets back once loaded (FrameWindow): only
-  // the frames not yet in the window, and one spare, hold them.
+  // A loaded frame's PrimaryHits take the storage of the channels no tracing reads again
+  // (FrameWindow::derivePrimary): the offsets of frames of slot 0 alone, and their slot-0 u, v
+  // where no object deforms. Frames not yet loaded (framesAhead) still hold those.
   const bool secondarySlots = m.storedSlots.size() > 1;
-  size_t perPixel = (secondarySlots ? kTopLevelBytes + kPixelColourBytes : 0) + kPrimaryHitBytes;
-  const size_t offsetFrames = secondarySlots ? 0 : std::max(framesAhead, 0) + 1;
+  bool deforms = false;
+  for (const Object& o : m.scene.objects) deforms = deforms || o.deformer.active();
+  const size_t givenToHits = (secondarySlots ? 0 : kTopLevelBytes) + (secondarySlots || deforms ? 0 : kUvBytes);
+  size_t perPixel = kTopLevelBytes + (secondarySlots ? kPixelColourBytes : 0) + kPrimaryHitBytes - givenToHits;
   for (uint32_t slot : m.storedSlots) perPixel += nodeBytes(slot);
   size_t targetPerPixel = kDerivedBytes;  // the hiding maps, held for t0 alone (frame_window.h)
   if (s.hiddenTest == HiddenTest::Neighbourhood9) targetPerPixel += kNeighbourhoodBytes * (secondarySlots ? 2 : 1);
@@ -107,7 +111,7 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   // Traced samples of each frame of a gathered group (and a word per pixel for the lists' spare
   // blocks), t0's hiding maps, fallback RGBA per slot, output colour and coverage.
   e.workBytes = pixels * (tracedSampleBytes(s.kernel) * kGatherGroupFrames + sizeof(uint32_t) + targetPerPixel +
-                          tracedPaths * kImageBytes + 2 * kImageBytes + offsetFrames * kTopLevelBytes);
+                          tracedPaths * kImageBytes + 2 * kImageBytes + std::max(framesAhead, 0) * givenToHits);
   return e;
 }
 

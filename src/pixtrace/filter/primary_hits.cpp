@@ -48,17 +48,19 @@ float signedImageArea(const ObjectView& view, Vec3 n, Vec3 p) { return signedAre
 
 void derivePrimaryHits(const Scene& scene, const GBufferFrame& g, const FrameState& state,
                        const FramePositions& positions, const std::vector<const std::vector<Vec3>*>& faceNormals,
-                       PrimaryHits& hits, bool offsetsInHits) {
+                       PrimaryHits& hits, PrimaryStorage storage) {
   const size_t pixels = g.pixelCount();
-  if (offsetsInHits && (hits.x.size() != pixels || hits.y.size() != pixels))
-    throw std::logic_error("derivePrimaryHits: the hits do not hold the frame's sample offsets");
+  if ((storage.offsets && (hits.x.size() != pixels || hits.y.size() != pixels)) ||
+      (storage.uv && (hits.z.size() != pixels || hits.area.size() != pixels)))
+    throw std::logic_error("derivePrimaryHits: the hits do not hold the frame's channels they should");
   for (auto* channel : {&hits.x, &hits.y, &hits.z, &hits.area}) channel->resize(pixels);
-  // Each pixel's offset is read before its hit point is written over it.
-  const float* offsetX = offsetsInHits ? hits.x.data() : g.sampleX.data();
-  const float* offsetY = offsetsInHits ? hits.y.data() : g.sampleY.data();
+  const NodeLayer& node = g.nodes[0];
+  const float* offsetX = storage.offsets ? hits.x.data() : g.sampleX.data();
+  const float* offsetY = storage.offsets ? hits.y.data() : g.sampleY.data();
+  const float* u = storage.uv ? hits.z.data() : node.u.data();
+  const float* v = storage.uv ? hits.area.data() : node.v.data();
   std::vector<ObjectView> views;
   for (uint32_t o = 0; o < scene.objects.size(); ++o) views.push_back(objectView(state.camera, state.objectToWorld[o]));
-  const NodeLayer& node = g.nodes[0];
   const size_t width = static_cast<size_t>(g.width);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels, 4096), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
@@ -67,7 +69,7 @@ void derivePrimaryHits(const Scene& scene, const GBufferFrame& g, const FrameSta
       float area = 0;
       if (object < views.size()) {
         const uint32_t face = node.faceId[i];
-        p = positions.point(object, face, node.u[i], node.v[i]);
+        p = positions.point(object, face, u[i], v[i]);
         area = signedArea(views[object], (*faceNormals[object])[face], p);
       } else if (object == kNone) {  // the raster position, as the tracers would sum it
         p.x = static_cast<float>(i % width) + offsetX[i];

@@ -52,12 +52,19 @@ struct PrimaryHits {
   Vec2 missRaster(size_t i) const { return {x[i], y[i]}; }
 };
 
+/// Which of frame g's slot-0 channels PrimaryHits takes the storage of (FrameWindow): a
+/// channel no tracing reads again once the hits are derived is moved into them, and the hits
+/// are derived in place (each pixel read before it is written).
+struct PrimaryStorage {
+  bool offsets = false;  ///< x, y hold g's sample offsets on entry (tracing reads a miss's position from the hits).
+  bool uv = false;       ///< z, area hold slot 0's u, v on entry (re-shading recovers them from the point).
+};
+
 /// Fills `hits` for frame `g` at `state`, whose vertices are `positions`; `faceNormals` holds
-/// each object's unit face normals at this frame (indexed by object). With `offsetsInHits`,
-/// hits.x and hits.y hold g's sample offsets on entry (moved there from g) and are derived
-/// in place; otherwise g's own offsets are read.
+/// each object's unit face normals at this frame (indexed by object). `storage` says which
+/// channels hits holds on entry instead of g.
 void derivePrimaryHits(const Scene& scene, const GBufferFrame& g, const FrameState& state,
                        const FramePositions& positions, const std::vector<const std::vector<Vec3>*>& faceNormals,
-                       PrimaryHits& hits, bool offsetsInHits = false);
+                       PrimaryHits& hits, PrimaryStorage storage = {});
 
 }  // namespace pixtrace

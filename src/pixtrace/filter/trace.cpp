@@ -156,6 +156,15 @@ bool NodeTracer::reshadeLeaf(size_t i, uint32_t leaf, PencilPath path, Vec3 poin
   return true;
 }
 
+Vec2 NodeTracer::surfaceUv(size_t i, uint32_t object, Vec3 pointT0) const {
+  const NodeLayer& node = source_.gbuffer.nodes[slot_];
+  if (!node.u.empty()) return {node.u[i], node.v[i]};
+  // A loaded frame of rigid objects gave slot 0's (u, v) to its hit points (FrameWindow):
+  // the point at t0 is the point at rest, on the face's rest vertices.
+  const Mesh& mesh = geometry_.scene->meshes[geometry_.scene->objects[object].mesh];
+  return barycentricsOf(mesh.positions, mesh.triangles[node.faceId[i]], pointT0);
+}
+
 bool NodeTracer::reshadeNode(size_t i, uint32_t object, const ObjectRoute& route, size_t landing, Vec3 pointT0,
                              Vec3& colour) const {
   // t0's own samples were shaded under t0's lighting already.
@@ -166,7 +175,8 @@ bool NodeTracer::reshadeNode(size_t i, uint32_t object, const ObjectRoute& route
   if (need == ReshadeNeed::None) return false;
   // Keep what the node's children added; only its own shading is redone at t0.
   Vec3 local{node.r[i], node.g[i], node.b[i]};
-  Vec3 relit = relighter_->shade(object, node.faceId[i], node.u[i], node.v[i], route.eyeWorldT0, need, node.shadowBits[i]);
+  const Vec2 uv = surfaceUv(i, object, pointT0);
+  Vec3 relit = relighter_->shade(object, node.faceId[i], uv.x, uv.y, route.eyeWorldT0, need, node.shadowBits[i]);
   colour = colour + (relit - local) * node.weightAt(i);
   return true;
 }

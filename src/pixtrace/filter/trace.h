@@ -242,6 +242,9 @@ class NodeTracer {
     out.r = colour.x; out.g = colour.y; out.b = colour.z;
     return outcome;
   }
+  /// The barycentric (u, v) of the node of `object` at source pixel i (slot_) whose point at
+  /// t0 is pointT0: stored, or recovered from the point where the frame gave them away.
+  Vec2 surfaceUv(size_t i, uint32_t object, Vec3 pointT0) const;
   /// Step 2.2.2 for a node of `object` (slot_, source pixel i) landing in pixel `landing`
   /// with object-space point pointT0: re-shades its own part of `colour` with t0's lights
   /// when needed; true if it did.
