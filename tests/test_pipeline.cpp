@@ -11,6 +11,7 @@
 #include "pixtrace/core/files.h"
 #include "pixtrace/filter/filter.h"
 #include "pixtrace/gbuffer/gbuffer_io.h"
+#include "pixtrace/pipeline/frame_records.h"
 #include "pixtrace/pipeline/sequence.h"
 #include "pixtrace/scene/scene_io.h"
 #include "support/test_support.h"
@@ -70,6 +71,8 @@ void expectRunMatchesRenderThenFilter(const std::string& sceneName, int shadowMa
         << sceneName << " coverage of frame " << t0;
     EXPECT_EQ(fileBytes(frameFilePath(sequence, t0)), fileBytes(frameFilePath(run.keepGBufferDir, t0)))
         << "kept G-buffer frame " << t0 << " differs from `render`'s";
+    EXPECT_EQ(recordedDetails(run.keepGBufferDir, t0), recordedDetails(sequence, t0))
+        << "the kept frame's record (its ray count) is `render`'s, frame " << t0;
   }
   EXPECT_EQ(fileBytes(sequence + "/manifest.json"), fileBytes(run.keepGBufferDir + "/manifest.json"));
 }

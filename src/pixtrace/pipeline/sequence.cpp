@@ -437,15 +437,16 @@ RunPlan planRun(const Manifest& manifest, const std::string& sequenceId, const R
   return plan;
 }
 
+// Writes the rendered frame into --keep-gbuffer's sequence, its record as `render` writes it.
 void keepGBufferFrame(const RunSettings& settings, const std::string& sequenceId, const RenderedFrame& rendered,
-                      double fps) {
+                      const RenderStats& stats, double fps) {
   const std::string& dir = settings.keepGBufferDir;
   const std::vector<std::string> files = gbufferFrameFiles(rendered.frame, !rendered.shadows.empty());
   forgetFrame(dir, rendered.frame, files);
   writeGBufferFrame(frameFilePath(dir, rendered.frame), rendered.gbuffer, settings.render.compression, fps);
   if (!rendered.shadows.empty()) writeShadowBuffersOf(dir, rendered.frame, rendered.shadows);
   writeFrameRecord(dir, rendered.frame, gbufferFrameKey(sequenceId, settings.render, rendered.frame), sequenceId, files,
-                   nlohmann::json::object());
+                   {{"rays", stats.rays}});
 }
 
 // The log lists every output frame in order: the skipped ones as their records have them.
@@ -527,7 +528,7 @@ RunReport runPipeline(const Scene& scene, const RunSettings& requested, const Pr
     if (plan.keep[k]) {
       if (settings.render.aovs) renderer.renderAovs(manifest.states[k], rendered->gbuffer);
       auto writeStart = Clock::now();
-      keepGBufferFrame(settings, sequenceId, *rendered, manifest.fps);
+      keepGBufferFrame(settings, sequenceId, *rendered, stats, manifest.fps);
       keepWriteSeconds += secondsSince(writeStart);
     }
     return rendered;
