@@ -17,9 +17,10 @@ void writeAtomically(const std::string& path, const std::function<void(const std
   static std::atomic<unsigned> counter{0};
   fs::path target(path);
   // A leading dot and a ".tmp" suffix keep a partial file from looking like a finished frame.
-  std::string tmp = (target.parent_path() / ("." + target.filename().string() + ".tmp-" +
-                                             std::to_string(getpid()) + "-" + std::to_string(counter++)))
-                        .string();
+  std::string name = ".";
+  name += target.filename().string();
+  name += ".tmp-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
+  std::string tmp = (target.parent_path() / name).string();
   try {
     write(tmp);
     std::error_code ec;

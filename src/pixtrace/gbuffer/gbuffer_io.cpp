@@ -62,7 +62,10 @@ void forEachChannel(Frame& frame, Visit&& visit) {
 
 std::string slotListText(const std::vector<uint32_t>& slots) {
   std::string text;
-  for (uint32_t s : slots) text += (text.empty() ? "" : ",") + std::to_string(s);
+  for (uint32_t s : slots) {
+    if (!text.empty()) text += ',';
+    text += std::to_string(s);
+  }
   return text;
 }
 

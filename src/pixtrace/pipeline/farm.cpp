@@ -38,7 +38,10 @@ std::string shellQuoted(const std::string& word) {
 
 std::string shellLine(const std::vector<std::string>& words) {
   std::string line;
-  for (const std::string& w : words) line += (line.empty() ? "" : " ") + shellQuoted(w);
+  for (const std::string& w : words) {
+    if (!line.empty()) line += ' ';
+    line += shellQuoted(w);
+  }
   return line;
 }
 
@@ -46,7 +49,10 @@ std::string rangeText(FrameRange r) { return fmt::format("{}:{}", r.begin, r.end
 
 std::string shardTable(const std::vector<FrameRange>& shards) {
   std::string table;
-  for (FrameRange r : shards) table += (table.empty() ? "" : " ") + rangeText(r);
+  for (FrameRange r : shards) {
+    if (!table.empty()) table += ' ';
+    table += rangeText(r);
+  }
   return table;
 }
 

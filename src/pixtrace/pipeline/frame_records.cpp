@@ -135,7 +135,8 @@ std::string inputFrameIdentity(const std::string& dir, int frame, const std::vec
   std::string identity = "files";
   for (const std::string& name : fileNames) {
     std::string path = (fs::path(dir) / name).string();
-    identity += " " + (fs::exists(path, ec) ? fileContentHash(path) : std::string("-"));
+    identity += ' ';
+    identity += fs::exists(path, ec) ? fileContentHash(path) : std::string("-");
   }
   return identity;
 }
