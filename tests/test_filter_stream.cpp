@@ -79,8 +79,23 @@ TEST(FilterStream, FramesOfSlotZeroAloneGiveTheirOffsetsAndUvToTheirHitPoints) {
   MemorySource source(manifest);
   for (int f = 0; f < 8; ++f) source.put(f, readGBufferFrame(frameFilePath(dir, f)));
   FrameWindow window(source, FrameNeeds{});
+  // The hits derived in place are the bits of a derivation beside the frame's own channels.
+  const Scene& scene = manifest.scene;
+  const std::vector<std::vector<Vec3>> rest = restFaceNormals(scene);
+  auto expectTheHitsOfADerivationAside = [&](const LoadedFrame& f) {
+    const GBufferFrame file = readGBufferFrame(frameFilePath(dir, f.frame));
+    std::vector<const std::vector<Vec3>*> normals;
+    for (const Object& o : scene.objects) normals.push_back(&rest[o.mesh]);
+    PrimaryHits aside;
+    derivePrimaryHits(scene, file, *f.state, f.positions, normals, aside);
+    EXPECT_EQ(f.primary.x, aside.x) << "frame " << f.frame;
+    EXPECT_EQ(f.primary.y, aside.y) << "frame " << f.frame;
+    EXPECT_EQ(f.primary.z, aside.z) << "frame " << f.frame;
+    EXPECT_EQ(f.primary.area, aside.area) << "frame " << f.frame;
+  };
   size_t misses = 0;
   for (const LoadedFrame* f : window.acquire({0, 3}, 1)) {
+    expectTheHitsOfADerivationAside(*f);
     EXPECT_TRUE(f->gbuffer.sampleX.empty() && f->gbuffer.sampleY.empty()) << "frame " << f->frame;
     EXPECT_TRUE(f->gbuffer.nodes[0].u.empty() && f->gbuffer.nodes[0].v.empty()) << "frame " << f->frame;
     const GBufferFrame file = readGBufferFrame(frameFilePath(dir, f->frame));
@@ -94,7 +109,10 @@ TEST(FilterStream, FramesOfSlotZeroAloneGiveTheirOffsetsAndUvToTheirHitPoints) {
   }
   EXPECT_GT(misses, 0u) << "checker's sky";
   for (int k = 0; k < 4; ++k) EXPECT_EQ(source.spareFrame().pixelCount(), 0u) << "the first reads' new frames";
-  window.acquire({4, 7}, 5);  // frames 4-7 read into frames 0-3's storage
+  for (const LoadedFrame* f : window.acquire({4, 7}, 5)) {  // frames 4-7 read into frames 0-3's storage
+    EXPECT_TRUE(f->gbuffer.sampleX.empty() && f->gbuffer.nodes[0].u.empty()) << "frame " << f->frame;
+    expectTheHitsOfADerivationAside(*f);
+  }
   GBufferFrame returned = source.spareFrame();
   EXPECT_EQ(returned.sampleX.size(), returned.pixelCount()) << "the producer gets offset storage back";
   EXPECT_EQ(returned.nodes[0].u.size(), returned.pixelCount()) << "and u, v storage";

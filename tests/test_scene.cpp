@@ -116,8 +116,9 @@ TEST(MeshGen, TeapotIsTheNewellTeapot) {
 }
 
 // The filter recovers a rigid hit's (u, v) from its object-space point (FrameWindow gives
-// the stored ones away): on the teapot's thin and tiny faces the round trip is close.
-TEST(Barycentrics, RecoveredFromThePointOnEveryTeapotFace) {
+// the stored ones away): on the teapot's thin and tiny faces the round trip is close (its
+// pole slivers, whose area is below 1e-6 of the squared longest edge, are left out).
+TEST(Barycentrics, RecoveredFromThePointOnEveryTeapotFaceButItsSlivers) {
   const Mesh teapot = makeTeapot(6);
   Rng rng(3);
   double worst = 0;
@@ -125,7 +126,8 @@ TEST(Barycentrics, RecoveredFromThePointOnEveryTeapotFace) {
     float u = rng.uniform(), v = rng.uniform();
     if (u + v > 1) u = 1 - u, v = 1 - v;
     const Vec3 a = teapot.positions[tri[0]], b = teapot.positions[tri[1]], c = teapot.positions[tri[2]];
-    if (length(cross(b - a, c - a)) < 1e-6f * std::max(length(b - a), length(c - a))) continue;  // degenerate caps
+    const float longest = std::max(length(b - a), length(c - a));
+    if (length(cross(b - a, c - a)) < 1e-6f * longest * longest) continue;
     const Vec2 back = barycentricsOf(teapot.positions, tri, barycentricPoint(teapot.positions, tri, u, v));
     worst = std::max({worst, double(std::abs(back.x - u)), double(std::abs(back.y - v))});
   }

@@ -130,32 +130,42 @@ std::unique_ptr<LoadedFrame> FrameWindow::load(int frame) {
   } else {
     loaded = std::make_unique<LoadedFrame>();
   }
-  loaded->frame = frame;
+  try {
+    readInto(*loaded, frame, index);
+  } catch (...) {
+    // A pooled frame may still be target_, which the next acquire reads: it goes back, not away.
+    pool_.push_back(std::move(loaded));
+    throw;
+  }
+  return loaded;
+}
+
+void FrameWindow::readInto(LoadedFrame& loaded, int frame, int index) {
+  loaded.frame = frame;
   // A recycled frame holds the storage of the channels its PrimaryHits took (derivePrimary):
   // handed back, so that the source reuses it for the frame it produces next.
-  GBufferFrame& recycled = loaded->gbuffer;
+  GBufferFrame& recycled = loaded.gbuffer;
   if (!recycled.nodes.empty() && recycled.sampleX.empty()) {
-    recycled.sampleX = std::exchange(loaded->primary.x, {});
-    recycled.sampleY = std::exchange(loaded->primary.y, {});
+    recycled.sampleX = std::exchange(loaded.primary.x, {});
+    recycled.sampleY = std::exchange(loaded.primary.y, {});
   }
   if (!recycled.nodes.empty() && recycled.nodes[0].u.empty()) {
-    recycled.nodes[0].u = std::exchange(loaded->primary.z, {});
-    recycled.nodes[0].v = std::exchange(loaded->primary.area, {});
+    recycled.nodes[0].u = std::exchange(loaded.primary.z, {});
+    recycled.nodes[0].v = std::exchange(loaded.primary.area, {});
   }
-  source_.read(frame, loaded->gbuffer);
-  loaded->state = &manifest_.states[index];
-  const GBufferFrame& g = loaded->gbuffer;
+  source_.read(frame, loaded.gbuffer);
+  loaded.state = &manifest_.states[index];
+  const GBufferFrame& g = loaded.gbuffer;
   const Scene& scene = manifest_.scene;
-  loaded->positions = FramePositions(scene, loaded->state->time);
-  loaded->deformedFaceNormals.resize(scene.objects.size());
+  loaded.positions = FramePositions(scene, loaded.state->time);
+  loaded.deformedFaceNormals.resize(scene.objects.size());
   for (uint32_t o = 0; o < scene.objects.size(); ++o)
     if (scene.objects[o].deformer.active())
-      loaded->deformedFaceNormals[o] = faceNormals(scene.meshes[scene.objects[o].mesh], loaded->positions.of(o));
+      loaded.deformedFaceNormals[o] = faceNormals(scene.meshes[scene.objects[o].mesh], loaded.positions.of(o));
   // The pencil maps only where the frames hold reflections.
-  loaded->pencil = PencilMap();
-  if (g.hasSlot(kMirrorSlot)) loaded->pencil = PencilMap(g, *loaded->state, loaded->positions, needs_.internalReflections);
-  derivePrimary(*loaded);
-  return loaded;
+  loaded.pencil = PencilMap();
+  if (g.hasSlot(kMirrorSlot)) loaded.pencil = PencilMap(g, *loaded.state, loaded.positions, needs_.internalReflections);
+  derivePrimary(loaded);
 }
 
 namespace {
@@ -183,9 +193,11 @@ void FrameWindow::derivePrimary(LoadedFrame& frame) const {
     normals[o] = scene.objects[o].deformer.active() ? &frame.deformedFaceNormals[o] : &restFaceNormals_[scene.objects[o].mesh];
   GBufferFrame& g = frame.gbuffer;
   PrimaryHits& hits = frame.primary;
-  // The channels no tracing reads again become the hits' storage, derived in place: 16 bytes
-  // per pixel of every resident frame (issue 8). Slot 0 alone needs no offset but a miss's
-  // position; rigid objects' re-shading recovers (u, v) from the point, deformed ones need them.
+  // The channels no tracing reads again become the hits' storage, derived in place: 8 bytes
+  // per pixel of every resident frame for the offsets, 8 more for u, v (issue 8). Slot 0 alone
+  // needs no offset but a miss's position. Its u, v only where no object deforms (a deformed
+  // point at t0 needs them), and only in frames of slot 0 alone: reshadeLeaf reads a parent
+  // node's u, v, which may be slot 0's, while re-shading recovers them for the node's own slot.
   PrimaryStorage storage;
   storage.offsets = !tracingReadsSampleOffsets(g);
   storage.uv = storage.offsets && !anyObjectDeforms(scene);

@@ -23,7 +23,7 @@ namespace pixtrace {
 struct LoadedFrame {
   int frame = 0;
   /// Without the channels `primary` took the storage of (derivePrimary): frames of slot 0
-  /// alone hold no sample offsets, and of those, frames of rigid objects no slot-0 u, v.
+  /// alone hold no sample offsets, and of those, in sequences where no object deforms, no slot-0 u, v.
   GBufferFrame gbuffer;
   const FrameState* state = nullptr;             ///< Points into the manifest.
   FramePositions positions;                      ///< Every object's vertices at this frame (for hit points).
@@ -94,6 +94,8 @@ class FrameWindow {
  private:
   /// Reads frame f into a pooled frame (or a new one) and derives what the tracer needs of every frame.
   std::unique_ptr<LoadedFrame> load(int frame);
+  /// load's work on the frame it took: reads frame f (manifest index `index`) into it and derives.
+  void readInto(LoadedFrame& loaded, int frame, int index);
   /// Derives the hiding maps of `frame`, in the storage of the last target's.
   void deriveTargetMaps(LoadedFrame& frame);
   /// Derives frame.primary, in the storage of the channels of frame.gbuffer no tracing reads again.

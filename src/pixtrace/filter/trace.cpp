@@ -159,7 +159,7 @@ bool NodeTracer::reshadeLeaf(size_t i, uint32_t leaf, PencilPath path, Vec3 poin
 Vec2 NodeTracer::surfaceUv(size_t i, uint32_t object, Vec3 pointT0) const {
   const NodeLayer& node = source_.gbuffer.nodes[slot_];
   if (!node.u.empty()) return {node.u[i], node.v[i]};
-  // A loaded frame of rigid objects gave slot 0's (u, v) to its hit points (FrameWindow):
+  // A loaded frame of a sequence where no object deforms gave slot 0's (u, v) to its hit points (FrameWindow):
   // the point at t0 is the point at rest, on the face's rest vertices.
   const Mesh& mesh = geometry_.scene->meshes[geometry_.scene->objects[object].mesh];
   return barycentricsOf(mesh.positions, mesh.triangles[node.faceId[i]], pointT0);

@@ -199,9 +199,10 @@ template <class D>
 HWY_INLINE void traceMissLanes(D d, const SimdTraceInput& in, size_t i, hn::Mask<D> mine, LaneResults<D>& out) {
   const hn::RebindToSigned<D> di;
   // PrimaryHits holds a miss's raster position (column + offset, as traceSample sums it);
-  // the other lanes hold object-space points, zeroed so that hidingIndex's conversion stays
-  // inside the image. A miss's position is finite and inside it (the reader refuses offsets
-  // outside [0, 1)). Neighbourhood9 looks up the sample's own pixel, as traceSample does.
+  // the other lanes hold object-space points, zeroed so that hidingIndex's conversion is
+  // defined. A miss's position is finite (the reader refuses offsets outside [0, 1)) and may
+  // round up onto the far edge, which hidingIndex clamps. Neighbourhood9 looks up the
+  // sample's own pixel, as traceSample does.
   const auto x = hn::IfThenElseZero(mine, hn::LoadU(d, in.pointX + i));
   const auto y = hn::IfThenElseZero(mine, hn::LoadU(d, in.pointY + i));
   const auto lookup = in.nearest4 ? hidingIndex(d, in, x, y) : hn::Iota(di, static_cast<int32_t>(i));
