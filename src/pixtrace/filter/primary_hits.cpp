@@ -62,23 +62,34 @@ void derivePrimaryHits(const Scene& scene, const GBufferFrame& g, const FrameSta
   std::vector<ObjectView> views;
   for (uint32_t o = 0; o < scene.objects.size(); ++o) views.push_back(objectView(state.camera, state.objectToWorld[o]));
   const size_t width = static_cast<size_t>(g.width);
+  const uint32_t *ids = node.objectId.data(), *faces = node.faceId.data();
+  float *hitX = hits.x.data(), *hitY = hits.y.data(), *hitZ = hits.z.data(), *hitArea = hits.area.data();
   tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels, 4096), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t i = r.begin(); i != r.end(); ++i) {
-      const uint32_t object = node.objectId[i];
-      Vec3 p{0, 0, 0};
-      float area = 0;
+    for (size_t i = r.begin(); i != r.end();) {
+      // A run of pixels of one object (most of a row): its vertices, faces, normals and view
+      // are looked up once, not per pixel through the scene.
+      const uint32_t object = ids[i];
+      size_t end = i + 1;
+      while (end != r.end() && ids[end] == object) ++end;
       if (object < views.size()) {
-        const uint32_t face = node.faceId[i];
-        p = positions.point(object, face, u[i], v[i]);
-        area = signedArea(views[object], (*faceNormals[object])[face], p);
-      } else if (object == kNone) {  // the raster position, as the tracers would sum it
-        p.x = static_cast<float>(i % width) + offsetX[i];
-        p.y = static_cast<float>(i / width) + offsetY[i];
+        const std::vector<Vec3>& vertices = positions.of(object);
+        const auto& triangles = scene.meshes[scene.objects[object].mesh].triangles;
+        const std::vector<Vec3>& normals = *faceNormals[object];
+        const ObjectView view = views[object];
+        for (; i != end; ++i) {
+          const Vec3 p = barycentricPoint(vertices, triangles[faces[i]], u[i], v[i]);
+          const float area = signedArea(view, normals[faces[i]], p);
+          hitX[i] = p.x, hitY[i] = p.y, hitZ[i] = p.z, hitArea[i] = area;
+        }
+        continue;
       }
-      hits.x[i] = p.x;
-      hits.y[i] = p.y;
-      hits.z[i] = p.z;
-      hits.area[i] = area;
+      for (; i != end; ++i) {
+        // A miss keeps its raster position, as the tracers would sum it; anything else 0.
+        const bool miss = object == kNone;
+        const float x = miss ? static_cast<float>(i % width) + offsetX[i] : 0.f;
+        const float y = miss ? static_cast<float>(i / width) + offsetY[i] : 0.f;
+        hitX[i] = x, hitY[i] = y, hitZ[i] = 0.f, hitArea[i] = 0.f;
+      }
     }
   });
 }
