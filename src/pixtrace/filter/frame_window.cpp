@@ -170,17 +170,10 @@ void FrameWindow::readInto(LoadedFrame& loaded, int frame, int index) {
 
 namespace {
 
-// Whether tracing frame g reads its sample offsets beyond slot 0's misses (whose raster
-// position PrimaryHits keeps): its secondary slots' pencils and misses do.
-bool tracingReadsSampleOffsets(const GBufferFrame& g) {
+// Whether frame g stores any slot beyond slot 0 (primaryStorageFor's question).
+bool storesSecondarySlots(const GBufferFrame& g) {
   for (uint32_t slot = 1; slot < g.nodes.size(); ++slot)
     if (g.hasSlot(slot)) return true;
-  return false;
-}
-
-bool anyObjectDeforms(const Scene& scene) {
-  for (const Object& o : scene.objects)
-    if (o.deformer.active()) return true;
   return false;
 }
 
@@ -194,13 +187,8 @@ void FrameWindow::derivePrimary(LoadedFrame& frame) const {
   GBufferFrame& g = frame.gbuffer;
   PrimaryHits& hits = frame.primary;
   // The channels no tracing reads again become the hits' storage, derived in place: 8 bytes
-  // per pixel of every resident frame for the offsets, 8 more for u, v (issue 8). Slot 0 alone
-  // needs no offset but a miss's position. Its u, v only where no object deforms (a deformed
-  // point at t0 needs them), and only in frames of slot 0 alone: reshadeLeaf reads a parent
-  // node's u, v, which may be slot 0's, while re-shading recovers them for the node's own slot.
-  PrimaryStorage storage;
-  storage.offsets = !tracingReadsSampleOffsets(g);
-  storage.uv = storage.offsets && !anyObjectDeforms(scene);
+  // per pixel of every resident frame for the offsets, 8 more for u, v (issue 8).
+  const PrimaryStorage storage = primaryStorageFor(storesSecondarySlots(g), scene);
   if (storage.offsets) {
     hits.x = std::exchange(g.sampleX, {});
     hits.y = std::exchange(g.sampleY, {});

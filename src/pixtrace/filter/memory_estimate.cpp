@@ -6,6 +6,7 @@
 
 #include "pixtrace/core/error.h"
 #include "pixtrace/filter/flows.h"
+#include "pixtrace/filter/primary_hits.h"
 #include "pixtrace/filter/ray_tree.h"
 #include "pixtrace/filter/trace.h"
 #include "pixtrace/gbuffer/channels.h"
@@ -84,12 +85,10 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   const size_t tracedPaths = tracedPathCount(s, m.slots);
   MemoryEstimate e;
   // A loaded frame's PrimaryHits take the storage of the channels no tracing reads again
-  // (FrameWindow::derivePrimary): the offsets of frames of slot 0 alone, and their slot-0 u, v
-  // where no object deforms. Frames not yet loaded (framesAhead) still hold those.
+  // (primaryStorageFor); frames not yet loaded (framesAhead) still hold those.
   const bool secondarySlots = m.storedSlots.size() > 1;
-  bool deforms = false;
-  for (const Object& o : m.scene.objects) deforms = deforms || o.deformer.active();
-  const size_t givenToHits = (secondarySlots ? 0 : kTopLevelBytes) + (secondarySlots || deforms ? 0 : kUvBytes);
+  const PrimaryStorage given = primaryStorageFor(secondarySlots, m.scene);
+  const size_t givenToHits = (given.offsets ? kTopLevelBytes : 0) + (given.uv ? kUvBytes : 0);
   size_t perPixel = kTopLevelBytes + (secondarySlots ? kPixelColourBytes : 0) + kPrimaryHitBytes - givenToHits;
   for (uint32_t slot : m.storedSlots) perPixel += nodeBytes(slot);
   size_t targetPerPixel = kDerivedBytes;  // the hiding maps, held for t0 alone (frame_window.h)

@@ -1,5 +1,6 @@
 #include "pixtrace/filter/primary_hits.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -45,6 +46,14 @@ namespace {
 }  // namespace
 
 float signedImageArea(const ObjectView& view, Vec3 n, Vec3 p) { return signedArea(view, n, p); }
+
+PrimaryStorage primaryStorageFor(bool storesSecondarySlots, const Scene& scene) {
+  PrimaryStorage storage;
+  storage.offsets = !storesSecondarySlots;
+  storage.uv = storage.offsets && std::none_of(scene.objects.begin(), scene.objects.end(),
+                                                [](const Object& o) { return o.deformer.active(); });
+  return storage;
+}
 
 void derivePrimaryHits(const Scene& scene, const GBufferFrame& g, const FrameState& state,
                        const FramePositions& positions, const std::vector<const std::vector<Vec3>*>& faceNormals,

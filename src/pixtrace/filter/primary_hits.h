@@ -60,6 +60,13 @@ struct PrimaryStorage {
   bool uv = false;       ///< z, area hold slot 0's u, v on entry (re-shading recovers them from the point).
 };
 
+/// The channels a frame gives its PrimaryHits, the one rule FrameWindow::derivePrimary and
+/// the memory estimate share: its offsets where it stores no secondary slot (their pencils
+/// and misses read them), and then its slot-0 u, v where no object of `scene` deforms (a
+/// deformed point at t0 needs them; a reflection's re-shading reads its parent's, which may
+/// be slot 0's, so they go only with the offsets).
+PrimaryStorage primaryStorageFor(bool storesSecondarySlots, const Scene& scene);
+
 /// Fills `hits` for frame `g` at `state`, whose vertices are `positions`; `faceNormals` holds
 /// each object's unit face normals at this frame (indexed by object). `storage` says which
 /// channels hits holds on entry instead of g.
