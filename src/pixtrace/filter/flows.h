@@ -52,7 +52,9 @@ struct Flow {
 
 /// Rows of the output image whose cells one parallel splat task owns (filter.cpp bins
 /// samples by these bands); each band keeps its own pool of overflow flows.
-constexpr int kFlowBandRows = 8;
+constexpr int kFlowBandShift = 3;
+/// Rows of one band: 1 << kFlowBandShift.
+constexpr int kFlowBandRows = 1 << kFlowBandShift;
 
 /// The flows of one pixel. Most pixels show one surface, so the first flow is inline and
 /// a cell is 96 bytes (a quarter of holding kMaxFlows inline: a window sweeps the whole

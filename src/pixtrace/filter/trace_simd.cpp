@@ -240,11 +240,10 @@ HWY_INLINE void packLanes(D d, const SimdTraceInput& in, size_t i, size_t k, con
   const auto qx = hn::ConvertTo(di, hn::Mul(hn::IfThenElseZero(landed, out.x), four));
   const auto qy = hn::ConvertTo(di, hn::Mul(hn::IfThenElseZero(landed, out.y), four));
   const auto px = hn::ShiftRight<2>(qx), py = hn::ShiftRight<2>(qy);
-  static_assert(kFlowBandRows == 8, "the lanes find the band by a shift of 3");
   // A miss at its pixel's far edge can round up onto the image's edge (column + offset ==
   // width): pack() drops such a sample, and so do the lanes, by band -1.
   const auto inImage = hn::And(hn::Lt(px, hn::Set(di, in.width)), hn::Lt(py, hn::Set(di, in.height)));
-  const auto band = hn::IfThenElse(inImage, hn::ShiftRight<3>(py), hn::Set(di, -1));
+  const auto band = hn::IfThenElse(inImage, hn::ShiftRight<kFlowBandShift>(py), hn::Set(di, -1));
   const auto cell = hn::Add(hn::Mul(hn::And(py, hn::Set(di, kFlowBandRows - 1)), hn::Set(di, in.width)), px);
   const auto three = hn::Set(di, 3);
   const auto stratum = hn::Add(hn::And(qx, three), hn::ShiftLeft<2>(hn::And(qy, three)));
