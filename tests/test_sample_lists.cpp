@@ -1,6 +1,7 @@
 // The filter's sample lists (filter/sample_lists.h): blocks of one pool, recycled between
 // gathers, so the storage is what one gather lands plus at most a block per list; and the
 // box kernel's packed samples (flows.h), which must splat exactly what their floats would.
+#include <cstring>
 #include <optional>
 #include <random>
 
@@ -84,6 +85,45 @@ TEST(SampleLists, ARecycledPoolServesTheNextGatherWithoutGrowing) {
   EXPECT_EQ(pool.bytes(), firstBytes) << "the pool holds one gather's samples, not every list's largest";
 }
 
+// The lanes file runs of their arrays by column, the scalar path one record at a time: runs of
+// every length, mixed with single pushes and crossing block ends, must hand back every field of
+// every sample in push order.
+TEST(BoxSampleLists, RunsFiledByColumnHandBackEveryFieldInPushOrderAcrossBlocks) {
+  SampleBlockPool pool;
+  BoxSampleList list;
+  auto record = [](size_t k) {
+    const float f = static_cast<float>(k);
+    return PackedBoxSample{f, f + 0.25f, f + 0.5f, f + 0.75f, -f, static_cast<uint32_t>(3 * k + 1)};
+  };
+  const size_t perBlock = BoxSampleList::kPerBlock;
+  std::vector<PackedBoxSample> pushed;
+  for (size_t length : {size_t(1), perBlock - 1, size_t(3), perBlock, 2 * perBlock + 5, size_t(0), size_t(2)}) {
+    std::vector<PackedBoxSample> run;
+    for (size_t j = 0; j < length; ++j) run.push_back(record(pushed.size() + j));
+    std::vector<float> depth, weight, r, g, b;
+    std::vector<uint32_t> key;
+    for (const PackedBoxSample& s : run) {
+      depth.push_back(s.depth), weight.push_back(s.weight), r.push_back(s.r), g.push_back(s.g), b.push_back(s.b);
+      key.push_back(s.key);
+    }
+    list.pushColumns(length, {depth.data(), weight.data(), r.data(), g.data(), b.data(), key.data()}, pool);
+    pushed.insert(pushed.end(), run.begin(), run.end());
+    pushed.push_back(record(pushed.size()));  // a single push between runs, as a re-shaded sample is
+    list.push(pushed.back(), pool);
+  }
+  EXPECT_EQ(list.size(), pushed.size());
+  std::vector<PackedBoxSample> handed;
+  list.forEachRun([&](const BoxSampleColumns& s, size_t n) {
+    for (size_t k = 0; k < n; ++k) handed.push_back({s.depth[k], s.weight[k], s.r[k], s.g[k], s.b[k], s.key[k]});
+  });
+  ASSERT_EQ(handed.size(), pushed.size());
+  for (size_t k = 0; k < pushed.size(); ++k)
+    ASSERT_EQ(std::memcmp(&handed[k], &pushed[k], sizeof(PackedBoxSample)), 0) << "sample " << k;
+  EXPECT_EQ(pool.bytes(), (pushed.size() + perBlock - 1) / perBlock * kSampleBlockBytes) << "full blocks but the last";
+  list.clear();
+  EXPECT_EQ(list.size(), 0u);
+}
+
 TEST(PackedBoxSamples, SplatTheSameSumsBitForBitAsTheFloatsTheyPack) {
   // Two surfaces and the background at random sub-pixel positions over two bands, in the 4x4
   // mode so every stratum's own sums are compared; one sample sits on the far edge (dropped).
@@ -107,7 +147,7 @@ TEST(PackedBoxSamples, SplatTheSameSumsBitForBitAsTheFloatsTheyPack) {
     if (!layout->pack(x, y, object, band, key)) continue;
     PackedBoxSample s{depth, weight, colour.x, colour.y, colour.z, key};
     EXPECT_EQ(layout->objectOf(key), object);
-    packed.splatBoxes(&s, 1, frame, band, *layout);
+    packed.splatBoxes(BoxSampleColumns::of(s), 1, frame, band, *layout);
   }
   Image fallback(width, height), colourA, coverageA, colourB, coverageB;
   floats.resolve(fallback, colourA, coverageA);

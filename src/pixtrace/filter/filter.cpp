@@ -40,13 +40,16 @@ constexpr int kPathSurfaceClass[kTracedPaths] = {0, 1, 2, 2};
 struct BandedSamples {
   size_t chunks = 0;
   int bands = 0;
-  std::vector<SampleList> lists;  ///< chunk * bands + band; their blocks come from one pool.
+  std::vector<SampleList> lists;        ///< chunk * bands + band; their blocks come from one pool.
+  std::vector<BoxSampleList> boxLists;  ///< Likewise, the box kernel's packed samples.
 
   void reset(size_t chunkCount, int bandCount) {
     chunks = chunkCount;
     bands = bandCount;
     if (lists.size() < chunks * bands) lists.resize(chunks * bands);
+    if (boxLists.size() < chunks * bands) boxLists.resize(chunks * bands);
     for (auto& list : lists) list.clear();
+    for (auto& list : boxLists) list.clear();
   }
   // Files sample s, traced in chunk c, under every band its kernel reaches.
   void add(size_t c, FilterKernel kernel, const TracedSample& s, SampleBlockPool& pool) {
@@ -55,13 +58,13 @@ struct BandedSamples {
     for (int b = b0; b <= b1; ++b) lists[c * bands + b].push(s, pool);
   }
   // Files packed box-kernel sample s, traced in chunk c, under the band of its pixel.
-  void addBox(size_t c, int band, const PackedBoxSample& s, SampleBlockPool& pool) { lists[c * bands + band].push(s, pool); }
+  void addBox(size_t c, int band, const PackedBoxSample& s, SampleBlockPool& pool) { boxLists[c * bands + band].push(s, pool); }
   // Files block entries [from, to) of the lanes, consecutive samples of one band, in order.
   void addBoxRun(size_t c, int band, const SimdTraceBlock& block, size_t from, size_t to, SampleBlockPool& pool) {
-    lists[c * bands + band].pushEach<PackedBoxSample>(
-        to - from, [&](size_t j) { return NodeTracer::lanesRecord(block, from + j); }, pool);
+    boxLists[c * bands + band].pushColumns(to - from, NodeTracer::lanesColumns(block, from), pool);
   }
   const SampleList& of(size_t c, int band) const { return lists[c * bands + band]; }
+  const BoxSampleList& boxesOf(size_t c, int band) const { return boxLists[c * bands + band]; }
 };
 
 }  // namespace
@@ -275,14 +278,13 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
     for (size_t g = 0; g < count; ++g) {
       const int frameIndex = static_cast<int>(first + g);
       for (size_t c = 0; c < banded[g].chunks; ++c) {
-        const SampleList& list = banded[g].of(c, b);
         if (box) {
-          list.forEachRun<PackedBoxSample>([&](const PackedBoxSample* samples, size_t n) {
+          banded[g].boxesOf(c, b).forEachRun([&](const BoxSampleColumns& samples, size_t n) {
             buffer.splatBoxes(samples, n, frameIndex, b, *box);
           });
           continue;
         }
-        list.forEachRun<TracedSample>([&](const TracedSample* samples, size_t n) {
+        banded[g].of(c, b).forEachRun<TracedSample>([&](const TracedSample* samples, size_t n) {
           for (const TracedSample* s = samples; s != samples + n; ++s)
             buffer.splat(kernelFootprint(kernel, s->x, s->y), s->weight, s->object, s->depth, {s->r, s->g, s->b},
                          frameIndex, rowBegin, rowEnd);

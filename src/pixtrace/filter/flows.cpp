@@ -105,15 +105,15 @@ void FlowBuffer::splatBox(float x, float y, float density, uint32_t object, floa
       colour, frameBit(frameIndex));
 }
 
-void FlowBuffer::splatBoxes(const PackedBoxSample* samples, size_t count, int frameIndex, int band,
+void FlowBuffer::splatBoxes(const BoxSampleColumns& s, size_t count, int frameIndex, int band,
                             const BoxSampleLayout& layout) {
   const float frameWeight = frameWeight_[frameIndex];
   const uint64_t bit = frameBit(frameIndex);
   const size_t firstCell = static_cast<size_t>(band) * kFlowBandRows * width_;
   for (size_t k = 0; k < count; ++k) {
-    const PackedBoxSample& s = samples[k];
-    add(firstCell + layout.cellOf(s.key), BoxSampleLayout::stratumOfKey(s.key), layout.objectOf(s.key), s.depth,
-        s.weight * frameWeight, {s.r, s.g, s.b}, bit);
+    const uint32_t key = s.key[k];
+    add(firstCell + layout.cellOf(key), BoxSampleLayout::stratumOfKey(key), layout.objectOf(key), s.depth[k],
+        s.weight[k] * frameWeight, {s.r[k], s.g[k], s.b[k]}, bit);
   }
 }
 

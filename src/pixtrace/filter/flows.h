@@ -96,6 +96,19 @@ struct PackedBoxSample {
   uint32_t key;         ///< Object code, pixel within the band, stratum (BoxSampleLayout).
 };
 
+/// A run of box-kernel samples by field, a column each (BoxSampleList's blocks): the lanes
+/// file a run as six copies of their own arrays instead of building records one by one.
+struct BoxSampleColumns {
+  const float* depth;
+  const float* weight;
+  const float* r;
+  const float* g;
+  const float* b;
+  const uint32_t* key;
+  /// The columns of one record (a run of one sample).
+  static BoxSampleColumns of(const PackedBoxSample& s) { return {&s.depth, &s.weight, &s.r, &s.g, &s.b, &s.key}; }
+};
+
 /// How PackedBoxSample::key packs, for images of one size and a scene's objects:
 /// object code << (cellBits + 4) | pixel within the band (row in band x width + column) << 4 | stratum.
 struct BoxSampleLayout {
@@ -150,7 +163,7 @@ class FlowBuffer {
   void splatBox(float x, float y, float density, uint32_t object, float depth, Vec3 colour, int frameIndex);
   /// splatBox for each of `count` packed samples of gathered frame `frameIndex` in band `band`
   /// (of kFlowBandRows rows), in order.
-  void splatBoxes(const PackedBoxSample* samples, size_t count, int frameIndex, int band, const BoxSampleLayout& layout);
+  void splatBoxes(const BoxSampleColumns& samples, size_t count, int frameIndex, int band, const BoxSampleLayout& layout);
   /// Normalises each flow and blends them front to back. A flow's coverage is its weight
   /// over the weight a fully covered pixel collects in the frames where that surface was
   /// seen at or next to the pixel (one unit per frame): frames in which it was off screen

@@ -7,11 +7,15 @@
 // tail, and the pool holds no more than the most samples one gather has landed.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
+#include <cstring>
 #include <memory>
 #include <mutex>
 #include <new>
 #include <vector>
+
+#include "pixtrace/filter/flows.h"
 
 namespace pixtrace {
 
@@ -36,7 +40,7 @@ class SampleBlockPool {
   size_t next_ = 0;  ///< blocks_[0, next_) are in use.
 };
 
-/// One list of samples of one type (TracedSample, or PackedBoxSample for the box kernel) in the
+/// One list of samples of one type (TracedSample; the box kernel's go to BoxSampleList) in the
 /// order they were pushed, held in blocks of a SampleBlockPool.
 class SampleList {
  public:
@@ -100,6 +104,71 @@ class SampleList {
   std::vector<std::byte*> blocks_;  ///< In push order; capacity kept (a pointer per block).
   std::byte* cursor_ = nullptr;     ///< Next free byte of the last block.
   std::byte* end_ = nullptr;        ///< End of the last block's whole samples.
+};
+
+/// The box kernel's samples (PackedBoxSample) of one list in push order, each block holding
+/// its samples by field, a column each (BoxSampleColumns). The lanes trace into arrays, so a
+/// run of them is filed as six copies; records built one by one cost the filing loop 12% of the
+/// resident filter's time at 720p (issue 8). The splat reads the six columns in step.
+class BoxSampleList {
+ public:
+  /// Samples one block holds: as many as it would hold as records.
+  static constexpr size_t kPerBlock = kSampleBlockBytes / sizeof(PackedBoxSample);
+
+  /// Empties the list; its blocks belong to the pool again once the pool is recycled.
+  void clear() {
+    blocks_.clear();
+    used_ = kPerBlock;
+  }
+  /// Appends `s`, taking a block from `pool` when the last one is full.
+  void push(const PackedBoxSample& s, SampleBlockPool& pool) { pushColumns(1, BoxSampleColumns::of(s), pool); }
+  /// Appends samples [0, n) of `from`, in order.
+  void pushColumns(size_t n, const BoxSampleColumns& from, SampleBlockPool& pool) {
+    for (size_t done = 0; done < n;) {
+      if (used_ == kPerBlock) [[unlikely]] {
+        blocks_.push_back(pool.take());
+        used_ = 0;
+      }
+      const size_t take = std::min(n - done, kPerBlock - used_);
+      std::byte* block = blocks_.back();
+      copy(block, 0, from.depth + done, take);
+      copy(block, 1, from.weight + done, take);
+      copy(block, 2, from.r + done, take);
+      copy(block, 3, from.g + done, take);
+      copy(block, 4, from.b + done, take);
+      copy(block, 5, from.key + done, take);
+      used_ += take;
+      done += take;
+    }
+  }
+  /// Number of samples pushed since the last clear().
+  size_t size() const { return blocks_.empty() ? 0 : (blocks_.size() - 1) * kPerBlock + used_; }
+  /// Calls run(const BoxSampleColumns&, size_t count) for each block's samples, in push order.
+  template <class Run>
+  void forEachRun(Run&& run) const {
+    for (size_t k = 0; k < blocks_.size(); ++k) {
+      const std::byte* block = blocks_[k];
+      const BoxSampleColumns columns{column<float>(block, 0), column<float>(block, 1), column<float>(block, 2),
+                                     column<float>(block, 3), column<float>(block, 4), column<uint32_t>(block, 5)};
+      run(columns, k + 1 < blocks_.size() ? kPerBlock : used_);
+    }
+  }
+
+ private:
+  static constexpr size_t kColumnBytes = kPerBlock * 4;
+  template <class T>
+  static const T* column(const std::byte* block, int c) {
+    return reinterpret_cast<const T*>(block + c * kColumnBytes);
+  }
+  // Copies n values of 4 bytes into column c of `block` after the ones it holds.
+  template <class T>
+  void copy(std::byte* block, int c, const T* values, size_t n) const {
+    static_assert(sizeof(T) == 4);
+    std::memcpy(block + c * kColumnBytes + used_ * 4, values, n * 4);
+  }
+
+  std::vector<std::byte*> blocks_;  ///< In push order; capacity kept (a pointer per block).
+  size_t used_ = kPerBlock;         ///< Samples in the last block (kPerBlock: take a new one first).
 };
 
 }  // namespace pixtrace

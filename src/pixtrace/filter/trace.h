@@ -156,6 +156,11 @@ class NodeTracer {
   static PackedBoxSample lanesRecord(const SimdTraceBlock& block, size_t k) {
     return {block.depth[k], block.weight[k], block.r[k], block.g[k], block.b[k], static_cast<uint32_t>(block.key[k])};
   }
+  /// The box kernel's records of block entries k onwards, by column (lanesRecord's fields).
+  static BoxSampleColumns lanesColumns(const SimdTraceBlock& block, size_t k) {
+    return {block.depth.data() + k, block.weight.data() + k, block.r.data() + k, block.g.data() + k, block.b.data() + k,
+            reinterpret_cast<const uint32_t*>(block.key.data()) + k};
+  }
   /// True when this tracer can take the block tracer: slot 0, and PIXTRACE_SCALAR_TRACE
   /// unset (set, it forces the scalar path everywhere).
   bool simdApplies() const { return simdApplies_; }
