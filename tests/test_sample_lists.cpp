@@ -48,27 +48,6 @@ TEST(SampleLists, AListHandsBackItsSamplesInPushOrderAcrossBlocks) {
   EXPECT_TRUE(objectsOf(a).empty());
 }
 
-// pushEach (the lanes' runs) keeps the list's cursor in a register: runs of every length,
-// mixed with single pushes and crossing block ends, must give the list push alone gives.
-TEST(SampleLists, RunsPushedAtOnceLeaveTheListThatPushingOneByOneLeaves) {
-  SampleBlockPool pool;
-  SampleList runs, single;
-  const size_t perBlock = SampleList::kPerBlock<TracedSample>;
-  size_t next = 0;
-  for (size_t length : {size_t(1), perBlock - 1, size_t(3), perBlock, 2 * perBlock + 5, size_t(0), size_t(2)}) {
-    runs.pushEach<TracedSample>(length, [&](size_t j) { return numbered(next + j); }, pool);
-    for (size_t j = 0; j < length; ++j) single.push(numbered(next + j), pool);
-    next += length;
-    runs.push(numbered(next), pool);  // a single push between runs, as a re-shaded sample is
-    single.push(numbered(next), pool);
-    ++next;
-  }
-  EXPECT_EQ(runs.size<TracedSample>(), next);
-  EXPECT_EQ(objectsOf(runs), objectsOf(single));
-  std::vector<uint32_t> objects = objectsOf(runs);
-  for (size_t k = 0; k < objects.size(); ++k) ASSERT_EQ(objects[k], k) << "sample " << k;
-}
-
 TEST(SampleLists, ARecycledPoolServesTheNextGatherWithoutGrowing) {
   SampleBlockPool pool;
   std::vector<SampleList> lists(5);
@@ -97,7 +76,8 @@ TEST(BoxSampleLists, RunsFiledByColumnHandBackEveryFieldInPushOrderAcrossBlocks)
   };
   const size_t perBlock = BoxSampleList::kPerBlock;
   std::vector<PackedBoxSample> pushed;
-  for (size_t length : {size_t(1), perBlock - 1, size_t(3), perBlock, 2 * perBlock + 5, size_t(0), size_t(2)}) {
+  // The second run ends exactly on the first block's end; later ones cross block ends.
+  for (size_t length : {size_t(1), perBlock - 2, size_t(3), perBlock, 2 * perBlock + 5, size_t(0), size_t(2)}) {
     std::vector<PackedBoxSample> run;
     for (size_t j = 0; j < length; ++j) run.push_back(record(pushed.size() + j));
     std::vector<float> depth, weight, r, g, b;
@@ -122,6 +102,11 @@ TEST(BoxSampleLists, RunsFiledByColumnHandBackEveryFieldInPushOrderAcrossBlocks)
   EXPECT_EQ(pool.bytes(), (pushed.size() + perBlock - 1) / perBlock * kSampleBlockBytes) << "full blocks but the last";
   list.clear();
   EXPECT_EQ(list.size(), 0u);
+  list.push(record(7), pool);  // a cleared list starts a block of its own
+  list.forEachRun([&](const BoxSampleColumns& s, size_t n) {
+    ASSERT_EQ(n, 1u);
+    EXPECT_EQ(s.key[0], record(7).key);
+  });
 }
 
 TEST(PackedBoxSamples, SplatTheSameSumsBitForBitAsTheFloatsTheyPack) {

@@ -192,8 +192,13 @@ TEST_P(TraceSimd, LanesPackTheBoxKernelsRecordsAsPackingTheScalarSamplesDoes) {
         ++dropped;
     });
     EXPECT_GT(dropped, 0u) << "some edge misses must reach the far edges";
-    const TraceCounts laneCounts =
-        tracer.traceBoxes(0, n, layout, [&](int band, const PackedBoxSample& s) { lanes.push_back({band, s}); });
+    // As the filter files them: single records, and runs of the lanes' arrays by column.
+    const TraceCounts laneCounts = tracer.traceBoxes(
+        0, n, layout, [&](int band, const PackedBoxSample& s) { lanes.push_back({band, s}); },
+        [&](int band, const SimdTraceBlock& block, size_t from, size_t to) {
+          const BoxSampleColumns c = NodeTracer::lanesColumns(block, from);
+          for (size_t j = 0; j < to - from; ++j) lanes.push_back({band, {c.depth[j], c.weight[j], c.r[j], c.g[j], c.b[j], c.key[j]}});
+        });
     EXPECT_EQ(laneCounts.landed, scalarCounts.landed);
     EXPECT_EQ(laneCounts.reshaded, scalarCounts.reshaded);
     ASSERT_EQ(lanes.size(), scalar.size());

@@ -50,10 +50,10 @@ struct Flow {
   float r[kQuadrants], g[kQuadrants], b[kQuadrants];
 };
 
+/// log2 of kFlowBandRows (the lanes find a sample's band by this shift).
+constexpr int kFlowBandShift = 3;
 /// Rows of the output image whose cells one parallel splat task owns (filter.cpp bins
 /// samples by these bands); each band keeps its own pool of overflow flows.
-constexpr int kFlowBandShift = 3;
-/// Rows of one band: 1 << kFlowBandShift.
 constexpr int kFlowBandRows = 1 << kFlowBandShift;
 
 /// The flows of one pixel. Most pixels show one surface, so the first flow is inline and

@@ -27,9 +27,11 @@ constexpr size_t kPencilBytes = 2 * sizeof(float) + sizeof(Vec3) + 2 * sizeof(ui
 constexpr size_t kImageBytes = 4 * sizeof(float);
 
 // A landed sample as the filter's lists hold it (sample_lists.h: their blocks' unused tails
-// are a few MB at most): packed for the box kernel, whole for the wider ones.
-size_t tracedSampleBytes(FilterKernel kernel) {
-  return kernel == FilterKernel::Box ? sizeof(PackedBoxSample) : sizeof(TracedSample);
+// are a few MB at most): packed for the box kernel where its keys fit (as gatherFrames
+// decides), whole otherwise.
+size_t tracedSampleBytes(FilterKernel kernel, const Manifest& m) {
+  const bool packed = kernel == FilterKernel::Box && BoxSampleLayout::of(m.width, m.height, m.scene.objects.size());
+  return packed ? sizeof(PackedBoxSample) : sizeof(TracedSample);
 }
 
 // A node of slot `slot` in memory holds exactly the channels a file stores for it (the
@@ -109,7 +111,7 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   e.raySceneBytes = raySceneBytes(m, s);
   // Traced samples of each frame of a gathered group (and a word per pixel for the lists' spare
   // blocks), t0's hiding maps, fallback RGBA per slot, output colour and coverage.
-  e.workBytes = pixels * (tracedSampleBytes(s.kernel) * kGatherGroupFrames + sizeof(uint32_t) + targetPerPixel +
+  e.workBytes = pixels * (tracedSampleBytes(s.kernel, m) * kGatherGroupFrames + sizeof(uint32_t) + targetPerPixel +
                           tracedPaths * kImageBytes + 2 * kImageBytes + std::max(framesAhead, 0) * givenToHits);
   return e;
 }

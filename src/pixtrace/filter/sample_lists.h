@@ -63,24 +63,6 @@ class SampleList {
     new (cursor_) T(s);
     cursor_ += sizeof(T);
   }
-  /// Appends make(0), ..., make(n - 1) as push would, the list's cursor held in a register
-  /// meanwhile: a run of samples pays one look-up of its list, and no sample waits on the
-  /// store of the cursor the one before it moved (issue 8: the filing loop's stall).
-  template <class T, class Make>
-  void pushEach(size_t n, Make&& make, SampleBlockPool& pool) {
-    std::byte* cursor = cursor_;
-    std::byte* end = end_;
-    for (size_t j = 0; j < n; ++j) {
-      if (cursor == end) [[unlikely]] {
-        grow(pool, kPerBlock<T> * sizeof(T));
-        cursor = cursor_;
-        end = end_;
-      }
-      new (cursor) T(make(j));
-      cursor += sizeof(T);
-    }
-    cursor_ = cursor;
-  }
   /// Number of samples of type T pushed since the last clear().
   template <class T>
   size_t size() const {

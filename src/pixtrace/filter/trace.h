@@ -123,7 +123,8 @@ class NodeTracer {
   }
   /// traceBoxes, where the lanes' records come in runs: `packedRun(band, block, from, to)`
   /// takes block entries [from, to), consecutive samples of one band (their records are
-  /// lanesRecord(block, k)), so the sink files a run with one look-up of its list.
+  /// lanesRecord(block, k); lanesColumns(block, from) gives them by column), so the sink files
+  /// a run with one look-up of its list.
   template <class Sink, class RunSink>
   TraceCounts traceBoxes(size_t begin, size_t end, const BoxSampleLayout& layout, Sink&& packed,
                          RunSink&& packedRun) const {
