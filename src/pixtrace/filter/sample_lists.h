@@ -102,15 +102,23 @@ class BoxSampleList {
     blocks_.clear();
     used_ = kPerBlock;
   }
-  /// Appends `s`, taking a block from `pool` when the last one is full.
-  void push(const PackedBoxSample& s, SampleBlockPool& pool) { pushColumns(1, BoxSampleColumns::of(s), pool); }
+  /// Appends `s`, taking a block from `pool` when the last one is full (a store per field:
+  /// the scalar path's re-shaded samples come one at a time).
+  void push(const PackedBoxSample& s, SampleBlockPool& pool) {
+    takeBlockIfFull(pool);
+    std::byte* block = blocks_.back();
+    copy(block, 0, &s.depth, 1);
+    copy(block, 1, &s.weight, 1);
+    copy(block, 2, &s.r, 1);
+    copy(block, 3, &s.g, 1);
+    copy(block, 4, &s.b, 1);
+    copy(block, 5, &s.key, 1);
+    ++used_;
+  }
   /// Appends samples [0, n) of `from`, in order.
   void pushColumns(size_t n, const BoxSampleColumns& from, SampleBlockPool& pool) {
     for (size_t done = 0; done < n;) {
-      if (used_ == kPerBlock) [[unlikely]] {
-        blocks_.push_back(pool.take());
-        used_ = 0;
-      }
+      takeBlockIfFull(pool);
       const size_t take = std::min(n - done, kPerBlock - used_);
       std::byte* block = blocks_.back();
       copy(block, 0, from.depth + done, take);
@@ -138,6 +146,11 @@ class BoxSampleList {
 
  private:
   static constexpr size_t kColumnBytes = kPerBlock * 4;
+  void takeBlockIfFull(SampleBlockPool& pool) {
+    if (used_ != kPerBlock) [[likely]] return;
+    blocks_.push_back(pool.take());
+    used_ = 0;
+  }
   template <class T>
   static const T* column(const std::byte* block, int c) {
     return reinterpret_cast<const T*>(block + c * kColumnBytes);
