@@ -55,7 +55,7 @@ void FlowBuffer::addElsewhere(size_t cellIndex, int stratum, uint32_t object, fl
       fresh.object = object;
       fresh.depth = depth;
       fresh.seen = 0;
-      for (int q = 0; q < kQuadrants; ++q) fresh.weight[q] = fresh.r[q] = fresh.g[q] = fresh.b[q] = 0;
+      fresh.sum = {};
       if (fine_) std::fill_n(fineSums(cellIndex, k), kFineStrata * 4, 0.f);
       ++cell.count;
     } else {
@@ -110,10 +110,24 @@ void FlowBuffer::splatBoxes(const BoxSampleColumns& s, size_t count, int frameIn
   const float frameWeight = frameWeight_[frameIndex];
   const uint64_t bit = frameBit(frameIndex);
   const size_t firstCell = static_cast<size_t>(band) * kFlowBandRows * width_;
+  // Locals, not members: the stores into cells could alias the members and the columns'
+  // pointers, which the loop would otherwise reload for every sample.
+  const BoxSampleColumns columns = s;
+  const BoxSampleLayout keys = layout;
+  const uint32_t epoch = epoch_;
+  const float tolerance = depthTolerance_;
+  FlowCell* const cells = cells_.data() + firstCell;
+  const bool fine = fine_;
   for (size_t k = 0; k < count; ++k) {
-    const uint32_t key = s.key[k];
-    add(firstCell + layout.cellOf(key), BoxSampleLayout::stratumOfKey(key), layout.objectOf(key), s.depth[k],
-        s.weight[k] * frameWeight, {s.r[k], s.g[k], s.b[k]}, bit);
+    const uint32_t key = columns.key[k];
+    const uint32_t cell = keys.cellOf(key);
+    const int stratum = BoxSampleLayout::stratumOfKey(key);
+    const uint32_t object = keys.objectOf(key);
+    const float depth = columns.depth[k], w = columns.weight[k] * frameWeight;
+    const Vec3 colour{columns.r[k], columns.g[k], columns.b[k]};
+    if (!fine && addCommon(cells[cell], epoch, tolerance, quadrantOfStratum(stratum), object, depth, w, colour, bit))
+      continue;
+    addElsewhere(firstCell + cell, stratum, object, depth, w, colour, bit);
   }
 }
 
@@ -285,7 +299,7 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
         flows.order[k] = k;
         float seen = framesSeen(x, y, *flows.flow[k]);
         flows.expected[k] = seen > 0 ? seen : 1.f;  // one unit per frame seen, at that frame's weight
-        for (int q = 0; q < kQuadrants; ++q) total += flows.flow[k]->weight[q];
+        for (int q = 0; q < kQuadrants; ++q) total += flows.flow[k]->sum[q][0];
       }
       // Insertion sort by depth: at most kMaxFlows entries.
       for (uint32_t n = 1; n < flows.count && n < kMaxFlows; ++n)
@@ -296,7 +310,7 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
         if (!fine_) {
           pixel.include(blendStratum(flows, kQuadrants, [&](uint32_t k) {
             const Flow& f = *flows.flow[k];
-            return std::array<float, 4>{f.weight[q], f.r[q], f.g[q], f.b[q]};
+            return f.sum[q];
           }));
           continue;
         }
@@ -340,7 +354,7 @@ struct ProbeSums {
         bool near = probe.object == kBackgroundObject || std::abs(f.depth - probe.depth) <= tolerance * probe.depth;
         if (pass == 0 && !near) continue;
         for (int q = 0; q < kQuadrants; ++q) {
-          weight[q] += f.weight[q]; r[q] += f.r[q]; g[q] += f.g[q]; b[q] += f.b[q];
+          weight[q] += f.sum[q][0]; r[q] += f.sum[q][1]; g[q] += f.sum[q][2]; b[q] += f.sum[q][3];
         }
         found = true;
       }

@@ -46,8 +46,9 @@ struct Flow {
   uint32_t object;
   float depth;                 ///< Depth of the flow's first sample: its key.
   uint64_t seen;               ///< Bit per gathered frame (or group of frames) that contributed.
-  float weight[kQuadrants];    ///< Sum of kernel weight x density, per quadrant.
-  float r[kQuadrants], g[kQuadrants], b[kQuadrants];
+  /// Per quadrant: the sums of kernel weight x density and of weight x r, g, b, side by
+  /// side so a splat adds one vector of four.
+  std::array<std::array<float, 4>, kQuadrants> sum;
 };
 
 /// log2 of kFlowBandRows (the lanes find a sample's band by this shift).
@@ -212,25 +213,35 @@ class FlowBuffer {
   /// Inline for the common cases, a cell's first sample of this frame and a sample of its
   /// first flow: every splat passes here (issue 8's hot path).
   void add(size_t cellIndex, int stratum, uint32_t object, float depth, float w, Vec3 colour, uint64_t frameBit) {
-    FlowCell& cell = cells_[cellIndex];
-    const int quadrant = quadrantOfStratum(stratum);
-    if (!fine_ && cell.epoch != epoch_) {  // the cell's first sample: its first flow
-      cell.epoch = epoch_;
+    if (!fine_ && addCommon(cells_[cellIndex], epoch_, depthTolerance_, quadrantOfStratum(stratum), object, depth, w,
+                            colour, frameBit))
+      return;
+    addElsewhere(cellIndex, stratum, object, depth, w, colour, frameBit);
+  }
+  /// add's two common cases in the 2x2 mode, for the current stamp `epoch` and depth
+  /// tolerance `tolerance`: a cell's first sample of this frame becomes its first flow, and
+  /// a sample of its first flow joins it. False for every other case (addElsewhere's). Static,
+  /// with the members passed in, so a loop over samples holds them in registers: the stores
+  /// into cells could alias them.
+  static bool addCommon(FlowCell& cell, uint32_t epoch, float tolerance, int quadrant, uint32_t object, float depth,
+                        float w, Vec3 colour, uint64_t frameBit) {
+    if (cell.epoch != epoch) {  // the cell's first sample: its first flow
+      cell.epoch = epoch;
       cell.count = 1;
       Flow& fresh = cell.first;
       fresh.object = object;
       fresh.depth = depth;
       fresh.seen = frameBit;
-      for (int q = 0; q < kQuadrants; ++q) fresh.weight[q] = fresh.r[q] = fresh.g[q] = fresh.b[q] = 0;
+      fresh.sum = {};
       addTo(fresh, quadrant, w, colour);
-      return;
+      return true;
     }
-    if (!fine_ && cell.count > 0 && sameFlow(cell.first, object, depth)) {
+    if (cell.count > 0 && sameFlowWithin(cell.first, object, depth, tolerance)) {
       cell.first.seen |= frameBit;
       addTo(cell.first, quadrant, w, colour);
-      return;
+      return true;
     }
-    addElsewhere(cellIndex, stratum, object, depth, w, colour, frameBit);
+    return false;
   }
   /// add for every other case: a cell of an older frame in the 4x4 mode, a sample of a
   /// later flow, a new flow, a full cell.
@@ -238,14 +249,19 @@ class FlowBuffer {
                     uint64_t frameBit);
   /// Whether a sample of `object` at `depth` belongs to flow f: the same object at about its depth.
   bool sameFlow(const Flow& f, uint32_t object, float depth) const {
-    return f.object == object && (std::abs(depth - f.depth) <= depthTolerance_ * f.depth || depth == f.depth);
+    return sameFlowWithin(f, object, depth, depthTolerance_);
+  }
+  /// sameFlow for relative depth tolerance `tolerance`.
+  static bool sameFlowWithin(const Flow& f, uint32_t object, float depth, float tolerance) {
+    return f.object == object && (std::abs(depth - f.depth) <= tolerance * f.depth || depth == f.depth);
   }
   /// Adds weight w of colour `colour` to quadrant q of flow f.
   static void addTo(Flow& f, int q, float w, Vec3 colour) {
-    f.weight[q] += w;
-    f.r[q] += w * colour.x;
-    f.g[q] += w * colour.y;
-    f.b[q] += w * colour.z;
+    std::array<float, 4>& s = f.sum[q];
+    s[0] += w;
+    s[1] += w * colour.x;
+    s[2] += w * colour.y;
+    s[3] += w * colour.z;
   }
   /// The 4x4 mode's sums of flow k of a cell: per stratum weight, r, g, b.
   float* fineSums(size_t cellIndex, uint32_t k) { return &fineSums_[(cellIndex * kMaxFlows + k) * kFineStrata * 4]; }
