@@ -1,11 +1,13 @@
 // The procedure of Section 3.5: a sliding window read in order, bounded memory,
 // deterministic multi-threading, and what the filter must reproduce exactly.
+#include <cmath>
 #include <filesystem>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include "pixtrace/core/error.h"
 #include "pixtrace/core/image.h"
 #include "pixtrace/filter/filter.h"
 #include "pixtrace/filter/frame_window.h"
@@ -179,27 +181,37 @@ TEST(FilterStream, OutputDoesNotDependOnTheThreadCount) {
   EXPECT_EQ(one.stats.samplesReshaded, two.stats.samplesReshaded);
 }
 
-// Tracing several frames before splatting them (a cache tuning at large sizes) adds every
-// sample to its cell in the order a frame-by-frame gather does: the same bits.
-TEST(FilterStream, GatheringFramesInGroupsLeavesTheOutputUnchanged) {
+// A gather splats a region's own samples first and those traced in other regions (motion
+// across its edges) after them (flows.h, kGatherRegionRows). That changes only the order in
+// which a cell adds its samples: with regions of one band (most samples cross an edge) the
+// image is, to rounding, the one-region gather's (nothing crosses). The tolerance is float
+// rounding of sums of 8 samples (1e-5), with a few pixels allowed more: there a surface's
+// flow is keyed by another first sample, and a sample within the depth tolerance of one key
+// but not the other joins another flow.
+TEST(FilterStream, RegionsOfTheGatherChangeOnlyTheOrderOfTheSums) {
   for (const char* scene : {"teapot-shadow", "mirror"}) {
-    // 136x136 pixels: two tracing chunks per frame (filter.cpp), whose samples meet in the cells between them.
     std::string dir = renderSequence(scene, "18:30", 136, "tracked");
-    auto run = [&](size_t group) {
+    auto run = [&](int rows) {
       PixelTracingFilter filter(dir);
-      filter.setGatherGroup(group);
+      filter.setGatherRegionRows(rows);
       configured(filter, 8);
       return filter.execute(24);
     };
-    FilteredFrame single = run(1);
-    for (size_t group : {3, 8}) {
-      FilteredFrame grouped = run(group);
-      EXPECT_TRUE(single.color.rgba == grouped.color.rgba) << scene << ": colour differs with groups of " << group;
-      EXPECT_TRUE(single.coverage.rgba == grouped.coverage.rgba) << scene << ": coverage differs, groups of " << group;
-      EXPECT_EQ(single.stats.samplesSplatted, grouped.stats.samplesSplatted);
-      EXPECT_EQ(single.stats.samplesReshaded, grouped.stats.samplesReshaded);
+    FilteredFrame whole = run(136 + 8 - 136 % 8), banded = run(8);
+    ASSERT_EQ(whole.color.rgba.size(), banded.color.rgba.size());
+    size_t differing = 0;
+    float largest = 0;
+    for (size_t k = 0; k < whole.color.rgba.size(); ++k) {
+      const float gap = std::abs(whole.color.rgba[k] - banded.color.rgba[k]);
+      largest = std::max(largest, gap);
+      differing += gap > 1e-5f;
     }
+    EXPECT_LE(differing, whole.color.rgba.size() / 1000) << scene << ": largest difference " << largest;
+    EXPECT_EQ(whole.stats.samplesSplatted, banded.stats.samplesSplatted);
+    EXPECT_EQ(whole.stats.samplesReshaded, banded.stats.samplesReshaded);
   }
+  PixelTracingFilter filter(renderSequence("checker", "0:4", 16, "tracked"));
+  EXPECT_THROW(filter.setGatherRegionRows(12), Error) << "regions are whole bands";
 }
 
 TEST(FilterStream, RegularSamplingOfAStaticSceneReproducesTheOneSampleImage) {

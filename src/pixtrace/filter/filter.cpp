@@ -27,44 +27,39 @@ namespace {
 
 // An optical path showing through more than this share of a pixel decides its top-up too.
 constexpr float kTopUpPathShare = 0.25f;
-// Source pixels per tracing chunk.
-constexpr size_t kChunkPixels = 16384;
 // The surface class (flows.h) through whose share of the pixel each traced path shows:
 // reflections off mirrors and glass (1), what is seen into glass (2).
 constexpr int kPathSurfaceClass[kTracedPaths] = {0, 1, 2, 2};
 
-// The landed samples of one source frame, per tracing chunk and per band of kFlowBandRows
-// output rows (flows.h) that their kernel reaches. One task splats each band, taking the
-// chunks' lists in order and each in source order, so the sums do not depend on the
-// thread count; the samples are written once and read once, sequentially.
-struct BandedSamples {
-  size_t chunks = 0;
-  int bands = 0;
-  std::vector<SampleList> lists;        ///< chunk * bands + band; their blocks come from one pool.
+// The samples of a gather that land outside the region of rows they were traced in
+// (flows.h, kGatherRegionRows), per gathered frame, source region and output band of
+// kFlowBandRows rows that their kernel reaches. After every region has splatted its own
+// samples, one task per band adds these in frame order, source region by region, each in
+// source order: the sums do not depend on the thread count.
+struct ForeignSamples {
+  int regions = 0, bands = 0;
+  std::vector<SampleList> lists;        ///< (frame * regions + region) * bands + band; blocks from one pool.
   std::vector<BoxSampleList> boxLists;  ///< Likewise, the box kernel's packed samples.
 
-  void reset(size_t chunkCount, int bandCount) {
-    chunks = chunkCount;
+  /// Empties the lists for a gather of `frames` frames; only the box kernel's (`box`) or only
+  /// the others are kept (a window at 720p has some 70 000 lists of each kind).
+  void reset(size_t frames, int regionCount, int bandCount, bool box) {
+    regions = regionCount;
     bands = bandCount;
-    if (lists.size() < chunks * bands) lists.resize(chunks * bands);
-    if (boxLists.size() < chunks * bands) boxLists.resize(chunks * bands);
-    for (auto& list : lists) list.clear();
-    for (auto& list : boxLists) list.clear();
+    const size_t n = frames * regions * bands;
+    if (box) {
+      std::vector<SampleList>().swap(lists);
+      if (boxLists.size() < n) boxLists.resize(n);
+      for (size_t k = 0; k < n; ++k) boxLists[k].clear();
+    } else {
+      std::vector<BoxSampleList>().swap(boxLists);
+      if (lists.size() < n) lists.resize(n);
+      for (size_t k = 0; k < n; ++k) lists[k].clear();
+    }
   }
-  // Files sample s, traced in chunk c, under every band its kernel reaches.
-  void add(size_t c, FilterKernel kernel, const TracedSample& s, SampleBlockPool& pool) {
-    auto [first, last] = kernelRows(kernel, s.y);
-    int b0 = std::clamp(first / kFlowBandRows, 0, bands - 1), b1 = std::clamp(last / kFlowBandRows, 0, bands - 1);
-    for (int b = b0; b <= b1; ++b) lists[c * bands + b].push(s, pool);
-  }
-  // Files packed box-kernel sample s, traced in chunk c, under the band of its pixel.
-  void addBox(size_t c, int band, const PackedBoxSample& s, SampleBlockPool& pool) { boxLists[c * bands + band].push(s, pool); }
-  // Files block entries [from, to) of the lanes, consecutive samples of one band, in order.
-  void addBoxRun(size_t c, int band, const SimdTraceBlock& block, size_t from, size_t to, SampleBlockPool& pool) {
-    boxLists[c * bands + band].pushColumns(to - from, NodeTracer::lanesColumns(block, from), pool);
-  }
-  const SampleList& of(size_t c, int band) const { return lists[c * bands + band]; }
-  const BoxSampleList& boxesOf(size_t c, int band) const { return boxLists[c * bands + band]; }
+  size_t index(size_t frame, int region, int band) const { return (frame * regions + region) * bands + band; }
+  SampleList& of(size_t frame, int region, int band) { return lists[index(frame, region, band)]; }
+  BoxSampleList& boxesOf(size_t frame, int region, int band) { return boxLists[index(frame, region, band)]; }
 };
 
 }  // namespace
@@ -78,9 +73,9 @@ struct PixelTracingFilter::Impl {
   /// Per traced path (kTracedPathSlot): the primary, reflections (beam- or pencil-traced),
   /// refractions and internal reflections (pencil-traced).
   std::array<FlowBuffer, kTracedPaths> flows;
-  /// Per frame of the group being gathered: its landed samples, in blocks of samplePool.
-  std::vector<BandedSamples> banded;
-  SampleBlockPool samplePool;  ///< Recycled at each gather: holds one gather's samples at most.
+  /// The gather's samples that land outside the region they were traced in, in blocks of samplePool.
+  ForeignSamples foreign;
+  SampleBlockPool samplePool;  ///< Recycled at each gather: holds one gather's foreign samples at most.
   std::array<Image, kTracedPaths> fallback;  ///< t0's own sample per traced path, where no sample landed.
   /// t0's scene for shadow rays, edge rays and top-up's shading: one ray scene for all three.
   std::unique_ptr<Renderer> renderer;
@@ -101,9 +96,9 @@ struct PixelTracingFilter::Impl {
   void prepareGeometryAt(const FrameState& t0, FramePositions& positionsT0);
   std::unique_ptr<Relighter> makeRelighter(const FrameState& t0, const FramePositions& positionsT0,
                                            std::unique_ptr<ShadowMapSet>& maps);
-  /// Traces `path`'s nodes of frames[first, first + count) (window indices) to t0 and splats them.
-  void gatherFrames(const std::vector<const LoadedFrame*>& frames, size_t first, size_t count,
-                    const LoadedFrame& target, const Relighter* relighter, uint32_t path, FilterStats& stats);
+  /// Traces `path`'s nodes of every frame of the window to t0 and splats them.
+  void gatherFrames(const std::vector<const LoadedFrame*>& frames, const LoadedFrame& target,
+                    const Relighter* relighter, uint32_t path, FilterStats& stats);
   /// Paths traced separately (the first of kTracedPathSlot): the primary, and the optical
   /// paths the settings turn on and the sequence's ray tree holds.
   uint32_t tracedPaths() const { return tracedPathCount(settings, manifest().slots); }
@@ -111,7 +106,7 @@ struct PixelTracingFilter::Impl {
   /// Fills frameWeights with the temporal weight of each of `frames` in `range`.
   void weighFrames(const std::vector<const LoadedFrame*>& frames, WindowRange range);
   std::vector<float> frameWeights;  ///< Per gathered frame of the current output frame.
-  size_t gatherGroup = 0;           ///< setGatherGroup's value; 0 = kGatherGroupFrames.
+  int regionRows = 0;               ///< setGatherRegionRows' value; 0 = kGatherRegionRows.
   /// Blends the flows into t0's colour and coverage (their storage reused).
   void resolve(const LoadedFrame& target, Image& colour, Image& coverage);
   Image pathImage, pathCoverage;                         ///< One optical path's image, before blending.
@@ -186,7 +181,11 @@ WindowRange PixelTracingFilter::windowFor(int t0) const {
   return windowAround(t0, settings().window, m.frames.front(), m.frames.back(), impl_->settings.windowEnds);
 }
 
-void PixelTracingFilter::setGatherGroup(size_t frames) { impl_->gatherGroup = frames; }
+void PixelTracingFilter::setGatherRegionRows(int rows) {
+  if (rows < 0 || rows % kFlowBandRows != 0)
+    throw Error(fmt::format("gather regions are whole bands of {} rows (got {})", kFlowBandRows, rows));
+  impl_->regionRows = rows;
+}
 
 int PixelTracingFilter::peakFramesResident() const { return impl_->window ? impl_->window->peakResident() : 0; }
 
@@ -221,46 +220,63 @@ std::unique_ptr<Relighter> PixelTracingFilter::Impl::makeRelighter(const FrameSt
                                      [set](Vec3 p, Vec3 n) { return set->visibleLights(p, n); });
 }
 
-void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*>& frames, size_t first,
-                                            size_t count, const LoadedFrame& target, const Relighter* relighter,
-                                            uint32_t path, FilterStats& stats) {
+void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*>& frames, const LoadedFrame& target,
+                                            const Relighter* relighter, uint32_t path, FilterStats& stats) {
   const FilterKernel kernel = settings.kernel;
   const int width = target.gbuffer.width, height = target.gbuffer.height;
   const int bands = (height + kFlowBandRows - 1) / kFlowBandRows;
+  const int regionBands = (regionRows > 0 ? regionRows : kGatherRegionRows) / kFlowBandRows;
+  const int regions = (bands + regionBands - 1) / regionBands;
   // The box kernel's samples are packed (24 bytes, not 32) wherever their keys fit.
   const std::optional<BoxSampleLayout> box =
       kernel == FilterKernel::Box ? BoxSampleLayout::of(width, height, manifest().scene.objects.size()) : std::nullopt;
-  if (banded.size() < count) banded.resize(count);
+  const size_t count = frames.size();
   samplePool.recycle();  // the last gather's lists are splatted: their blocks are free
+  foreign.reset(count, regions, bands, box.has_value());
   std::vector<NodeTracer> tracers;
   tracers.reserve(count);
-  // Every frame of a sequence is t0's size: the chunks of every frame are the same.
-  const size_t pixels = target.gbuffer.pixelCount(), chunks = (pixels + kChunkPixels - 1) / kChunkPixels;
-  for (size_t g = 0; g < count; ++g) {
-    const LoadedFrame& source = *frames[first + g];
-    if (source.gbuffer.width != width || source.gbuffer.height != height)
-      throw Error(fmt::format("frame {} is {}x{}, frame {} {}x{}: a sequence's frames are one size", source.frame,
-                              source.gbuffer.width, source.gbuffer.height, target.frame, width, height));
-    tracers.emplace_back(geometry, source, target, relighter, kTracedPathSlot[path], tracedPaths(), settings.hiddenTest);
-    banded[g].reset(chunks, bands);
+  for (const LoadedFrame* source : frames) {
+    if (source->gbuffer.width != width || source->gbuffer.height != height)
+      throw Error(fmt::format("frame {} is {}x{}, frame {} {}x{}: a sequence's frames are one size", source->frame,
+                              source->gbuffer.width, source->gbuffer.height, target.frame, width, height));
+    tracers.emplace_back(geometry, *source, target, relighter, kTracedPathSlot[path], tracedPaths(), settings.hiddenTest);
   }
-  // Every chunk of every frame of the group is one task, numbered chunk by chunk: a thread
-  // traces chunk c of each frame in turn, whose samples land in about the same part of t0's
-  // maps, so the map lines it looks up stay in its cache for the group's frames instead of
-  // being fetched again for each frame. The lists, and so the sums, do not depend on it.
-  std::vector<TraceCounts> counts(chunks * count);
-  tbb::parallel_for(size_t(0), chunks * count, [&](size_t task) {
-    const size_t g = task % count, c = task / count;
-    BandedSamples& lists = banded[g];
-    const size_t begin = c * kChunkPixels, end = std::min(pixels, (c + 1) * kChunkPixels);
-    if (box)
-      counts[task] = tracers[g].traceBoxes(
-          begin, end, *box, [&](int band, const PackedBoxSample& s) { lists.addBox(c, band, s, samplePool); },
-          [&](int band, const SimdTraceBlock& block, size_t from, size_t to) {
-            lists.addBoxRun(c, band, block, from, to, samplePool);
-          });
-    else
-      counts[task] = tracers[g].trace(begin, end, [&](const TracedSample& s) { lists.add(c, kernel, s, samplePool); });
+  // One task per region traces the region's source pixels of every frame in window order and
+  // splats at once what lands in the region's own rows: their cells stay in cache for the
+  // whole window, and the samples never go to memory. What lands elsewhere waits in `foreign`.
+  FlowBuffer& buffer = flows[path];
+  std::vector<TraceCounts> counts(regions * count);
+  tbb::parallel_for(0, regions, [&](int r) {
+    const int ownBegin = r * regionBands, ownEnd = std::min(bands, ownBegin + regionBands);
+    const int rowBegin = ownBegin * kFlowBandRows, rowEnd = std::min(height, ownEnd * kFlowBandRows);
+    const size_t begin = static_cast<size_t>(rowBegin) * width, end = static_cast<size_t>(rowEnd) * width;
+    auto own = [&](int band) { return band >= ownBegin && band < ownEnd; };
+    for (size_t g = 0; g < count; ++g) {
+      const int frameIndex = static_cast<int>(g);
+      TraceCounts& counted = counts[r * count + g];
+      if (box) {
+        counted = tracers[g].traceBoxes(
+            begin, end, *box,
+            [&](int band, const PackedBoxSample& s) {
+              if (own(band)) buffer.splatBoxes(BoxSampleColumns::of(s), 1, frameIndex, band, *box);
+              else foreign.boxesOf(g, r, band).push(s, samplePool);
+            },
+            [&](int band, const SimdTraceBlock& block, size_t from, size_t to) {
+              const BoxSampleColumns run = NodeTracer::lanesColumns(block, from);
+              if (own(band)) buffer.splatBoxes(run, to - from, frameIndex, band, *box);
+              else foreign.boxesOf(g, r, band).pushColumns(to - from, run, samplePool);
+            });
+        continue;
+      }
+      counted = tracers[g].trace(begin, end, [&](const TracedSample& s) {
+        buffer.splat(kernelFootprint(kernel, s.x, s.y), s.weight, s.object, s.depth, {s.r, s.g, s.b}, frameIndex,
+                     rowBegin, rowEnd);
+        const auto [first, last] = kernelRows(kernel, s.y);
+        const int b0 = std::clamp(first / kFlowBandRows, 0, bands - 1), b1 = std::clamp(last / kFlowBandRows, 0, bands - 1);
+        for (int b = b0; b <= b1; ++b)
+          if (!own(b)) foreign.of(g, r, b).push(s, samplePool);
+      });
+    }
   });
   TraceCounts total;
   for (const TraceCounts& c : counts) total += c;
@@ -269,22 +285,19 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
   stats.samplesOffscreen += total.offscreen;
   stats.samplesHidden += total.hidden;
   stats.samplesReshaded += total.reshaded;
-  // One task per band adds the group's frames in window order, each frame's chunks in order:
-  // every cell sees its samples in the order a frame-by-frame gather gives, whatever the
-  // group size, and keeps its band's cells in cache across the group's frames.
-  FlowBuffer& buffer = flows[path];
+  // Then one task per band adds the foreign samples, frame by frame, region by region.
   tbb::parallel_for(0, bands, [&](int b) {
-    int rowBegin = b * kFlowBandRows, rowEnd = rowBegin + kFlowBandRows;
+    const int rowBegin = b * kFlowBandRows, rowEnd = rowBegin + kFlowBandRows;
     for (size_t g = 0; g < count; ++g) {
-      const int frameIndex = static_cast<int>(first + g);
-      for (size_t c = 0; c < banded[g].chunks; ++c) {
+      const int frameIndex = static_cast<int>(g);
+      for (int r = 0; r < regions; ++r) {
         if (box) {
-          banded[g].boxesOf(c, b).forEachRun([&](const BoxSampleColumns& samples, size_t n) {
+          foreign.boxesOf(g, r, b).forEachRun([&](const BoxSampleColumns& samples, size_t n) {
             buffer.splatBoxes(samples, n, frameIndex, b, *box);
           });
           continue;
         }
-        banded[g].of(c, b).forEachRun<TracedSample>([&](const TracedSample* samples, size_t n) {
+        foreign.of(g, r, b).forEachRun<TracedSample>([&](const TracedSample* samples, size_t n) {
           for (const TracedSample* s = samples; s != samples + n; ++s)
             buffer.splat(kernelFootprint(kernel, s->x, s->y), s->weight, s->object, s->depth, {s->r, s->g, s->b},
                          frameIndex, rowBegin, rowEnd);
@@ -452,9 +465,7 @@ void PixelTracingFilter::execute(int t0, FilteredFrame& result) {
     d.flows[path].reset(target->gbuffer.width, target->gbuffer.height, static_cast<int>(frames.size()),
                         d.settings.maxFlows, d.settings.flowDepthTolerance, d.frameWeights, d.settings.strata,
                         d.settings.flowCoverage);
-    const size_t group = d.gatherGroup > 0 ? d.gatherGroup : kGatherGroupFrames;
-    for (size_t k = 0; k < frames.size(); k += group)
-      d.gatherFrames(frames, k, std::min(group, frames.size() - k), *target, relighter.get(), path, result.stats);
+    d.gatherFrames(frames, *target, relighter.get(), path, result.stats);
     if (d.settings.edgeRays > 0) d.castEdgeRays(path, *target, result.stats);
   }
   d.resolve(*target, result.color, result.coverage);

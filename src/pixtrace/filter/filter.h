@@ -62,9 +62,10 @@ class PixelTracingFilter {
   /// The same into `out`, reusing its images' storage (no allocation frame after frame).
   void execute(int t0, FilteredFrame& out);
 
-  /// Frames traced together before their samples are splatted (a cache tuning that leaves the
-  /// output unchanged; flows.h, kGatherGroupFrames); 0 = kGatherGroupFrames, the default.
-  void setGatherGroup(size_t frames);
+  /// Output rows per region of the gather (flows.h, kGatherRegionRows; a multiple of
+  /// kFlowBandRows, 0 = the default): a cache tuning, and for tests, since the order in which
+  /// a cell adds its samples (and so the last bits of its sums) follows the regions.
+  void setGatherRegionRows(int rows);
 
   /// The frames output t0 gathers under the committed settings (what execute(t0) will read).
   WindowRange windowFor(int t0) const;

@@ -71,15 +71,15 @@ struct FlowCell {
 /// The extra flows of one cell.
 using FlowOverflow = std::array<Flow, kMaxFlows - 1>;
 
-/// Frames of the window whose samples the filter traces before it splats them, band by band
-/// in window order (the sums do not depend on it): a band's cells then stay in cache for the
-/// whole group instead of being swept from memory once per frame; and a thread traces the same
-/// chunk of each of the group's frames in turn, so the lines of t0's maps that the chunk's
-/// samples look up stay in its cache for the group. At 1280x720 (88 MB of cells) a group of 4
-/// cut the one-thread resident filter by 12%. At 256x256 it cost 8% while each frame's chunks
-/// ran one after another; traced chunk by chunk, it saves a quarter there (docs/RESULTS.md,
-/// issue 8).
-constexpr size_t kGatherGroupFrames = 4;
+/// Rows of the output image per region of the gather (a multiple of kFlowBandRows). One task
+/// per region traces the region's source rows of every frame of the window and splats at
+/// once the samples that land in the region's own rows, whose cells then stay in cache for
+/// the whole window; the samples that land in another region (motion across its edge) are
+/// filed and splatted after every region's own (filter.cpp). So a cell adds its own region's
+/// samples in window order, then the others' in window order, region by region. Before, the
+/// filter filed every sample and splatted it from memory later: that round trip was 45% of
+/// the tracing time at 1280x720 (docs/RESULTS.md, issue 8).
+constexpr int kGatherRegionRows = 16;
 
 /// Column (row) of the 4x4 stratum of pixel column (row) p that raster coordinate v falls in,
 /// or faces (for kernels wider than a pixel): the nearest column inside the pixel.

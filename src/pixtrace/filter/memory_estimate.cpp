@@ -109,9 +109,11 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   e.flowBytes = pixels * (sizeof(FlowCell) + overflowBytes + fineBytes) * tracedPaths;
   e.shadowMapBytes = shadowMapBytes(m, s);
   e.raySceneBytes = raySceneBytes(m, s);
-  // Traced samples of each frame of a gathered group (and a word per pixel for the lists' spare
-  // blocks), t0's hiding maps, fallback RGBA per slot, output colour and coverage.
-  e.workBytes = pixels * (tracedSampleBytes(s.kernel, m) * kGatherGroupFrames + sizeof(uint32_t) + targetPerPixel +
+  // The samples that land outside the region of the gather they were traced in (motion across
+  // a region's edge, flows.h: kGatherRegionRows), counted as four frames' worth (a quarter of a
+  // 16-frame window), and a word per pixel for the lists' spare blocks; t0's hiding maps,
+  // fallback RGBA per slot, output colour and coverage.
+  e.workBytes = pixels * (tracedSampleBytes(s.kernel, m) * 4 + sizeof(uint32_t) + targetPerPixel +
                           tracedPaths * kImageBytes + 2 * kImageBytes + std::max(framesAhead, 0) * givenToHits);
   return e;
 }

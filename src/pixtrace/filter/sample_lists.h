@@ -1,6 +1,7 @@
 // Lists of traced samples built from fixed-size blocks of one shared pool (issue 8: the run's
-// peak memory). The filter files each landed sample under its tracing chunk and the output
-// band it splats into (filter.cpp); how many samples a list gets changes from frame to frame
+// peak memory). The filter files each sample that lands outside the region it was traced in
+// under its frame, that region and the output band it splats into (filter.cpp); how many
+// samples a list gets changes from frame to frame
 // as things move, so one growing vector per list kept every list's largest length ever seen
 // (hundreds of MB at 720p). Here a list takes a block when its last one is full and every
 // block goes back to the pool before the next gather: a list wastes at most one block's
