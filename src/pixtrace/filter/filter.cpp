@@ -327,9 +327,15 @@ void PixelTracingFilter::Impl::castEdgeRays(uint32_t path, const LoadedFrame& ta
       if (m.kind == OpticalMatrix::Kind::Mirror && m.objectId < planarMirror.size()) planarMirror[m.objectId] = 1;
     if (std::find(planarMirror.begin(), planarMirror.end(), 1) == planarMirror.end()) return;
   }
+  // Found row by row in parallel (the scan reads every cell: 88 MB at 720p), kept in pixel order.
+  const int width = target.gbuffer.width, height = target.gbuffer.height;
+  std::vector<std::vector<uint32_t>> rows(height);
+  tbb::parallel_for(0, height, [&](int y) {
+    for (uint32_t i = static_cast<uint32_t>(y) * width, end = i + width; i < end; ++i)
+      if (flows[path].holdsSeveralObjects(i)) rows[y].push_back(i);
+  });
   std::vector<uint32_t> pixels;
-  for (size_t i = 0; i < target.gbuffer.pixelCount(); ++i)
-    if (flows[path].holdsSeveralObjects(i)) pixels.push_back(static_cast<uint32_t>(i));
+  for (const std::vector<uint32_t>& row : rows) pixels.insert(pixels.end(), row.begin(), row.end());
   const FrameState& t0 = *target.state;
   if (throughMirrors)
     cast.castThroughMirrors(raySceneAt(t0), t0.camera, t0.frame, settings.edgeRays, std::move(pixels), planarMirror);

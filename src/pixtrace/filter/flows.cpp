@@ -95,6 +95,9 @@ void FlowBuffer::setFrameWeights(const std::vector<float>& weights) {
     bitWeight_[bitOf(k)] += frameWeight_[k];
     everyFrameBits_ |= frameBit(k);
   }
+  unitBitWeights_ = true;
+  for (int b = 0; b < 64; ++b)
+    if (everyFrameBits_ >> b & 1) unitBitWeights_ = unitBitWeights_ && bitWeight_[b] == 1.f;
   everyFrameWeight_ = seenWeight(everyFrameBits_);
 }
 
@@ -186,6 +189,8 @@ float FlowBuffer::framesSeen(int x, int y, const Flow& flow) const {
 }
 
 float FlowBuffer::seenWeight(uint64_t seen) const {
+  // A sum of n ones is n exactly, in any order: the box window's weights need no loop.
+  if (unitBitWeights_) return static_cast<float>(std::popcount(seen & everyFrameBits_));
   float weight = 0;
   for (; seen; seen &= seen - 1) weight += bitWeight_[std::countr_zero(seen)];
   return weight;

@@ -298,6 +298,7 @@ class FlowBuffer {
   std::array<float, 64> bitWeight_{};  ///< Per bit of Flow::seen: the weight of the frames sharing it.
   uint64_t everyFrameBits_ = 0;    ///< Flow::seen of a flow every gathered frame reached.
   float everyFrameWeight_ = 0;     ///< seenWeight(everyFrameBits_).
+  bool unitBitWeights_ = false;    ///< Every bit of everyFrameBits_ weighs exactly 1 (a box window of <= 64 frames).
 };
 
 }  // namespace pixtrace

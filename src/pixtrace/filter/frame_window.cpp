@@ -67,18 +67,26 @@ void neighbourhoodMax(const std::vector<float>& depth, int width, int height, st
 void blockMax2x2(const std::vector<float>& depth, int width, int height, std::vector<float>& out) {
   out.resize(depth.size());
   tbb::parallel_for(0, height, [&](int y) {
-    const size_t row = static_cast<size_t>(y) * width, below = static_cast<size_t>(std::min(y + 1, height - 1)) * width;
-    for (int x = 0; x < width; ++x) {
-      const int right = std::min(x + 1, width - 1);
-      out[row + x] = std::max(std::max(depth[row + x], depth[row + right]), std::max(depth[below + x], depth[below + right]));
-    }
+    const float* row = depth.data() + static_cast<size_t>(y) * width;
+    const float* below = depth.data() + static_cast<size_t>(std::min(y + 1, height - 1)) * width;
+    float* maxima = out.data() + static_cast<size_t>(y) * width;
+    // The last column's right neighbour is itself: the loop stops short of it, so it vectorises.
+    for (int x = 0; x + 1 < width; ++x)
+      maxima[x] = std::max(std::max(row[x], row[x + 1]), std::max(below[x], below[x + 1]));
+    const int last = width - 1;
+    maxima[last] = std::max(std::max(row[last], row[last]), std::max(below[last], below[last]));
   });
 }
 
 void primaryDepth(const GBufferFrame& g, std::vector<float>& depth) {
   const float inf = std::numeric_limits<float>::infinity();
   depth.resize(g.pixelCount());
-  for (size_t i = 0; i < depth.size(); ++i) depth[i] = g.nodes[0].objectId[i] == kNone ? inf : g.nodes[0].z[i];
+  const uint32_t* objects = g.nodes[0].objectId.data();
+  const float* z = g.nodes[0].z.data();
+  tbb::parallel_for(0, g.height, [&](int y) {
+    for (size_t i = static_cast<size_t>(y) * g.width, end = i + g.width; i < end; ++i)
+      depth[i] = objects[i] == kNone ? inf : z[i];
+  });
 }
 
 // View depth of each mirrored hit's virtual point M X p, the depth the tracer compares.
@@ -98,22 +106,36 @@ void mirroredDepth(const GBufferFrame& g, const FrameState& state, const FramePo
 }
 
 void shadowUniformity(const GBufferFrame& g, uint32_t slot, std::vector<uint64_t>& uniform) {
-  uniform.assign(g.pixelCount(), kMixedShadows);
-  if (!g.hasSlot(slot)) return;
-  const NodeLayer& node = g.nodes[slot];
-  tbb::parallel_for(0, g.height, [&](int y) {
-    for (int x = 0; x < g.width; ++x) {
-      size_t c = static_cast<size_t>(y) * g.width + x;
-      if (node.objectId[c] == kNone) continue;
-      bool same = true;
-      for (int dy = -1; dy <= 1 && same; ++dy)
-        for (int dx = -1; dx <= 1 && same; ++dx) {
-          int xx = x + dx, yy = y + dy;
-          if (xx < 0 || yy < 0 || xx >= g.width || yy >= g.height) continue;
-          size_t n = static_cast<size_t>(yy) * g.width + xx;
-          same = node.objectId[n] != node.objectId[c] || node.shadowBits[n] == node.shadowBits[c];
-        }
-      if (same) uniform[c] = shadowKey(node.objectId[c], node.shadowBits[c]);
+  uniform.resize(g.pixelCount());
+  if (!g.hasSlot(slot)) {
+    std::fill(uniform.begin(), uniform.end(), kMixedShadows);
+    return;
+  }
+  const uint32_t* objects = g.nodes[slot].objectId.data();
+  const uint32_t* bits = g.nodes[slot].shadowBits.data();
+  const int width = g.width, height = g.height;
+  // Pixel c of object o agrees with neighbour n if n shows another object or o with c's bits.
+  auto agrees = [&](size_t c, size_t n) { return objects[n] != objects[c] || bits[n] == bits[c]; };
+  tbb::parallel_for(0, height, [&](int y) {
+    const bool inner = y > 0 && y + 1 < height;
+    const size_t above = static_cast<size_t>(std::max(y - 1, 0)) * width, row = static_cast<size_t>(y) * width,
+                 below = static_cast<size_t>(std::min(y + 1, height - 1)) * width;
+    for (int x = 0; x < width; ++x) {
+      const size_t c = row + x;
+      bool same;
+      if (inner && x > 0 && x + 1 < width) {  // every neighbour inside the image: no bounds to test
+        same = agrees(c, above + x - 1) & agrees(c, above + x) & agrees(c, above + x + 1) & agrees(c, c - 1) &
+               agrees(c, c + 1) & agrees(c, below + x - 1) & agrees(c, below + x) & agrees(c, below + x + 1);
+      } else {
+        same = true;
+        for (int dy = -1; dy <= 1 && same; ++dy)
+          for (int dx = -1; dx <= 1 && same; ++dx) {
+            const int xx = x + dx, yy = y + dy;
+            if (xx < 0 || yy < 0 || xx >= width || yy >= height) continue;
+            same = agrees(c, static_cast<size_t>(yy) * width + xx);
+          }
+      }
+      uniform[c] = same && objects[c] != kNone ? shadowKey(objects[c], bits[c]) : kMixedShadows;
     }
   });
 }
