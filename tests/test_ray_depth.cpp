@@ -208,9 +208,7 @@ TEST(RayDepth, TracedInternalReflectionsLandWhereT0sOwnInternalRaysReachTheirPoi
     if (f->frame == kFirst) target = f;
   ASSERT_NE(target, nullptr);
   const Scene& scene = source.manifest().scene;
-  TraceGeometry geometry;
-  geometry.scene = &scene;
-  geometry.restFaceNormals = restFaceNormals(scene);
+  TraceGeometry geometry = TraceGeometry::of(scene);
   geometry.positionsT0 = &target->positions;
   geometry.faceNormalsT0.resize(scene.objects.size());
   const GBufferFrame& t0 = target->gbuffer;

@@ -44,8 +44,7 @@ class TraceSimd : public ::testing::TestWithParam<const char*> {
     window_ = std::make_unique<FrameWindow>(*source_, FrameNeeds{false, true});  // both hidden tests run
     frames_ = window_->acquire({0, 2}, 2);
     const Scene& scene = source_->manifest().scene;
-    geometry_.scene = &scene;
-    geometry_.restFaceNormals = restFaceNormals(scene);
+    geometry_ = TraceGeometry::of(scene);
     positionsT0_ = FramePositions(scene, frames_[2]->state->time);
     geometry_.positionsT0 = &positionsT0_;
     geometry_.faceNormalsT0.assign(scene.objects.size(), {});
@@ -232,9 +231,7 @@ TEST(TraceSimdScenes, CheckerPairHasEveryOutcome) {
   DirectorySource source(dir, false);
   FrameWindow window(source, FrameNeeds{});
   std::vector<const LoadedFrame*> frames = window.acquire({0, 2}, 2);
-  TraceGeometry geometry;
-  geometry.scene = &source.manifest().scene;
-  geometry.restFaceNormals = restFaceNormals(*geometry.scene);
+  TraceGeometry geometry = TraceGeometry::of(source.manifest().scene);
   NodeTracer tracer(geometry, *frames[0], *frames[2], nullptr, 0, 1, HiddenTest::Nearest4);
   TraceCounts counts = tracer.traceBlocks(0, frames[0]->gbuffer.pixelCount(), [](const TracedSample&) {});
   EXPECT_GT(counts.landed, 0u);

@@ -121,8 +121,7 @@ PixelTracingFilter::PixelTracingFilter(const std::string& directory)
 
 PixelTracingFilter::PixelTracingFilter(std::shared_ptr<GBufferSource> source) : impl_(std::make_unique<Impl>()) {
   impl_->source = std::move(source);
-  impl_->geometry.scene = &impl_->manifest().scene;
-  impl_->geometry.restFaceNormals = restFaceNormals(impl_->manifest().scene);
+  impl_->geometry = TraceGeometry::of(impl_->manifest().scene);
 }
 
 PixelTracingFilter::~PixelTracingFilter() = default;

@@ -14,6 +14,14 @@ float cube(float x) { return x * x * x; }
 
 }  // namespace
 
+TraceGeometry TraceGeometry::of(const Scene& scene) {
+  TraceGeometry geometry;
+  geometry.scene = &scene;
+  geometry.restFaceNormals = pixtrace::restFaceNormals(scene);
+  for (const Mesh& mesh : scene.meshes) geometry.restFaceDuals.push_back(restBarycentricDuals(mesh));
+  return geometry;
+}
+
 NodeTracer::NodeTracer(const TraceGeometry& geometry, const LoadedFrame& source, const LoadedFrame& target,
                        const Relighter* relighter, uint32_t slot, uint32_t tracedPaths, HiddenTest hiddenTest)
     : geometry_(geometry), source_(source), target_(target), relighter_(relighter), slot_(slot),
@@ -162,7 +170,9 @@ Vec2 NodeTracer::surfaceUv(size_t i, uint32_t object, Vec3 pointT0) const {
   // A loaded frame of a sequence where no object deforms gave slot 0's (u, v) to its hit points (FrameWindow):
   // the point at t0 is the point at rest, on the face's rest vertices.
   const Mesh& mesh = geometry_.scene->meshes[geometry_.scene->objects[object].mesh];
-  return barycentricsOf(mesh.positions, mesh.triangles[node.faceId[i]], pointT0);
+  const uint32_t face = node.faceId[i];
+  return barycentricsOf(mesh.positions, mesh.triangles[face],
+                        geometry_.restFaceDuals[geometry_.scene->objects[object].mesh][face], pointT0);
 }
 
 bool NodeTracer::reshadeNode(size_t i, uint32_t object, const ObjectRoute& route, size_t landing, Vec3 pointT0,

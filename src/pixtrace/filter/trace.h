@@ -68,8 +68,12 @@ inline void countOutcome(TraceCounts& counts, TraceOutcome outcome, bool reshade
 
 /// Geometry shared by every frame pair: rest face normals and t0's deformed vertices.
 struct TraceGeometry {
+  /// The geometry of `scene` at rest (its face normals and duals); positionsT0 unset.
+  static TraceGeometry of(const Scene& scene);
   const Scene* scene = nullptr;
   std::vector<std::vector<Vec3>> restFaceNormals;   ///< Per mesh.
+  /// Per mesh: each face's barycentric dual at rest, for the (u, v) of re-shaded rigid hits.
+  std::vector<std::vector<BarycentricDual>> restFaceDuals;
   const FramePositions* positionsT0 = nullptr;      ///< Vertices at t0, for the current output frame.
   std::vector<std::vector<Vec3>> faceNormalsT0;     ///< Per object (deforming objects only).
 };

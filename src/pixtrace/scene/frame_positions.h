@@ -18,20 +18,48 @@ inline Vec3 barycentricPoint(const std::vector<Vec3>& positions, const std::arra
   return positions[tri[0]] * (1.f - u - v) + positions[tri[1]] * u + positions[tri[2]] * v;
 }
 
-/// The barycentric (u, v) of point p of triangle `tri` of `positions`: barycentricPoint's
-/// inverse, to rounding (the least-squares solution in the triangle's plane, clamped to the
-/// triangle; (0, 0) on a degenerate one).
-inline Vec2 barycentricsOf(const std::vector<Vec3>& positions, const std::array<uint32_t, 3>& tri, Vec3 p) {
-  const Vec3 a = positions[tri[0]], e1 = positions[tri[1]] - a, e2 = positions[tri[2]] - a, d = p - a;
-  // In double: thin triangles make the system ill-conditioned in float.
-  auto dotD = [](Vec3 x, Vec3 y) { return double(x.x) * y.x + double(x.y) * y.y + double(x.z) * y.z; };
-  const double d11 = dotD(e1, e1), d12 = dotD(e1, e2), d22 = dotD(e2, e2), d1 = dotD(d, e1), d2 = dotD(d, e2);
+/// What barycentricsOf needs of a triangle alone, computed once per face: u and v as linear
+/// functions of p - a, the dual vectors of its edges (in double: thin triangles make the
+/// system ill-conditioned in float); zero on a degenerate triangle.
+struct BarycentricDual {
+  double u[3] = {0, 0, 0}, v[3] = {0, 0, 0};
+};
+
+/// The dual of triangle `tri` of `positions`.
+inline BarycentricDual barycentricDual(const std::vector<Vec3>& positions, const std::array<uint32_t, 3>& tri) {
+  const Vec3 a = positions[tri[0]], e1 = positions[tri[1]] - a, e2 = positions[tri[2]] - a;
+  const double x1[3] = {e1.x, e1.y, e1.z}, x2[3] = {e2.x, e2.y, e2.z};
+  const double d11 = x1[0] * x1[0] + x1[1] * x1[1] + x1[2] * x1[2], d12 = x1[0] * x2[0] + x1[1] * x2[1] + x1[2] * x2[2],
+               d22 = x2[0] * x2[0] + x2[1] * x2[1] + x2[2] * x2[2];
   const double det = d11 * d22 - d12 * d12;
-  if (!(det > 1e-12 * d11 * d22)) return {0.f, 0.f};  // relative: a sliver's edges are nearly parallel
-  const double u = std::max((d22 * d1 - d12 * d2) / det, 0.0), v = std::max((d11 * d2 - d12 * d1) / det, 0.0);
+  BarycentricDual dual;
+  if (!(det > 1e-12 * d11 * d22)) return dual;  // relative: a sliver's edges are nearly parallel
+  for (int k = 0; k < 3; ++k) {
+    dual.u[k] = (d22 * x1[k] - d12 * x2[k]) / det;
+    dual.v[k] = (d11 * x2[k] - d12 * x1[k]) / det;
+  }
+  return dual;
+}
+
+/// The barycentric (u, v) of point p of triangle `tri` of `positions`, whose dual is `dual`:
+/// barycentricPoint's inverse, to rounding (the least-squares solution in the triangle's
+/// plane, clamped to the triangle; (0, 0) on a degenerate one).
+inline Vec2 barycentricsOf(const std::vector<Vec3>& positions, const std::array<uint32_t, 3>& tri,
+                           const BarycentricDual& dual, Vec3 p) {
+  const Vec3 d = p - positions[tri[0]];
+  const double u = std::max(dual.u[0] * d.x + dual.u[1] * d.y + dual.u[2] * d.z, 0.0),
+               v = std::max(dual.v[0] * d.x + dual.v[1] * d.y + dual.v[2] * d.z, 0.0);
   const double outside = std::max(u + v - 1.0, 0.0) / 2;  // a point rounded past the far edge
   return {static_cast<float>(std::max(u - outside, 0.0)), static_cast<float>(std::max(v - outside, 0.0))};
 }
+
+/// barycentricsOf with the dual computed on the spot.
+inline Vec2 barycentricsOf(const std::vector<Vec3>& positions, const std::array<uint32_t, 3>& tri, Vec3 p) {
+  return barycentricsOf(positions, tri, barycentricDual(positions, tri), p);
+}
+
+/// The dual of every face of `mesh`, from its rest positions.
+std::vector<BarycentricDual> restBarycentricDuals(const Mesh& mesh);
 
 /// Vertex positions of every object of a scene at time t.
 class FramePositions {
