@@ -142,17 +142,13 @@ class NodeTracer {
     input.packBoxes = true;
     input.boxCellBits = layout.cellBits;
     input.boxBackground = layout.background;
-    const uint32_t* objects = source_.gbuffer.nodes[0].objectId.data();
-    return traceLaneBlocks(begin, end, input, pack, [&](const SimdTraceBlock& block, size_t k, size_t i, size_t count) {
-      // Landed with nothing to re-shade: the lanes' record is the sample.
-      auto filedByLanes = [&](size_t j) {
-        return block.status[j] == static_cast<int32_t>(TraceOutcome::Landed) &&
-               (block.settled[j] || !reshadePair_ || objects[i + (j - k)] == kNone);
-      };
-      if (!filedByLanes(k)) return size_t(0);
+    input.reshadeUnsettled = reshadePair_;
+    return traceLaneBlocks(begin, end, input, pack, [&](const SimdTraceBlock& block, size_t k, size_t, size_t count) {
+      // Filed by the lanes (landed with nothing to re-shade): the lanes' record is the sample.
       const int32_t band = block.band[k];
+      if (band == kBandUnfiled) return size_t(0);
       size_t to = k + 1;
-      while (to < count && filedByLanes(to) && block.band[to] == band) ++to;  // band only where the lanes set it
+      while (to < count && block.band[to] == band) ++to;
       if (band >= 0) packedRun(band, block, k, to);  // else past the image's far edges: dropped as pack() drops it
       return to - k;
     });

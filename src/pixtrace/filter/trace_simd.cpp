@@ -243,7 +243,12 @@ HWY_INLINE void packLanes(D d, const SimdTraceInput& in, size_t i, size_t k, con
   // A miss at its pixel's far edge can round up onto the image's edge (column + offset ==
   // width): pack() drops such a sample, and so do the lanes, by band -1.
   const auto inImage = hn::And(hn::Lt(px, hn::Set(di, in.width)), hn::Lt(py, hn::Set(di, in.height)));
-  const auto band = hn::IfThenElse(inImage, hn::ShiftRight<kFlowBandShift>(py), hn::Set(di, -1));
+  // Filed: landed, and a miss (never re-shaded), or re-shading settled in the lanes, or none to decide.
+  auto filed = hn::RebindMask(di, landed);
+  if (in.reshadeUnsettled)
+    filed = hn::And(filed, hn::Or(hn::RebindMask(di, hn::Eq(objects, hn::Set(du, kNone))), hn::Ne(out.settled, hn::Zero(di))));
+  const auto band = hn::IfThenElse(filed, hn::IfThenElse(inImage, hn::ShiftRight<kFlowBandShift>(py), hn::Set(di, -1)),
+                                   hn::Set(di, kBandUnfiled));
   const auto cell = hn::Add(hn::Mul(hn::And(py, hn::Set(di, kFlowBandRows - 1)), hn::Set(di, in.width)), px);
   const auto three = hn::Set(di, 3);
   const auto stratum = hn::Add(hn::And(qx, three), hn::ShiftLeft<2>(hn::And(qy, three)));
@@ -292,7 +297,10 @@ void TraceBlock(const SimdTraceInput& in, size_t begin, size_t count, SimdTraceB
   const size_t lanes = hn::Lanes(d);
   size_t k = 0;
   for (; k + lanes <= count; k += lanes) traceLanes(d, in, begin + k, k, block);
-  for (; k < count; ++k) block.status[k] = kTraceScalar;  // a range's last pixels short of a vector
+  for (; k < count; ++k) {  // a range's last pixels short of a vector
+    block.status[k] = kTraceScalar;
+    block.band[k] = kBandUnfiled;
+  }
 }
 
 }  // namespace HWY_NAMESPACE

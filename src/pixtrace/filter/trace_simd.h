@@ -29,6 +29,9 @@ constexpr size_t kSimdBlockPixels = 256;
 
 /// A block pixel's status meaning "trace this node with the scalar traceSample".
 constexpr int32_t kTraceScalar = -1;
+/// SimdTraceBlock::band of a pixel the lanes did not file (not landed, or landed with
+/// re-shading left to decide): the scalar loop after the lanes takes it.
+constexpr int32_t kBandUnfiled = -2;
 
 /// One object's route as the lanes read it: the X, Y and W rows of S(t0) O(t0) X(t0), how t0
 /// sees the object, and its face normals; `simd` is false where the object needs the scalar
@@ -76,6 +79,9 @@ struct SimdTraceInput {
   bool packBoxes = false;
   int boxCellBits = 0;
   uint32_t boxBackground = 0;
+  /// With packBoxes: landed surface lanes whose re-shading is not settled may still need it
+  /// (a relighter, and t != t0), so they are not filed.
+  bool reshadeUnsettled = false;
 };
 
 /// The block tracer's result per pixel: a TraceOutcome (as int32), or kTraceScalar; where
@@ -87,9 +93,9 @@ struct SimdTraceBlock {
   std::array<int32_t, kSimdBlockPixels> status, settled;
   std::array<float, kSimdBlockPixels> x, y, depth, weight;
   std::array<float, kSimdBlockPixels> px, py, pz;
-  /// With SimdTraceInput::packBoxes, where Landed: the node's colour, and the band and key of
+  /// With SimdTraceInput::packBoxes: where filed, the node's colour, and the band and key of
   /// its packed record (PackedBoxSample::key); band -1 where pack() drops the sample (past
-  /// the image's far edges).
+  /// the image's far edges), kBandUnfiled where the lanes did not file it.
   std::array<float, kSimdBlockPixels> r, g, b;
   std::array<int32_t, kSimdBlockPixels> band, key;
 };
