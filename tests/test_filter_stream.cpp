@@ -182,33 +182,44 @@ TEST(FilterStream, OutputDoesNotDependOnTheThreadCount) {
 }
 
 // A gather splats a region's own samples first and those traced in other regions (motion
-// across its edges) after them (flows.h, kGatherRegionRows). That changes only the order in
-// which a cell adds its samples: with regions of one band (most samples cross an edge) the
-// image is, to rounding, the one-region gather's (nothing crosses). The tolerance is float
-// rounding of sums of 8 samples (1e-5), with a few pixels allowed more: there a surface's
-// flow is keyed by another first sample, and a sample within the depth tolerance of one key
-// but not the other joins another flow.
+// across its edges, and wider kernels' footprints) after them (flows.h, kGatherRegionRows).
+// That changes only the order in which a cell adds its samples. With regions of one band
+// (most samples cross an edge) against one region (nothing crosses), every pixel collects
+// the same weight to float rounding, for every kernel: no sample is lost or added twice.
+// The colours agree to 1e-5 but where a surface's flow is keyed by another first sample and a
+// sample within the depth tolerance of one key but not the other joins another flow: at most
+// 0.1% of the values for the one-pixel kernels, 2% for the Gaussian, whose samples reach 16
+// pixels each (measured 1.5% on teapot-shadow, 1.9% on mirror).
 TEST(FilterStream, RegionsOfTheGatherChangeOnlyTheOrderOfTheSums) {
   for (const char* scene : {"teapot-shadow", "mirror"}) {
     std::string dir = renderSequence(scene, "18:30", 136, "tracked");
-    auto run = [&](int rows) {
-      PixelTracingFilter filter(dir);
-      filter.setGatherRegionRows(rows);
-      configured(filter, 8);
-      return filter.execute(24);
-    };
-    FilteredFrame whole = run(136 + 8 - 136 % 8), banded = run(8);
-    ASSERT_EQ(whole.color.rgba.size(), banded.color.rgba.size());
-    size_t differing = 0;
-    float largest = 0;
-    for (size_t k = 0; k < whole.color.rgba.size(); ++k) {
-      const float gap = std::abs(whole.color.rgba[k] - banded.color.rgba[k]);
-      largest = std::max(largest, gap);
-      differing += gap > 1e-5f;
+    for (FilterKernel kernel : {FilterKernel::Box, FilterKernel::Tent, FilterKernel::Gaussian}) {
+      auto run = [&](int rows) {
+        PixelTracingFilter filter(dir);
+        filter.setGatherRegionRows(rows);
+        FilterSettings settings;
+        settings.window = 8;
+        settings.kernel = kernel;
+        filter.setSettings(settings);
+        filter.commit();
+        return filter.execute(24);
+      };
+      FilteredFrame whole = run(136 + 8 - 136 % 8), banded = run(8);
+      ASSERT_EQ(whole.color.rgba.size(), banded.color.rgba.size());
+      const std::string what = fmt::format("{}, kernel {}", scene, static_cast<int>(kernel));
+      float worstWeight = 0;  // coverage R: the pixel's weight per gathered frame
+      for (size_t k = 0; k < whole.coverage.rgba.size(); k += 4)
+        worstWeight = std::max(worstWeight, std::abs(whole.coverage.rgba[k] - banded.coverage.rgba[k]) /
+                                                std::max(1e-6f, whole.coverage.rgba[k]));
+      EXPECT_LT(worstWeight, 1e-5f) << what << ": a pixel's weight differs";
+      size_t differing = 0;
+      for (size_t k = 0; k < whole.color.rgba.size(); ++k)
+        differing += std::abs(whole.color.rgba[k] - banded.color.rgba[k]) > 1e-5f;
+      const size_t allowed = whole.color.rgba.size() / (kernel == FilterKernel::Gaussian ? 50 : 1000);
+      EXPECT_LE(differing, allowed) << what << ": colour";
+      EXPECT_EQ(whole.stats.samplesSplatted, banded.stats.samplesSplatted) << what;
+      EXPECT_EQ(whole.stats.samplesReshaded, banded.stats.samplesReshaded) << what;
     }
-    EXPECT_LE(differing, whole.color.rgba.size() / 1000) << scene << ": largest difference " << largest;
-    EXPECT_EQ(whole.stats.samplesSplatted, banded.stats.samplesSplatted);
-    EXPECT_EQ(whole.stats.samplesReshaded, banded.stats.samplesReshaded);
   }
   PixelTracingFilter filter(renderSequence("checker", "0:4", 16, "tracked"));
   EXPECT_THROW(filter.setGatherRegionRows(12), Error) << "regions are whole bands";

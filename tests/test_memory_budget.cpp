@@ -48,7 +48,8 @@ TEST(MemoryEstimate, GrowsWithTheWindowAndThePixels) {
   s.window = 16;
   MemoryEstimate longer = estimateFilterMemory(m, s);
   EXPECT_EQ(longer.frames, 16);
-  EXPECT_EQ(longer.total() - small.total(), 8 * small.frameBytes);
+  EXPECT_EQ(longer.total() - small.total(), 8 * small.frameBytes + (longer.workBytes - small.workBytes));
+  EXPECT_GT(longer.workBytes, small.workBytes) << "the samples filed across regions grow with the window";
   EXPECT_GE(small.flowBytes, size_t(100 * 50) * sizeof(FlowCell));
   s.strata = SubpixelStrata::Fine;
   EXPECT_EQ(estimateFilterMemory(m, s).flowBytes - small.flowBytes, size_t(100 * 50) * kMaxFlows * kFineStrata * 16)

@@ -55,7 +55,7 @@ TEST(SampleLists, ARecycledPoolServesTheNextGatherWithoutGrowing) {
   for (int gather = 0; gather < 10; ++gather) {
     pool.recycle();
     // Each gather lands the same number of samples, but spread over other lists, as a moving
-    // scene spreads a chunk's samples over other bands from frame to frame.
+    // scene spreads a region's filed samples over other bands from frame to frame.
     for (auto& list : lists) list.clear();
     for (size_t k = 0; k < 4 * SampleList::kPerBlock<TracedSample>; ++k) lists[(gather + k % 2) % lists.size()].push(numbered(k), pool);
     if (gather == 0) firstBytes = pool.bytes();

@@ -58,9 +58,9 @@ constexpr int kFlowBandShift = 3;
 constexpr int kFlowBandRows = 1 << kFlowBandShift;
 
 /// The flows of one pixel. Most pixels show one surface, so the first flow is inline and
-/// a cell is 96 bytes (a quarter of holding kMaxFlows inline: a window sweeps the whole
-/// buffer once per gathered frame, so its size is the filter's memory traffic); a second
-/// surface takes a block of kMaxFlows - 1 flows from its band's pool.
+/// a cell is 96 bytes (a quarter of holding kMaxFlows inline: a region of the gather keeps
+/// its cells in cache for the whole window only while they are small); a second surface
+/// takes a block of kMaxFlows - 1 flows from its band's pool.
 struct FlowCell {
   uint32_t count;
   uint32_t epoch;     ///< The output frame the cell belongs to: cells of older frames count as empty.
@@ -88,7 +88,7 @@ inline int stratumColumn(float v, int p) { return std::clamp(static_cast<int>((v
 inline int stratumOf(float x, float y, int px, int py) { return stratumColumn(x, px) + 4 * stratumColumn(y, py); }
 
 /// A box-kernel sample as its band's list holds it: 24 bytes where a TracedSample takes 32
-/// (issue 8: a gathered group's samples are the filter's largest buffer after the frames).
+/// (issue 8: the samples filed across the gather's regions are a large buffer at 720p).
 /// The box kernel needs only the sample's pixel and 4x4 stratum of its raster position, so
 /// those and the object share one word; the splat sums exactly what it would from the floats.
 struct PackedBoxSample {

@@ -66,6 +66,7 @@ void neighbourhoodMax(const std::vector<float>& depth, int width, int height, st
 
 void blockMax2x2(const std::vector<float>& depth, int width, int height, std::vector<float>& out) {
   out.resize(depth.size());
+  if (width <= 0) return;
   tbb::parallel_for(0, height, [&](int y) {
     const float* row = depth.data() + static_cast<size_t>(y) * width;
     const float* below = depth.data() + static_cast<size_t>(std::min(y + 1, height - 1)) * width;

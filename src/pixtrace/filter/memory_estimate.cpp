@@ -8,6 +8,7 @@
 #include "pixtrace/filter/flows.h"
 #include "pixtrace/filter/primary_hits.h"
 #include "pixtrace/filter/ray_tree.h"
+#include "pixtrace/filter/sample_lists.h"
 #include "pixtrace/filter/trace.h"
 #include "pixtrace/gbuffer/channels.h"
 
@@ -109,12 +110,21 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   e.flowBytes = pixels * (sizeof(FlowCell) + overflowBytes + fineBytes) * tracedPaths;
   e.shadowMapBytes = shadowMapBytes(m, s);
   e.raySceneBytes = raySceneBytes(m, s);
-  // The samples that land outside the region of the gather they were traced in (motion across
-  // a region's edge, flows.h: kGatherRegionRows), counted as four frames' worth (a quarter of a
-  // 16-frame window), and a word per pixel for the lists' spare blocks; t0's hiding maps,
-  // fallback RGBA per slot, output colour and coverage.
-  e.workBytes = pixels * (tracedSampleBytes(s.kernel, m) * 4 + sizeof(uint32_t) + targetPerPixel +
-                          tracedPaths * kImageBytes + 2 * kImageBytes + std::max(framesAhead, 0) * givenToHits);
+  // The samples filed outside the region of the gather they were traced in (flows.h,
+  // kGatherRegionRows): those that move across a region's edge, 17% of a 16-frame window on
+  // checker at 720p, counted as a quarter of the window; and for a kernel wider than a pixel,
+  // the share of a region's rows whose footprint reaches past its edges. Per list (window
+  // frame, region, band) its header, and per region and frame two lists' spare block tails.
+  const size_t filedFrames = (static_cast<size_t>(window) + 3) / 4;
+  const int reach = kernelRows(s.kernel, 0.5f).second - kernelRows(s.kernel, 0.5f).first;  // rows beyond the sample's
+  const size_t edgeFrames = (static_cast<size_t>(window) * reach + kGatherRegionRows - 1) / kGatherRegionRows;
+  const size_t regions = (static_cast<size_t>(m.height) + kGatherRegionRows - 1) / kGatherRegionRows;
+  const size_t bands = (static_cast<size_t>(m.height) + kFlowBandRows - 1) / kFlowBandRows;
+  const size_t lists = static_cast<size_t>(window) * regions * bands;
+  // Also t0's hiding maps, fallback RGBA per slot, output colour and coverage.
+  e.workBytes = pixels * (tracedSampleBytes(s.kernel, m) * (filedFrames + edgeFrames) + targetPerPixel +
+                          tracedPaths * kImageBytes + 2 * kImageBytes + std::max(framesAhead, 0) * givenToHits) +
+                lists * std::max(sizeof(BoxSampleList), sizeof(SampleList)) + static_cast<size_t>(window) * regions * kSampleBlockBytes;
   return e;
 }
 

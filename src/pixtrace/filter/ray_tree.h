@@ -93,7 +93,7 @@ Vec3 subtreeColour(const GBufferFrame& frame, size_t i, uint32_t slot);
 /// or the chain to its leaf. One search of the leaf serves both.
 bool tracedPathColour(const GBufferFrame& frame, size_t i, uint32_t slot, Vec3& colour);
 
-/// What happened to the nodes of one traced chunk: the counters every tracing path keeps.
+/// What happened to the nodes of one traced range of pixels: the counters every tracing path keeps.
 struct TraceCounts {
   uint64_t landed = 0;     ///< Landed on screen and visible: splatted.
   uint64_t offscreen = 0;  ///< Left the screen (or the mirror) at t0.

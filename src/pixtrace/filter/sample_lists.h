@@ -21,8 +21,8 @@
 namespace pixtrace {
 
 /// Bytes per block: 8 KB (256 traced samples, 341 packed box samples), so the unused tails of a
-/// 720p gather's few hundred live lists stay near 6 MB (32 KB blocks left 25 MB), and a block
-/// is taken (under a lock) once per few hundred samples.
+/// 720p gather's 1 500 or so live lists stay near 6 MB, and a block is taken (under a lock)
+/// once per few hundred samples.
 inline constexpr size_t kSampleBlockBytes = 8192;
 
 /// The blocks every list of a gather takes from; they are reused, never freed, until the pool is.

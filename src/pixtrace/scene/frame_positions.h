@@ -23,6 +23,7 @@ inline Vec3 barycentricPoint(const std::vector<Vec3>& positions, const std::arra
 /// system ill-conditioned in float); zero on a degenerate triangle.
 struct BarycentricDual {
   double u[3] = {0, 0, 0}, v[3] = {0, 0, 0};
+  bool degenerate = true;  ///< (0, 0) for every point, as barycentricsOf answers a degenerate triangle.
 };
 
 /// The dual of triangle `tri` of `positions`.
@@ -34,6 +35,7 @@ inline BarycentricDual barycentricDual(const std::vector<Vec3>& positions, const
   const double det = d11 * d22 - d12 * d12;
   BarycentricDual dual;
   if (!(det > 1e-12 * d11 * d22)) return dual;  // relative: a sliver's edges are nearly parallel
+  dual.degenerate = false;
   for (int k = 0; k < 3; ++k) {
     dual.u[k] = (d22 * x1[k] - d12 * x2[k]) / det;
     dual.v[k] = (d11 * x2[k] - d12 * x1[k]) / det;
@@ -46,6 +48,7 @@ inline BarycentricDual barycentricDual(const std::vector<Vec3>& positions, const
 /// plane, clamped to the triangle; (0, 0) on a degenerate one).
 inline Vec2 barycentricsOf(const std::vector<Vec3>& positions, const std::array<uint32_t, 3>& tri,
                            const BarycentricDual& dual, Vec3 p) {
+  if (dual.degenerate) return {0.f, 0.f};
   const Vec3 d = p - positions[tri[0]];
   const double u = std::max(dual.u[0] * d.x + dual.u[1] * d.y + dual.u[2] * d.z, 0.0),
                v = std::max(dual.v[0] * d.x + dual.v[1] * d.y + dual.v[2] * d.z, 0.0);
