@@ -182,7 +182,7 @@ TEST(FilterStream, OutputDoesNotDependOnTheThreadCount) {
 }
 
 // A gather splats a region's own samples first and those traced in other regions (motion
-// across its edges, and wider kernels' footprints) after them (flows.h, kGatherRegionRows).
+// across its edges, and wider kernels' footprints) after them (flows.h, gatherRegionRows).
 // That changes only the order in which a cell adds its samples. With regions of one band
 // (most samples cross an edge) against one region (nothing crosses), every pixel collects
 // the same weight to float rounding, for every kernel: no sample is lost or added twice.

@@ -32,7 +32,7 @@ constexpr float kTopUpPathShare = 0.25f;
 constexpr int kPathSurfaceClass[kTracedPaths] = {0, 1, 2, 2};
 
 // The samples of a gather that land outside the region of rows they were traced in
-// (flows.h, kGatherRegionRows), per gathered frame, source region and output band of
+// (flows.h, gatherRegionRows), per gathered frame, source region and output band of
 // kFlowBandRows rows that their kernel reaches. After every region has splatted its own
 // samples, one task per band adds these in frame order, source region by region, each in
 // source order: the sums do not depend on the thread count.
@@ -106,7 +106,7 @@ struct PixelTracingFilter::Impl {
   /// Fills frameWeights with the temporal weight of each of `frames` in `range`.
   void weighFrames(const std::vector<const LoadedFrame*>& frames, WindowRange range);
   std::vector<float> frameWeights;  ///< Per gathered frame of the current output frame.
-  int regionRows = 0;               ///< setGatherRegionRows' value; 0 = kGatherRegionRows.
+  int regionRows = 0;               ///< setGatherRegionRows' value; 0 = gatherRegionRows(height).
   /// Blends the flows into t0's colour and coverage (their storage reused).
   void resolve(const LoadedFrame& target, Image& colour, Image& coverage);
   Image pathImage, pathCoverage;                         ///< One optical path's image, before blending.
@@ -224,7 +224,7 @@ void PixelTracingFilter::Impl::gatherFrames(const std::vector<const LoadedFrame*
   const FilterKernel kernel = settings.kernel;
   const int width = target.gbuffer.width, height = target.gbuffer.height;
   const int bands = (height + kFlowBandRows - 1) / kFlowBandRows;
-  const int regionBands = (regionRows > 0 ? regionRows : kGatherRegionRows) / kFlowBandRows;
+  const int regionBands = (regionRows > 0 ? regionRows : gatherRegionRows(height)) / kFlowBandRows;
   const int regions = (bands + regionBands - 1) / regionBands;
   // The box kernel's samples are packed (24 bytes, not 32) wherever their keys fit.
   const std::optional<BoxSampleLayout> box =

@@ -62,7 +62,7 @@ class PixelTracingFilter {
   /// The same into `out`, reusing its images' storage (no allocation frame after frame).
   void execute(int t0, FilteredFrame& out);
 
-  /// Output rows per region of the gather (flows.h, kGatherRegionRows; a multiple of
+  /// Output rows per region of the gather (flows.h, gatherRegionRows; a multiple of
   /// kFlowBandRows, 0 = the default): a cache tuning, and for tests, since the order in which
   /// a cell adds its samples (and so the last bits of its sums) follows the regions.
   void setGatherRegionRows(int rows);

@@ -71,15 +71,20 @@ struct FlowCell {
 /// The extra flows of one cell.
 using FlowOverflow = std::array<Flow, kMaxFlows - 1>;
 
-/// Rows of the output image per region of the gather (a multiple of kFlowBandRows). One task
-/// per region traces the region's source rows of every frame of the window and splats at
-/// once the samples that land in the region's own rows, whose cells then stay in cache for
-/// the whole window; the samples that land in another region (motion across its edge) are
-/// filed and splatted after every region's own (filter.cpp). So a cell adds its own region's
-/// samples in window order, then the others' in window order, region by region. Before, the
-/// filter filed every sample and splatted it from memory later: that round trip was 45% of
-/// the tracing time at 1280x720 (docs/RESULTS.md, issue 8).
-constexpr int kGatherRegionRows = 16;
+/// Rows of the output image per region of the gather for images `height` rows tall: a
+/// sixteenth of the height in whole bands, from 16 to 32 rows. One task per region traces the
+/// region's source rows of every frame of the window and splats at once the samples that land
+/// in the region's own rows, whose cells then stay in cache for the whole window; the samples
+/// that land in another region (motion across its edge) are filed and splatted after every
+/// region's own (filter.cpp). So a cell adds its own region's samples in window order, then
+/// the others' in window order, region by region. Before, the filter filed every sample and
+/// splatted it from memory later: that round trip was 45% of the tracing time at 1280x720.
+/// Taller regions file fewer samples (on checker at 720p, 32 rows file 9% of them in 34 MB,
+/// 16 rows 17% in 66 MB) but keep fewer cells in cache (64 rows were 8% slower); with fewer
+/// than 16 regions the threads wait on the last ones (docs/RESULTS.md, issue 8).
+constexpr int gatherRegionRows(int height) {
+  return std::clamp(height / 16 / kFlowBandRows * kFlowBandRows, 2 * kFlowBandRows, 4 * kFlowBandRows);
+}
 
 /// Column (row) of the 4x4 stratum of pixel column (row) p that raster coordinate v falls in,
 /// or faces (for kernels wider than a pixel): the nearest column inside the pixel.

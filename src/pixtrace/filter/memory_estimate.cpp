@@ -111,14 +111,15 @@ MemoryEstimate estimateFilterMemory(const Manifest& m, const FilterSettings& s, 
   e.shadowMapBytes = shadowMapBytes(m, s);
   e.raySceneBytes = raySceneBytes(m, s);
   // The samples filed outside the region of the gather they were traced in (flows.h,
-  // kGatherRegionRows): those that move across a region's edge, 17% of a 16-frame window on
+  // gatherRegionRows): those that move across a region's edge, 9-17% of a 16-frame window on
   // checker at 720p, counted as a quarter of the window; and for a kernel wider than a pixel,
   // the share of a region's rows whose footprint reaches past its edges. Per list (window
   // frame, region, band) its header, and per region and frame two lists' spare block tails.
   const size_t filedFrames = (static_cast<size_t>(window) + 3) / 4;
   const int reach = kernelRows(s.kernel, 0.5f).second - kernelRows(s.kernel, 0.5f).first;  // rows beyond the sample's
-  const size_t edgeFrames = (static_cast<size_t>(window) * reach + kGatherRegionRows - 1) / kGatherRegionRows;
-  const size_t regions = (static_cast<size_t>(m.height) + kGatherRegionRows - 1) / kGatherRegionRows;
+  const size_t regionRows = static_cast<size_t>(gatherRegionRows(m.height));
+  const size_t edgeFrames = (static_cast<size_t>(window) * reach + regionRows - 1) / regionRows;
+  const size_t regions = (static_cast<size_t>(m.height) + regionRows - 1) / regionRows;
   const size_t bands = (static_cast<size_t>(m.height) + kFlowBandRows - 1) / kFlowBandRows;
   const size_t lists = static_cast<size_t>(window) * regions * bands;
   // Also t0's hiding maps, fallback RGBA per slot, output colour and coverage.
