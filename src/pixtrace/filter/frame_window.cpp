@@ -125,8 +125,8 @@ void shadowUniformity(const GBufferFrame& g, uint32_t slot, std::vector<uint64_t
       const size_t c = row + x;
       bool same;
       if (inner && x > 0 && x + 1 < width) {  // every neighbour inside the image: no bounds to test
-        same = agrees(c, above + x - 1) & agrees(c, above + x) & agrees(c, above + x + 1) & agrees(c, c - 1) &
-               agrees(c, c + 1) & agrees(c, below + x - 1) & agrees(c, below + x) & agrees(c, below + x + 1);
+        same = agrees(c, above + x - 1) && agrees(c, above + x) && agrees(c, above + x + 1) && agrees(c, c - 1) &&
+               agrees(c, c + 1) && agrees(c, below + x - 1) && agrees(c, below + x) && agrees(c, below + x + 1);
       } else {
         same = true;
         for (int dy = -1; dy <= 1 && same; ++dy)
