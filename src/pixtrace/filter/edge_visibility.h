@@ -24,6 +24,9 @@ struct EdgeProbe {
   uint8_t quadrant; ///< The 2x2 quadrant of the pixel the ray passed through.
 };
 
+/// Most visibility rays per pixel (validEdgeRayCount).
+constexpr int kMaxEdgeRays = 64;
+
 /// Visibility rays cast at t0 through a set of pixels.
 class EdgeVisibility {
  public:
@@ -48,8 +51,8 @@ class EdgeVisibility {
   size_t rayCount() const { return probes_.size(); }
 
  private:
-  /// Casts the stratified rays of every pixel; `probe` fills an EdgeProbe's object and depth
-  /// from a ray (origin, direction).
+  /// Casts the stratified rays of every pixel; `probe(directions, count, probes)` fills the
+  /// object and depth of a pixel's `count` probes from its rays' directions (from the eye).
   template <class Probe>
   void castEach(const CameraState& camera, int frame, int raysPerPixel, std::vector<uint32_t> pixels, Probe&& probe);
 

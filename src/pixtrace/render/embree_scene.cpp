@@ -1,5 +1,7 @@
 #include "pixtrace/render/embree_scene.h"
 
+#include <algorithm>
+#include <array>
 #include <mutex>
 #include <string>
 
@@ -179,6 +181,30 @@ RayHit RayScene::intersect(Vec3 origin, Vec3 direction, float tNear, float tFar)
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(impl_->top, &context, &rh);
+  return hitOf(rh);
+}
+
+void RayScene::intersectFan(Vec3 origin, const Vec3* directions, size_t count, RayHit* hits) const {
+  constexpr size_t kStream = 64;  // a pixel's rays at most (validEdgeRayCount)
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  std::array<RTCRayHit, kStream> stream;
+  for (size_t first = 0; first < count; first += kStream) {
+    const size_t n = std::min(kStream, count - first);
+    for (size_t k = 0; k < n; ++k) {
+      RTCRayHit& rh = stream[k];
+      rh = RTCRayHit{};
+      rh.ray = makeRay(origin, directions[first + k], 0, std::numeric_limits<float>::infinity());
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    }
+    rtcIntersect1M(impl_->top, &context, stream.data(), static_cast<unsigned>(n), sizeof(RTCRayHit));
+    for (size_t k = 0; k < n; ++k) hits[first + k] = hitOf(stream[k]);
+  }
+}
+
+RayHit RayScene::hitOf(const RTCRayHit& rh) const {
   RayHit hit;
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return hit;
   hit.object = rh.hit.instID[0];

@@ -14,6 +14,8 @@
 #include "pixtrace/scene/frame_positions.h"
 #include "pixtrace/scene/scene.h"
 
+struct RTCRayHit;
+
 namespace pixtrace {
 
 /// The closest hit of a ray: which face of which object, where on it, and how far.
@@ -43,6 +45,10 @@ class RayScene {
   /// The closest hit along origin + t * direction for t in [tNear, tFar].
   RayHit intersect(Vec3 origin, Vec3 direction, float tNear = 0,
                    float tFar = std::numeric_limits<float>::infinity()) const;
+  /// The closest hits of `count` rays from one origin (directions[k], t in [0, inf)) into
+  /// hits[k], as intersect() would give them one by one. Embree traces them as a coherent
+  /// stream, in packets: for rays that start together and fan out a little (a pixel's rays).
+  void intersectFan(Vec3 origin, const Vec3* directions, size_t count, RayHit* hits) const;
   /// True if anything blocks origin + t * direction for t in [tNear, tFar].
   bool occluded(Vec3 origin, Vec3 direction, float tNear, float tFar) const;
 
@@ -63,6 +69,9 @@ class RayScene {
   const Scene& scene() const { return scene_; }
 
  private:
+  /// What Embree's answer `rh` says, with the face normal from the scene's own vertices.
+  RayHit hitOf(const RTCRayHit& rh) const;
+
   struct Impl;
   const Scene& scene_;
   FrameState state_;
