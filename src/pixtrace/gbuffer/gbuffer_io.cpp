@@ -5,8 +5,10 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 
 #include <ImfChannelList.h>
@@ -237,7 +239,11 @@ void sizeForReading(GBufferFrame& frame, int width, int height, uint32_t slots, 
   frame.width = width;
   frame.height = height;
   const size_t n = frame.pixelCount();
-  for (auto* channel : {&frame.sampleX, &frame.sampleY}) channel->resize(n);  // r, g, b: derivePixelColour's
+  // The channels are sized in parallel: a new frame's storage is page-faulted as it is
+  // zero-filled, which took 27 ms of a 1280x720 frame's 45 ms read on one thread (issue 8).
+  std::vector<std::function<void()>> sizing;
+  for (auto* channel : {&frame.sampleX, &frame.sampleY})
+    sizing.emplace_back([channel, n] { channel->resize(n); });  // r, g, b: derivePixelColour's
   frame.nodes.resize(slots);
   std::vector<bool> keep(slots, false);
   for (uint32_t s : stored) keep[s] = true;
@@ -251,9 +257,12 @@ void sizeForReading(GBufferFrame& frame, int width, int height, uint32_t slots, 
     absent.resize(1, s);
     // An unstored channel takes the absent node's value, or stays empty where the slot holds none.
     auto size = [&](auto& data, const auto& absentData, bool isStored) {
-      if (isStored) data.resize(n);
-      else if (absentData.empty()) data.clear();
-      else data.assign(n, absentData[0]);
+      if (!isStored && absentData.empty()) return data.clear();
+      const auto value = isStored ? 0 : absentData[0];
+      sizing.emplace_back([&data, n, isStored, value] {
+        if (isStored) data.resize(n);
+        else data.assign(n, value);
+      });
     };
     for (const FloatChannel& c : nodeFloatChannels()) size(layer.*c.member, absent.*c.member, storedFor(c.storedIn, s));
     for (const UintChannel& c : nodeUintChannels()) size(layer.*c.member, absent.*c.member, storedFor(c.storedIn, s));
@@ -261,7 +270,8 @@ void sizeForReading(GBufferFrame& frame, int width, int height, uint32_t slots, 
   frame.matrices.clear();
   if (!aovs) frame.aovs.clear();
   else
-    for (const AovChannel& c : aovChannels()) (frame.aovs.*c.member).resize(n);
+    for (const AovChannel& c : aovChannels()) sizing.emplace_back([&frame, &c, n] { (frame.aovs.*c.member).resize(n); });
+  tbb::parallel_for(size_t(0), sizing.size(), [&](size_t k) { sizing[k](); });
 }
 
 // Reads the header and sizes `frame` for it; every size is checked before allocating.
@@ -506,6 +516,21 @@ void readPixelsWithCore(const std::string& path, int width, int height,
   });
 }
 
+// Runs `checks` in parallel (a frame's reader checks 10-20 channels of a million values) and
+// throws the error of the first that failed in list order: the same one for any thread count.
+void runChecks(const std::vector<std::function<void()>>& checks) {
+  std::vector<std::exception_ptr> errors(checks.size());
+  tbb::parallel_for(size_t(0), checks.size(), [&](size_t k) {
+    try {
+      checks[k]();
+    } catch (...) {
+      errors[k] = std::current_exception();
+    }
+  });
+  for (const std::exception_ptr& error : errors)
+    if (error) std::rethrow_exception(error);
+}
+
 void checkSampleOffsets(const std::string& path, const GBufferFrame& frame) {
   for (const auto* channel : {&frame.sampleX, &frame.sampleY})
     // As unsigned bits the floats in [0, 1) lie below 1's, and every negative one and NaN above
@@ -555,11 +580,14 @@ void readGBufferFrame(const std::string& path, GBufferFrame& frame, int expected
   } catch (const std::exception& e) {
     throw Error(path, std::string("truncated or corrupt G-buffer frame (") + e.what() + ")");
   }
+  std::vector<std::function<void()>> checks;
   forEachChannel(frame, [&](const std::string& name, auto& data, bool mustBeFinite) {
     if constexpr (std::is_same_v<typename std::decay_t<decltype(data)>::value_type, float>)
-      if (mustBeFinite) checkFinite(path, name, data, frame.width);
+      if (mustBeFinite)
+        checks.emplace_back([&path, name, &data, width = frame.width] { checkFinite(path, name, data, width); });
   });
-  checkSampleOffsets(path, frame);
+  checks.emplace_back([&] { checkSampleOffsets(path, frame); });
+  runChecks(checks);
   frame.derivePixelColour();
 }
 
