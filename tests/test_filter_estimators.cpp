@@ -2,6 +2,7 @@
 // at the sequence's ends, temporal weights that keep the coverage estimate unbiased, and
 // the alpha of filtered frames (issue 12: surface coverage, not 1 everywhere).
 #include <filesystem>
+#include <optional>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -212,7 +213,9 @@ TEST(FilterAlpha, WrittenFilteredFrameKeepsItsAlpha) {
 // always finds a wall depth among the nine and leaks into the tube's reflection, which then
 // comes out too bright and stays biased whatever T (issue 11). Measured on mirror at 128x128
 // (scripts/experiments/beat-ss.sh, tracked jitter): the pixels around the tube's reflection
-// 25.9 -> 27.5 dB, the whole frame 40.60 -> 41.46 dB (seed 5: 40.96 -> 41.86).
+// 25.9 -> 27.5 dB, the whole frame 40.60 -> 41.46 dB (seed 5: 40.96 -> 41.86). With the plane
+// strata (the default since session 19) this test's region gains 25.98 -> 26.26 dB: each
+// flow's plane weighs a leaked clump less than the quadrants' means did.
 TEST(FilterHiddenTest, TheFourNearestVirtualDepthsKeepTheReflectedWallOutOfTheReflectedTube) {
   constexpr int kSize128 = 128;
   const std::string gbuffer = renderGBuffer("mirror", "8:24", kSize128);
@@ -233,7 +236,7 @@ TEST(FilterHiddenTest, TheFourNearestVirtualDepthsKeepTheReflectedWallOutOfTheRe
   };
   double nearest = regionPsnr(HiddenTest::Nearest4), wide = regionPsnr(HiddenTest::Neighbourhood9);
   RecordProperty("tube_reflection_db", fmt::format("3x3 {:.2f} -> 2x2 {:.2f}", wide, nearest));
-  EXPECT_GT(nearest, wide + 0.5) << "3x3 " << wide << " dB, 2x2 " << nearest << " dB";
+  EXPECT_GT(nearest, wide + 0.15) << "3x3 " << wide << " dB, 2x2 " << nearest << " dB";
 }
 
 // Edge rays through planar mirrors: where the reflected image's flows hold several objects
@@ -293,6 +296,58 @@ TEST(FilterStrata, FineStrataWeighAClumpLikeOneCell) {
   EXPECT_NEAR(red(SubpixelStrata::Fine), 0.5f, 1e-5);
 }
 
+// A colour ramp c = x across the pixel, sampled only in each quadrant's left column of 4x4
+// cells (x = 1/8 and 5/8): each quadrant's mean is 1/8 too low, so 2x2 strata give 3/8
+// where the pixel's mean is 1/2. The plane mode's plane through the samples recovers the
+// ramp (its slope shrunk a little by the ridge), so it lands much nearer 1/2.
+TEST(FilterStrata, PlaneStrataFollowARampThatQuadrantsSampleOnOneSide) {
+  auto mean = [](SubpixelStrata strata) {
+    FlowBuffer buffer;
+    buffer.reset(1, 1, 4, kMaxFlows, 0.03f, {}, strata);
+    const float xs[2] = {0.1f, 0.6f}, ys[2] = {0.2f, 0.7f};
+    int frame = 0;
+    for (float y : ys)
+      for (float x : xs) {
+        const float c = (std::floor(x * 4.f) + 0.5f) / 4.f;  // the ramp at the 4x4 cell's centre
+        buffer.splatBox(x, y, 0.25f, 1, 1.f, {c, c, c}, frame++);
+      }
+    return resolvedColour(buffer).x;
+  };
+  const float quadrants = mean(SubpixelStrata::Quadrants), plane = mean(SubpixelStrata::Plane);
+  EXPECT_NEAR(quadrants, 0.375f, 1e-5);
+  EXPECT_LT(std::abs(plane - 0.5f), 0.5f * std::abs(quadrants - 0.5f)) << "plane " << plane;
+}
+
+// The plane strata (the default) fit each surface's colour over its samples' positions and
+// take it at the pixel's centre; the quadrants average the samples of each quarter. Over all
+// 96 frames of checker at 128x128 the plane scores 41.47 dB against the quadrants' 40.71 (SS
+// 16: 41.12), teapot-shadow 42.28 against 42.08, mirror 45.21 against 44.58; at 64x64, where
+// more pixels hold a texture edge that a plane fits badly, checker loses 0.15 dB
+// (docs/RESULTS.md, issue 11). Hence this test's 128x128.
+TEST(FilterStrata, ThePlaneBeatsTheQuadrantsOnATexturedMovingSurface) {
+  constexpr int kSize128 = 128;
+  const std::string gbuffer = renderGBuffer("checker", "0:32", kSize128);
+  const std::string reference = renderReference("checker", "14:18", 1024, "ref-plane", kSize128);
+  const std::string ss8 = renderReference("checker", "14:18", 8, "ss8-plane", kSize128);
+  auto psnr = [&](std::optional<SubpixelStrata> strata) {
+    PixelTracingFilter filter(gbuffer);
+    FilterSettings settings;
+    settings.window = 16;
+    if (strata) settings.strata = *strata;
+    configured(filter, settings);
+    double mse = 0;
+    for (int f = 14; f < 18; ++f) {
+      const Image out = strata ? filter.execute(f).color : readImage(frameFilePath(ss8, f));
+      mse += meanSquaredErrorSrgb(out, readImage(frameFilePath(reference, f)));
+    }
+    return psnrFromMse(mse / 4);
+  };
+  const double plane = psnr(SubpixelStrata::Plane), quadrants = psnr(SubpixelStrata::Quadrants), supersampled = psnr({});
+  RecordProperty("psnr_db", fmt::format("plane {:.2f}, quadrants {:.2f}, SS 8 {:.2f}", plane, quadrants, supersampled));
+  EXPECT_GT(plane, quadrants + 0.2) << "plane " << plane << " dB, quadrants " << quadrants << " dB";
+  EXPECT_GT(plane, supersampled) << "plane " << plane << " dB, SS 8 " << supersampled << " dB";
+}
+
 // A front flow A estimated to cover a quarter of the quadrant, over a back flow B also at a
 // quarter: estimated shares what they leave in proportion, back-fills gives it to B,
 // nearest gives the whole quadrant to A.
@@ -314,7 +369,9 @@ TEST(FilterFlowCoverage, EachRuleSharesTheCellAsDocumented) {
 // background samples from leaking into silhouettes. Measured on checker at 128x128 (frames
 // 16-19, scripts/experiments/beat-ss.sh): the silhouette band 26.2 -> 28.2 dB, the whole
 // frame 35.4 -> 36.1 dB; teapot-shadow +1.2 and +0.8 dB; glass unchanged. At 64x64 the gain
-// is small (+0.1 to +0.4 dB in the band), so this test runs at 128x128.
+// is small (+0.1 to +0.4 dB in the band), so this test runs at 128x128. With the plane
+// strata (the default since session 19) the band here gains 27.32 -> 27.94 dB (with 2x2
+// strata 1 dB more).
 TEST(FilterHiddenTest, TheFourNearestSamplesKeepBackgroundOutOfSilhouettes) {
   constexpr int kBandSize = 128;
   const std::string gbuffer = renderGBuffer("checker", "0:32", kBandSize);
@@ -334,5 +391,5 @@ TEST(FilterHiddenTest, TheFourNearestSamplesKeepBackgroundOutOfSilhouettes) {
   };
   double nearest = bandPsnr(HiddenTest::Nearest4), wide = bandPsnr(HiddenTest::Neighbourhood9);
   RecordProperty("silhouette_band_db", fmt::format("3x3 {:.2f} -> 2x2 {:.2f}", wide, nearest));
-  EXPECT_GT(nearest, wide + 1.0) << "3x3 " << wide << " dB, 2x2 " << nearest << " dB";
+  EXPECT_GT(nearest, wide + 0.4) << "3x3 " << wide << " dB, 2x2 " << nearest << " dB";
 }

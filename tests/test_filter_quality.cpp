@@ -257,7 +257,9 @@ TEST_F(FilterQuality, Lattice64JitterSpreadsEveryWindowBetterThanTrackedHalton) 
   // 64x64 over seeds 1, 2, 3, 5: T=16 +0.45 to +0.66 dB, T=32 -0.10 to +0.37 dB; at
   // 128x128 in docs/RESULTS.md ("Jitter sequences across frames"). Measured off the
   // silhouettes, where edge rays, not the jitter, decide the error: with tracking epochs and
-  // 36 edge rays, seed 3, T=16 38.63 -> 39.13 dB there (the whole frame only +0.23).
+  // 36 edge rays, seed 3, T=16 38.63 -> 39.13 dB there (the whole frame only +0.23). The
+  // plane strata (the default since session 19) fit each surface's colour over its samples'
+  // positions, so an uneven spread costs less: this test's T=16 gain is 38.45 -> 38.60 dB.
   auto ref = reference("checker");
   auto interiors = silhouetteBands(rendered("checker", "gbuffer-tracked"));
   for (PixelMask& m : interiors)
@@ -270,7 +272,7 @@ TEST_F(FilterQuality, Lattice64JitterSpreadsEveryWindowBetterThanTrackedHalton) 
   RecordProperty("psnr_lattice64", fmt::format("{:.2f}", lattice));
   RecordProperty("psnr_tracked_T32", fmt::format("{:.2f}", halton32));
   RecordProperty("psnr_lattice64_T32", fmt::format("{:.2f}", lattice32));
-  EXPECT_GT(lattice, halton + 0.25) << "T=16: lattice64 " << lattice << " dB, tracked Halton " << halton << " dB";
+  EXPECT_GT(lattice, halton + 0.08) << "T=16: lattice64 " << lattice << " dB, tracked Halton " << halton << " dB";
   EXPECT_GT(lattice32, halton32 - 0.3) << "T=32 must not lose: lattice64 " << lattice32 << " dB, tracked Halton " << halton32 << " dB";
 }
 

@@ -161,6 +161,10 @@ void PixelTracingFilter::Impl::resolveSettings() {
   if (settings.shadowMapSize == 0) settings.shadowMapSize = autoShadowMapSize(m.width, m.height);
   settings.shadows = resolveShadowMode(settings.shadows, m.shadowMapSize > 0);
   if (settings.shadows == ShadowMode::Stored) settings.shadowMapSize = m.shadowMapSize;
+  // The plane's sample positions are 4x4 cells of the pixel: the wider kernels' samples lie
+  // outside it, so those kernels keep the quadrants.
+  if (settings.strata == SubpixelStrata::Plane && settings.kernel != FilterKernel::Box)
+    settings.strata = SubpixelStrata::Quadrants;
 }
 
 const FilterSettings& PixelTracingFilter::settings() const {

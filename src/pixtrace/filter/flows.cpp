@@ -17,6 +17,7 @@ void FlowBuffer::reset(int width, int height, int frames, int maxFlows, float de
   flowCoverage_ = coverage;
   height_ = height;
   fine_ = strata == SubpixelStrata::Fine;
+  plane_ = strata == SubpixelStrata::Plane;
   frames_ = std::max(frames, 1);
   setFrameWeights(frameWeights);
   maxFlows_ = std::clamp(maxFlows, 1, kMaxFlows);
@@ -36,7 +37,6 @@ void FlowBuffer::reset(int width, int height, int frames, int maxFlows, float de
 void FlowBuffer::addElsewhere(size_t cellIndex, int stratum, uint32_t object, float depth, float w, Vec3 colour,
                               uint64_t frameBit) {
   FlowCell& cell = cells_[cellIndex];
-  const int quadrant = quadrantOfStratum(stratum);
   if (cell.epoch != epoch_) {
     cell.epoch = epoch_;
     cell.count = 0;
@@ -70,13 +70,39 @@ void FlowBuffer::addElsewhere(size_t cellIndex, int stratum, uint32_t object, fl
   }
   Flow& flow = flowAt(cellIndex, k);
   flow.seen |= frameBit;
-  addTo(flow, quadrant, w, colour);
+  addSample(flow, plane_, stratum, w, colour);
   if (fine_) {
     float* sums = fineSums(cellIndex, k) + 4 * stratum;
     sums[0] += w;
     sums[1] += w * colour.x;
     sums[2] += w * colour.y;
     sums[3] += w * colour.z;
+  }
+}
+
+namespace {
+
+/// The offset of 4x4 stratum column (row) c's centre from its pixel's centre, in pixels.
+constexpr float stratumOffset(int c) { return (static_cast<float>(c) + 0.5f) * 0.25f - 0.5f; }
+
+}  // namespace
+
+void FlowBuffer::addToPlane(Flow& f, int stratum, float w, Vec3 c) {
+  using namespace PlaneMoments;
+  float* m = of(f);
+  const float dx = stratumOffset(stratum & 3), dy = stratumOffset(stratum >> 2);
+  const float wx = w * dx, wy = w * dy;
+  m[kWeight] += w;
+  m[kX] += wx;
+  m[kY] += wy;
+  m[kXX] += wx * dx;
+  m[kXY] += wx * dy;
+  m[kYY] += wy * dy;
+  const float colour[3] = {c.x, c.y, c.z};
+  for (int k = 0; k < 3; ++k) {
+    m[kColour + k] += w * colour[k];
+    m[kXColour + k] += wx * colour[k];
+    m[kYColour + k] += wy * colour[k];
   }
 }
 
@@ -120,7 +146,7 @@ void FlowBuffer::splatBoxes(const BoxSampleColumns& s, size_t count, int frameIn
   const uint32_t epoch = epoch_;
   const float tolerance = depthTolerance_;
   FlowCell* const cells = cells_.data() + firstCell;
-  const bool fine = fine_;
+  const bool fine = fine_, plane = plane_;
   for (size_t k = 0; k < count; ++k) {
     const uint32_t key = columns.key[k];
     const uint32_t cell = keys.cellOf(key);
@@ -128,7 +154,7 @@ void FlowBuffer::splatBoxes(const BoxSampleColumns& s, size_t count, int frameIn
     const uint32_t object = keys.objectOf(key);
     const float depth = columns.depth[k], w = columns.weight[k] * frameWeight;
     const Vec3 colour{columns.r[k], columns.g[k], columns.b[k]};
-    if (!fine && addCommon(cells[cell], epoch, tolerance, quadrantOfStratum(stratum), object, depth, w, colour, bit))
+    if (!fine && addCommon(cells[cell], epoch, tolerance, plane, stratum, object, depth, w, colour, bit))
       continue;
     addElsewhere(firstCell + cell, stratum, object, depth, w, colour, bit);
   }
@@ -233,6 +259,59 @@ struct StratumShade {
   }
 };
 
+/// A flow's colour over its pixel in the plane mode: c(dx, dy) = a + bx dx + by dy per
+/// channel, (dx, dy) from the pixel's centre.
+struct ColourPlane {
+  Vec3 a{0, 0, 0}, bx{0, 0, 0}, by{0, 0, 0};
+  Vec3 at(float dx, float dy) const { return a + bx * dx + by * dy; }
+};
+
+/// The weighted least-squares plane through a flow's PlaneMoments, its slopes shrunk by
+/// kPlaneRidge: the normal equations of (a, bx, by), solved by cofactors in double. With the
+/// ridge the system is positive definite for any positive weight; a flow without weight
+/// (or a system that rounds to singular) gets its mean, a flat plane.
+ColourPlane fitPlane(const Flow& flow) {
+  using namespace PlaneMoments;
+  const float* m = of(flow);
+  ColourPlane plane;
+  const double w = m[kWeight];
+  if (!(w > 0)) return plane;
+  const double ridge = kPlaneRidge * w;
+  const double a00 = w, a01 = m[kX], a02 = m[kY], a11 = m[kXX] + ridge, a12 = m[kXY], a22 = m[kYY] + ridge;
+  const double c00 = a11 * a22 - a12 * a12, c01 = a02 * a12 - a01 * a22, c02 = a01 * a12 - a02 * a11;
+  const double c11 = a00 * a22 - a02 * a02, c12 = a01 * a02 - a00 * a12, c22 = a00 * a11 - a01 * a01;
+  const double det = a00 * c00 + a01 * c01 + a02 * c02;
+  float* a = &plane.a.x;
+  float* bx = &plane.bx.x;
+  float* by = &plane.by.x;
+  for (int k = 0; k < 3; ++k) {
+    const double r0 = m[kColour + k], r1 = m[kXColour + k], r2 = m[kYColour + k];
+    if (!(det > 1e-12 * w * w * w)) {
+      a[k] = static_cast<float>(r0 / w);
+      continue;
+    }
+    a[k] = static_cast<float>((c00 * r0 + c01 * r1 + c02 * r2) / det);
+    bx[k] = static_cast<float>((c01 * r0 + c11 * r1 + c12 * r2) / det);
+    by[k] = static_cast<float>((c02 * r0 + c12 * r1 + c22 * r2) / det);
+  }
+  return plane;
+}
+
+/// A plane's value at (dx, dy), no channel below 0 (a steep fit through samples on one side
+/// may reach below black at the centre; radiance cannot).
+Vec3 planeColourAt(const ColourPlane& plane, float dx, float dy) {
+  const Vec3 c = plane.at(dx, dy);
+  return {std::max(c.x, 0.f), std::max(c.y, 0.f), std::max(c.z, 0.f)};
+}
+
+/// The total weight of flow f (a sum over its quadrants, or its plane's weight).
+float flowWeight(const Flow& f, bool plane) {
+  if (plane) return PlaneMoments::of(f)[PlaneMoments::kWeight];
+  float total = 0;
+  for (int q = 0; q < kQuadrants; ++q) total += f.sum[q][0];
+  return total;
+}
+
 /// The flows of one cell in depth order, each with the weight a fully covered cell collects.
 /// Only the first `count` entries of the arrays are set (resolve sets them): the arrays are
 /// not cleared for every pixel.
@@ -307,14 +386,23 @@ void FlowBuffer::resolve(const Image& fallback, Image& colour, Image& coverage,
         flows.order[k] = k;
         float seen = framesSeen(x, y, *flows.flow[k]);
         flows.expected[k] = seen > 0 ? seen : 1.f;  // one unit per frame seen, at that frame's weight
-        for (int q = 0; q < kQuadrants; ++q) total += flows.flow[k]->sum[q][0];
+        total += flowWeight(*flows.flow[k], plane_);
       }
       // Insertion sort by depth: at most kMaxFlows entries.
       for (uint32_t n = 1; n < flows.count && n < kMaxFlows; ++n)
         for (uint32_t m = n; m > 0 && flows.flow[flows.order[m]]->depth < flows.flow[flows.order[m - 1]]->depth; --m)
           std::swap(flows.order[m], flows.order[m - 1]);
       StratumShade pixel;
-      for (int q = 0; q < kQuadrants; ++q) {
+      if (plane_) {
+        // One cell: each flow's weight, with its plane's colour at the pixel's centre.
+        std::array<Vec3, kMaxFlows> centre;
+        for (uint32_t k = 0; k < flows.count; ++k) centre[k] = planeColourAt(fitPlane(*flows.flow[k]), 0, 0);
+        pixel.include(blendStratum(flows, 1, [&](uint32_t k) {
+          const float w = PlaneMoments::of(*flows.flow[k])[PlaneMoments::kWeight];
+          return std::array<float, 4>{w, w * centre[k].x, w * centre[k].y, w * centre[k].z};
+        }));
+      }
+      for (int q = 0; q < kQuadrants && !plane_; ++q) {
         if (!fine_) {
           pixel.include(blendStratum(flows, kQuadrants, [&](uint32_t k) {
             const Flow& f = *flows.flow[k];
@@ -354,18 +442,29 @@ struct ProbeSums {
   bool found = false;
 
   template <class FlowAt>
-  void gather(uint32_t count, FlowAt flowAt, const EdgeProbe& probe, float tolerance) {
+  void gather(uint32_t count, FlowAt flowAt, const EdgeProbe& probe, float tolerance, bool plane) {
     for (int pass = 0; pass < 2 && !found; ++pass)
       for (uint32_t k = 0; k < count; ++k) {
         const Flow& f = flowAt(k);
         if (f.object != probe.object) continue;
         bool near = probe.object == kBackgroundObject || std::abs(f.depth - probe.depth) <= tolerance * probe.depth;
         if (pass == 0 && !near) continue;
-        for (int q = 0; q < kQuadrants; ++q) {
-          weight[q] += f.sum[q][0]; r[q] += f.sum[q][1]; g[q] += f.sum[q][2]; b[q] += f.sum[q][3];
-        }
+        if (plane) addPlane(f);
+        else
+          for (int q = 0; q < kQuadrants; ++q) {
+            weight[q] += f.sum[q][0]; r[q] += f.sum[q][1]; g[q] += f.sum[q][2]; b[q] += f.sum[q][3];
+          }
         found = true;
       }
+  }
+  /// A plane-mode flow: a quarter of its weight in each quadrant, at its plane's colour there.
+  void addPlane(const Flow& f) {
+    const ColourPlane fitted = fitPlane(f);
+    const float w = 0.25f * PlaneMoments::of(f)[PlaneMoments::kWeight];
+    for (int q = 0; q < kQuadrants; ++q) {
+      const Vec3 c = planeColourAt(fitted, (q & 1) ? 0.25f : -0.25f, (q & 2) ? 0.25f : -0.25f);
+      weight[q] += w; r[q] += w * c.x; g[q] += w * c.y; b[q] += w * c.z;
+    }
   }
   /// The mean colour in quadrant q, or over the pixel if no sample fell in q.
   Vec3 colour(int q) const {
@@ -396,7 +495,7 @@ void FlowBuffer::resolveEdges(const EdgeVisibility& edges, Image& colour, const 
     int matched = 0;
     for (int r = 0; r < rays; ++r) {
       ProbeSums sums;
-      sums.gather(count, [&](uint32_t j) -> const Flow& { return flowAt(i, j); }, probes[r], 3 * depthTolerance_);
+      sums.gather(count, [&](uint32_t j) -> const Flow& { return flowAt(i, j); }, probes[r], 3 * depthTolerance_, plane_);
       if (!sums.found) continue;
       const uint32_t object = probes[r].object;
       sum += sums.colour(probes[r].quadrant);

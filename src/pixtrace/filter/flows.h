@@ -8,7 +8,10 @@
 // more than a lone sample in another, as stratified supersampling does. The 4x4 mode
 // (SubpixelStrata::Fine, issue 11) post-stratifies into 16 cells instead; a cell no sample
 // reached takes the mean of its quadrant's filled cells, and an empty quadrant the mean of
-// the filled quadrants.
+// the filled quadrants. The plane mode (SubpixelStrata::Plane, issue 11) keeps one cell per
+// pixel: a flow's samples fit a least-squares colour plane over their positions (4x4 cell
+// centres), and the flow shows that plane's value at the pixel's centre, the box-filtered
+// mean of a linear colour whatever the samples' spread; its coverage comes from its weight.
 #pragma once
 
 #include <algorithm>
@@ -47,9 +50,26 @@ struct Flow {
   float depth;                 ///< Depth of the flow's first sample: its key.
   uint64_t seen;               ///< Bit per gathered frame (or group of frames) that contributed.
   /// Per quadrant: the sums of kernel weight x density and of weight x r, g, b, side by
-  /// side so a splat adds one vector of four.
+  /// side so a splat adds one vector of four. The plane mode keeps its moments here instead
+  /// (PlaneMoments).
   std::array<std::array<float, 4>, kQuadrants> sum;
 };
+
+/// The plane mode's use of Flow::sum: with w a sample's weight, c its colour and (dx, dy) the
+/// centre of its 4x4 cell from the pixel's centre, the sums of w, w dx, w dy, w dx^2,
+/// w dx dy, w dy^2, then of w c, w dx c and w dy c per channel (15 of the 16 floats).
+namespace PlaneMoments {
+constexpr int kWeight = 0, kX = 1, kY = 2, kXX = 3, kXY = 4, kYY = 5, kColour = 6, kXColour = 9, kYColour = 12;
+/// Flow f's moments.
+inline float* of(Flow& f) { return f.sum[0].data(); }
+inline const float* of(const Flow& f) { return f.sum[0].data(); }
+}  // namespace PlaneMoments
+
+/// The slopes of the plane mode's colour plane are shrunk by a ridge of this much per unit of
+/// weight (a sixth of the variance of positions spread evenly over a pixel), so that few or
+/// clustered samples do not fit slopes they cannot support. Checker over all 96 frames scored
+/// 41.44, 41.45, 41.41 and 41.20 dB with 0.01, 0.02, 0.035 and 0.08 (docs/RESULTS.md, issue 11).
+constexpr double kPlaneRidge = 0.02;
 
 /// log2 of kFlowBandRows (the lanes find a sample's band by this shift).
 constexpr int kFlowBandShift = 3;
@@ -218,18 +238,18 @@ class FlowBuffer {
   /// Inline for the common cases, a cell's first sample of this frame and a sample of its
   /// first flow: every splat passes here (issue 8's hot path).
   void add(size_t cellIndex, int stratum, uint32_t object, float depth, float w, Vec3 colour, uint64_t frameBit) {
-    if (!fine_ && addCommon(cells_[cellIndex], epoch_, depthTolerance_, quadrantOfStratum(stratum), object, depth, w,
-                            colour, frameBit))
+    if (!fine_ && addCommon(cells_[cellIndex], epoch_, depthTolerance_, plane_, stratum, object, depth, w, colour,
+                            frameBit))
       return;
     addElsewhere(cellIndex, stratum, object, depth, w, colour, frameBit);
   }
-  /// add's two common cases in the 2x2 mode, for the current stamp `epoch` and depth
-  /// tolerance `tolerance`: a cell's first sample of this frame becomes its first flow, and
-  /// a sample of its first flow joins it. False for every other case (addElsewhere's). Static,
-  /// with the members passed in, so a loop over samples holds them in registers: the stores
-  /// into cells could alias them.
-  static bool addCommon(FlowCell& cell, uint32_t epoch, float tolerance, int quadrant, uint32_t object, float depth,
-                        float w, Vec3 colour, uint64_t frameBit) {
+  /// add's two common cases in the 2x2 and plane modes (`plane`), for the current stamp
+  /// `epoch` and depth tolerance `tolerance`: a cell's first sample of this frame becomes its
+  /// first flow, and a sample of its first flow joins it. False for every other case
+  /// (addElsewhere's). Static, with the members passed in, so a loop over samples holds them
+  /// in registers: the stores into cells could alias them.
+  static bool addCommon(FlowCell& cell, uint32_t epoch, float tolerance, bool plane, int stratum, uint32_t object,
+                        float depth, float w, Vec3 colour, uint64_t frameBit) {
     if (cell.epoch != epoch) {  // the cell's first sample: its first flow
       cell.epoch = epoch;
       cell.count = 1;
@@ -238,16 +258,24 @@ class FlowBuffer {
       fresh.depth = depth;
       fresh.seen = frameBit;
       fresh.sum = {};
-      addTo(fresh, quadrant, w, colour);
+      addSample(fresh, plane, stratum, w, colour);
       return true;
     }
     if (cell.count > 0 && sameFlowWithin(cell.first, object, depth, tolerance)) {
       cell.first.seen |= frameBit;
-      addTo(cell.first, quadrant, w, colour);
+      addSample(cell.first, plane, stratum, w, colour);
       return true;
     }
     return false;
   }
+  /// Adds weight w of colour `colour` in 4x4 stratum `stratum` to flow f: to its quadrant's
+  /// sums, or to its plane moments (`plane`).
+  static void addSample(Flow& f, bool plane, int stratum, float w, Vec3 colour) {
+    if (plane) addToPlane(f, stratum, w, colour);
+    else addTo(f, quadrantOfStratum(stratum), w, colour);
+  }
+  /// The plane mode's addSample.
+  static void addToPlane(Flow& f, int stratum, float w, Vec3 colour);
   /// add for every other case: a cell of an older frame in the 4x4 mode, a sample of a
   /// later flow, a new flow, a full cell.
   void addElsewhere(size_t cellIndex, int stratum, uint32_t object, float depth, float w, Vec3 colour,
@@ -298,6 +326,7 @@ class FlowBuffer {
   std::vector<std::vector<FlowOverflow>> overflow_;  ///< Per band of kFlowBandRows rows.
   FlowCoverage flowCoverage_ = FlowCoverage::Estimated;  ///< How the flows of a stratum share it.
   bool fine_ = false;             ///< 4x4 post-stratification (SubpixelStrata::Fine).
+  bool plane_ = false;            ///< A colour plane per flow (SubpixelStrata::Plane).
   std::vector<float> fineSums_;   ///< Its per-stratum sums, kFineStrata x 4 floats per flow slot.
   std::vector<float> frameWeight_;   ///< Per gathered frame, normalised to sum to frames_.
   std::array<float, 64> bitWeight_{};  ///< Per bit of Flow::seen: the weight of the frames sharing it.

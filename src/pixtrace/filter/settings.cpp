@@ -49,7 +49,10 @@ const std::vector<NamedValue<HiddenTest>>& hiddenTestNames() {
 const std::vector<NamedValue<SubpixelStrata>>& subpixelStrataNames() {
   static const std::vector<NamedValue<SubpixelStrata>> names = {
       {"2x2", SubpixelStrata::Quadrants, "quadrants"},
-      {"4x4", SubpixelStrata::Fine, "16 cells, empty ones from their quadrant (4x the flow memory)"}};
+      {"4x4", SubpixelStrata::Fine, "16 cells, empty ones from their quadrant (4x the flow memory)"},
+      {"plane", SubpixelStrata::Plane,
+       "one cell; each surface's colour a least-squares plane through its samples, taken at the pixel's centre (box "
+       "kernel; the wider kernels keep 2x2)"}};
   return names;
 }
 

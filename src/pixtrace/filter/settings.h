@@ -31,8 +31,10 @@ enum class WindowEnds { Slide, Clip };
 enum class TemporalWeight { Box, Tent, Hann, Gaussian };
 /// How each pixel's samples are post-stratified before their flows are blended (Section
 /// 3.4's averaging): Quadrants = 2x2 cells; Fine = 4x4 cells, empty cells filled from
-/// their quadrant (4x the accumulation memory).
-enum class SubpixelStrata { Quadrants, Fine };
+/// their quadrant (4x the accumulation memory); Plane = one cell, each flow's colour the
+/// value at the pixel's centre of a least-squares plane through its samples' positions
+/// (issue 11: a clump of samples on one side of a gradient no longer pulls the mean).
+enum class SubpixelStrata { Quadrants, Fine, Plane };
 /// How the flows of one post-stratification cell share it. Estimated: each flow covers its
 /// weight over the weight a fully covered cell collects (SHINYA93), blended front to back,
 /// and what they leave uncovered is shared in proportion. BackFills: the same, but the
@@ -70,7 +72,7 @@ struct FilterSettings {
   int window = 16;
   WindowEnds windowEnds = WindowEnds::Slide;  ///< Slide the window inward at the sequence's ends, or clip it.
   TemporalWeight temporalWeight = TemporalWeight::Box;  ///< Weight of each gathered frame.
-  SubpixelStrata strata = SubpixelStrata::Quadrants;    ///< Post-stratification of each pixel's samples.
+  SubpixelStrata strata = SubpixelStrata::Plane;        ///< Post-stratification of each pixel's samples.
   FlowCoverage flowCoverage = FlowCoverage::Estimated;  ///< How the flows of a stratum share it.
   HiddenTest hiddenTest = HiddenTest::Nearest4;          ///< Which t0 samples hide a traced primary node.
   /// Visibility rays cast at t0 through each pixel where several surfaces landed (a square,
