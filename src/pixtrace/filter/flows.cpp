@@ -80,32 +80,6 @@ void FlowBuffer::addElsewhere(size_t cellIndex, int stratum, uint32_t object, fl
   }
 }
 
-namespace {
-
-/// The offset of 4x4 stratum column (row) c's centre from its pixel's centre, in pixels.
-constexpr float stratumOffset(int c) { return (static_cast<float>(c) + 0.5f) * 0.25f - 0.5f; }
-
-}  // namespace
-
-void FlowBuffer::addToPlane(Flow& f, int stratum, float w, Vec3 c) {
-  using namespace PlaneMoments;
-  float* m = of(f);
-  const float dx = stratumOffset(stratum & 3), dy = stratumOffset(stratum >> 2);
-  const float wx = w * dx, wy = w * dy;
-  m[kWeight] += w;
-  m[kX] += wx;
-  m[kY] += wy;
-  m[kXX] += wx * dx;
-  m[kXY] += wx * dy;
-  m[kYY] += wy * dy;
-  const float colour[3] = {c.x, c.y, c.z};
-  for (int k = 0; k < 3; ++k) {
-    m[kColour + k] += w * colour[k];
-    m[kXColour + k] += wx * colour[k];
-    m[kYColour + k] += wy * colour[k];
-  }
-}
-
 void FlowBuffer::setFrameWeights(const std::vector<float>& weights) {
   // Normalised to a mean of 1 so the coverage AOV keeps its unit (weight per gathered frame).
   frameWeight_.assign(frames_, 1.f);

@@ -18,6 +18,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <optional>
 #include <vector>
 
@@ -274,8 +275,25 @@ class FlowBuffer {
     if (plane) addToPlane(f, stratum, w, colour);
     else addTo(f, quadrantOfStratum(stratum), w, colour);
   }
-  /// The plane mode's addSample.
-  static void addToPlane(Flow& f, int stratum, float w, Vec3 colour);
+  /// The plane mode's addSample: four vectors of four added to the moments (PlaneMoments'
+  /// layout), so that the hot path stays as short as the quadrants' one add.
+  static void addToPlane(Flow& f, int stratum, float w, Vec3 c) {
+    // The 4x4 cell centres' offsets from the pixel's centre, in pixels.
+    constexpr float kOffset[4] = {-0.375f, -0.125f, 0.125f, 0.375f};
+    const float dx = kOffset[stratum & 3], dy = kOffset[stratum >> 2];
+    const float wx = w * dx, wy = w * dy;
+    // GCC's vectors (the compiler's SIMD on every target): the loop below did not vectorise.
+    using Float4 = float __attribute__((vector_size(16)));
+    const Float4 add[4] = {Float4{w, w, w, wx} * Float4{1.f, dx, dy, dx}, Float4{wx, wy, w, w} * Float4{dy, dy, c.x, c.y},
+                           Float4{w, wx, wx, wx} * Float4{c.z, c.x, c.y, c.z},
+                           Float4{wy, wy, wy, 0.f} * Float4{c.x, c.y, c.z, 0.f}};
+    for (int k = 0; k < 4; ++k) {
+      Float4 sum;
+      std::memcpy(&sum, f.sum[k].data(), sizeof sum);
+      sum += add[k];
+      std::memcpy(f.sum[k].data(), &sum, sizeof sum);
+    }
+  }
   /// add for every other case: a cell of an older frame in the 4x4 mode, a sample of a
   /// later flow, a new flow, a full cell.
   void addElsewhere(size_t cellIndex, int stratum, uint32_t object, float depth, float w, Vec3 colour,
