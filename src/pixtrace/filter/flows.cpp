@@ -242,8 +242,9 @@ struct ColourPlane {
 
 /// The weighted least-squares plane through a flow's PlaneMoments, its slopes shrunk by
 /// kPlaneRidge: the normal equations of (a, bx, by), solved by cofactors in double. With the
-/// ridge the system is positive definite for any positive weight; a flow without weight
-/// (or a system that rounds to singular) gets its mean, a flat plane.
+/// ridge the system is positive definite for any positive weight; a system that rounds to
+/// singular gets the flow's mean, a flat plane (and a flow without weight, which the blend
+/// skips, a black one).
 ColourPlane fitPlane(const Flow& flow) {
   using namespace PlaneMoments;
   const float* m = of(flow);
