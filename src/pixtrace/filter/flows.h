@@ -67,7 +67,7 @@ inline const float* of(const Flow& f) { return f.sum[0].data(); }
 }  // namespace PlaneMoments
 
 /// The slopes of the plane mode's colour plane are shrunk by a ridge of this much per unit of
-/// weight (a sixth of the variance of positions spread evenly over a pixel), so that few or
+/// weight (a quarter of the variance of positions spread evenly over a pixel), so that few or
 /// clustered samples do not fit slopes they cannot support. Checker over all 96 frames scored
 /// 41.44, 41.45, 41.41 and 41.20 dB with 0.01, 0.02, 0.035 and 0.08 (docs/RESULTS.md, issue 11).
 constexpr double kPlaneRidge = 0.02;
@@ -276,13 +276,14 @@ class FlowBuffer {
     else addTo(f, quadrantOfStratum(stratum), w, colour);
   }
   /// The plane mode's addSample: four vectors of four added to the moments (PlaneMoments'
-  /// layout), so that the hot path stays as short as the quadrants' one add.
+  /// layout), where the quadrants add one (13-15% of the filter's time at 720p).
   static void addToPlane(Flow& f, int stratum, float w, Vec3 c) {
     // The 4x4 cell centres' offsets from the pixel's centre, in pixels.
     constexpr float kOffset[4] = {-0.375f, -0.125f, 0.125f, 0.375f};
     const float dx = kOffset[stratum & 3], dy = kOffset[stratum >> 2];
     const float wx = w * dx, wy = w * dy;
-    // GCC's vectors (the compiler's SIMD on every target): the loop below did not vectorise.
+    // The compilers' vector extension (GCC and Clang, SIMD on every target): a loop of 16
+    // scalar adds did not vectorise.
     using Float4 = float __attribute__((vector_size(16)));
     const Float4 add[4] = {Float4{w, w, w, wx} * Float4{1.f, dx, dy, dx}, Float4{wx, wy, w, w} * Float4{dy, dy, c.x, c.y},
                            Float4{w, wx, wx, wx} * Float4{c.z, c.x, c.y, c.z},
@@ -344,8 +345,8 @@ class FlowBuffer {
   std::vector<std::vector<FlowOverflow>> overflow_;  ///< Per band of kFlowBandRows rows.
   FlowCoverage flowCoverage_ = FlowCoverage::Estimated;  ///< How the flows of a stratum share it.
   bool fine_ = false;             ///< 4x4 post-stratification (SubpixelStrata::Fine).
-  bool plane_ = false;            ///< A colour plane per flow (SubpixelStrata::Plane).
   std::vector<float> fineSums_;   ///< Its per-stratum sums, kFineStrata x 4 floats per flow slot.
+  bool plane_ = false;            ///< A colour plane per flow (SubpixelStrata::Plane).
   std::vector<float> frameWeight_;   ///< Per gathered frame, normalised to sum to frames_.
   std::array<float, 64> bitWeight_{};  ///< Per bit of Flow::seen: the weight of the frames sharing it.
   uint64_t everyFrameBits_ = 0;    ///< Flow::seen of a flow every gathered frame reached.
