@@ -125,6 +125,23 @@ TEST(CliFilter, MissingDirectoryIsNamed) {
   EXPECT_NE(r.output.find(dir), std::string::npos) << r.output;
 }
 
+// The plane strata need the box kernel: asked for with a wider one they warn, and the log
+// says what ran; the default strata with a wider kernel say nothing.
+TEST(CliFilter, PlaneStrataWithAWiderKernelWarnAndKeepTheQuadrants) {
+  std::string dir = renderSmall("plane-tent");
+  auto asked =
+      test::runCli(fmt::format("filter {} --frames 2:3 --window 4 --kernel tent --strata plane --force --out {}-asked", dir, dir));
+  EXPECT_EQ(asked.exitCode, 0) << asked.output;
+  EXPECT_NE(asked.output.find("warning: --strata plane needs the box kernel"), std::string::npos) << asked.output;
+  std::ifstream log(dir + "-asked/filter.json");
+  nlohmann::json j;
+  log >> j;
+  EXPECT_EQ(j["strata"], "2x2");
+  auto defaulted = test::runCli(fmt::format("filter {} --frames 2:3 --window 4 --kernel tent --force --out {}-default", dir, dir));
+  EXPECT_EQ(defaulted.exitCode, 0) << defaulted.output;
+  EXPECT_EQ(defaulted.output.find("warning"), std::string::npos) << defaulted.output;
+}
+
 TEST(CliFilter, WindowLongerThanTheSequenceWarnsAndClips) {
   std::string dir = renderSmall("long-window");
   std::string out = dir + "-out";

@@ -111,7 +111,7 @@ void addFilterOptions(CLI::App* cmd, FilterOptions& o) {
   addChoice(cmd, "--window-ends", o.settings.windowEnds, windowEndsNames(), settings_help::kWindowEnds, "window ends");
   addChoice(cmd, "--temporal-weight", o.settings.temporalWeight, temporalWeightNames(), settings_help::kTemporalWeight,
             "temporal weight");
-  addChoice(cmd, "--strata", o.settings.strata, subpixelStrataNames(), settings_help::kStrata, "strata");
+  o.strata = addChoice(cmd, "--strata", o.settings.strata, subpixelStrataNames(), settings_help::kStrata, "strata");
   addChoice(cmd, "--flow-coverage", o.settings.flowCoverage, flowCoverageNames(), settings_help::kFlowCoverage, "flow coverage");
   addChoice(cmd, "--hidden-test", o.settings.hiddenTest, hiddenTestNames(), settings_help::kHiddenTest, "hidden test");
   cmd->add_option("--edge-rays", o.settings.edgeRays, settings_help::kEdgeRays)
@@ -152,6 +152,13 @@ FilterSettings filterSettingsOf(const FilterOptions& o) {
   FilterSettings settings = o.settings;
   settings.opticalPaths = !o.noOpticalPaths;
   return settings;
+}
+
+void warnOfIgnoredFilterOptions(const FilterOptions& o, bool quiet) {
+  if (quiet || !o.strata || o.strata->count() == 0) return;
+  if (o.settings.strata == SubpixelStrata::Plane && o.settings.kernel != FilterKernel::Box)
+    fmt::print(stderr, "pixtrace: warning: --strata plane needs the box kernel; --kernel {} keeps 2x2\n",
+               nameOf(filterKernelNames(), o.settings.kernel));
 }
 
 }  // namespace pixtrace::cli

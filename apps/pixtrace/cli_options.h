@@ -65,11 +65,15 @@ struct FilterOptions {
   bool noOpticalPaths = false;
   size_t maxMemoryBytes = 0;  ///< --max-memory, resolved (0: no limit).
   FilteredOutputs outputs;    ///< --coverage-aov.
+  CLI::Option* strata = nullptr;  ///< --strata, to tell a value given from the default.
 };
 /// Adds -T/--window, --kernel, --reshade, --shadows, --shadow-map-size, --flow-depth-tolerance, --no-optical-paths,
 /// --internal-reflections, --max-memory, --coverage-aov.
 void addFilterOptions(CLI::App* cmd, FilterOptions& o);
 /// The settings the options give.
 FilterSettings filterSettingsOf(const FilterOptions& o);
+/// Warns (unless `quiet`) of what the options ask for that the filter will not do: --strata
+/// plane given with a kernel wider than the box, which keeps 2x2 (filter.cpp, resolveSettings).
+void warnOfIgnoredFilterOptions(const FilterOptions& o, bool quiet);
 
 }  // namespace pixtrace::cli

@@ -41,6 +41,7 @@ void runFilter(const FilterCommandOptions& o) {
   PixelTracingFilter filter(o.input);
   const Manifest& manifest = filter.manifest();
   ensureDistinctDirectories(o.input, o.output);
+  warnOfIgnoredFilterOptions(o.filter, o.common.quiet);
   filter.setSettings(filterSettingsOf(o.filter));
   filter.commit();
   const FilterSettings& settings = filter.settings();

@@ -22,6 +22,7 @@ struct RunOptions {
 void runRun(RunOptions& o) {
   ThreadScope threads(o.common);
   Scene scene = resolveGBufferSettings(o.scene, o.gbuffer);
+  warnOfIgnoredFilterOptions(o.filter, o.common.quiet);
   RunSettings settings{o.gbuffer.settings, filterSettingsOf(o.filter), o.out, o.keepGBuffer, o.filter.maxMemoryBytes,
                        o.filter.outputs};
   ProgressReporter progress(settings.render.frames.count(), "run", o.common.quiet);
