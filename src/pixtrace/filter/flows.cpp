@@ -417,14 +417,14 @@ struct ProbeSums {
   bool found = false;
 
   template <class FlowAt>
-  void gather(uint32_t count, FlowAt flowAt, const EdgeProbe& probe, float tolerance, bool plane) {
+  void gather(uint32_t count, FlowAt flowAt, const EdgeProbe& probe, float tolerance, const ColourPlane* planes) {
     for (int pass = 0; pass < 2 && !found; ++pass)
       for (uint32_t k = 0; k < count; ++k) {
         const Flow& f = flowAt(k);
         if (f.object != probe.object) continue;
         bool near = probe.object == kBackgroundObject || std::abs(f.depth - probe.depth) <= tolerance * probe.depth;
         if (pass == 0 && !near) continue;
-        if (plane) addPlane(f);
+        if (planes) addPlane(f, planes[k]);
         else
           for (int q = 0; q < kQuadrants; ++q) {
             weight[q] += f.sum[q][0]; r[q] += f.sum[q][1]; g[q] += f.sum[q][2]; b[q] += f.sum[q][3];
@@ -432,9 +432,9 @@ struct ProbeSums {
         found = true;
       }
   }
-  /// A plane-mode flow: a quarter of its weight in each quadrant, at its plane's colour there.
-  void addPlane(const Flow& f) {
-    const ColourPlane fitted = fitPlane(f);
+  /// A plane-mode flow with its fitted plane: a quarter of its weight in each quadrant, at the
+  /// plane's colour there.
+  void addPlane(const Flow& f, const ColourPlane& fitted) {
     const float w = 0.25f * PlaneMoments::of(f)[PlaneMoments::kWeight];
     for (int q = 0; q < kQuadrants; ++q) {
       const Vec3 c = planeColourAt(fitted, (q & 1) ? 0.25f : -0.25f, (q & 2) ? 0.25f : -0.25f);
@@ -468,9 +468,13 @@ void FlowBuffer::resolveEdges(const EdgeVisibility& edges, Image& colour, const 
     float surface = 0;
     std::array<float, kSurfaceClasses> share{};
     int matched = 0;
+    std::array<ColourPlane, kMaxFlows> planes;  // fitted once per pixel, not once per ray
+    if (plane_)
+      for (uint32_t k = 0; k < count; ++k) planes[k] = fitPlane(flowAt(i, k));
     for (int r = 0; r < rays; ++r) {
       ProbeSums sums;
-      sums.gather(count, [&](uint32_t j) -> const Flow& { return flowAt(i, j); }, probes[r], 3 * depthTolerance_, plane_);
+      sums.gather(count, [&](uint32_t j) -> const Flow& { return flowAt(i, j); }, probes[r], 3 * depthTolerance_,
+                  plane_ ? planes.data() : nullptr);
       if (!sums.found) continue;
       const uint32_t object = probes[r].object;
       sum += sums.colour(probes[r].quadrant);
